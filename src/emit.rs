@@ -1,0 +1,142 @@
+//! Printers for a chained tree: Graphviz DOT (the paper's Figure 1 with `acc_of`), an indented
+//! text tree, and the ACC table. Node names follow depth-first order, so output is stable.
+
+use crate::acc::{acc_of, occurrences};
+use crate::chain::{Bt, Node, NodeId};
+use crate::ir::{ActionId, Program};
+use serde::Serialize;
+use std::fmt::Write;
+
+fn dot_escape(s: &str) -> String {
+    s.replace('\\', "\\\\").replace('"', "\\\"")
+}
+
+/// Graphviz DOT. With `acc_of`, that action is a double box, its postconditions double ovals and
+/// its ACCs highlighted, as in the paper's Figure 1.
+pub fn dot(bt: &Bt, p: &Program, acc_for: Option<ActionId>) -> String {
+    let order = bt.preorder();
+    let mut name = vec![usize::MAX; bt.graph.node_count()];
+    for (i, n) in order.iter().enumerate() {
+        name[n.index()] = i;
+    }
+    let (accs, posts) = match acc_for {
+        Some(a) => (acc_of(bt, p, a), p.action(a).post.clone()),
+        None => (Vec::new(), Vec::new()),
+    };
+    let mut s = String::from("digraph bt {\n  ordering=out;\n  node [fontname=\"Helvetica\"];\n");
+    for &n in &order {
+        let attrs = match bt.node(n) {
+            Node::Sequence => "label=\"->\", shape=square".to_string(),
+            Node::Fallback => "label=\"?\", shape=square".to_string(),
+            Node::Condition(c) => {
+                let mut a = format!("label=\"{}\", shape=ellipse", dot_escape(&p.cond(c).name));
+                if posts.contains(&c) {
+                    a.push_str(", peripheries=2, color=red");
+                } else if accs.contains(&c) {
+                    a.push_str(", style=filled, fillcolor=palegreen");
+                }
+                a
+            }
+            Node::Action(act) => {
+                let learned = p.learned(act).is_some();
+                let label = if learned {
+                    format!("{} (learned)", p.action(act).name)
+                } else {
+                    p.action(act).name.clone()
+                };
+                let mut a = format!("label=\"{}\", shape=box", dot_escape(&label));
+                if acc_for == Some(act) {
+                    a.push_str(", peripheries=2, style=filled, fillcolor=yellow");
+                } else if learned {
+                    a.push_str(", style=\"filled,bold\", fillcolor=lightblue");
+                }
+                a
+            }
+        };
+        let _ = writeln!(s, "  n{} [{attrs}];", name[n.index()]);
+    }
+    for &n in &order {
+        for k in bt.children(n) {
+            let _ = writeln!(s, "  n{} -> n{};", name[n.index()], name[k.index()]);
+        }
+    }
+    s.push_str("}\n");
+    s
+}
+
+/// An indented tree; a shared subtree is printed at its first use and referred to afterwards.
+pub fn text_tree(bt: &Bt, p: &Program) -> String {
+    let mut out = String::new();
+    let mut seen = vec![false; bt.graph.node_count()];
+    // Iterative so that deep trees cannot overflow the stack.
+    let mut stack: Vec<(NodeId, usize)> = vec![(bt.root, 0)];
+    while let Some((n, depth)) = stack.pop() {
+        let pad = "  ".repeat(depth);
+        let label = match bt.node(n) {
+            Node::Sequence => "-> Sequence".to_string(),
+            Node::Fallback => "?  Fallback".to_string(),
+            Node::Condition(c) => format!("({})", p.cond(c).name),
+            Node::Action(a) => {
+                let learn = if p.learned(a).is_some() { " *learned*" } else { "" };
+                format!("[{}] {}{learn}", p.action(a).name, p.world.skill_name(p.action(a).skill))
+            }
+        };
+        let kids = bt.children(n);
+        if !kids.is_empty() && std::mem::replace(&mut seen[n.index()], true) {
+            let _ = writeln!(out, "{pad}{label} (shared, expanded above)");
+            continue;
+        }
+        let _ = writeln!(out, "{pad}{label}");
+        for k in kids.into_iter().rev() {
+            stack.push((k, depth + 1));
+        }
+    }
+    out
+}
+
+#[derive(Debug, Serialize, serde::Deserialize, PartialEq)]
+pub struct AccTable {
+    pub actions: Vec<AccEntry>,
+}
+
+#[derive(Debug, Serialize, serde::Deserialize, PartialEq)]
+pub struct AccEntry {
+    pub action: String,
+    pub pre: Vec<String>,
+    pub post: Vec<String>,
+    pub acc: Vec<String>,
+    pub learn: bool,
+}
+
+pub fn acc_table(bt: &Bt, p: &Program) -> AccTable {
+    let names = |cs: &mut dyn Iterator<Item = crate::ir::CondId>| -> Vec<String> {
+        cs.map(|c| p.cond(c).name.clone()).collect()
+    };
+    AccTable {
+        actions: occurrences(bt, p)
+            .into_iter()
+            .map(|o| {
+                let a = p.action(o.action);
+                AccEntry {
+                    action: a.name.clone(),
+                    pre: names(&mut a.pre.iter().map(|(c, _)| *c)),
+                    post: names(&mut a.post.iter().copied()),
+                    acc: names(&mut o.acc.into_iter()),
+                    learn: p.learned(o.action).is_some(),
+                }
+            })
+            .collect(),
+    }
+}
+
+/// The ACC table as aligned text columns.
+pub fn acc_text(t: &AccTable) -> String {
+    let w = t.actions.iter().map(|e| e.action.len()).max().unwrap_or(6).max(6);
+    let mut s = format!("{:w$}  ACCs\n", "action");
+    for e in &t.actions {
+        let mark = if e.learn { " (learned)" } else { "" };
+        let acc = if e.acc.is_empty() { "-".to_string() } else { e.acc.join(", ") };
+        let _ = writeln!(s, "{:w$}  {acc}{mark}", e.action);
+    }
+    s
+}

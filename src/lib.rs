@@ -1,0 +1,80 @@
+//! btc: a compiler and interpreter for backward-chained behavior trees that learn.
+//!
+//! The pipeline, one module per stage: [`load`] (files and imports) → [`syntax`] (parse) →
+//! [`check`] (names, types, learn blocks → [`ir`]) → [`chain`] (Algorithm 1) → [`acc`]
+//! (Definition 5) → [`spec`] (Definition 6) and [`emit`] (DOT, text, tables).
+//! See ARCHITECTURE.md for the map and its invariants.
+
+pub mod acc;
+pub mod chain;
+pub mod check;
+pub mod diag;
+pub mod emit;
+pub mod ir;
+pub mod load;
+pub mod source;
+pub mod spec;
+pub mod syntax;
+pub mod world;
+
+use std::path::Path;
+
+/// Everything one compilation produced. `output` is `None` when errors stopped it.
+pub struct Compilation {
+    pub sources: source::Sources,
+    pub diags: Vec<diag::Diag>,
+    pub output: Option<(ir::Program, chain::Bt)>,
+}
+
+impl Compilation {
+    pub fn has_errors(&self) -> bool {
+        diag::has_errors(&self.diags)
+    }
+
+    pub fn render_diags(&self, color: bool) -> String {
+        diag::render(&self.diags, &self.sources, color)
+    }
+}
+
+/// Compiles a `.bts` file: load, parse, check, chain. Only an unreadable root file is an `Err`.
+pub fn compile_file(path: &Path) -> Result<Compilation, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    Ok(compile_bytes(path, path.display().to_string(), bytes))
+}
+
+/// As [`compile_file`], with the root's contents given; imports are read relative to `path`.
+pub fn compile_bytes(path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
+    let (loaded, mut diags) = load::load_bytes(path, name, bytes);
+    let program = check::check(&loaded, &mut diags);
+    let output = match program {
+        Some(p) if !diag::has_errors(&diags) => {
+            let bt = chain::backchain(&p, &mut diags);
+            Some((p, bt))
+        }
+        _ => None,
+    };
+    diag::sort(&mut diags);
+    Compilation {
+        sources: loaded.sources,
+        diags,
+        output,
+    }
+}
+
+/// Writes a file atomically: readers see the old contents or the new, never a half-written file.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}

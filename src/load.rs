@@ -1,0 +1,115 @@
+//! Reads a `.bts` file and, transitively, the files it `use`s: each parsed once, in load order.
+
+use crate::diag::Diag;
+use crate::source::{FileId, Sources, Span};
+use crate::syntax::{self, ast::Ast, ast::Item};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug)]
+pub struct Loaded {
+    pub sources: Sources,
+    /// Parsed files, every import before the file that imports it (so the root is last).
+    /// Files that could not be decoded are absent.
+    pub files: Vec<(FileId, Ast)>,
+    pub root: FileId,
+}
+
+/// Loads the root file, given its contents, and its imports (read from disk, relative to `root`).
+pub fn load_bytes(root: &Path, name: String, bytes: Vec<u8>) -> (Loaded, Vec<Diag>) {
+    let mut l = Loader {
+        sources: Sources::default(),
+        files: Vec::new(),
+        seen: Vec::new(),
+        diags: Vec::new(),
+    };
+    let root_id = l.file(root, name, bytes, &mut Vec::new());
+    (
+        Loaded {
+            sources: l.sources,
+            files: l.files,
+            root: root_id,
+        },
+        l.diags,
+    )
+}
+
+struct Loader {
+    sources: Sources,
+    files: Vec<(FileId, Ast)>,
+    /// Canonical path of every file loaded, by id.
+    seen: Vec<(PathBuf, FileId)>,
+    diags: Vec<Diag>,
+}
+
+fn canonical(p: &Path) -> PathBuf {
+    p.canonicalize().unwrap_or_else(|_| p.to_path_buf())
+}
+
+impl Loader {
+    /// `stack` holds the `use` chain leading here, for cycle reports.
+    fn file(&mut self, path: &Path, name: String, bytes: Vec<u8>, stack: &mut Vec<(PathBuf, Span)>) -> FileId {
+        let text = match String::from_utf8(bytes) {
+            Ok(t) => t,
+            Err(e) => {
+                let at = e.utf8_error().valid_up_to();
+                let lossy = String::from_utf8_lossy(e.as_bytes()).into_owned();
+                let id = self.sources.add(path, name, lossy);
+                self.seen.push((canonical(path), id));
+                self.diags.push(
+                    Diag::error("E0002", Span::new(id, at, at + '\u{FFFD}'.len_utf8()), "file is not valid UTF-8")
+                        .label("this byte is not UTF-8")
+                        .hint("save the file as UTF-8"),
+                );
+                return id;
+            }
+        };
+        let id = self.sources.add(path, name, text);
+        self.seen.push((canonical(path), id));
+        let (ast, diags) = syntax::parse(id, &self.sources.get(id).text);
+        let had_syntax_errors = !diags.is_empty();
+        self.diags.extend(diags);
+        if ast.items.is_empty() && !had_syntax_errors {
+            self.diags.push(
+                Diag::error("E0003", Span::new(id, 0, 0), "file is empty")
+                    .label("nothing to compile here")
+                    .hint("start with `world minecraft`, then declare conditions, actions and goals"),
+            );
+        }
+        let me = canonical(path);
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        for item in &ast.items {
+            let Item::Use { path: rel, span } = item else { continue };
+            let target = dir.join(rel);
+            let canon = canonical(&target);
+            stack.push((me.clone(), *span));
+            if let Some(pos) = stack.iter().position(|(p, _)| *p == canon) {
+                let chain: Vec<String> = stack[pos..]
+                    .iter()
+                    .map(|(p, _)| p.display().to_string())
+                    .chain(std::iter::once(canon.display().to_string()))
+                    .collect();
+                self.diags.push(
+                    Diag::error("E0021", *span, format!("circular import of `{rel}`"))
+                        .label("this import closes a cycle")
+                        .hint(format!("the import chain is {}; move the shared declarations into a file both import", chain.join(" -> "))),
+                );
+            } else if self.seen.iter().any(|(p, _)| *p == canon) {
+                // Already loaded through another path: one copy is enough.
+            } else {
+                match std::fs::read(&target) {
+                    Ok(bytes) => {
+                        self.file(&target, target.display().to_string(), bytes, stack);
+                    }
+                    Err(e) => self.diags.push(
+                        Diag::error("E0020", *span, format!("cannot import `{rel}`"))
+                            .label(format!("{}: {e}", target.display()))
+                            .hint("import paths are relative to the importing file"),
+                    ),
+                }
+            }
+            stack.pop();
+        }
+        self.files.push((id, ast));
+        id
+    }
+}

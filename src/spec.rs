@@ -1,0 +1,120 @@
+//! RL problem specs (Definition 6): one per learned action and configuration, from the checked
+//! program, the chained tree and its ACCs. Serialised with serde (RON by default, or JSON).
+
+use crate::acc::acc_of;
+use crate::chain::Bt;
+use crate::ir::{CondId, PpoParams, Program};
+use serde::Serialize;
+
+#[derive(Debug, Serialize)]
+pub struct Specs {
+    pub world: String,
+    pub specs: Vec<RlSpec>,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct CondSpec {
+    pub name: String,
+    pub expr: String,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Reward {
+    /// Given when the postcondition holds after the step.
+    pub m_p: f64,
+    /// Given when any ACC is false after the step (and the postcondition does not hold).
+    pub m_acc: f64,
+    /// Given otherwise.
+    pub m_t: f64,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Termination {
+    pub on_postcondition: bool,
+    pub on_death: bool,
+    pub max_steps: u32,
+    pub on_acc_violation: bool,
+    /// Ending an episode on an ACC violation never resets the world: the tree repairs the ACC and
+    /// the next episode starts when the action runs again.
+    pub reset_world_on_acc_violation: bool,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ObservationSpace {
+    pub size: usize,
+    pub fields: Vec<String>,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ActionSpace {
+    pub discrete: usize,
+    pub actions: Vec<String>,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RlSpec {
+    pub action: String,
+    pub config: String,
+    pub preconditions: Vec<CondSpec>,
+    pub postcondition: Vec<CondSpec>,
+    pub acc: Vec<CondSpec>,
+    pub reward: Reward,
+    pub termination: Termination,
+    pub scenario: Option<u32>,
+    pub timesteps: u64,
+    pub ppo: PpoParams,
+    /// The skill that runs the action until a policy is trained.
+    pub scripted_skill: String,
+    pub observation: ObservationSpace,
+    pub action_space: ActionSpace,
+}
+
+pub fn specs(p: &Program, bt: &Bt) -> Specs {
+    let cond = |c: CondId| CondSpec {
+        name: p.cond(c).name.clone(),
+        expr: p.cond(c).source.clone(),
+    };
+    let w = p.world;
+    let mut out = Vec::new();
+    for l in &p.learned {
+        let a = p.action(l.action);
+        let acc: Vec<CondSpec> = acc_of(bt, p, l.action).into_iter().map(cond).collect();
+        for c in &l.configs {
+            out.push(RlSpec {
+                action: a.name.clone(),
+                config: c.name.clone(),
+                preconditions: a.pre.iter().map(|(c, _)| cond(*c)).collect(),
+                postcondition: a.post.iter().map(|c| cond(*c)).collect(),
+                acc: acc.clone(),
+                reward: Reward {
+                    m_p: c.m_p,
+                    m_acc: c.m_acc,
+                    m_t: c.m_t,
+                },
+                termination: Termination {
+                    on_postcondition: true,
+                    on_death: true,
+                    max_steps: c.max_steps,
+                    on_acc_violation: c.end_on_acc,
+                    reset_world_on_acc_violation: false,
+                },
+                scenario: c.scenario,
+                timesteps: c.timesteps,
+                ppo: c.ppo.clone(),
+                scripted_skill: w.skill_name(a.skill),
+                observation: ObservationSpace {
+                    size: w.observation_size,
+                    fields: w.observation.iter().map(|s| s.to_string()).collect(),
+                },
+                action_space: ActionSpace {
+                    discrete: w.primitive_actions.len(),
+                    actions: w.primitive_actions.iter().map(|s| s.to_string()).collect(),
+                },
+            });
+        }
+    }
+    Specs {
+        world: w.name.to_string(),
+        specs: out,
+    }
+}

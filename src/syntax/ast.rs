@@ -1,0 +1,156 @@
+//! The AST of one `.bts` file, exactly as written: names are unresolved, spans point into the file.
+
+use crate::source::Span;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+#[derive(Debug, Default)]
+pub struct Ast {
+    pub items: Vec<Item>,
+}
+
+#[derive(Debug)]
+pub enum Item {
+    World(Ident),
+    Use { path: String, span: Span },
+    Condition(ConditionDecl),
+    Action(ActionDecl),
+    Goal(Vec<Ident>),
+    Learn(LearnDecl),
+}
+
+#[derive(Debug)]
+pub struct ConditionDecl {
+    pub name: Ident,
+    pub expr: Expr,
+}
+
+#[derive(Debug)]
+pub struct ActionDecl {
+    pub name: Ident,
+    /// `pre:` lines, in order; several lines concatenate.
+    pub pre: Vec<Ident>,
+    pub post: Vec<Ident>,
+    /// Every `run:` field; more than one is an error reported by the checker.
+    pub run: Vec<Call>,
+    pub span: Span,
+}
+
+#[derive(Debug)]
+pub struct Call {
+    pub name: Ident,
+    pub args: Vec<Ident>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CmpOp {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UnOp {
+    Not,
+    Neg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SumOp {
+    Add,
+    Sub,
+}
+
+#[derive(Debug)]
+pub enum Expr {
+    Number(f64, Span),
+    Bool(bool, Span),
+    /// `hunger`, `dist(fire)`: `args` is `None` without parentheses.
+    Sensor {
+        name: Ident,
+        args: Option<Vec<Ident>>,
+        span: Span,
+    },
+    /// Prefix operators, outermost first.
+    Unary {
+        ops: Vec<(UnOp, Span)>,
+        operand: Box<Expr>,
+    },
+    Sum {
+        first: Box<Expr>,
+        rest: Vec<(SumOp, Expr)>,
+    },
+    Cmp {
+        lhs: Box<Expr>,
+        op: CmpOp,
+        op_span: Span,
+        rhs: Box<Expr>,
+    },
+    /// Flat: `a && b && c` is one node, so long chains stay shallow.
+    And(Vec<Expr>),
+    Or(Vec<Expr>),
+}
+
+impl Expr {
+    pub fn span(&self) -> Span {
+        match self {
+            Expr::Number(_, s) | Expr::Bool(_, s) | Expr::Sensor { span: s, .. } => *s,
+            Expr::Unary { ops, operand } => ops[0].1.to(operand.span()),
+            Expr::Sum { first, rest } => rest
+                .last()
+                .map_or(first.span(), |(_, e)| first.span().to(e.span())),
+            Expr::Cmp { lhs, rhs, .. } => lhs.span().to(rhs.span()),
+            Expr::And(es) | Expr::Or(es) => es[0].span().to(es[es.len() - 1].span()),
+        }
+    }
+}
+
+#[derive(Debug)]
+pub enum Value {
+    Number(f64),
+    Bool(bool),
+    Ident(String),
+    Str(String),
+}
+
+#[derive(Debug)]
+pub struct Setting {
+    pub key: Ident,
+    pub value: Value,
+    pub value_span: Span,
+}
+
+/// Settings of one scope; `ppo { … }` keys are kept apart from the RL ones.
+#[derive(Debug, Default)]
+pub struct Settings {
+    pub rl: Vec<Setting>,
+    pub ppo: Vec<Setting>,
+}
+
+#[derive(Debug)]
+pub struct LearnAction {
+    pub name: Ident,
+    pub settings: Settings,
+}
+
+#[derive(Debug)]
+pub struct LearnConfig {
+    pub name: Ident,
+    pub settings: Settings,
+}
+
+#[derive(Debug)]
+pub struct LearnDecl {
+    pub actions: Vec<LearnAction>,
+    pub settings: Settings,
+    pub configs: Vec<LearnConfig>,
+    pub span: Span,
+}

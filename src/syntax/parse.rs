@@ -1,0 +1,435 @@
+//! pest grammar → AST. Items are parsed one at a time; after a syntax error the parser skips to
+//! the next line that starts a top-level item, so every independent error is reported.
+
+use super::ast::*;
+use crate::diag::Diag;
+use crate::source::{FileId, Span};
+use pest::error::{ErrorVariant, InputLocation};
+use pest::iterators::Pair;
+use pest::Parser;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/bts.pest"]
+struct BtsParser;
+
+/// Deepest parenthesis nesting accepted. pest's parser is recursive descent, so deeper input is
+/// refused by a scan before pest runs rather than allowed to overflow the stack.
+pub const MAX_NESTING: usize = 64;
+
+const TOP_LEVEL: [&str; 6] = ["world", "use", "condition", "action", "goal", "learn"];
+
+pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diag>) {
+    let mut diags = Vec::new();
+    if let Some(at) = too_deep(text) {
+        diags.push(
+            Diag::error(
+                "E0004",
+                Span::new(file, at, at + 1),
+                format!("expression nested more than {MAX_NESTING} levels deep"),
+            )
+            .label("this parenthesis is too deep")
+            .hint("split the expression into several named conditions"),
+        );
+        return (Ast::default(), diags);
+    }
+    let mut items = Vec::new();
+    let mut pos = skip_trivia(text, 0);
+    while pos < text.len() {
+        match BtsParser::parse(Rule::item, &text[pos..]) {
+            Ok(mut pairs) => {
+                let pair = pairs.next().expect("pest returns the item it matched");
+                let end = pos + pair.as_span().end();
+                let cx = Cx { file, base: pos };
+                let inner = pair.into_inner().next().expect("an item has one declaration");
+                items.push(cx.item(inner));
+                pos = skip_trivia(text, end);
+            }
+            Err(e) => {
+                let at = pos
+                    + match e.location {
+                        InputLocation::Pos(p) => p,
+                        InputLocation::Span((s, _)) => s,
+                    };
+                diags.push(syntax_error(file, text, at, &e.variant));
+                pos = next_item_start(text, at.max(pos + 1));
+            }
+        }
+    }
+    (Ast { items }, diags)
+}
+
+fn syntax_error(file: FileId, text: &str, at: usize, variant: &ErrorVariant<Rule>) -> Diag {
+    let expected = match variant {
+        ErrorVariant::ParsingError { positives, .. } => {
+            let mut names: Vec<&str> = positives.iter().map(|r| rule_name(*r)).collect();
+            names.sort_unstable();
+            names.dedup();
+            names
+        }
+        ErrorVariant::CustomError { .. } => Vec::new(),
+    };
+    let found = text[at..]
+        .chars()
+        .next()
+        .map_or("end of file".to_string(), |c| format!("`{}`", c.escape_debug()));
+    let end = at + text[at..].chars().next().map_or(0, char::len_utf8);
+    let expected_text = match expected.as_slice() {
+        [] => "something else".to_string(),
+        [one] => one.to_string(),
+        many => format!(
+            "one of {}",
+            many.join(", ")
+        ),
+    };
+    let hint = if at == text.len() {
+        "the file ends early: is a `}` or an operand missing?".to_string()
+    } else {
+        "items are `world`, `use`, `condition`, `action`, `goal` and `learn`; see the README's language reference".to_string()
+    };
+    Diag::error("E0001", Span::new(file, at, end), format!("syntax error: expected {expected_text}"))
+        .label(format!("found {found}"))
+        .hint(hint)
+}
+
+fn rule_name(rule: Rule) -> &'static str {
+    match rule {
+        Rule::ident => "a name",
+        Rule::string => "a quoted path",
+        Rule::number | Rule::signed_number => "a number",
+        Rule::boolean => "`true` or `false`",
+        Rule::item => "an item (`world`, `use`, `condition`, `action`, `goal`, `learn`)",
+        Rule::world_decl => "`world`",
+        Rule::use_decl => "`use`",
+        Rule::condition_decl => "`condition`",
+        Rule::action_decl => "`action`",
+        Rule::goal_decl => "`goal`",
+        Rule::learn_decl => "`learn`",
+        Rule::pre_field => "`pre:`",
+        Rule::post_field => "`post:`",
+        Rule::run_field => "`run:`",
+        Rule::learn_action => "`action NAME`",
+        Rule::ppo_block => "`ppo {`",
+        Rule::config_block => "`config NAME {`",
+        Rule::setting => "a setting `name = value`",
+        Rule::expr | Rule::and_expr | Rule::cmp_expr | Rule::sum_expr | Rule::unary => "an expression",
+        Rule::cmp_op => "a comparison (`<`, `<=`, `>`, `>=`, `==`, `!=`)",
+        Rule::sum_op => "`+` or `-`",
+        Rule::not_op => "`!`",
+        Rule::sensor => "a sensor",
+        Rule::call => "a skill call like `approach(cow)`",
+        Rule::ident_list => "a list of names",
+        _ => "more input",
+    }
+}
+
+/// Offset of the first parenthesis past `MAX_NESTING`, skipping comments and strings.
+fn too_deep(text: &str) -> Option<usize> {
+    let bytes = text.as_bytes();
+    let (mut i, mut depth) = (0, 0usize);
+    while i < bytes.len() {
+        match bytes[i] {
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'(' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(i);
+                }
+            }
+            b')' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
+fn skip_trivia(text: &str, mut pos: usize) -> usize {
+    let bytes = text.as_bytes();
+    loop {
+        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        if text[pos..].starts_with("//") {
+            pos = text[pos..].find('\n').map_or(text.len(), |i| pos + i);
+        } else if text[pos..].starts_with("/*") {
+            pos = text[pos + 2..].find("*/").map_or(text.len(), |i| pos + 2 + i + 2);
+        } else {
+            return pos;
+        }
+    }
+}
+
+/// Start of the next line (after `from`) whose first word begins a top-level item.
+fn next_item_start(text: &str, from: usize) -> usize {
+    let mut line_start = text[from..].find('\n').map_or(text.len(), |i| from + i + 1);
+    while line_start < text.len() {
+        let line = &text[line_start..];
+        let trimmed = line.trim_start();
+        let word_end = trimmed
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .unwrap_or(trimmed.len());
+        // Indented `action` lines are learn-block entries, not items, so only column 0 counts.
+        if trimmed.len() == line.len() && TOP_LEVEL.contains(&&trimmed[..word_end]) {
+            return line_start;
+        }
+        line_start = line.find('\n').map_or(text.len(), |i| line_start + i + 1);
+    }
+    text.len()
+}
+
+struct Cx {
+    file: FileId,
+    base: usize,
+}
+
+impl Cx {
+    fn span(&self, pair: &Pair<Rule>) -> Span {
+        let s = pair.as_span();
+        Span::new(self.file, self.base + s.start(), self.base + s.end())
+    }
+
+    fn ident(&self, pair: Pair<Rule>) -> Ident {
+        debug_assert_eq!(pair.as_rule(), Rule::ident);
+        Ident {
+            name: pair.as_str().to_string(),
+            span: self.span(&pair),
+        }
+    }
+
+    fn idents(&self, pair: Pair<Rule>) -> Vec<Ident> {
+        pair.into_inner().map(|p| self.ident(p)).collect()
+    }
+
+    fn item(&self, pair: Pair<Rule>) -> Item {
+        let span = self.span(&pair);
+        match pair.as_rule() {
+            Rule::world_decl => Item::World(self.ident(pair.into_inner().next().unwrap())),
+            Rule::use_decl => {
+                let s = pair.into_inner().next().unwrap();
+                let raw = s.as_str();
+                Item::Use {
+                    path: raw[1..raw.len() - 1].to_string(),
+                    span: self.span(&s),
+                }
+            }
+            Rule::condition_decl => {
+                let mut it = pair.into_inner();
+                let name = self.ident(it.next().unwrap());
+                let expr = self.expr(it.next().unwrap());
+                Item::Condition(ConditionDecl { name, expr })
+            }
+            Rule::goal_decl => Item::Goal(self.idents(pair)),
+            Rule::action_decl => {
+                let mut it = pair.into_inner();
+                let name = self.ident(it.next().unwrap());
+                let mut action = ActionDecl {
+                    name,
+                    pre: Vec::new(),
+                    post: Vec::new(),
+                    run: Vec::new(),
+                    span,
+                };
+                for field in it {
+                    match field.as_rule() {
+                        Rule::pre_field => action
+                            .pre
+                            .extend(self.idents(field.into_inner().next().unwrap())),
+                        Rule::post_field => action
+                            .post
+                            .extend(self.idents(field.into_inner().next().unwrap())),
+                        Rule::run_field => {
+                            let call = field.into_inner().next().unwrap();
+                            let call_span = self.span(&call);
+                            let mut parts = call.into_inner();
+                            let name = self.ident(parts.next().unwrap());
+                            action.run.push(Call {
+                                name,
+                                args: parts.map(|p| self.ident(p)).collect(),
+                                span: call_span,
+                            });
+                        }
+                        r => unreachable!("action field {r:?}"),
+                    }
+                }
+                Item::Action(action)
+            }
+            Rule::learn_decl => {
+                let mut learn = LearnDecl {
+                    actions: Vec::new(),
+                    settings: Settings::default(),
+                    configs: Vec::new(),
+                    span,
+                };
+                for entry in pair.into_inner() {
+                    match entry.as_rule() {
+                        Rule::learn_action => {
+                            let mut it = entry.into_inner();
+                            let name = self.ident(it.next().unwrap());
+                            let mut settings = Settings::default();
+                            self.settings_into(it, &mut settings);
+                            learn.actions.push(LearnAction { name, settings });
+                        }
+                        Rule::config_block => {
+                            let mut it = entry.into_inner();
+                            let name = self.ident(it.next().unwrap());
+                            let mut settings = Settings::default();
+                            self.settings_into(it, &mut settings);
+                            learn.configs.push(LearnConfig { name, settings });
+                        }
+                        _ => self.settings_into(std::iter::once(entry), &mut learn.settings),
+                    }
+                }
+                Item::Learn(learn)
+            }
+            r => unreachable!("item {r:?}"),
+        }
+    }
+
+    fn settings_into<'a>(&self, pairs: impl Iterator<Item = Pair<'a, Rule>>, into: &mut Settings) {
+        for p in pairs {
+            match p.as_rule() {
+                Rule::setting => into.rl.push(self.setting(p)),
+                Rule::ppo_block => into.ppo.extend(p.into_inner().map(|s| self.setting(s))),
+                r => unreachable!("setting {r:?}"),
+            }
+        }
+    }
+
+    fn setting(&self, pair: Pair<Rule>) -> Setting {
+        let mut it = pair.into_inner();
+        let key = self.ident(it.next().unwrap());
+        let v = it.next().unwrap();
+        let value_span = self.span(&v);
+        let value = match v.as_rule() {
+            Rule::signed_number => Value::Number(number(v.as_str())),
+            Rule::boolean => Value::Bool(v.as_str() == "true"),
+            Rule::ident => Value::Ident(v.as_str().to_string()),
+            Rule::string => {
+                let s = v.as_str();
+                Value::Str(s[1..s.len() - 1].to_string())
+            }
+            r => unreachable!("value {r:?}"),
+        };
+        Setting {
+            key,
+            value,
+            value_span,
+        }
+    }
+
+    fn expr(&self, pair: Pair<Rule>) -> Expr {
+        match pair.as_rule() {
+            Rule::expr | Rule::and_expr => {
+                let is_or = pair.as_rule() == Rule::expr;
+                let mut parts: Vec<Expr> = pair.into_inner().map(|p| self.expr(p)).collect();
+                if parts.len() == 1 {
+                    parts.pop().unwrap()
+                } else if is_or {
+                    Expr::Or(parts)
+                } else {
+                    Expr::And(parts)
+                }
+            }
+            Rule::cmp_expr => {
+                let mut it = pair.into_inner();
+                let lhs = self.expr(it.next().unwrap());
+                match it.next() {
+                    None => lhs,
+                    Some(op) => {
+                        let op_span = self.span(&op);
+                        let op = match op.as_str() {
+                            "<" => CmpOp::Lt,
+                            "<=" => CmpOp::Le,
+                            ">" => CmpOp::Gt,
+                            ">=" => CmpOp::Ge,
+                            "==" => CmpOp::Eq,
+                            _ => CmpOp::Ne,
+                        };
+                        let rhs = self.expr(it.next().unwrap());
+                        Expr::Cmp {
+                            lhs: Box::new(lhs),
+                            op,
+                            op_span,
+                            rhs: Box::new(rhs),
+                        }
+                    }
+                }
+            }
+            Rule::sum_expr => {
+                let mut it = pair.into_inner();
+                let first = self.expr(it.next().unwrap());
+                let mut rest = Vec::new();
+                while let Some(op) = it.next() {
+                    let op = if op.as_str() == "+" { SumOp::Add } else { SumOp::Sub };
+                    rest.push((op, self.expr(it.next().unwrap())));
+                }
+                if rest.is_empty() {
+                    first
+                } else {
+                    Expr::Sum {
+                        first: Box::new(first),
+                        rest,
+                    }
+                }
+            }
+            Rule::unary => {
+                let mut ops = Vec::new();
+                let mut operand = None;
+                for p in pair.into_inner() {
+                    if p.as_rule() == Rule::not_op {
+                        let op = if p.as_str() == "!" { UnOp::Not } else { UnOp::Neg };
+                        ops.push((op, self.span(&p)));
+                    } else {
+                        operand = Some(self.expr(p));
+                    }
+                }
+                let operand = operand.expect("unary has an operand");
+                if ops.is_empty() {
+                    operand
+                } else {
+                    Expr::Unary {
+                        ops,
+                        operand: Box::new(operand),
+                    }
+                }
+            }
+            Rule::number => Expr::Number(number(pair.as_str()), self.span(&pair)),
+            Rule::boolean => Expr::Bool(pair.as_str() == "true", self.span(&pair)),
+            Rule::sensor => {
+                let span = self.span(&pair);
+                let has_parens = pair.as_str().contains('(');
+                let mut it = pair.into_inner();
+                let name = self.ident(it.next().unwrap());
+                let args: Vec<Ident> = it.map(|p| self.ident(p)).collect();
+                Expr::Sensor {
+                    name,
+                    args: has_parens.then_some(args),
+                    span,
+                }
+            }
+            r => unreachable!("expression {r:?}"),
+        }
+    }
+}
+
+fn number(s: &str) -> f64 {
+    // The grammar only admits well-formed numbers (underscores as digit separators).
+    s.replace('_', "").parse().unwrap_or(f64::NAN)
+}
