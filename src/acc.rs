@@ -20,18 +20,28 @@ pub struct Occurrence {
 
 /// Every action occurrence in tick order (depth-first, left to right), with its ACCs.
 pub fn occurrences(bt: &Bt, p: &Program) -> Vec<Occurrence> {
-    let required = required_success(bt);
-    bt.preorder()
+    let order = bt.preorder();
+    // Conditions are ordered by where the tick first meets them: root first, left to right.
+    let mut first_seen = vec![usize::MAX; p.conditions.len()];
+    for (i, &n) in order.iter().enumerate() {
+        if let Node::Condition(c) = bt.node(n) {
+            let f = &mut first_seen[c.0 as usize];
+            *f = (*f).min(i);
+        }
+    }
+    let mut required = required_success(bt);
+    order
         .into_iter()
         .filter_map(|n| match bt.node(n) {
             Node::Action(a) => {
                 let pre = &p.action(a).pre;
-                let acc = required[n.index()]
-                    .iter()
-                    .flatten()
-                    .copied()
+                let mut acc: Vec<CondId> = required[n.index()]
+                    .take()
+                    .unwrap_or_default()
+                    .into_iter()
                     .filter(|c| !pre.iter().any(|(q, _)| q == c))
                     .collect();
+                acc.sort_by_key(|c| first_seen[c.0 as usize]);
                 Some(Occurrence { node: n, action: a, acc })
             }
             _ => None,
@@ -53,21 +63,28 @@ pub fn acc_of(bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
     out
 }
 
-/// For each node, the conditions that must hold for the tick to reach it (`None`: unreachable).
+/// For action nodes, the conditions (sorted by id) that must hold for the tick to reach them;
+/// `None` for other nodes, whose sets are dropped once passed on to their children.
 fn required_success(bt: &Bt) -> Vec<Option<Vec<CondId>>> {
     let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
     let mut req: Vec<Option<Vec<CondId>>> = vec![None; bt.graph.node_count()];
     req[bt.root.index()] = Some(Vec::new());
     for n in order {
-        let Some(here) = req[n.index()].clone() else { continue };
-        let kids = bt.children(n);
-        let mut running = here;
-        for k in kids {
-            merge(&mut req[k.index()], &running);
-            if bt.node(n) == Node::Sequence {
+        let node = bt.node(n);
+        if matches!(node, Node::Action(_) | Node::Condition(_)) {
+            continue;
+        }
+        let Some(mut running) = req[n.index()].take() else { continue };
+        for k in bt.children(n) {
+            let slot = &mut req[k.index()];
+            *slot = Some(match slot.take() {
+                None => running.clone(),
+                Some(v) => intersect(&v, &running),
+            });
+            if node == Node::Sequence {
                 for c in succeeds_if(bt, k) {
-                    if !running.contains(&c) {
-                        running.push(c);
+                    if let Err(i) = running.binary_search(&c) {
+                        running.insert(i, c);
                     }
                 }
             }
@@ -76,12 +93,20 @@ fn required_success(bt: &Bt) -> Vec<Option<Vec<CondId>>> {
     req
 }
 
-/// Intersects `into` with `with`, keeping `into`'s order.
-fn merge(into: &mut Option<Vec<CondId>>, with: &[CondId]) {
-    match into {
-        None => *into = Some(with.to_vec()),
-        Some(v) => v.retain(|c| with.contains(c)),
+fn intersect(a: &[CondId], b: &[CondId]) -> Vec<CondId> {
+    let (mut i, mut j, mut out) = (0, 0, Vec::new());
+    while i < a.len() && j < b.len() {
+        match a[i].cmp(&b[j]) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                out.push(a[i]);
+                i += 1;
+                j += 1;
+            }
+        }
     }
+    out
 }
 
 /// The conditions whose truth a Success of this subtree stands for.

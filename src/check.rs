@@ -113,11 +113,16 @@ fn items(loaded: &Loaded) -> impl Iterator<Item = &Item> {
 
 impl<'a> Cx<'a> {
     fn duplicate(&mut self, what: &str, name: &ast::Ident, first: Span) {
+        let hint = match what {
+            "condition" | "action" => format!("rename one of them: {what} names are unique across a tree and its imports"),
+            "setting" => "remove one of them: a setting is given once per block".to_string(),
+            _ => format!("rename or remove one of them: {what} names are unique within a `learn` block"),
+        };
         self.diags.push(
             Diag::error("E0030", name.span, format!("duplicate {what} `{}`", name.name))
                 .label("defined again here")
                 .secondary(first, "first defined here")
-                .hint(format!("rename one of them: {what} names must be unique across imported files")),
+                .hint(hint),
         );
     }
 
@@ -131,7 +136,7 @@ impl<'a> Cx<'a> {
                 ok = false;
                 continue;
             }
-            let id = CondId(out.len() as u32);
+            let id = CondId(self.conds.len() as u32);
             self.conds.insert(&c.name.name, (id, c.name.span));
             let span = c.expr.span();
             let source = self.loaded.sources.get(span.file).text[span.range()].to_string();
@@ -358,7 +363,7 @@ impl<'a> Cx<'a> {
                 ok = false;
                 continue;
             }
-            self.actions.insert(&a.name.name, (ActionId(out.len() as u32), a.name.span));
+            self.actions.insert(&a.name.name, (ActionId(self.actions.len() as u32), a.name.span));
             let pre: Vec<Option<(CondId, Span)>> =
                 a.pre.iter().map(|p| self.cond_ref(p).map(|c| (c, p.span))).collect();
             let post: Vec<Option<CondId>> = a.post.iter().map(|p| self.cond_ref(p)).collect();

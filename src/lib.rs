@@ -10,12 +10,15 @@ pub mod chain;
 pub mod check;
 pub mod diag;
 pub mod emit;
+pub mod gen;
 pub mod ir;
 pub mod load;
 pub mod source;
 pub mod spec;
 pub mod syntax;
 pub mod world;
+
+pub use gen::bench_table;
 
 use std::path::Path;
 

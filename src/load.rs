@@ -46,8 +46,8 @@ fn canonical(p: &Path) -> PathBuf {
 }
 
 impl Loader {
-    /// `stack` holds the `use` chain leading here, for cycle reports.
-    fn file(&mut self, path: &Path, name: String, bytes: Vec<u8>, stack: &mut Vec<(PathBuf, Span)>) -> FileId {
+    /// `stack` holds the `use` chain leading here (canonical path, display name), for cycle reports.
+    fn file(&mut self, path: &Path, name: String, bytes: Vec<u8>, stack: &mut Vec<(PathBuf, String)>) -> FileId {
         let text = match String::from_utf8(bytes) {
             Ok(t) => t,
             Err(e) => {
@@ -81,12 +81,12 @@ impl Loader {
             let Item::Use { path: rel, span } = item else { continue };
             let target = dir.join(rel);
             let canon = canonical(&target);
-            stack.push((me.clone(), *span));
+            stack.push((me.clone(), self.sources.get(id).name.clone()));
             if let Some(pos) = stack.iter().position(|(p, _)| *p == canon) {
                 let chain: Vec<String> = stack[pos..]
                     .iter()
-                    .map(|(p, _)| p.display().to_string())
-                    .chain(std::iter::once(canon.display().to_string()))
+                    .map(|(_, name)| name.clone())
+                    .chain(std::iter::once(target.display().to_string()))
                     .collect();
                 self.diags.push(
                     Diag::error("E0021", *span, format!("circular import of `{rel}`"))

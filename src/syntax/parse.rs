@@ -68,11 +68,15 @@ fn syntax_error(file: FileId, text: &str, at: usize, variant: &ErrorVariant<Rule
         }
         ErrorVariant::CustomError { .. } => Vec::new(),
     };
-    let found = text[at..]
-        .chars()
-        .next()
-        .map_or("end of file".to_string(), |c| format!("`{}`", c.escape_debug()));
-    let end = at + text[at..].chars().next().map_or(0, char::len_utf8);
+    let rest = &text[at..];
+    let word = rest.len() - rest.trim_start_matches(|c: char| c.is_ascii_alphanumeric() || c == '_').len();
+    let len = if word > 0 { word } else { rest.chars().next().map_or(0, char::len_utf8) };
+    let found = if rest.is_empty() {
+        "end of file".to_string()
+    } else {
+        format!("`{}`", rest[..len].escape_debug())
+    };
+    let end = at + len;
     let expected_text = match expected.as_slice() {
         [] => "something else".to_string(),
         [one] => one.to_string(),

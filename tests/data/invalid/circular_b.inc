@@ -1,0 +1,2 @@
+world minecraft
+use "circular_a.bts"

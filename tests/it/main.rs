@@ -1,0 +1,4 @@
+//! The one integration-test binary: compiler snapshots, CLI behaviour, and the world and interpreter.
+
+mod cli;
+mod compiler;
