@@ -33,6 +33,43 @@ enum Command {
     Check {
         file: PathBuf,
     },
+    /// Run a tree in the minecraft world and print the paper's evaluation table.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// The tree to run.
+    #[arg(default_value = "trees/minecraft.bts")]
+    file: PathBuf,
+    /// Scenario number (`scenarios/N.ron` beside the tree's folder) or a scenario file.
+    #[arg(long)]
+    scenario: String,
+    #[arg(long, default_value_t = 1000)]
+    episodes: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// A configuration name, or `all` (`scripted`: every action runs its skill).
+    #[arg(long, default_value = "all")]
+    config: String,
+    /// Step limit per episode (default: the scenario's).
+    #[arg(long)]
+    max_steps: Option<u32>,
+    #[arg(long, value_enum, default_value_t = TableFormat::Text)]
+    format: TableFormat,
+    /// Write one JSON line per tick of every episode to this file.
+    #[arg(long, value_name = "FILE")]
+    trace: Option<PathBuf>,
+    /// Animate the first episode in the terminal.
+    #[arg(long)]
+    render: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum TableFormat {
+    Text,
+    Json,
+    Md,
 }
 
 #[derive(clap::Args)]
@@ -80,6 +117,7 @@ pub fn run() -> ExitCode {
     let result = match cli.command {
         Command::Compile(args) => compile(args, color),
         Command::Check { file } => check(&file, color),
+        Command::Run(args) => run_scenario(args, color),
     };
     match result {
         Ok(code) => code,
@@ -198,4 +236,83 @@ fn write_output(path: Option<&Path>, text: &str) -> Result<(), String> {
         }
         Some(p) => btc::atomic_write(p, text.as_bytes()).map_err(|e| format!("cannot write `{}`: {e}", p.display())),
     }
+}
+
+/// Finds a scenario: a number names `scenarios/N.ron` next to the tree's folder (then in the
+/// working directory); anything else is a path.
+fn scenario_path(tree: &Path, arg: &str) -> Result<PathBuf, String> {
+    if arg.parse::<u32>().is_err() {
+        return Ok(PathBuf::from(arg));
+    }
+    let beside = tree
+        .parent()
+        .and_then(Path::parent)
+        .map(|d| d.join("scenarios").join(format!("{arg}.ron")));
+    let here = PathBuf::from("scenarios").join(format!("{arg}.ron"));
+    beside
+        .into_iter()
+        .chain(std::iter::once(here))
+        .find(|p| p.exists())
+        .ok_or_else(|| format!("no scenario {arg}: looked for scenarios/{arg}.ron beside the tree's folder and in the working directory"))
+}
+
+fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
+    use btc::eval::{self, Mission, Report, Scripted};
+    let path = scenario_path(&args.file, &args.scenario)?;
+    let scenario = btc::world::minecraft::Scenario::load(&path)?;
+    let Some((p, bt)) = compiled(&args.file, color)? else {
+        return Ok(ExitCode::FAILURE);
+    };
+    let configs: Vec<String> = match args.config.as_str() {
+        "all" | "scripted" => vec!["scripted".to_string()],
+        other => {
+            return Err(format!(
+                "unknown configuration `{other}`: this build runs `scripted` (or `all`); learned configurations need trained policies"
+            ))
+        }
+    };
+    if args.episodes == 0 {
+        return Err("`--episodes` must be at least 1".into());
+    }
+    let mission = Mission::new(&p, &bt, scenario)?;
+    let max_steps = args.max_steps.unwrap_or(mission.scenario.max_steps);
+    if args.render {
+        let mut world = mission.world(eval::episode_seed(args.seed, 0));
+        let mut frame = |w: &btc::world::minecraft::World, action: Option<&str>| {
+            print!(
+                "\x1b[H\x1b[2J{}t={} action={} health={:.1} hunger={:.1}\n",
+                w.render(),
+                w.tick,
+                action.unwrap_or("-"),
+                w.agent.health,
+                w.agent.hunger
+            );
+            let _ = std::io::stdout().flush();
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        };
+        eval::run_episode(&mission, &mut world, &mut Scripted, max_steps, None, Some(&mut frame));
+    }
+    let mut rows = Vec::new();
+    let mut traces = String::new();
+    for c in &configs {
+        let (eps, trace) = eval::run_many(&mission, args.episodes, args.seed, max_steps, args.trace.is_some(), || Scripted);
+        rows.push(eval::summarise(c, &eps));
+        traces.push_str(&trace);
+    }
+    if let Some(t) = &args.trace {
+        btc::atomic_write(t, traces.as_bytes()).map_err(|e| format!("cannot write `{}`: {e}", t.display()))?;
+    }
+    let report = Report {
+        scenario: args.scenario.clone(),
+        episodes: args.episodes,
+        seed: args.seed,
+        rows,
+    };
+    let text = match args.format {
+        TableFormat::Text => eval::report_text(&report),
+        TableFormat::Md => eval::report_md(&report),
+        TableFormat::Json => serde_json::to_string(&report).map_err(|e| e.to_string())? + "\n",
+    };
+    write_output(None, &text)?;
+    Ok(ExitCode::SUCCESS)
 }

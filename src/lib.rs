@@ -10,12 +10,14 @@ pub mod chain;
 pub mod check;
 pub mod diag;
 pub mod emit;
+pub mod eval;
 pub mod gen;
 pub mod ir;
 pub mod load;
 pub mod source;
 pub mod spec;
 pub mod syntax;
+pub mod tick;
 pub mod world;
 
 pub use gen::bench_table;

@@ -1,8 +1,15 @@
 //! The minecraft-like world: a walled grid arena with fire, hostiles, cows and apple trees.
 //! Its rules (and their numbers) are documented in `docs/minecraft-world.md`.
 
-use super::vocab::{Param, SensorSpec, SkillSpec, Ty, Vocabulary};
+pub mod scenario;
+pub mod sim;
+pub mod skills;
 
+pub use scenario::Scenario;
+pub use sim::{Arena, Control, Kind, World};
+pub use skills::{Act, Skill};
+
+use super::vocab::{Param, SensorSpec, SkillSpec, Ty, Vocabulary};
 /// Entity kinds, in the order their sensor slots are laid out.
 pub const ENTITIES: &[&str] = &["fire", "hostile", "cow", "apple", "tree"];
 /// Item kinds, in inventory order.

@@ -1,0 +1,143 @@
+//! The tree interpreter: ticks a chained tree from the root every step (reactively), exactly per
+//! Definitions 1-4. A Sequence returns its first non-Success child's status and runs that child's
+//! controller; a Fallback its first non-Failure child's. Conditions are Success or Failure;
+//! an action leaf reports Running while its controller acts, Failure when it cannot act.
+
+use crate::chain::{Bt, Node};
+use crate::ir::{ActionId, CondId, Expr};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Success,
+    Failure,
+    Running,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Flat {
+    Sequence,
+    Fallback,
+    Condition(CondId),
+    Action(ActionId),
+}
+
+/// A chained tree flattened for ticking: nodes in depth-first order, children as index ranges.
+/// Shared subtrees stay shared.
+#[derive(Clone, Debug)]
+pub struct FlatTree {
+    nodes: Vec<Flat>,
+    /// `children[first[n]..first[n + 1]]` are node n's children.
+    first: Vec<u32>,
+    children: Vec<u32>,
+}
+
+impl FlatTree {
+    pub fn new(bt: &Bt) -> FlatTree {
+        let order = bt.preorder();
+        let mut index = vec![u32::MAX; bt.graph.node_count()];
+        for (i, n) in order.iter().enumerate() {
+            index[n.index()] = i as u32;
+        }
+        let mut t = FlatTree {
+            nodes: Vec::with_capacity(order.len()),
+            first: Vec::with_capacity(order.len() + 1),
+            children: Vec::new(),
+        };
+        for &n in &order {
+            t.nodes.push(match bt.node(n) {
+                Node::Sequence => Flat::Sequence,
+                Node::Fallback => Flat::Fallback,
+                Node::Condition(c) => Flat::Condition(c),
+                Node::Action(a) => Flat::Action(a),
+            });
+            t.first.push(t.children.len() as u32);
+            t.children.extend(bt.children(n).into_iter().map(|k| index[k.index()]));
+        }
+        t.first.push(t.children.len() as u32);
+        t
+    }
+
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+}
+
+/// Per-run scratch space, reused across ticks so that a tick allocates nothing.
+#[derive(Clone, Debug, Default)]
+pub struct Ticker {
+    stack: Vec<(u32, u32)>,
+    /// Condition values this tick: 0 unknown, 1 false, 2 true.
+    cache: Vec<u8>,
+}
+
+impl Ticker {
+    pub fn new() -> Ticker {
+        Ticker::default()
+    }
+
+    /// One tick from the root. Conditions read `sensors`; `leaf` is asked for each action the tick
+    /// reaches and returns its status (Running when it acts this tick). Returns the root's status.
+    pub fn tick(
+        &mut self,
+        tree: &FlatTree,
+        conditions: &[Expr],
+        sensors: &[f64],
+        mut leaf: impl FnMut(ActionId) -> Status,
+    ) -> Status {
+        self.cache.clear();
+        self.cache.resize(conditions.len(), 0);
+        self.stack.clear();
+        self.stack.push((0, 0));
+        let mut ret: Option<Status> = None;
+        while let Some(&mut (n, ref mut next)) = self.stack.last_mut() {
+            match tree.nodes[n as usize] {
+                Flat::Condition(c) => {
+                    let slot = &mut self.cache[c.0 as usize];
+                    if *slot == 0 {
+                        *slot = 1 + conditions[c.0 as usize].holds(sensors) as u8;
+                    }
+                    ret = Some(if *slot == 2 { Status::Success } else { Status::Failure });
+                    self.stack.pop();
+                }
+                Flat::Action(a) => {
+                    ret = Some(leaf(a));
+                    self.stack.pop();
+                }
+                kind => {
+                    let go_on = if kind == Flat::Sequence { Status::Success } else { Status::Failure };
+                    if let Some(r) = ret.take() {
+                        if r != go_on {
+                            ret = Some(r);
+                            self.stack.pop();
+                            continue;
+                        }
+                    }
+                    let (lo, hi) = (tree.first[n as usize], tree.first[n as usize + 1]);
+                    if lo + *next == hi {
+                        ret = Some(go_on);
+                        self.stack.pop();
+                        continue;
+                    }
+                    let child = tree.children[(lo + *next) as usize];
+                    *next += 1;
+                    self.stack.push((child, 0));
+                }
+            }
+        }
+        ret.unwrap_or(Status::Success)
+    }
+
+    /// The value a condition had in the last tick, if the tick evaluated it.
+    pub fn evaluated(&self, c: CondId) -> Option<bool> {
+        match self.cache.get(c.0 as usize) {
+            Some(1) => Some(false),
+            Some(2) => Some(true),
+            _ => None,
+        }
+    }
+}

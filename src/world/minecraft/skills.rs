@@ -1,0 +1,231 @@
+//! The scripted skills that non-learned actions run. Each turns the world's state into one
+//! [`Control`] per tick, or reports that it cannot act (the action then returns Failure).
+
+use super::sim::{Control, Dir, Item, Kind, Pos, Tile, World};
+use std::collections::VecDeque;
+
+/// A skill's answer for this tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Act {
+    Do(Control),
+    /// The skill has nothing to act on (no target, no food, …).
+    Fail,
+}
+
+/// The minecraft skills, in the vocabulary's order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Skill {
+    Flee(Kind),
+    Fight(Kind),
+    Approach(Kind),
+    Explore,
+    Pick(Kind),
+    Eat,
+    Craft(Item),
+    Gather(Kind),
+}
+
+const ITEMS: [Item; 4] = [Item::Sword, Item::Food, Item::Materials, Item::CraftingTable];
+
+impl Skill {
+    /// Decodes a checked skill reference (indices into the vocabulary's skill and parameter lists).
+    pub fn from_ref(r: crate::world::SkillRef) -> Skill {
+        let kind = Kind::ALL[r.arg as usize % Kind::ALL.len()];
+        match r.skill {
+            0 => Skill::Flee(kind),
+            1 => Skill::Fight(kind),
+            2 => Skill::Approach(kind),
+            3 => Skill::Explore,
+            4 => Skill::Pick(kind),
+            5 => Skill::Eat,
+            6 => Skill::Craft(ITEMS[r.arg as usize % ITEMS.len()]),
+            _ => Skill::Gather(kind),
+        }
+    }
+
+    /// The entity kind the skill is about, for a learned policy's observation.
+    pub fn target(self) -> Kind {
+        match self {
+            Skill::Flee(k) | Skill::Fight(k) | Skill::Approach(k) | Skill::Pick(k) | Skill::Gather(k) => k,
+            Skill::Explore | Skill::Eat | Skill::Craft(_) => Kind::Cow,
+        }
+    }
+
+    pub fn act(self, w: &mut World) -> Act {
+        match self {
+            Skill::Flee(Kind::Fire) => flee_fire(w),
+            Skill::Flee(k) => match w.nearest(k) {
+                Some((p, _)) => step_away(w, p),
+                None => Act::Fail,
+            },
+            Skill::Fight(k) => fight(w, k),
+            Skill::Approach(k) => match w.nearest(k) {
+                Some((p, _)) => approach(w, p),
+                None => Act::Fail,
+            },
+            Skill::Explore => explore(w),
+            Skill::Pick(_) => {
+                if w.trees.iter().any(|t| t.apples > 0 && t.pos.manhattan(w.agent.pos) == 1) {
+                    Act::Do(Control::Pick)
+                } else {
+                    Act::Fail
+                }
+            }
+            Skill::Eat => {
+                if w.agent.food > 0 {
+                    Act::Do(Control::Eat)
+                } else {
+                    Act::Fail
+                }
+            }
+            Skill::Craft(i) => Act::Do(Control::Craft(i)),
+            Skill::Gather(k) => match w.nearest(k) {
+                Some((p, _)) if p.manhattan(w.agent.pos) == 1 => Act::Do(Control::Gather),
+                Some((p, _)) => approach(w, p),
+                None => Act::Fail,
+            },
+        }
+    }
+}
+
+/// The control that moves the agent one cell in direction `d`: forward or backward when the
+/// heading allows, otherwise a turn towards it.
+fn move_towards(facing: Dir, d: Dir) -> Control {
+    if d == facing {
+        Control::Forward
+    } else if d == facing.back() {
+        Control::Backward
+    } else if d == facing.right() {
+        Control::TurnRight
+    } else {
+        Control::TurnLeft
+    }
+}
+
+fn face(facing: Dir, d: Dir) -> Control {
+    if d == facing.left() {
+        Control::TurnLeft
+    } else {
+        Control::TurnRight
+    }
+}
+
+/// Down the arena's precomputed distance-to-safety field: the shortest way out of fire's reach.
+fn flee_fire(w: &World) -> Act {
+    let a = &w.arena;
+    let me = w.agent.pos;
+    let here = a.to_safety[a.idx(me)];
+    if here == u16::MAX {
+        return Act::Fail;
+    }
+    if here == 0 {
+        return Act::Do(Control::Stay);
+    }
+    let best = Dir::ALL
+        .into_iter()
+        .filter(|d| a.tile(me.step(*d)) != Tile::Wall)
+        .min_by_key(|d| a.to_safety[a.idx(me.step(*d))]);
+    match best {
+        Some(d) => Act::Do(move_towards(w.agent.facing, d)),
+        None => Act::Fail,
+    }
+}
+
+fn step_away(w: &World, from: Pos) -> Act {
+    let me = w.agent.pos;
+    let best = Dir::ALL
+        .into_iter()
+        .filter(|d| w.arena.tile(me.step(*d)) == Tile::Floor)
+        .max_by(|a, b| me.step(*a).dist(from).total_cmp(&me.step(*b).dist(from)));
+    match best {
+        Some(d) => Act::Do(move_towards(w.agent.facing, d)),
+        None => Act::Fail,
+    }
+}
+
+fn fight(w: &mut World, k: Kind) -> Act {
+    let Some((p, _)) = w.nearest(k) else { return Act::Fail };
+    let me = w.agent.pos;
+    if me.manhattan(p) == 1 {
+        let d = Dir::ALL.into_iter().find(|d| me.step(*d) == p).expect("adjacent");
+        return Act::Do(if d == w.agent.facing { Control::Attack } else { face(w.agent.facing, d) });
+    }
+    approach(w, p)
+}
+
+/// Shortest path (4-connected, around walls and other entities, through fire: blind to hazards) to a
+/// cell next to `target`. Among equally short first steps it takes the one along the longer axis,
+/// so that in open ground the path follows the straight line.
+fn approach(w: &World, target: Pos) -> Act {
+    let me = w.agent.pos;
+    if me.manhattan(target) <= 1 {
+        return Act::Do(Control::Stay);
+    }
+    let a = &w.arena;
+    let occupied = |p: Pos| {
+        p != target
+            && (w.hostiles.iter().any(|m| m.pos == p)
+                || w.cows.iter().any(|m| m.pos == p)
+                || w.trees.iter().any(|t| t.pos == p))
+    };
+    // Breadth-first from the target until the agent is reached.
+    let mut dist = vec![u16::MAX; a.tiles.len()];
+    let mut queue = VecDeque::new();
+    dist[a.idx(target)] = 0;
+    queue.push_back(target);
+    while let Some(p) = queue.pop_front() {
+        if p == me {
+            break;
+        }
+        let d = dist[a.idx(p)];
+        for dir in Dir::ALL {
+            let q = p.step(dir);
+            if a.tile(q) == Tile::Wall || (q != me && occupied(q)) {
+                continue;
+            }
+            let i = a.idx(q);
+            if dist[i] == u16::MAX {
+                dist[i] = d + 1;
+                queue.push_back(q);
+            }
+        }
+    }
+    let here = dist[a.idx(me)];
+    if here == u16::MAX {
+        return Act::Fail;
+    }
+    let (dx, dz) = (target.x - me.x, target.z - me.z);
+    let prefer_x = dx.abs() >= dz.abs();
+    let best = Dir::ALL
+        .into_iter()
+        .filter(|d| {
+            let q = me.step(*d);
+            a.tile(q) != Tile::Wall && dist[a.idx(q)] < here
+        })
+        .max_by_key(|d| {
+            let along_x = matches!(d, Dir::East | Dir::West);
+            (along_x == prefer_x) as u8 * 2 + (*d == w.agent.facing) as u8
+        });
+    match best {
+        Some(d) => Act::Do(move_towards(w.agent.facing, d)),
+        None => Act::Fail,
+    }
+}
+
+/// Tours the four quadrant centres in turn.
+fn explore(w: &mut World) -> Act {
+    let h = w.arena.half / 2;
+    let points = [Pos::new(h, h), Pos::new(-h, h), Pos::new(-h, -h), Pos::new(h, -h)];
+    let mut target = points[w.explore_target % 4];
+    if w.agent.pos.manhattan(target) <= 1 {
+        w.explore_target += 1;
+        target = points[w.explore_target % 4];
+    }
+    match approach(w, target) {
+        Act::Fail => {
+            w.explore_target += 1;
+            Act::Do(Control::TurnRight)
+        }
+        act => act,
+    }
+}
