@@ -303,7 +303,10 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
         btc::atomic_write(t, traces.as_bytes()).map_err(|e| format!("cannot write `{}`: {e}", t.display()))?;
     }
     let report = Report {
-        scenario: args.scenario.clone(),
+        scenario: match args.scenario.parse::<u64>() {
+            Ok(n) => n.into(),
+            Err(_) => args.scenario.clone().into(),
+        },
         episodes: args.episodes,
         seed: args.seed,
         rows,

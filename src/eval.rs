@@ -255,7 +255,8 @@ pub fn run_many<C: Controller>(
 
 #[derive(Serialize)]
 pub struct Report {
-    pub scenario: String,
+    /// The scenario's number, or its file name when given as a path.
+    pub scenario: serde_json::Value,
     pub episodes: usize,
     pub seed: u64,
     pub rows: Vec<Row>,

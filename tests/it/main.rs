@@ -2,3 +2,5 @@
 
 mod cli;
 mod compiler;
+mod tick;
+mod world;
