@@ -14,7 +14,7 @@ pub const HOSTILE_HEALTH: f32 = 80.0;
 pub const HOSTILE_DAMAGE: f32 = 1.5;
 pub const HOSTILE_COOLDOWN: u16 = 20;
 pub const KNOCKBACK: i32 = 2;
-/// How long a hostile blocked by fire or walls keeps to the shortest way round.
+/// How many steps of the shortest way round a hostile blocked by fire or walls plans at once.
 pub const DETOUR_TICKS: u8 = 10;
 /// A hostile wakes when the agent comes this close (Euclidean, cells) in line of sight.
 pub const AGGRO_RADIUS: f32 = 7.0;
@@ -25,7 +25,7 @@ pub const SWORD_DAMAGE: f32 = 5.0;
 pub const FIST_DAMAGE: f32 = 1.0;
 pub const SWORD_DURABILITY: u16 = 100;
 pub const ATTACK_COOLDOWN: u16 = 10;
-pub const VIEW_RANGE: f32 = 20.0;
+pub const VIEW_RANGE: f32 = 40.0;
 /// Eating one food removes this much hunger.
 pub const FOOD_VALUE: f32 = 10.0;
 pub const MATERIALS_PER_CRAFT: u16 = 3;
@@ -161,6 +161,8 @@ pub struct Arena {
     pub fire_dist: Vec<f32>,
     /// Steps from each cell to the nearest cell safe from fire (`fire_dist > 1.5`), u16::MAX if none.
     pub to_safety: Vec<u16>,
+    /// Whether any wall stands inside the outer ones; without, every interior line of sight is clear.
+    pub interior_walls: bool,
 }
 
 impl Arena {
@@ -173,6 +175,7 @@ impl Arena {
             tiles: vec![Tile::Floor; (side * side) as usize],
             fire_dist: Vec::new(),
             to_safety: Vec::new(),
+            interior_walls: false,
         };
         for z in -half - 1..=half + 1 {
             for x in -half - 1..=half + 1 {
@@ -265,6 +268,10 @@ impl Arena {
 
     /// No wall strictly between the two cells' centres (sampled along the segment).
     pub fn line_of_sight(&self, a: Pos, b: Pos) -> bool {
+        let inside = |p: Pos| p.x.abs() <= self.half && p.z.abs() <= self.half;
+        if !self.interior_walls && inside(a) && inside(b) {
+            return true;
+        }
         let n = (a.x - b.x).abs().max((a.z - b.z).abs());
         (1..n).all(|i| {
             let t = i as f32 / n as f32;
@@ -281,8 +288,8 @@ pub struct Mob {
     pub health: f32,
     pub awake: bool,
     pub cooldown: u16,
-    /// Ticks left of following the shortest path round an obstacle.
-    pub detour: u8,
+    /// The rest of a planned way round an obstacle, next step last.
+    pub path: Vec<Pos>,
 }
 
 #[derive(Clone, Debug)]
@@ -349,6 +356,8 @@ pub struct World {
     /// Damage the agent dealt to hostiles during the last step.
     pub damage_dealt: f32,
     sensors: Vec<f64>,
+    /// Reused breadth-first-search buffers.
+    scratch: (Vec<u16>, std::collections::VecDeque<Pos>),
 }
 
 impl World {
@@ -389,7 +398,7 @@ impl World {
                 health: HOSTILE_HEALTH,
                 awake: h.awake,
                 cooldown: HOSTILE_COOLDOWN / 2,
-                detour: 0,
+                path: Vec::new(),
             })
             .collect();
         let cows = scenario
@@ -400,7 +409,7 @@ impl World {
                 health: COW_HEALTH,
                 awake: false,
                 cooldown: 0,
-                detour: 0,
+                path: Vec::new(),
             })
             .collect();
         let trees = scenario
@@ -423,6 +432,7 @@ impl World {
             explore_target: 0,
             damage_dealt: 0.0,
             sensors: vec![0.0; super::VOCABULARY.slot_count()],
+            scratch: Default::default(),
         };
         w.sense();
         w
@@ -571,14 +581,26 @@ impl World {
             let ax = Pos::new(m.pos.x + dx.signum(), m.pos.z);
             let az = Pos::new(m.pos.x, m.pos.z + dz.signum());
             let order = if dx.abs() >= dz.abs() { [ax, az] } else { [az, ax] };
-            // A detour lasts DETOUR_TICKS, so that greedy steps do not lead straight back.
+            // A detour follows a planned shortest way round for up to DETOUR_TICKS, so that greedy
+            // steps do not lead straight back, and the search runs once per detour.
             let free = |w: &World, to: Pos| to != me && w.arena.tile(to) == Tile::Floor && !w.blocked(to);
-            let greedy = order.into_iter().find(|&to| to != m.pos && free(self, to));
-            let step = match greedy {
-                Some(to) if m.detour == 0 => Some(to),
-                _ => {
-                    self.hostiles[i].detour = if m.detour == 0 { DETOUR_TICKS } else { m.detour - 1 };
-                    self.hostile_detour(m.pos)
+            let planned = m.path.last().copied().filter(|&to| free(self, to));
+            let step = match planned {
+                Some(to) => {
+                    self.hostiles[i].path.pop();
+                    Some(to)
+                }
+                None => {
+                    let greedy = order.into_iter().find(|&to| to != m.pos && free(self, to));
+                    match greedy {
+                        Some(to) if m.path.is_empty() => Some(to),
+                        _ => {
+                            let mut path = self.hostile_detour(m.pos);
+                            let first = path.pop();
+                            self.hostiles[i].path = path;
+                            first
+                        }
+                    }
                 }
             };
             if let Some(to) = step {
@@ -588,11 +610,20 @@ impl World {
     }
 
     /// First step of a shortest fire-free path from `from` to a cell next to the agent.
-    fn hostile_detour(&self, from: Pos) -> Option<Pos> {
+    /// Up to DETOUR_TICKS steps of a shortest fire-free way from `from` towards the agent, next step last.
+    fn hostile_detour(&mut self, from: Pos) -> Vec<Pos> {
+        let (mut dist, mut queue) = std::mem::take(&mut self.scratch);
+        let step = self.detour_step(from, &mut dist, &mut queue);
+        self.scratch = (dist, queue);
+        step
+    }
+
+    fn detour_step(&self, from: Pos, dist: &mut Vec<u16>, queue: &mut std::collections::VecDeque<Pos>) -> Vec<Pos> {
         let a = &self.arena;
         let me = self.agent.pos;
-        let mut dist = vec![u16::MAX; a.tiles.len()];
-        let mut queue = std::collections::VecDeque::new();
+        dist.clear();
+        dist.resize(a.tiles.len(), u16::MAX);
+        queue.clear();
         dist[a.idx(me)] = 0;
         queue.push_back(me);
         while let Some(p) = queue.pop_front() {
@@ -609,12 +640,25 @@ impl World {
                 }
             }
         }
-        let here = dist[a.idx(from)];
-        Dir::ALL
-            .into_iter()
-            .map(|d| from.step(d))
-            .filter(|&q| q != me && dist[a.idx(q)] < here && a.tile(q) == Tile::Floor && !self.blocked(q))
-            .min_by_key(|&q| dist[a.idx(q)])
+        let mut path = Vec::new();
+        let mut at = from;
+        while path.len() < DETOUR_TICKS as usize {
+            let here = dist[a.idx(at)];
+            let next = Dir::ALL
+                .into_iter()
+                .map(|d| at.step(d))
+                .filter(|&q| q != me && dist[a.idx(q)] < here && a.tile(q) == Tile::Floor && !self.blocked(q))
+                .min_by_key(|&q| dist[a.idx(q)]);
+            match next {
+                Some(q) => {
+                    path.push(q);
+                    at = q;
+                }
+                None => break,
+            }
+        }
+        path.reverse();
+        path
     }
 
     /// Pushes the agent up to `KNOCKBACK` cells away from `from` along the dominant axis; walls stop it,
