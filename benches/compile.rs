@@ -10,15 +10,23 @@ fn compile(c: &mut Criterion) {
     for n in [100, 1_000, 10_000] {
         let src = btc::bench_table(n, 3);
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_with_input(BenchmarkId::new("parse_check_chain_acc", n), &src, |b, src| {
-            b.iter(|| {
-                let c = btc::compile_bytes(Path::new("gen.bts"), "gen.bts".into(), src.clone().into_bytes());
-                let (p, bt) = c.output.expect("generated tables compile");
-                let occ = btc::acc::occurrences(&bt, &p);
-                assert_eq!(occ.len(), n);
-                occ.len()
-            })
-        });
+        g.bench_with_input(
+            BenchmarkId::new("parse_check_chain_acc", n),
+            &src,
+            |b, src| {
+                b.iter(|| {
+                    let c = btc::compile_bytes(
+                        Path::new("gen.bts"),
+                        "gen.bts".into(),
+                        src.clone().into_bytes(),
+                    );
+                    let (p, bt) = c.output.expect("generated tables compile");
+                    let occ = btc::acc::occurrences(&bt, &p);
+                    assert_eq!(occ.len(), n);
+                    occ.len()
+                })
+            },
+        );
     }
     g.finish();
 }

@@ -22,7 +22,14 @@ fn world_steps(c: &mut Criterion) {
     for n in [1, 2] {
         let m = mission(n);
         // A fixed primitive pattern: walks, turns and attacks, as a policy would.
-        let pattern = [Control::Forward, Control::Forward, Control::TurnLeft, Control::Forward, Control::Attack, Control::TurnRight];
+        let pattern = [
+            Control::Forward,
+            Control::Forward,
+            Control::TurnLeft,
+            Control::Forward,
+            Control::Attack,
+            Control::TurnRight,
+        ];
         g.bench_function(format!("steps_scenario_{n}"), |b| {
             b.iter(|| {
                 let mut w = m.world(1);
@@ -49,7 +56,11 @@ fn tree_tick(c: &mut Criterion) {
     let mut ticker = Ticker::new();
     // Hungry, so the tick walks down to chase_cow: the deepest path of the tree.
     c.bench_function("tick/minecraft_tree", |b| {
-        b.iter(|| ticker.tick(&tree, &m.conditions, std::hint::black_box(&sensors), |_| Status::Running))
+        b.iter(|| {
+            ticker.tick(&tree, &m.conditions, std::hint::black_box(&sensors), |_| {
+                Status::Running
+            })
+        })
     });
 }
 
@@ -59,7 +70,11 @@ fn episodes(c: &mut Criterion) {
     for n in [1, 2] {
         let m = mission(n);
         g.bench_function(format!("scripted_1000_scenario_{n}"), |b| {
-            b.iter(|| eval::run_many(&m, 1000, 0, m.scenario.max_steps, false, || Scripted).0.len())
+            b.iter(|| {
+                eval::run_many(&m, 1000, 0, m.scenario.max_steps, false, || Scripted)
+                    .0
+                    .len()
+            })
         });
     }
     g.finish();

@@ -42,7 +42,11 @@ pub fn occurrences(bt: &Bt, p: &Program) -> Vec<Occurrence> {
                     .filter(|c| !pre.iter().any(|(q, _)| q == c))
                     .collect();
                 acc.sort_by_key(|c| first_seen[c.0 as usize]);
-                Some(Occurrence { node: n, action: a, acc })
+                Some(Occurrence {
+                    node: n,
+                    action: a,
+                    acc,
+                })
             }
             _ => None,
         })
@@ -53,7 +57,10 @@ pub fn occurrences(bt: &Bt, p: &Program) -> Vec<Occurrence> {
 /// one policy serves every occurrence, so it must respect each one's constraints.
 pub fn acc_of(bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
     let mut out = Vec::new();
-    for o in occurrences(bt, p).into_iter().filter(|o| o.action == action) {
+    for o in occurrences(bt, p)
+        .into_iter()
+        .filter(|o| o.action == action)
+    {
         for c in o.acc {
             if !out.contains(&c) {
                 out.push(c);
@@ -74,7 +81,9 @@ fn required_success(bt: &Bt) -> Vec<Option<Vec<CondId>>> {
         if matches!(node, Node::Action(_) | Node::Condition(_)) {
             continue;
         }
-        let Some(mut running) = req[n.index()].take() else { continue };
+        let Some(mut running) = req[n.index()].take() else {
+            continue;
+        };
         for k in bt.children(n) {
             let slot = &mut req[k.index()];
             *slot = Some(match slot.take() {
@@ -113,8 +122,15 @@ fn intersect(a: &[CondId], b: &[CondId]) -> Vec<CondId> {
 fn succeeds_if(bt: &Bt, n: NodeId) -> Vec<CondId> {
     match bt.node(n) {
         Node::Condition(c) => vec![c],
-        Node::Fallback => bt.children(n).first().map_or(Vec::new(), |&f| succeeds_if(bt, f)),
-        Node::Sequence => bt.children(n).into_iter().flat_map(|k| succeeds_if(bt, k)).collect(),
+        Node::Fallback => bt
+            .children(n)
+            .first()
+            .map_or(Vec::new(), |&f| succeeds_if(bt, f)),
+        Node::Sequence => bt
+            .children(n)
+            .into_iter()
+            .flat_map(|k| succeeds_if(bt, k))
+            .collect(),
         Node::Action(_) => Vec::new(),
     }
 }

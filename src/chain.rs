@@ -86,10 +86,17 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
         if ch.achievers[g.0 as usize].is_empty() {
             let c = p.cond(g);
             ch.diags.push(
-                Diag::warning("W0070", span, format!("no action achieves goal `{}`", c.name))
-                    .label("this goal stays a bare check")
-                    .secondary(c.span, "condition defined here")
-                    .hint(format!("add an action with `post: {}`, or the tree fails whenever the goal is false", c.name)),
+                Diag::warning(
+                    "W0070",
+                    span,
+                    format!("no action achieves goal `{}`", c.name),
+                )
+                .label("this goal stays a bare check")
+                .secondary(c.span, "condition defined here")
+                .hint(format!(
+                    "add an action with `post: {}`, or the tree fails whenever the goal is false",
+                    c.name
+                )),
             );
         }
         let (n, _) = ch.expand(g, span);
@@ -169,7 +176,11 @@ impl Chainer<'_> {
 
     fn report_cycle(&mut self, from: usize, c: CondId, used_at: Span) {
         let mut key: Vec<CondId> = self.path[from..].iter().map(|(x, _)| *x).collect();
-        let min = key.iter().enumerate().min_by_key(|(_, x)| **x).map_or(0, |(i, _)| i);
+        let min = key
+            .iter()
+            .enumerate()
+            .min_by_key(|(_, x)| **x)
+            .map_or(0, |(i, _)| i);
         key.rotate_left(min);
         if !self.cycles.insert(key) {
             return;

@@ -75,7 +75,10 @@ fn world_of(loaded: &Loaded, diags: &mut Vec<Diag>) -> Option<&'static Vocabular
             .label("no embedded world has this name");
         d = match did_you_mean(&root.name, world::names()) {
             Some(m) => d.hint(format!("did you mean `{m}`?")),
-            None => d.hint(format!("the embedded worlds are: {}", world::names().join(", "))),
+            None => d.hint(format!(
+                "the embedded worlds are: {}",
+                world::names().join(", ")
+            )),
         };
         diags.push(d);
         return None;
@@ -87,10 +90,14 @@ fn world_of(loaded: &Loaded, diags: &mut Vec<Diag>) -> Option<&'static Vocabular
                 if *id != loaded.root && w.name != root.name {
                     ok = false;
                     diags.push(
-                        Diag::error("E0011", w.span, format!("world `{}` does not match the importing tree's", w.name))
-                            .label(format!("this file targets `{}`", w.name))
-                            .secondary(root.span, format!("the tree targets `{}`", root.name))
-                            .hint("an action table can only be used by trees of the same world"),
+                        Diag::error(
+                            "E0011",
+                            w.span,
+                            format!("world `{}` does not match the importing tree's", w.name),
+                        )
+                        .label(format!("this file targets `{}`", w.name))
+                        .secondary(root.span, format!("the tree targets `{}`", root.name))
+                        .hint("an action table can only be used by trees of the same world"),
                     );
                 }
             }
@@ -114,15 +121,23 @@ fn items(loaded: &Loaded) -> impl Iterator<Item = &Item> {
 impl<'a> Cx<'a> {
     fn duplicate(&mut self, what: &str, name: &ast::Ident, first: Span) {
         let hint = match what {
-            "condition" | "action" => format!("rename one of them: {what} names are unique across a tree and its imports"),
+            "condition" | "action" => {
+                format!("rename one of them: {what} names are unique across a tree and its imports")
+            }
             "setting" => "remove one of them: a setting is given once per block".to_string(),
-            _ => format!("rename or remove one of them: {what} names are unique within a `learn` block"),
+            _ => format!(
+                "rename or remove one of them: {what} names are unique within a `learn` block"
+            ),
         };
         self.diags.push(
-            Diag::error("E0030", name.span, format!("duplicate {what} `{}`", name.name))
-                .label("defined again here")
-                .secondary(first, "first defined here")
-                .hint(hint),
+            Diag::error(
+                "E0030",
+                name.span,
+                format!("duplicate {what} `{}`", name.name),
+            )
+            .label("defined again here")
+            .secondary(first, "first defined here")
+            .hint(hint),
         );
     }
 
@@ -150,10 +165,14 @@ impl<'a> Cx<'a> {
                 Some((_, Ty::Num)) => {
                     ok = false;
                     self.diags.push(
-                        Diag::error("E0050", span, format!("condition `{}` is a number, not a truth value", c.name.name))
-                            .label("this expression is a number")
-                            .secondary(c.name.span, "a condition must be true or false")
-                            .hint("compare it, e.g. `dist(fire) > 2`"),
+                        Diag::error(
+                            "E0050",
+                            span,
+                            format!("condition `{}` is a number, not a truth value", c.name.name),
+                        )
+                        .label("this expression is a number")
+                        .secondary(c.name.span, "a condition must be true or false")
+                        .hint("compare it, e.g. `dist(fire) > 2`"),
                     );
                 }
                 None => ok = false,
@@ -177,7 +196,13 @@ impl<'a> Cx<'a> {
                     };
                     if ty != want {
                         let sym = if want == Ty::Bool { "!" } else { "-" };
-                        self.type_error(operand.span(), ty, want, *span, &format!("`{sym}` needs a {want}"));
+                        self.type_error(
+                            operand.span(),
+                            ty,
+                            want,
+                            *span,
+                            &format!("`{sym}` needs a {want}"),
+                        );
                         return None;
                     }
                     x = wrap(Box::new(x));
@@ -199,7 +224,12 @@ impl<'a> Cx<'a> {
                 }
                 Some((acc?, Ty::Num))
             }
-            ast::Expr::Cmp { lhs, op, op_span, rhs } => {
+            ast::Expr::Cmp {
+                lhs,
+                op,
+                op_span,
+                rhs,
+            } => {
                 let l = self.expr(lhs);
                 let r = self.expr(rhs);
                 let ((l, lt), (r, rt)) = (l?, r?);
@@ -215,23 +245,43 @@ impl<'a> Cx<'a> {
                 if ordering {
                     for (t, side) in [(lt, lhs), (rt, rhs)] {
                         if t != Ty::Num {
-                            self.type_error(side.span(), t, Ty::Num, *op_span, "ordering compares numbers");
+                            self.type_error(
+                                side.span(),
+                                t,
+                                Ty::Num,
+                                *op_span,
+                                "ordering compares numbers",
+                            );
                             return None;
                         }
                     }
                 } else if lt != rt {
-                    self.type_error(rhs.span(), rt, lt, lhs.span(), "both sides of `==` and `!=` must have one type");
+                    self.type_error(
+                        rhs.span(),
+                        rt,
+                        lt,
+                        lhs.span(),
+                        "both sides of `==` and `!=` must have one type",
+                    );
                     return None;
                 }
                 Some((I::Cmp(op, Box::new(l), Box::new(r)), Ty::Bool))
             }
             ast::Expr::And(es) | ast::Expr::Or(es) => {
-                let what = if matches!(e, ast::Expr::And(_)) { "`&&`" } else { "`||`" };
+                let what = if matches!(e, ast::Expr::And(_)) {
+                    "`&&`"
+                } else {
+                    "`||`"
+                };
                 let parts: Vec<Option<I>> = es.iter().map(|x| self.bool_operand(x, what)).collect();
                 let parts: Option<Vec<I>> = parts.into_iter().collect();
                 let parts = parts?;
                 Some((
-                    if matches!(e, ast::Expr::And(_)) { I::And(parts) } else { I::Or(parts) },
+                    if matches!(e, ast::Expr::And(_)) {
+                        I::And(parts)
+                    } else {
+                        I::Or(parts)
+                    },
                     Ty::Bool,
                 ))
             }
@@ -241,7 +291,13 @@ impl<'a> Cx<'a> {
     fn num_operand(&mut self, e: &ast::Expr, what: &str) -> Option<ir::Expr> {
         let (x, t) = self.expr(e)?;
         if t != Ty::Num {
-            self.type_error(e.span(), t, Ty::Num, e.span(), &format!("{what} work on numbers"));
+            self.type_error(
+                e.span(),
+                t,
+                Ty::Num,
+                e.span(),
+                &format!("{what} work on numbers"),
+            );
             return None;
         }
         Some(x)
@@ -250,7 +306,13 @@ impl<'a> Cx<'a> {
     fn bool_operand(&mut self, e: &ast::Expr, what: &str) -> Option<ir::Expr> {
         let (x, t) = self.expr(e)?;
         if t != Ty::Bool {
-            self.type_error(e.span(), t, Ty::Bool, e.span(), &format!("{what} joins truth values"));
+            self.type_error(
+                e.span(),
+                t,
+                Ty::Bool,
+                e.span(),
+                &format!("{what} joins truth values"),
+            );
             return None;
         }
         Some(x)
@@ -261,20 +323,33 @@ impl<'a> Cx<'a> {
             Ty::Bool => "compare the number, e.g. `hunger < 10`",
             Ty::Num => "a truth value cannot be ordered or added; use `!`, `&&`, `||` or `==`",
         };
-        let mut d = Diag::error("E0050", at, format!("type error: expected a {want}, found a {found}"))
-            .label(format!("this is a {found}"))
-            .hint(hint);
+        let mut d = Diag::error(
+            "E0050",
+            at,
+            format!("type error: expected a {want}, found a {found}"),
+        )
+        .label(format!("this is a {found}"))
+        .hint(hint);
         if because != at {
             d = d.secondary(because, why.to_string());
         }
         self.diags.push(d);
     }
 
-    fn sensor(&mut self, name: &ast::Ident, args: Option<&[ast::Ident]>, span: Span) -> Option<(ir::Expr, Ty)> {
+    fn sensor(
+        &mut self,
+        name: &ast::Ident,
+        args: Option<&[ast::Ident]>,
+        span: Span,
+    ) -> Option<(ir::Expr, Ty)> {
         let v = self.vocab;
         let Some((idx, spec)) = v.sensor(&name.name) else {
-            let mut d = Diag::error("E0042", name.span, format!("unknown sensor `{}`", name.name))
-                .label(format!("world `{}` has no such sensor", v.name));
+            let mut d = Diag::error(
+                "E0042",
+                name.span,
+                format!("unknown sensor `{}`", name.name),
+            )
+            .label(format!("world `{}` has no such sensor", v.name));
             if let Some(&(_, def)) = self.conds.get(name.name.as_str()) {
                 d = d
                     .secondary(def, "this is a condition, not a sensor")
@@ -293,7 +368,14 @@ impl<'a> Cx<'a> {
     }
 
     /// Resolves the parenthesised argument of a sensor or skill to an index into its parameter list.
-    fn argument(&mut self, what: &str, param: Param, args: Option<&[ast::Ident]>, span: Span, kind: &str) -> Option<usize> {
+    fn argument(
+        &mut self,
+        what: &str,
+        param: Param,
+        args: Option<&[ast::Ident]>,
+        span: Span,
+        kind: &str,
+    ) -> Option<usize> {
         let v = self.vocab;
         let choices = v.params(param);
         let usage = match param {
@@ -322,9 +404,17 @@ impl<'a> Cx<'a> {
         match choices.iter().position(|c| *c == arg.name) {
             Some(i) => Some(i),
             None => {
-                let what_kind = if param == Param::Entity { "entity" } else { "item" };
-                let mut d = Diag::error("E0044", arg.span, format!("unknown {what_kind} `{}`", arg.name))
-                    .label(format!("`{what}` takes an {what_kind}"));
+                let what_kind = if param == Param::Entity {
+                    "entity"
+                } else {
+                    "item"
+                };
+                let mut d = Diag::error(
+                    "E0044",
+                    arg.span,
+                    format!("unknown {what_kind} `{}`", arg.name),
+                )
+                .label(format!("`{what}` takes an {what_kind}"));
                 d = match did_you_mean(&arg.name, choices.iter().copied()) {
                     Some(m) => d.hint(format!("did you mean `{m}`?")),
                     None => d.hint(format!("write {usage}")),
@@ -339,13 +429,18 @@ impl<'a> Cx<'a> {
         if let Some(&(id, _)) = self.conds.get(name.name.as_str()) {
             return Some(id);
         }
-        let mut d = Diag::error("E0040", name.span, format!("unknown condition `{}`", name.name))
-            .label("no condition has this name");
+        let mut d = Diag::error(
+            "E0040",
+            name.span,
+            format!("unknown condition `{}`", name.name),
+        )
+        .label("no condition has this name");
         let names: Vec<&str> = self.conds.keys().copied().collect();
         d = match did_you_mean(&name.name, names) {
             Some(m) => {
                 let def = self.conds[m].1;
-                d.secondary(def, format!("`{m}` is defined here")).hint(format!("did you mean `{m}`?"))
+                d.secondary(def, format!("`{m}` is defined here"))
+                    .hint(format!("did you mean `{m}`?"))
             }
             None => d.hint(format!("declare it: `condition {} = ...`", name.name)),
         };
@@ -363,17 +458,27 @@ impl<'a> Cx<'a> {
                 ok = false;
                 continue;
             }
-            self.actions.insert(&a.name.name, (ActionId(self.actions.len() as u32), a.name.span));
-            let pre: Vec<Option<(CondId, Span)>> =
-                a.pre.iter().map(|p| self.cond_ref(p).map(|c| (c, p.span))).collect();
+            self.actions.insert(
+                &a.name.name,
+                (ActionId(self.actions.len() as u32), a.name.span),
+            );
+            let pre: Vec<Option<(CondId, Span)>> = a
+                .pre
+                .iter()
+                .map(|p| self.cond_ref(p).map(|c| (c, p.span)))
+                .collect();
             let post: Vec<Option<CondId>> = a.post.iter().map(|p| self.cond_ref(p)).collect();
             for (i, p) in a.pre.iter().enumerate() {
                 if let Some(q) = a.pre[..i].iter().find(|q| q.name == p.name) {
                     self.diags.push(
-                        Diag::warning("W0031", p.span, format!("precondition `{}` is listed twice", p.name))
-                            .label("listed again here")
-                            .secondary(q.span, "first listed here")
-                            .hint("remove the repetition"),
+                        Diag::warning(
+                            "W0031",
+                            p.span,
+                            format!("precondition `{}` is listed twice", p.name),
+                        )
+                        .label("listed again here")
+                        .secondary(q.span, "first listed here")
+                        .hint("remove the repetition"),
                     );
                 }
             }
@@ -431,8 +536,12 @@ impl<'a> Cx<'a> {
     fn skill(&mut self, call: &ast::Call) -> Option<SkillRef> {
         let v = self.vocab;
         let Some((idx, spec)) = v.skill(&call.name.name) else {
-            let mut d = Diag::error("E0043", call.name.span, format!("unknown skill `{}`", call.name.name))
-                .label(format!("world `{}` has no such skill", v.name));
+            let mut d = Diag::error(
+                "E0043",
+                call.name.span,
+                format!("unknown skill `{}`", call.name.name),
+            )
+            .label(format!("world `{}` has no such skill", v.name));
             d = match did_you_mean(&call.name.name, v.skills.iter().map(|s| s.name)) {
                 Some(m) => d.hint(format!("did you mean `{m}`?")),
                 None => {
@@ -460,10 +569,14 @@ impl<'a> Cx<'a> {
                     Some(c) => {
                         if let Some(&(_, first)) = goals.iter().find(|(x, _)| *x == c) {
                             self.diags.push(
-                                Diag::warning("W0031", g.span, format!("goal `{}` is listed twice", g.name))
-                                    .label("listed again here")
-                                    .secondary(first, "first listed here")
-                                    .hint("goals are checked in order; the repetition adds nothing"),
+                                Diag::warning(
+                                    "W0031",
+                                    g.span,
+                                    format!("goal `{}` is listed twice", g.name),
+                                )
+                                .label("listed again here")
+                                .secondary(first, "first listed here")
+                                .hint("goals are checked in order; the repetition adds nothing"),
                             );
                         } else {
                             goals.push((c, g.span));
@@ -498,9 +611,13 @@ impl<'a> Cx<'a> {
                     _ => continue,
                 };
                 self.diags.push(
-                    Diag::error("E0084", span, "goals and `learn` blocks belong in the tree file")
-                        .label("found in an imported action table")
-                        .hint("move this into the `.bts` file that imports this one"),
+                    Diag::error(
+                        "E0084",
+                        span,
+                        "goals and `learn` blocks belong in the tree file",
+                    )
+                    .label("found in an imported action table")
+                    .hint("move this into the `.bts` file that imports this one"),
                 );
             }
         }
@@ -550,13 +667,19 @@ impl<'a> Cx<'a> {
                 let Some(&(id, _)) = self.actions.get(la.name.name.as_str()) else {
                     ok = false;
                     let names: Vec<&str> = self.actions.keys().copied().collect();
-                    let mut d = Diag::error("E0041", la.name.span, format!("unknown action `{}`", la.name.name))
-                        .label("no action has this name");
+                    let mut d = Diag::error(
+                        "E0041",
+                        la.name.span,
+                        format!("unknown action `{}`", la.name.name),
+                    )
+                    .label("no action has this name");
                     d = match did_you_mean(&la.name.name, names) {
                         Some(m) => d
                             .secondary(self.actions[m].1, format!("`{m}` is defined here"))
                             .hint(format!("did you mean `{m}`?")),
-                        None => d.hint("learn blocks select actions declared with `action NAME { ... }`"),
+                        None => d.hint(
+                            "learn blocks select actions declared with `action NAME { ... }`",
+                        ),
                     };
                     self.diags.push(d);
                     continue;
@@ -595,7 +718,11 @@ impl<'a> Cx<'a> {
     fn apply(&mut self, s: &Settings, cfg: &mut RlConfig) -> bool {
         let mut ok = true;
         let mut seen: HashMap<(&str, bool), Span> = HashMap::new();
-        for (setting, ppo) in s.rl.iter().map(|x| (x, false)).chain(s.ppo.iter().map(|x| (x, true))) {
+        for (setting, ppo) in
+            s.rl.iter()
+                .map(|x| (x, false))
+                .chain(s.ppo.iter().map(|x| (x, true)))
+        {
             if let Some(&first) = seen.get(&(setting.key.name.as_str(), ppo)) {
                 self.duplicate("setting", &setting.key, first);
                 ok = false;
@@ -603,7 +730,7 @@ impl<'a> Cx<'a> {
             }
             seen.insert((&setting.key.name, ppo), setting.key.span);
             if let Err(d) = set(cfg, setting, ppo) {
-                self.diags.push(d);
+                self.diags.push(*d);
                 ok = false;
             }
         }
@@ -611,7 +738,15 @@ impl<'a> Cx<'a> {
     }
 }
 
-const RL_KEYS: &[&str] = &["m_p", "m_t", "m_acc", "end_on_acc", "scenario", "max_steps", "timesteps"];
+const RL_KEYS: &[&str] = &[
+    "m_p",
+    "m_t",
+    "m_acc",
+    "end_on_acc",
+    "scenario",
+    "max_steps",
+    "timesteps",
+];
 const PPO_KEYS: &[&str] = &[
     "learning_rate",
     "n_steps",
@@ -626,43 +761,60 @@ const PPO_KEYS: &[&str] = &[
     "adam_eps",
 ];
 
-fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Diag> {
+fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
     let key = s.key.name.as_str();
     let bad = |msg: String, hint: &str| {
-        Diag::error("E0081", s.value_span, format!("invalid value for `{key}`"))
-            .label(msg)
-            .secondary(s.key.span, "setting given here")
-            .hint(hint.to_string())
+        Box::new(
+            Diag::error("E0081", s.value_span, format!("invalid value for `{key}`"))
+                .label(msg)
+                .secondary(s.key.span, "setting given here")
+                .hint(hint.to_string()),
+        )
     };
     let num = || match s.value {
         Value::Number(v) => Ok(v),
-        _ => Err(bad("expected a number".into(), "write a number, e.g. `-0.1`")),
+        _ => Err(bad(
+            "expected a number".into(),
+            "write a number, e.g. `-0.1`",
+        )),
     };
-    let int = |lo: f64| -> Result<f64, Diag> {
+    let int = |lo: f64| -> Result<f64, Box<Diag>> {
         let v = num()?;
         if v.fract() != 0.0 || v < lo || v > 4e9 {
-            return Err(bad(format!("expected a whole number >= {lo}"), "write a whole number"));
+            return Err(bad(
+                format!("expected a whole number >= {lo}"),
+                "write a whole number",
+            ));
         }
         Ok(v)
     };
-    let frac = |lo_open: bool| -> Result<f64, Diag> {
+    let frac = |lo_open: bool| -> Result<f64, Box<Diag>> {
         let v = num()?;
-        if v > 1.0 || v < 0.0 || (lo_open && v == 0.0) {
-            return Err(bad("expected a number in (0, 1]".into(), "discount-like factors lie between 0 and 1"));
+        if !(0.0..=1.0).contains(&v) || (lo_open && v == 0.0) {
+            return Err(bad(
+                "expected a number in (0, 1]".into(),
+                "discount-like factors lie between 0 and 1",
+            ));
         }
         Ok(v)
     };
-    let positive = || -> Result<f64, Diag> {
+    let positive = || -> Result<f64, Box<Diag>> {
         let v = num()?;
         if v <= 0.0 {
-            return Err(bad("must be > 0".into(), "this rate or coefficient must be positive"));
+            return Err(bad(
+                "must be > 0".into(),
+                "this rate or coefficient must be positive",
+            ));
         }
         Ok(v)
     };
-    let nonneg = || -> Result<f64, Diag> {
+    let nonneg = || -> Result<f64, Box<Diag>> {
         let v = num()?;
         if v < 0.0 {
-            return Err(bad("must be >= 0".into(), "this coefficient cannot be negative"));
+            return Err(bad(
+                "must be >= 0".into(),
+                "this coefficient cannot be negative",
+            ));
         }
         Ok(v)
     };
@@ -678,20 +830,31 @@ fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Diag> {
         (false, "m_t") => {
             let v = num()?;
             if v >= 0.0 {
-                return Err(bad(format!("M_t = {v} is not < 0"), "Definition 6 needs M_p > 0 > M_t: every step must cost something"));
+                return Err(bad(
+                    format!("M_t = {v} is not < 0"),
+                    "Definition 6 needs M_p > 0 > M_t: every step must cost something",
+                ));
             }
             cfg.m_t = v;
         }
         (false, "m_acc") => {
             let v = num()?;
             if v > 0.0 {
-                return Err(bad(format!("M_ACC = {v} is > 0"), "Definition 6 needs M_ACC <= 0: violating an ACC must not pay"));
+                return Err(bad(
+                    format!("M_ACC = {v} is > 0"),
+                    "Definition 6 needs M_ACC <= 0: violating an ACC must not pay",
+                ));
             }
             cfg.m_acc = v;
         }
         (false, "end_on_acc") => match s.value {
             Value::Bool(b) => cfg.end_on_acc = b,
-            _ => return Err(bad("expected `true` or `false`".into(), "end_on_acc is a flag")),
+            _ => {
+                return Err(bad(
+                    "expected `true` or `false`".into(),
+                    "end_on_acc is a flag",
+                ))
+            }
         },
         (false, "scenario") => cfg.scenario = Some(int(1.0)? as u32),
         (false, "max_steps") => cfg.max_steps = int(1.0)? as u32,
@@ -710,8 +873,13 @@ fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Diag> {
         _ => {
             let keys = if ppo { PPO_KEYS } else { RL_KEYS };
             let other = if ppo { RL_KEYS } else { PPO_KEYS };
-            let mut d = Diag::error("E0080", s.key.span, format!("unknown setting `{key}`"))
-                .label(if ppo { "not a PPO hyperparameter" } else { "not an RL setting" });
+            let mut d = Diag::error("E0080", s.key.span, format!("unknown setting `{key}`")).label(
+                if ppo {
+                    "not a PPO hyperparameter"
+                } else {
+                    "not an RL setting"
+                },
+            );
             d = if other.contains(&key) {
                 d.hint(if ppo {
                     format!("`{key}` is an RL setting: move it out of `ppo {{ }}`")
@@ -723,12 +891,15 @@ fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Diag> {
             } else {
                 d.hint(format!("the settings here are: {}", keys.join(", ")))
             };
-            return Err(d);
+            return Err(Box::new(d));
         }
     }
     if cfg.ppo.batch_size > cfg.ppo.n_steps {
         return Err(bad(
-            format!("batch_size {} exceeds n_steps {}", cfg.ppo.batch_size, cfg.ppo.n_steps),
+            format!(
+                "batch_size {} exceeds n_steps {}",
+                cfg.ppo.batch_size, cfg.ppo.n_steps
+            ),
             "a minibatch is drawn from one rollout of n_steps",
         ));
     }

@@ -9,7 +9,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "btc", version, about = "Compile, run and train backward-chained behavior trees")]
+#[command(
+    name = "btc",
+    version,
+    about = "Compile, run and train backward-chained behavior trees"
+)]
 struct Cli {
     /// Colour diagnostics: auto (when stderr is a terminal and NO_COLOR is unset), always, never.
     #[arg(long, global = true, value_enum, default_value_t = Color::Auto)]
@@ -30,9 +34,7 @@ enum Command {
     /// Compile a .bts file and print the tree, its ACCs or its RL problem specs.
     Compile(CompileArgs),
     /// Report every diagnostic of a .bts file; exit 1 on any error.
-    Check {
-        file: PathBuf,
-    },
+    Check { file: PathBuf },
     /// Run a tree in the minecraft world and print the paper's evaluation table.
     Run(RunArgs),
 }
@@ -136,7 +138,11 @@ fn compiled(file: &Path, color: bool) -> Result<Option<(Program, Bt)>, String> {
     }
     let errors = c.diags.iter().filter(|d| d.is_error()).count();
     if errors > 0 {
-        eprintln!("error: could not compile `{}` ({errors} error{})", file.display(), if errors == 1 { "" } else { "s" });
+        eprintln!(
+            "error: could not compile `{}` ({errors} error{})",
+            file.display(),
+            if errors == 1 { "" } else { "s" }
+        );
         return Ok(None);
     }
     Ok(c.output)
@@ -160,7 +166,9 @@ impl CompileArgs {
     fn config(&self) -> Result<CompileConfig, String> {
         let emit = match (self.dot, self.emit) {
             (true, None) | (true, Some(Emit::Dot)) => Emit::Dot,
-            (true, Some(_)) => return Err("`--dot` cannot be combined with another `--emit`".into()),
+            (true, Some(_)) => {
+                return Err("`--dot` cannot be combined with another `--emit`".into())
+            }
             (false, Some(e)) => e,
             (false, None) => Emit::Tree,
         };
@@ -198,8 +206,13 @@ fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, String> {
                 Some(name) => Some(p.action_by_name(name).ok_or_else(|| {
                     let names: Vec<&str> = p.actions.iter().map(|a| a.name.as_str()).collect();
                     match btc::diag::did_you_mean(name, names.iter().copied()) {
-                        Some(m) => format!("unknown action `{name}` for `--acc-of`; did you mean `{m}`?"),
-                        None => format!("unknown action `{name}` for `--acc-of`; the actions are: {}", names.join(", ")),
+                        Some(m) => {
+                            format!("unknown action `{name}` for `--acc-of`; did you mean `{m}`?")
+                        }
+                        None => format!(
+                            "unknown action `{name}` for `--acc-of`; the actions are: {}",
+                            names.join(", ")
+                        ),
                     }
                 })?),
             };
@@ -217,7 +230,11 @@ fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, String> {
             let s = spec::specs(&p, &bt);
             match cfg.format {
                 Format::Json => serde_json::to_string_pretty(&s).map_err(|e| e.to_string())? + "\n",
-                _ => ron::ser::to_string_pretty(&s, ron::ser::PrettyConfig::default()).map_err(|e| e.to_string())? + "\n",
+                _ => {
+                    ron::ser::to_string_pretty(&s, ron::ser::PrettyConfig::default())
+                        .map_err(|e| e.to_string())?
+                        + "\n"
+                }
             }
         }
     };
@@ -234,7 +251,8 @@ fn write_output(path: Option<&Path>, text: &str) -> Result<(), String> {
             let _ = out.write_all(text.as_bytes());
             Ok(())
         }
-        Some(p) => btc::atomic_write(p, text.as_bytes()).map_err(|e| format!("cannot write `{}`: {e}", p.display())),
+        Some(p) => btc::atomic_write(p, text.as_bytes())
+            .map_err(|e| format!("cannot write `{}`: {e}", p.display())),
     }
 }
 
@@ -279,8 +297,8 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
     if args.render {
         let mut world = mission.world(eval::episode_seed(args.seed, 0));
         let mut frame = |w: &btc::world::minecraft::World, action: Option<&str>| {
-            print!(
-                "\x1b[H\x1b[2J{}t={} action={} health={:.1} hunger={:.1}\n",
+            println!(
+                "\x1b[H\x1b[2J{}t={} action={} health={:.1} hunger={:.1}",
                 w.render(),
                 w.tick,
                 action.unwrap_or("-"),
@@ -290,17 +308,32 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
             let _ = std::io::stdout().flush();
             std::thread::sleep(std::time::Duration::from_millis(50));
         };
-        eval::run_episode(&mission, &mut world, &mut Scripted, max_steps, None, Some(&mut frame));
+        eval::run_episode(
+            &mission,
+            &mut world,
+            &mut Scripted,
+            max_steps,
+            None,
+            Some(&mut frame),
+        );
     }
     let mut rows = Vec::new();
     let mut traces = String::new();
     for c in &configs {
-        let (eps, trace) = eval::run_many(&mission, args.episodes, args.seed, max_steps, args.trace.is_some(), || Scripted);
+        let (eps, trace) = eval::run_many(
+            &mission,
+            args.episodes,
+            args.seed,
+            max_steps,
+            args.trace.is_some(),
+            || Scripted,
+        );
         rows.push(eval::summarise(c, &eps));
         traces.push_str(&trace);
     }
     if let Some(t) = &args.trace {
-        btc::atomic_write(t, traces.as_bytes()).map_err(|e| format!("cannot write `{}`: {e}", t.display()))?;
+        btc::atomic_write(t, traces.as_bytes())
+            .map_err(|e| format!("cannot write `{}`: {e}", t.display()))?;
     }
     let report = Report {
         scenario: match args.scenario.parse::<u64>() {

@@ -85,7 +85,10 @@ pub fn has_errors(diags: &[Diag]) -> bool {
 }
 
 /// "did you mean" helper: the closest candidate by Jaro-Winkler similarity, if close enough.
-pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     candidates
         .into_iter()
         .map(|c| (strsim::jaro_winkler(name, c), c))
@@ -97,7 +100,11 @@ pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str
 /// Renders diagnostics rustc-style. `color: false` gives plain text for snapshots and pipes.
 pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
     let mut out = Vec::new();
-    let cache = ariadne::sources(sources.iter().map(|(_, f)| (f.name.clone(), f.text.clone())));
+    let cache = ariadne::sources(
+        sources
+            .iter()
+            .map(|(_, f)| (f.name.clone(), f.text.clone())),
+    );
     let mut cache = cache;
     for d in diags {
         let name = |s: Span| sources.get(s.file).name.clone();

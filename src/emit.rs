@@ -77,8 +77,16 @@ pub fn text_tree(bt: &Bt, p: &Program) -> String {
             Node::Fallback => "?  Fallback".to_string(),
             Node::Condition(c) => format!("({})", p.cond(c).name),
             Node::Action(a) => {
-                let learn = if p.learned(a).is_some() { " *learned*" } else { "" };
-                format!("[{}] {}{learn}", p.action(a).name, p.world.skill_name(p.action(a).skill))
+                let learn = if p.learned(a).is_some() {
+                    " *learned*"
+                } else {
+                    ""
+                };
+                format!(
+                    "[{}] {}{learn}",
+                    p.action(a).name,
+                    p.world.skill_name(p.action(a).skill)
+                )
             }
         };
         let kids = bt.children(n);
@@ -131,11 +139,21 @@ pub fn acc_table(bt: &Bt, p: &Program) -> AccTable {
 
 /// The ACC table as aligned text columns.
 pub fn acc_text(t: &AccTable) -> String {
-    let w = t.actions.iter().map(|e| e.action.len()).max().unwrap_or(6).max(6);
+    let w = t
+        .actions
+        .iter()
+        .map(|e| e.action.len())
+        .max()
+        .unwrap_or(6)
+        .max(6);
     let mut s = format!("{:w$}  ACCs\n", "action");
     for e in &t.actions {
         let mark = if e.learn { " (learned)" } else { "" };
-        let acc = if e.acc.is_empty() { "-".to_string() } else { e.acc.join(", ") };
+        let acc = if e.acc.is_empty() {
+            "-".to_string()
+        } else {
+            e.acc.join(", ")
+        };
         let _ = writeln!(s, "{:w$}  {acc}{mark}", e.action);
     }
     s

@@ -37,7 +37,9 @@ impl Mission {
             condition_names: p.conditions.iter().map(|c| c.name.clone()).collect(),
             action_names: p.actions.iter().map(|a| a.name.clone()).collect(),
             skills: p.actions.iter().map(|a| Skill::from_ref(a.skill)).collect(),
-            accs: (0..p.actions.len()).map(|i| acc_of(bt, p, ActionId(i as u32))).collect(),
+            accs: (0..p.actions.len())
+                .map(|i| acc_of(bt, p, ActionId(i as u32)))
+                .collect(),
             scenario,
             arena,
         })
@@ -94,6 +96,9 @@ pub fn episode_seed(seed: u64, episode: usize) -> u64 {
     Rng::new(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ episode as u64).next_u64()
 }
 
+/// Called before each tick's control is applied, with the action about to run (for `--render`).
+pub type OnFrame<'a> = dyn FnMut(&World, Option<&str>) + 'a;
+
 /// Runs one episode. An ACC violation begins at the first tick at which an ACC of the action that
 /// just ran is false, and lasts until every violated ACC holds again.
 pub fn run_episode(
@@ -102,7 +107,7 @@ pub fn run_episode(
     ctl: &mut dyn Controller,
     max_steps: u32,
     mut trace: Option<(&mut String, usize)>,
-    mut on_frame: Option<&mut dyn FnMut(&World, Option<&str>)>,
+    mut on_frame: Option<&mut OnFrame>,
 ) -> Episode {
     let mut ticker = Ticker::new();
     let mut ep = Episode::default();
@@ -130,18 +135,37 @@ pub fn run_episode(
                 action: chosen.map(|(a, _)| m.action_names[a.0 as usize].as_str()),
                 control: chosen.map(|(_, c)| format!("{c:?}")),
                 conditions: (0..m.conditions.len())
-                    .filter_map(|i| ticker.evaluated(CondId(i as u32)).map(|v| (m.condition_names[i].as_str(), v)))
+                    .filter_map(|i| {
+                        ticker
+                            .evaluated(CondId(i as u32))
+                            .map(|v| (m.condition_names[i].as_str(), v))
+                    })
                     .collect(),
-                acc_violations: open.iter().map(|c| m.condition_names[c.0 as usize].as_str()).collect(),
-                agent: (world.agent.pos.x, world.agent.pos.z, world.agent.health, world.agent.hunger),
-                hostiles: world.hostiles.iter().map(|h| (h.pos.x, h.pos.z, h.awake)).collect(),
+                acc_violations: open
+                    .iter()
+                    .map(|c| m.condition_names[c.0 as usize].as_str())
+                    .collect(),
+                agent: (
+                    world.agent.pos.x,
+                    world.agent.pos.z,
+                    world.agent.health,
+                    world.agent.hunger,
+                ),
+                hostiles: world
+                    .hostiles
+                    .iter()
+                    .map(|h| (h.pos.x, h.pos.z, h.awake))
+                    .collect(),
                 cows: world.cows.iter().map(|c| (c.pos.x, c.pos.z)).collect(),
             };
             buf.push_str(&serde_json::to_string(&line).expect("trace lines serialise"));
             buf.push('\n');
         }
         if let Some(f) = on_frame.as_mut() {
-            f(world, chosen.map(|(a, _)| m.action_names[a.0 as usize].as_str()));
+            f(
+                world,
+                chosen.map(|(a, _)| m.action_names[a.0 as usize].as_str()),
+            );
         }
         if root == Status::Success {
             ep.success = true;
@@ -207,9 +231,19 @@ fn r3(x: f64) -> f64 {
 /// Summarises episodes. Violations are over all episodes; completion time over successful ones.
 pub fn summarise(config: &str, eps: &[Episode]) -> Row {
     let n = eps.len().max(1) as f64;
-    let pct = |f: &dyn Fn(&Episode) -> bool| r3(100.0 * eps.iter().filter(|e| f(e)).count() as f64 / n);
-    let (vm, vsd) = mean_sd(&eps.iter().map(|e| e.violation_steps as f64).collect::<Vec<_>>());
-    let (cm, csd) = mean_sd(&eps.iter().filter(|e| e.success).map(|e| e.steps as f64).collect::<Vec<_>>());
+    let pct =
+        |f: &dyn Fn(&Episode) -> bool| r3(100.0 * eps.iter().filter(|e| f(e)).count() as f64 / n);
+    let (vm, vsd) = mean_sd(
+        &eps.iter()
+            .map(|e| e.violation_steps as f64)
+            .collect::<Vec<_>>(),
+    );
+    let (cm, csd) = mean_sd(
+        &eps.iter()
+            .filter(|e| e.success)
+            .map(|e| e.steps as f64)
+            .collect::<Vec<_>>(),
+    );
     Row {
         config: config.to_string(),
         violation_episodes_pct: pct(&|e| e.violated),
@@ -238,7 +272,14 @@ pub fn run_many<C: Controller>(
             let mut world = m.world(episode_seed(seed, i));
             let mut ctl = make();
             let mut buf = String::new();
-            let ep = run_episode(m, &mut world, &mut ctl, max_steps, trace.then_some((&mut buf, i)), None);
+            let ep = run_episode(
+                m,
+                &mut world,
+                &mut ctl,
+                max_steps,
+                trace.then_some((&mut buf, i)),
+                None,
+            );
             (ep, buf)
         })
         .collect();
@@ -263,7 +304,10 @@ pub struct Report {
 }
 
 pub fn report_text(r: &Report) -> String {
-    let mut s = format!("scenario {}: {} episodes, seed {}\n", r.scenario, r.episodes, r.seed);
+    let mut s = format!(
+        "scenario {}: {} episodes, seed {}\n",
+        r.scenario, r.episodes, r.seed
+    );
     let _ = writeln!(
         s,
         "{:<12} {:>13} {:>18} {:>20} {:>8} {:>7}",
@@ -287,7 +331,10 @@ pub fn report_text(r: &Report) -> String {
 }
 
 pub fn report_md(r: &Report) -> String {
-    let mut s = format!("Scenario {} ({} episodes, seed {})\n\n", r.scenario, r.episodes, r.seed);
+    let mut s = format!(
+        "Scenario {} ({} episodes, seed {})\n\n",
+        r.scenario, r.episodes, r.seed
+    );
     s.push_str("| Configuration | ACC violations (% episodes) | ACC violation steps, mean | SD | Time to completion, mean | SD | Success % | Deaths % |\n");
     s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for row in &r.rows {

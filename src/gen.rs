@@ -27,7 +27,10 @@ pub fn bench_table(actions: usize, shared: usize) -> String {
         }
         s.push_str(" }\n");
     }
-    let goals: Vec<String> = (0..actions).filter(|&i| !needed[i]).map(|i| format!("c{i}")).collect();
+    let goals: Vec<String> = (0..actions)
+        .filter(|&i| !needed[i])
+        .map(|i| format!("c{i}"))
+        .collect();
     let _ = writeln!(s, "goal {}", goals.join(", "));
     s
 }

@@ -43,7 +43,8 @@ impl Compilation {
 
 /// Compiles a `.bts` file: load, parse, check, chain. Only an unreadable root file is an `Err`.
 pub fn compile_file(path: &Path) -> Result<Compilation, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
     Ok(compile_bytes(path, path.display().to_string(), bytes))
 }
 
@@ -69,8 +70,14 @@ pub fn compile_bytes(path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
 /// Writes a file atomically: readers see the old contents or the new, never a half-written file.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;

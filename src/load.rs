@@ -47,7 +47,13 @@ fn canonical(p: &Path) -> PathBuf {
 
 impl Loader {
     /// `stack` holds the `use` chain leading here (canonical path, display name), for cycle reports.
-    fn file(&mut self, path: &Path, name: String, bytes: Vec<u8>, stack: &mut Vec<(PathBuf, String)>) -> FileId {
+    fn file(
+        &mut self,
+        path: &Path,
+        name: String,
+        bytes: Vec<u8>,
+        stack: &mut Vec<(PathBuf, String)>,
+    ) -> FileId {
         let text = match String::from_utf8(bytes) {
             Ok(t) => t,
             Err(e) => {
@@ -56,9 +62,13 @@ impl Loader {
                 let id = self.sources.add(path, name, lossy);
                 self.seen.push((canonical(path), id));
                 self.diags.push(
-                    Diag::error("E0002", Span::new(id, at, at + '\u{FFFD}'.len_utf8()), "file is not valid UTF-8")
-                        .label("this byte is not UTF-8")
-                        .hint("save the file as UTF-8"),
+                    Diag::error(
+                        "E0002",
+                        Span::new(id, at, at + '\u{FFFD}'.len_utf8()),
+                        "file is not valid UTF-8",
+                    )
+                    .label("this byte is not UTF-8")
+                    .hint("save the file as UTF-8"),
                 );
                 return id;
             }
@@ -72,13 +82,17 @@ impl Loader {
             self.diags.push(
                 Diag::error("E0003", Span::new(id, 0, 0), "file is empty")
                     .label("nothing to compile here")
-                    .hint("start with `world minecraft`, then declare conditions, actions and goals"),
+                    .hint(
+                        "start with `world minecraft`, then declare conditions, actions and goals",
+                    ),
             );
         }
         let me = canonical(path);
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         for item in &ast.items {
-            let Item::Use { path: rel, span } = item else { continue };
+            let Item::Use { path: rel, span } = item else {
+                continue;
+            };
             let target = dir.join(rel);
             let canon = canonical(&target);
             stack.push((me.clone(), self.sources.get(id).name.clone()));

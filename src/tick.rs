@@ -52,7 +52,8 @@ impl FlatTree {
                 Node::Action(a) => Flat::Action(a),
             });
             t.first.push(t.children.len() as u32);
-            t.children.extend(bt.children(n).into_iter().map(|k| index[k.index()]));
+            t.children
+                .extend(bt.children(n).into_iter().map(|k| index[k.index()]));
         }
         t.first.push(t.children.len() as u32);
         t
@@ -101,7 +102,11 @@ impl Ticker {
                     if *slot == 0 {
                         *slot = 1 + conditions[c.0 as usize].holds(sensors) as u8;
                     }
-                    ret = Some(if *slot == 2 { Status::Success } else { Status::Failure });
+                    ret = Some(if *slot == 2 {
+                        Status::Success
+                    } else {
+                        Status::Failure
+                    });
                     self.stack.pop();
                 }
                 Flat::Action(a) => {
@@ -109,7 +114,11 @@ impl Ticker {
                     self.stack.pop();
                 }
                 kind => {
-                    let go_on = if kind == Flat::Sequence { Status::Success } else { Status::Failure };
+                    let go_on = if kind == Flat::Sequence {
+                        Status::Success
+                    } else {
+                        Status::Failure
+                    };
                     if let Some(r) = ret.take() {
                         if r != go_on {
                             ret = Some(r);

@@ -40,7 +40,10 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diag>) {
                 let pair = pairs.next().expect("pest returns the item it matched");
                 let end = pos + pair.as_span().end();
                 let cx = Cx { file, base: pos };
-                let inner = pair.into_inner().next().expect("an item has one declaration");
+                let inner = pair
+                    .into_inner()
+                    .next()
+                    .expect("an item has one declaration");
                 items.push(cx.item(inner));
                 pos = skip_trivia(text, end);
             }
@@ -69,8 +72,15 @@ fn syntax_error(file: FileId, text: &str, at: usize, variant: &ErrorVariant<Rule
         ErrorVariant::CustomError { .. } => Vec::new(),
     };
     let rest = &text[at..];
-    let word = rest.len() - rest.trim_start_matches(|c: char| c.is_ascii_alphanumeric() || c == '_').len();
-    let len = if word > 0 { word } else { rest.chars().next().map_or(0, char::len_utf8) };
+    let word = rest.len()
+        - rest
+            .trim_start_matches(|c: char| c.is_ascii_alphanumeric() || c == '_')
+            .len();
+    let len = if word > 0 {
+        word
+    } else {
+        rest.chars().next().map_or(0, char::len_utf8)
+    };
     let found = if rest.is_empty() {
         "end of file".to_string()
     } else {
@@ -80,19 +90,20 @@ fn syntax_error(file: FileId, text: &str, at: usize, variant: &ErrorVariant<Rule
     let expected_text = match expected.as_slice() {
         [] => "something else".to_string(),
         [one] => one.to_string(),
-        many => format!(
-            "one of {}",
-            many.join(", ")
-        ),
+        many => format!("one of {}", many.join(", ")),
     };
     let hint = if at == text.len() {
         "the file ends early: is a `}` or an operand missing?".to_string()
     } else {
         "items are `world`, `use`, `condition`, `action`, `goal` and `learn`; see the README's language reference".to_string()
     };
-    Diag::error("E0001", Span::new(file, at, end), format!("syntax error: expected {expected_text}"))
-        .label(format!("found {found}"))
-        .hint(hint)
+    Diag::error(
+        "E0001",
+        Span::new(file, at, end),
+        format!("syntax error: expected {expected_text}"),
+    )
+    .label(format!("found {found}"))
+    .hint(hint)
 }
 
 fn rule_name(rule: Rule) -> &'static str {
@@ -115,7 +126,9 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::ppo_block => "`ppo {`",
         Rule::config_block => "`config NAME {`",
         Rule::setting => "a setting `name = value`",
-        Rule::expr | Rule::and_expr | Rule::cmp_expr | Rule::sum_expr | Rule::unary => "an expression",
+        Rule::expr | Rule::and_expr | Rule::cmp_expr | Rule::sum_expr | Rule::unary => {
+            "an expression"
+        }
         Rule::cmp_op => "a comparison (`<`, `<=`, `>`, `>=`, `==`, `!=`)",
         Rule::sum_op => "`+` or `-`",
         Rule::not_op => "`!`",
@@ -173,7 +186,9 @@ fn skip_trivia(text: &str, mut pos: usize) -> usize {
         if text[pos..].starts_with("//") {
             pos = text[pos..].find('\n').map_or(text.len(), |i| pos + i);
         } else if text[pos..].starts_with("/*") {
-            pos = text[pos + 2..].find("*/").map_or(text.len(), |i| pos + 2 + i + 2);
+            pos = text[pos + 2..]
+                .find("*/")
+                .map_or(text.len(), |i| pos + 2 + i + 2);
         } else {
             return pos;
         }
@@ -381,7 +396,11 @@ impl Cx {
                 let first = self.expr(it.next().unwrap());
                 let mut rest = Vec::new();
                 while let Some(op) = it.next() {
-                    let op = if op.as_str() == "+" { SumOp::Add } else { SumOp::Sub };
+                    let op = if op.as_str() == "+" {
+                        SumOp::Add
+                    } else {
+                        SumOp::Sub
+                    };
                     rest.push((op, self.expr(it.next().unwrap())));
                 }
                 if rest.is_empty() {
@@ -398,7 +417,11 @@ impl Cx {
                 let mut operand = None;
                 for p in pair.into_inner() {
                     if p.as_rule() == Rule::not_op {
-                        let op = if p.as_str() == "!" { UnOp::Not } else { UnOp::Neg };
+                        let op = if p.as_str() == "!" {
+                            UnOp::Not
+                        } else {
+                            UnOp::Neg
+                        };
                         ops.push((op, self.span(&p)));
                     } else {
                         operand = Some(self.expr(p));

@@ -8,7 +8,9 @@ pub use vocab::{Param, SensorSpec, SkillRef, SkillSpec, Slot, Ty, Vocabulary};
 
 /// Every world btc embeds, by the name a `world` line uses.
 pub fn by_name(name: &str) -> Option<&'static Vocabulary> {
-    [&minecraft::VOCABULARY].into_iter().find(|v| v.name == name)
+    [&minecraft::VOCABULARY]
+        .into_iter()
+        .find(|v| v.name == name)
 }
 
 pub fn names() -> Vec<&'static str> {

@@ -101,7 +101,10 @@ impl Vocabulary {
     }
 
     pub fn sensor(&self, name: &str) -> Option<(usize, &SensorSpec)> {
-        self.sensors.iter().enumerate().find(|(_, s)| s.name == name)
+        self.sensors
+            .iter()
+            .enumerate()
+            .find(|(_, s)| s.name == name)
     }
 
     pub fn skill(&self, name: &str) -> Option<(usize, &SkillSpec)> {

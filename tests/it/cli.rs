@@ -16,9 +16,19 @@ fn btc(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn acc_json_has_the_documented_shape() {
-    let (code, out, _) = btc(&["compile", "trees/minecraft.bts", "--emit", "acc", "--format", "json"]);
+    let (code, out, _) = btc(&[
+        "compile",
+        "trees/minecraft.bts",
+        "--emit",
+        "acc",
+        "--format",
+        "json",
+    ]);
     assert_eq!(code, 0);
-    assert!(out.starts_with(r#"{"actions":[{"action":"escape_fire","pre":[],"#), "{out}");
+    assert!(
+        out.starts_with(r#"{"actions":[{"action":"escape_fire","pre":[],"#),
+        "{out}"
+    );
     assert!(out.contains(
         r#"{"action":"chase_cow","pre":["can_see_cow"],"post":["close_to_cow"],"acc":["safe_from_fire","safe_from_hostiles","has_sword"],"learn":true}"#
     ));
@@ -28,10 +38,21 @@ fn acc_json_has_the_documented_shape() {
 
 #[test]
 fn dot_marks_the_figure_1_action() {
-    let (code, out, _) = btc(&["compile", "trees/minecraft.bts", "--dot", "--acc-of", "chase_cow"]);
+    let (code, out, _) = btc(&[
+        "compile",
+        "trees/minecraft.bts",
+        "--dot",
+        "--acc-of",
+        "chase_cow",
+    ]);
     assert_eq!(code, 0);
     assert!(out.starts_with("digraph bt {"));
-    let line = |label: &str| out.lines().find(|l| l.contains(&format!("label=\"{label}"))).unwrap().to_string();
+    let line = |label: &str| {
+        out.lines()
+            .find(|l| l.contains(&format!("label=\"{label}")))
+            .unwrap()
+            .to_string()
+    };
     assert!(line("chase_cow").contains("peripheries=2"));
     assert!(line("close_to_cow").contains("peripheries=2"));
     for acc in ["safe_from_fire", "safe_from_hostiles", "has_sword"] {
@@ -46,7 +67,14 @@ fn spec_formats_parse_back() {
     assert_eq!(code, 0);
     let v: ron::Value = ron::from_str(&ron_out).unwrap();
     assert!(format!("{v:?}").contains("nr_ee"));
-    let (code, json_out, _) = btc(&["compile", "trees/minecraft.bts", "--emit", "spec", "--format", "json"]);
+    let (code, json_out, _) = btc(&[
+        "compile",
+        "trees/minecraft.bts",
+        "--emit",
+        "spec",
+        "--format",
+        "json",
+    ]);
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&json_out).unwrap();
     assert_eq!(v["specs"].as_array().unwrap().len(), 8);
@@ -57,16 +85,35 @@ fn check_fails_on_errors_and_writes_no_output_file() {
     let dir = std::env::temp_dir().join(format!("btc-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("out.dot");
-    let (code, stdout, stderr) = btc(&["check", "--color", "never", "tests/data/invalid/type_errors.bts"]);
+    let (code, stdout, stderr) = btc(&[
+        "check",
+        "--color",
+        "never",
+        "tests/data/invalid/type_errors.bts",
+    ]);
     assert_eq!(code, 1);
     assert!(stdout.is_empty());
     assert!(stderr.contains("[E0050]"));
-    let (code, _, _) = btc(&["compile", "tests/data/invalid/type_errors.bts", "--dot", "-o", out.to_str().unwrap()]);
+    let (code, _, _) = btc(&[
+        "compile",
+        "tests/data/invalid/type_errors.bts",
+        "--dot",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 1);
     assert!(!out.exists());
-    let (code, _, _) = btc(&["compile", "trees/minecraft.bts", "--dot", "-o", out.to_str().unwrap()]);
+    let (code, _, _) = btc(&[
+        "compile",
+        "trees/minecraft.bts",
+        "--dot",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0);
-    assert!(std::fs::read_to_string(&out).unwrap().starts_with("digraph"));
+    assert!(std::fs::read_to_string(&out)
+        .unwrap()
+        .starts_with("digraph"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -5,36 +5,45 @@ use std::path::Path;
 
 /// The path relative to the package root, so snapshots do not depend on where the clone lives.
 fn relative(path: &Path) -> &Path {
-    path.strip_prefix(env!("CARGO_MANIFEST_DIR")).unwrap_or(path)
+    path.strip_prefix(env!("CARGO_MANIFEST_DIR"))
+        .unwrap_or(path)
 }
 
 #[test]
 fn valid_files() {
-    insta::glob!(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data"), "valid/*.bts", |path| {
-        let c = compile_file(relative(path)).unwrap();
-        assert!(!c.has_errors(), "{}", c.render_diags(false));
-        let (p, bt) = c.output.as_ref().unwrap();
-        let specs = spec::specs(p, bt);
-        let out = format!(
-            "--- diagnostics\n{}--- tree\n{}--- acc\n{}\n--- spec\n{}\n--- dot\n{}",
-            c.render_diags(false),
-            emit::text_tree(bt, p),
-            serde_json::to_string_pretty(&emit::acc_table(bt, p)).unwrap(),
-            ron::ser::to_string_pretty(&specs, ron::ser::PrettyConfig::default()).unwrap(),
-            emit::dot(bt, p, None),
-        );
-        insta::assert_snapshot!(out);
-    });
+    insta::glob!(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data"),
+        "valid/*.bts",
+        |path| {
+            let c = compile_file(relative(path)).unwrap();
+            assert!(!c.has_errors(), "{}", c.render_diags(false));
+            let (p, bt) = c.output.as_ref().unwrap();
+            let specs = spec::specs(p, bt);
+            let out = format!(
+                "--- diagnostics\n{}--- tree\n{}--- acc\n{}\n--- spec\n{}\n--- dot\n{}",
+                c.render_diags(false),
+                emit::text_tree(bt, p),
+                serde_json::to_string_pretty(&emit::acc_table(bt, p)).unwrap(),
+                ron::ser::to_string_pretty(&specs, ron::ser::PrettyConfig::default()).unwrap(),
+                emit::dot(bt, p, None),
+            );
+            insta::assert_snapshot!(out);
+        }
+    );
 }
 
 #[test]
 fn invalid_files() {
-    insta::glob!(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data"), "invalid/*.bts", |path| {
-        let c = compile_file(relative(path)).unwrap();
-        assert!(c.has_errors(), "expected errors in {}", path.display());
-        assert!(c.output.is_none());
-        insta::assert_snapshot!(c.render_diags(false));
-    });
+    insta::glob!(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data"),
+        "invalid/*.bts",
+        |path| {
+            let c = compile_file(relative(path)).unwrap();
+            assert!(c.has_errors(), "expected errors in {}", path.display());
+            assert!(c.output.is_none());
+            insta::assert_snapshot!(c.render_diags(false));
+        }
+    );
 }
 
 #[test]
@@ -48,7 +57,10 @@ fn minecraft_accs_are_the_papers_table_3() {
         e.acc.iter().map(String::as_str).collect()
     };
     assert_eq!(acc("defeat_hostile"), ["safe_from_fire"]);
-    assert_eq!(acc("chase_cow"), ["safe_from_fire", "safe_from_hostiles", "has_sword"]);
+    assert_eq!(
+        acc("chase_cow"),
+        ["safe_from_fire", "safe_from_hostiles", "has_sword"]
+    );
     insta::assert_snapshot!(emit::acc_text(&table));
 }
 
@@ -60,7 +72,14 @@ fn minecraft_specs_cover_table_4() {
     let rows: Vec<(String, String, f64, bool)> = s
         .specs
         .iter()
-        .map(|r| (r.action.clone(), r.config.clone(), r.reward.m_acc, r.termination.on_acc_violation))
+        .map(|r| {
+            (
+                r.action.clone(),
+                r.config.clone(),
+                r.reward.m_acc,
+                r.termination.on_acc_violation,
+            )
+        })
         .collect();
     let want = |a: &str| {
         vec![
@@ -71,7 +90,10 @@ fn minecraft_specs_cover_table_4() {
         ]
     };
     assert_eq!(rows, [want("defeat_hostile"), want("chase_cow")].concat());
-    assert!(s.specs.iter().all(|r| r.reward.m_p == 1000.0 && r.reward.m_t == -0.1));
+    assert!(s
+        .specs
+        .iter()
+        .all(|r| r.reward.m_p == 1000.0 && r.reward.m_t == -0.1));
     assert_eq!(s.specs[0].scenario, Some(1));
     assert_eq!(s.specs[4].scenario, Some(2));
     assert_eq!(s.specs[4].termination.max_steps, 2500);

@@ -71,7 +71,13 @@ goal a
 ",
     );
     // x fails, so the Fallback runs z (Definition 4, eq. 1).
-    let (root, asked) = tick(&s, &frame(5.0, 0.0), |a| if a.0 == 0 { Status::Failure } else { Status::Running });
+    let (root, asked) = tick(&s, &frame(5.0, 0.0), |a| {
+        if a.0 == 0 {
+            Status::Failure
+        } else {
+            Status::Running
+        }
+    });
     assert_eq!((root, asked), (Status::Running, vec![0, 1]));
     // x runs, so z is not asked (eq. 2).
     let (root, asked) = tick(&s, &frame(5.0, 0.0), |_| Status::Running);
@@ -102,6 +108,12 @@ fn ticks_are_reactive() {
 #[test]
 fn a_goal_no_action_achieves_is_a_bare_check() {
     let s = setup("world minecraft\ncondition a = health > 10\ngoal a\n");
-    assert_eq!(tick(&s, &frame(5.0, 0.0), |_| Status::Running).0, Status::Failure);
-    assert_eq!(tick(&s, &frame(15.0, 0.0), |_| Status::Running).0, Status::Success);
+    assert_eq!(
+        tick(&s, &frame(5.0, 0.0), |_| Status::Running).0,
+        Status::Failure
+    );
+    assert_eq!(
+        tick(&s, &frame(15.0, 0.0), |_| Status::Running).0,
+        Status::Success
+    );
 }

@@ -28,7 +28,10 @@ fn fire_hurts_on_and_next_to_it() {
     assert_eq!(w.agent.health, 20.0 - sim::FIRE_DAMAGE_NEXT_TO);
     w.step(Control::Forward); // (3,0): on it.
     assert_eq!(w.agent.pos, Pos::new(3, 0));
-    assert_eq!(w.agent.health, 20.0 - sim::FIRE_DAMAGE_NEXT_TO - sim::FIRE_DAMAGE_ON);
+    assert_eq!(
+        w.agent.health,
+        20.0 - sim::FIRE_DAMAGE_NEXT_TO - sim::FIRE_DAMAGE_ON
+    );
 }
 
 #[test]
@@ -49,7 +52,8 @@ fn walls_stop_the_agent_and_it_dies_at_zero_health() {
 
 #[test]
 fn hostiles_wake_within_aggro_radius_in_line_of_sight() {
-    let text = "Scenario(name: \"t\", half: 15, agent: (x: Range(-12, -12), z: Range(0, 0), facing: East),
+    let text =
+        "Scenario(name: \"t\", half: 15, agent: (x: Range(-12, -12), z: Range(0, 0), facing: East),
         hostiles: [(x: Range(0, 0), z: Range(0, 0))], max_steps: 100)";
     let (s, a) = scenario(text);
     let mut w = World::new(&s, a, 0);
@@ -60,7 +64,10 @@ fn hostiles_wake_within_aggro_radius_in_line_of_sight() {
     assert!(w.hostiles[0].awake, "at the aggro radius it wakes");
     let before = w.hostiles[0].pos;
     w.step(Control::Stay);
-    assert!(w.hostiles[0].pos.dist(w.agent.pos) < before.dist(w.agent.pos), "and chases");
+    assert!(
+        w.hostiles[0].pos.dist(w.agent.pos) < before.dist(w.agent.pos),
+        "and chases"
+    );
     // Walls block the line of sight.
     let arena = &w.arena;
     assert!(arena.line_of_sight(Pos::new(-5, 0), Pos::new(5, 0)));
@@ -83,8 +90,15 @@ fn hostile_strikes_with_knockback_into_fire() {
         }
     }
     assert!(struck);
-    assert_eq!(w.agent.pos, Pos::new(-2, 0), "knocked two cells back, onto the fire");
-    assert_eq!(w.agent.health, 20.0 - sim::HOSTILE_DAMAGE - sim::FIRE_DAMAGE_ON);
+    assert_eq!(
+        w.agent.pos,
+        Pos::new(-2, 0),
+        "knocked two cells back, onto the fire"
+    );
+    assert_eq!(
+        w.agent.health,
+        20.0 - sim::HOSTILE_DAMAGE - sim::FIRE_DAMAGE_ON
+    );
 }
 
 #[test]
@@ -103,7 +117,10 @@ fn attacks_kill_and_a_cow_drops_food() {
     assert!(w.cows.is_empty());
     assert_eq!(w.agent.food, 1);
     assert_eq!(w.agent.sword, sim::SWORD_DURABILITY - hits as u16);
-    assert!(t > (hits - 1) * sim::ATTACK_COOLDOWN as u32, "attacks have a cooldown");
+    assert!(
+        t > (hits - 1) * sim::ATTACK_COOLDOWN as u32,
+        "attacks have a cooldown"
+    );
 }
 
 fn mission(n: u32) -> Mission {
@@ -145,10 +162,19 @@ fn hazard_blind_chase_wakes_the_hostile() {
     assert_eq!(row.success_pct, 100.0, "{row:?}");
     // The fight costs: episodes with a violation take far longer than those without.
     let mean = |v: bool| {
-        let xs: Vec<f64> = eps.iter().filter(|e| e.violated == v).map(|e| e.steps as f64).collect();
+        let xs: Vec<f64> = eps
+            .iter()
+            .filter(|e| e.violated == v)
+            .map(|e| e.steps as f64)
+            .collect();
         xs.iter().sum::<f64>() / xs.len() as f64
     };
-    assert!(mean(true) > 2.0 * mean(false), "{} vs {}", mean(true), mean(false));
+    assert!(
+        mean(true) > 2.0 * mean(false),
+        "{} vs {}",
+        mean(true),
+        mean(false)
+    );
 }
 
 #[test]

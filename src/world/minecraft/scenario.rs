@@ -100,18 +100,25 @@ impl Scenario {
     }
 
     pub fn load(path: &Path) -> Result<Scenario, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read scenario `{}`: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read scenario `{}`: {e}", path.display()))?;
         Scenario::from_ron(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
     fn validate(&self) -> Result<(), String> {
         if !(3..=200).contains(&self.half) {
-            return Err(format!("`half` must be between 3 and 200, got {}", self.half));
+            return Err(format!(
+                "`half` must be between 3 and 200, got {}",
+                self.half
+            ));
         }
         let h = self.half;
         let check = |what: &str, r: Range| {
             if r.0 > r.1 || r.0 < -h || r.1 > h {
-                Err(format!("{what} range ({}, {}) must be ordered and lie within -{h}..={h}", r.0, r.1))
+                Err(format!(
+                    "{what} range ({}, {}) must be ordered and lie within -{h}..={h}",
+                    r.0, r.1
+                ))
             } else {
                 Ok(())
             }

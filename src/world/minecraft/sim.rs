@@ -147,7 +147,13 @@ pub enum Kind {
 
 impl Kind {
     /// In the vocabulary's entity order.
-    pub const ALL: [Kind; 5] = [Kind::Fire, Kind::Hostile, Kind::Cow, Kind::Apple, Kind::Tree];
+    pub const ALL: [Kind; 5] = [
+        Kind::Fire,
+        Kind::Hostile,
+        Kind::Cow,
+        Kind::Apple,
+        Kind::Tree,
+    ];
 }
 
 /// The static part of an arena, shared by every episode of a scenario.
@@ -214,7 +220,12 @@ impl Arena {
         let fires: Vec<Pos> = a.cells().filter(|p| a.tile(*p) == Tile::Fire).collect();
         a.fire_dist = a
             .cells_all()
-            .map(|p| fires.iter().map(|f| p.dist(*f)).fold(f32::INFINITY, f32::min))
+            .map(|p| {
+                fires
+                    .iter()
+                    .map(|f| p.dist(*f))
+                    .fold(f32::INFINITY, f32::min)
+            })
             .collect();
         // Multi-source BFS from the safe cells, through anything but walls.
         let n = a.tiles.len();
@@ -334,7 +345,7 @@ impl Rng {
         z ^ (z >> 31)
     }
     pub fn below(&mut self, n: u32) -> u32 {
-        ((self.next_u64() >> 32) * n as u64 >> 32) as u32
+        (((self.next_u64() >> 32) * n as u64) >> 32) as u32
     }
     pub fn range(&mut self, r: Range) -> i32 {
         r.0 + self.below((r.1 - r.0 + 1) as u32) as i32
@@ -483,7 +494,11 @@ impl World {
             Control::TurnLeft => self.agent.facing = ag.facing.left(),
             Control::TurnRight => self.agent.facing = ag.facing.right(),
             Control::Forward | Control::Backward => {
-                let d = if c == Control::Forward { ag.facing } else { ag.facing.back() };
+                let d = if c == Control::Forward {
+                    ag.facing
+                } else {
+                    ag.facing.back()
+                };
                 let to = ag.pos.step(d);
                 if !self.blocked(to) {
                     self.agent.pos = to;
@@ -496,7 +511,11 @@ impl World {
                 }
                 self.agent.cooldown = ATTACK_COOLDOWN;
                 let at = ag.pos.step(ag.facing);
-                let dmg = if ag.sword > 0 { SWORD_DAMAGE } else { FIST_DAMAGE };
+                let dmg = if ag.sword > 0 {
+                    SWORD_DAMAGE
+                } else {
+                    FIST_DAMAGE
+                };
                 let mut hit = false;
                 if let Some(i) = self.hostiles.iter().position(|m| m.pos == at) {
                     let m = &mut self.hostiles[i];
@@ -542,7 +561,11 @@ impl World {
                 }
             }
             Control::Pick => {
-                if let Some(t) = self.trees.iter_mut().find(|t| t.apples > 0 && t.pos.manhattan(ag.pos) == 1) {
+                if let Some(t) = self
+                    .trees
+                    .iter_mut()
+                    .find(|t| t.apples > 0 && t.pos.manhattan(ag.pos) == 1)
+                {
                     t.apples -= 1;
                     self.agent.food += 1;
                 }
@@ -580,10 +603,15 @@ impl World {
             let (dx, dz) = (me.x - m.pos.x, me.z - m.pos.z);
             let ax = Pos::new(m.pos.x + dx.signum(), m.pos.z);
             let az = Pos::new(m.pos.x, m.pos.z + dz.signum());
-            let order = if dx.abs() >= dz.abs() { [ax, az] } else { [az, ax] };
+            let order = if dx.abs() >= dz.abs() {
+                [ax, az]
+            } else {
+                [az, ax]
+            };
             // A detour follows a planned shortest way round for up to DETOUR_TICKS, so that greedy
             // steps do not lead straight back, and the search runs once per detour.
-            let free = |w: &World, to: Pos| to != me && w.arena.tile(to) == Tile::Floor && !w.blocked(to);
+            let free =
+                |w: &World, to: Pos| to != me && w.arena.tile(to) == Tile::Floor && !w.blocked(to);
             let planned = m.path.last().copied().filter(|&to| free(self, to));
             let step = match planned {
                 Some(to) => {
@@ -618,7 +646,12 @@ impl World {
         step
     }
 
-    fn detour_step(&self, from: Pos, dist: &mut Vec<u16>, queue: &mut std::collections::VecDeque<Pos>) -> Vec<Pos> {
+    fn detour_step(
+        &self,
+        from: Pos,
+        dist: &mut Vec<u16>,
+        queue: &mut std::collections::VecDeque<Pos>,
+    ) -> Vec<Pos> {
         let a = &self.arena;
         let me = self.agent.pos;
         dist.clear();
@@ -647,7 +680,9 @@ impl World {
             let next = Dir::ALL
                 .into_iter()
                 .map(|d| at.step(d))
-                .filter(|&q| q != me && dist[a.idx(q)] < here && a.tile(q) == Tile::Floor && !self.blocked(q))
+                .filter(|&q| {
+                    q != me && dist[a.idx(q)] < here && a.tile(q) == Tile::Floor && !self.blocked(q)
+                })
                 .min_by_key(|&q| dist[a.idx(q)]);
             match next {
                 Some(q) => {
@@ -667,7 +702,11 @@ impl World {
         let me = self.agent.pos;
         let (dx, dz) = (me.x - from.x, me.z - from.z);
         let d = if dx.abs() >= dz.abs() {
-            if dx >= 0 { Dir::East } else { Dir::West }
+            if dx >= 0 {
+                Dir::East
+            } else {
+                Dir::West
+            }
         } else if dz >= 0 {
             Dir::South
         } else {
@@ -699,7 +738,8 @@ impl World {
     pub fn nearest(&self, k: Kind) -> Option<(Pos, f32)> {
         let me = self.agent.pos;
         let best = |it: &mut dyn Iterator<Item = Pos>| {
-            it.map(|p| (p, p.dist(me))).min_by(|a, b| a.1.total_cmp(&b.1))
+            it.map(|p| (p, p.dist(me)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
         };
         match k {
             Kind::Fire => {
@@ -737,7 +777,14 @@ impl World {
         let mut s = std::mem::take(&mut self.sensors);
         for (i, k) in Kind::ALL.into_iter().enumerate() {
             let (d, vis) = if k == Kind::Fire {
-                (if fire_d.is_finite() { fire_d as f64 } else { NO_ENTITY }, fire_d <= VIEW_RANGE)
+                (
+                    if fire_d.is_finite() {
+                        fire_d as f64
+                    } else {
+                        NO_ENTITY
+                    },
+                    fire_d <= VIEW_RANGE,
+                )
             } else {
                 match self.nearest(k) {
                     Some((p, d)) => (d as f64, d <= VIEW_RANGE && arena.line_of_sight(me, p)),
@@ -748,7 +795,12 @@ impl World {
             s[5 + i] = vis as u8 as f64;
         }
         let a = &self.agent;
-        let counts = [(a.sword > 0) as u16, a.food, a.materials, a.crafting_table as u16];
+        let counts = [
+            (a.sword > 0) as u16,
+            a.food,
+            a.materials,
+            a.crafting_table as u16,
+        ];
         for (i, c) in counts.into_iter().enumerate() {
             s[10 + i] = (c > 0) as u8 as f64;
             s[14 + i] = c as f64;
@@ -792,7 +844,10 @@ impl World {
             w += 3;
         }
         let a = &self.agent;
-        let hostile = self.hostiles.iter().min_by(|x, y| x.pos.dist(me).total_cmp(&y.pos.dist(me)));
+        let hostile = self
+            .hostiles
+            .iter()
+            .min_by(|x, y| x.pos.dist(me).total_cmp(&y.pos.dist(me)));
         out[9] = a.health / MAX_HEALTH;
         out[10] = hostile.map_or(0.0, |h| h.health / HOSTILE_HEALTH);
         out[11] = hostile.is_some_and(|h| h.awake) as u8 as f32;
@@ -838,7 +893,11 @@ impl World {
                         Dir::West => '<',
                     }
                 } else if let Some(m) = self.hostiles.iter().find(|m| m.pos == p) {
-                    if m.awake { 'H' } else { 'h' }
+                    if m.awake {
+                        'H'
+                    } else {
+                        'h'
+                    }
                 } else if self.cows.iter().any(|m| m.pos == p) {
                     'C'
                 } else if self.trees.iter().any(|t| t.pos == p) {

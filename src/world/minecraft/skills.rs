@@ -25,7 +25,12 @@ pub enum Skill {
     Gather(Kind),
 }
 
-const ITEMS: [Item; 4] = [Item::Sword, Item::Food, Item::Materials, Item::CraftingTable];
+const ITEMS: [Item; 4] = [
+    Item::Sword,
+    Item::Food,
+    Item::Materials,
+    Item::CraftingTable,
+];
 
 impl Skill {
     /// Decodes a checked skill reference (indices into the vocabulary's skill and parameter lists).
@@ -46,7 +51,11 @@ impl Skill {
     /// The entity kind the skill is about, for a learned policy's observation.
     pub fn target(self) -> Kind {
         match self {
-            Skill::Flee(k) | Skill::Fight(k) | Skill::Approach(k) | Skill::Pick(k) | Skill::Gather(k) => k,
+            Skill::Flee(k)
+            | Skill::Fight(k)
+            | Skill::Approach(k)
+            | Skill::Pick(k)
+            | Skill::Gather(k) => k,
             Skill::Explore | Skill::Eat | Skill::Craft(_) => Kind::Cow,
         }
     }
@@ -65,7 +74,10 @@ impl Skill {
             },
             Skill::Explore => explore(w),
             Skill::Pick(_) => {
-                if w.trees.iter().any(|t| t.apples > 0 && t.pos.manhattan(w.agent.pos) == 1) {
+                if w.trees
+                    .iter()
+                    .any(|t| t.apples > 0 && t.pos.manhattan(w.agent.pos) == 1)
+                {
                     Act::Do(Control::Pick)
                 } else {
                     Act::Fail
@@ -144,11 +156,20 @@ fn step_away(w: &World, from: Pos) -> Act {
 }
 
 fn fight(w: &mut World, k: Kind) -> Act {
-    let Some((p, _)) = w.nearest(k) else { return Act::Fail };
+    let Some((p, _)) = w.nearest(k) else {
+        return Act::Fail;
+    };
     let me = w.agent.pos;
     if me.manhattan(p) == 1 {
-        let d = Dir::ALL.into_iter().find(|d| me.step(*d) == p).expect("adjacent");
-        return Act::Do(if d == w.agent.facing { Control::Attack } else { face(w.agent.facing, d) });
+        let d = Dir::ALL
+            .into_iter()
+            .find(|d| me.step(*d) == p)
+            .expect("adjacent");
+        return Act::Do(if d == w.agent.facing {
+            Control::Attack
+        } else {
+            face(w.agent.facing, d)
+        });
     }
     approach(w, p)
 }
@@ -215,7 +236,12 @@ fn approach(w: &World, target: Pos) -> Act {
 /// Tours the four quadrant centres in turn.
 fn explore(w: &mut World) -> Act {
     let h = w.arena.half / 2;
-    let points = [Pos::new(h, h), Pos::new(-h, h), Pos::new(-h, -h), Pos::new(h, -h)];
+    let points = [
+        Pos::new(h, h),
+        Pos::new(-h, h),
+        Pos::new(-h, -h),
+        Pos::new(h, -h),
+    ];
     let mut target = points[w.explore_target % 4];
     if w.agent.pos.manhattan(target) <= 1 {
         w.explore_target += 1;
