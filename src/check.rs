@@ -637,7 +637,7 @@ impl<'a> Cx<'a> {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for block in blocks {
             let mut base = RlConfig::defaults("default");
-            ok &= self.apply(&block.settings, &mut base);
+            ok &= self.apply(&block.settings, &mut base, true);
             let mut configs = Vec::new();
             let mut config_names: HashMap<&str, Span> = HashMap::new();
             for c in &block.configs {
@@ -685,7 +685,7 @@ impl<'a> Cx<'a> {
                     continue;
                 };
                 let mut per_action = base.clone();
-                ok &= self.apply(&la.settings, &mut per_action);
+                ok &= self.apply(&la.settings, &mut per_action, true);
                 let mut out = Vec::new();
                 if configs.is_empty() {
                     out.push(per_action);
@@ -693,15 +693,8 @@ impl<'a> Cx<'a> {
                     for c in &configs {
                         let mut cfg = per_action.clone();
                         cfg.name = c.name.name.clone();
-                        // Each config's settings are checked once, on the first action.
-                        if la.name.span == block.actions[0].name.span {
-                            ok &= self.apply(&c.settings, &mut cfg);
-                        } else {
-                            let mut quiet = Vec::new();
-                            std::mem::swap(self.diags, &mut quiet);
-                            self.apply(&c.settings, &mut cfg);
-                            std::mem::swap(self.diags, &mut quiet);
-                        }
+                        // Reported once, below, not once per action.
+                        self.apply(&c.settings, &mut cfg, false);
                         out.push(cfg);
                     }
                 }
@@ -710,12 +703,17 @@ impl<'a> Cx<'a> {
                     configs: out,
                 });
             }
+            for c in &configs {
+                let mut scratch = base.clone();
+                ok &= self.apply(&c.settings, &mut scratch, true);
+            }
         }
         ok.then_some(learned)
     }
 
     /// Applies one scope's settings over `cfg`, reporting unknown keys, wrong types and invalid values.
-    fn apply(&mut self, s: &Settings, cfg: &mut RlConfig) -> bool {
+    /// With `report: false` nothing is reported: for settings already checked once.
+    fn apply(&mut self, s: &Settings, cfg: &mut RlConfig, report: bool) -> bool {
         let mut ok = true;
         let mut seen: HashMap<(&str, bool), Span> = HashMap::new();
         for (setting, ppo) in
@@ -724,13 +722,17 @@ impl<'a> Cx<'a> {
                 .chain(s.ppo.iter().map(|x| (x, true)))
         {
             if let Some(&first) = seen.get(&(setting.key.name.as_str(), ppo)) {
-                self.duplicate("setting", &setting.key, first);
+                if report {
+                    self.duplicate("setting", &setting.key, first);
+                }
                 ok = false;
                 continue;
             }
             seen.insert((&setting.key.name, ppo), setting.key.span);
             if let Err(d) = set(cfg, setting, ppo) {
-                self.diags.push(*d);
+                if report {
+                    self.diags.push(*d);
+                }
                 ok = false;
             }
         }
@@ -846,6 +848,14 @@ fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
                 ));
             }
             cfg.m_acc = v;
+        }
+        (false, "m_damage") => cfg.m_damage = nonneg()?,
+        (false, "m_death") => {
+            let v = num()?;
+            if v > 0.0 {
+                return Err(bad(format!("m_death = {v} is > 0"), "dying must not pay"));
+            }
+            cfg.m_death = v;
         }
         (false, "end_on_acc") => match s.value {
             Value::Bool(b) => cfg.end_on_acc = b,

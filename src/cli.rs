@@ -37,6 +37,8 @@ enum Command {
     Check { file: PathBuf },
     /// Run a tree in the minecraft world and print the paper's evaluation table.
     Run(RunArgs),
+    /// Train the tree's learned actions with PPO, every configuration in parallel.
+    Train(TrainArgs),
 }
 
 #[derive(clap::Args)]
@@ -65,6 +67,36 @@ struct RunArgs {
     /// Animate the first episode in the terminal.
     #[arg(long)]
     render: bool,
+    /// Folder of trained policies (default: policies/<tree name> beside the tree's folder).
+    #[arg(long, value_name = "DIR")]
+    policies: Option<PathBuf>,
+    /// Trained actions take their policy's most probable action instead of sampling it.
+    #[arg(long)]
+    greedy: bool,
+}
+
+#[derive(clap::Args)]
+struct TrainArgs {
+    /// The tree whose `learn` blocks to train.
+    #[arg(default_value = "trees/minecraft.bts")]
+    file: PathBuf,
+    /// Train only this action (repeatable; default: every learned action).
+    #[arg(long)]
+    action: Vec<String>,
+    /// A configuration name, or `all`.
+    #[arg(long, default_value = "all")]
+    config: String,
+    /// Environment steps per policy (default: the learn block's `timesteps`).
+    #[arg(long)]
+    timesteps: Option<u64>,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Where policies, checkpoints, logs and plots go (default: as `btc run --policies`).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Policies trained at once (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -120,6 +152,7 @@ pub fn run() -> ExitCode {
         Command::Compile(args) => compile(args, color),
         Command::Check { file } => check(&file, color),
         Command::Run(args) => run_scenario(args, color),
+        Command::Train(args) => train(args, color),
     };
     match result {
         Ok(code) => code,
@@ -281,25 +314,21 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
     let Some((p, bt)) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
-    let configs: Vec<String> = match args.config.as_str() {
-        "all" | "scripted" => vec!["scripted".to_string()],
-        other => {
-            return Err(format!(
-                "unknown configuration `{other}`: this build runs `scripted` (or `all`); learned configurations need trained policies"
-            ))
-        }
-    };
+    let dir = args.policies.clone().unwrap_or_else(|| default_policy_dir(&args.file));
+    let (configs, policies) = load_policies(&p, &bt, &dir, &args.config)?;
     if args.episodes == 0 {
         return Err("`--episodes` must be at least 1".into());
     }
     let mission = Mission::new(&p, &bt, scenario)?;
     let max_steps = args.max_steps.unwrap_or(mission.scenario.max_steps);
     if args.render {
+        // The first configuration asked for, with its policies.
         let mut world = mission.world(eval::episode_seed(args.seed, 0));
         let mut frame = |w: &btc::world::minecraft::World, action: Option<&str>| {
             println!(
-                "\x1b[H\x1b[2J{}t={} action={} health={:.1} hunger={:.1}",
+                "\x1b[H\x1b[2J{}{} t={} action={} health={:.1} hunger={:.1}",
                 w.render(),
+                configs[0],
                 w.tick,
                 action.unwrap_or("-"),
                 w.agent.health,
@@ -308,28 +337,28 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
             let _ = std::io::stdout().flush();
             std::thread::sleep(std::time::Duration::from_millis(50));
         };
-        eval::run_episode(
-            &mission,
-            &mut world,
-            &mut Scripted,
-            max_steps,
-            None,
-            Some(&mut frame),
-        );
+        let mut ctl: Box<dyn eval::Controller> = match &policies[0] {
+            None => Box::new(Scripted),
+            Some(ps) => Box::new(eval::Learned::new(
+                ps.iter().map(Option::as_ref).collect(),
+                args.greedy,
+                eval::episode_seed(args.seed ^ 0xC0FFEE, 0),
+            )),
+        };
+        eval::run_episode(&mission, &mut world, ctl.as_mut(), max_steps, None, Some(&mut frame));
     }
     let mut rows = Vec::new();
     let mut traces = String::new();
-    for c in &configs {
-        let (eps, trace) = eval::run_many(
-            &mission,
-            args.episodes,
-            args.seed,
-            max_steps,
-            args.trace.is_some(),
-            || Scripted,
-        );
+    for (c, pols) in configs.iter().zip(&policies) {
+        let trace = args.trace.is_some();
+        let (eps, t) = match pols {
+            None => eval::run_many(&mission, args.episodes, args.seed, max_steps, trace, |_| Scripted),
+            Some(ps) => eval::run_many(&mission, args.episodes, args.seed, max_steps, trace, |seed| {
+                eval::Learned::new(ps.iter().map(Option::as_ref).collect(), args.greedy, seed)
+            }),
+        };
         rows.push(eval::summarise(c, &eps));
-        traces.push_str(&trace);
+        traces.push_str(&t);
     }
     if let Some(t) = &args.trace {
         btc::atomic_write(t, traces.as_bytes())
@@ -350,5 +379,183 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
         TableFormat::Json => serde_json::to_string(&report).map_err(|e| e.to_string())? + "\n",
     };
     write_output(None, &text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn default_policy_dir(tree: &Path) -> PathBuf {
+    let stem = tree.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    tree.parent()
+        .and_then(Path::parent)
+        .unwrap_or(Path::new("."))
+        .join("policies")
+        .join(stem)
+}
+
+type PolicySet = Option<Vec<Option<btc::rl::policy::Policy>>>;
+
+/// The configurations to evaluate and, for learned ones, each action's policy (by action id).
+/// `all` is `scripted` plus every configuration whose policies are all trained; a named
+/// configuration must be complete. A policy trained for another spec is always refused.
+fn load_policies(p: &Program, bt: &Bt, dir: &Path, which: &str) -> Result<(Vec<String>, Vec<PolicySet>), String> {
+    let specs = spec::specs(p, bt).specs;
+    let mut names: Vec<String> = Vec::new();
+    for s in &specs {
+        if !names.contains(&s.config) {
+            names.push(s.config.clone());
+        }
+    }
+    let wanted: Vec<String> = match which {
+        "all" => std::iter::once("scripted".to_string()).chain(names.iter().cloned()).collect(),
+        "scripted" => vec!["scripted".to_string()],
+        c if names.iter().any(|n| n == c) => vec![c.to_string()],
+        c => {
+            let mut all = vec!["scripted".to_string(), "all".to_string()];
+            all.extend(names.iter().cloned());
+            return Err(format!("unknown configuration `{c}`: this tree has {}", all.join(", ")));
+        }
+    };
+    let (mut configs, mut sets) = (Vec::new(), Vec::new());
+    for c in wanted {
+        if c == "scripted" {
+            configs.push(c);
+            sets.push(None);
+            continue;
+        }
+        let mut set: Vec<Option<btc::rl::policy::Policy>> = vec![None; p.actions.len()];
+        let mut missing = Vec::new();
+        for s in specs.iter().filter(|s| s.config == c) {
+            let path = btc::rl::policy::policy_path(dir, &s.action, &s.config);
+            if !path.exists() {
+                missing.push(s.action.clone());
+                continue;
+            }
+            let a = p.action_by_name(&s.action).expect("specs name actions of the program");
+            set[a.0 as usize] = Some(btc::rl::policy::load_for(dir, s)?);
+        }
+        if !missing.is_empty() {
+            let msg = format!(
+                "no trained policy for {} in configuration `{c}` under `{}`; train with: btc train --config {c}",
+                missing.join(", "),
+                dir.display()
+            );
+            if which == "all" {
+                eprintln!("note: {msg}");
+                continue;
+            }
+            return Err(msg);
+        }
+        configs.push(c);
+        sets.push(Some(set));
+    }
+    Ok((configs, sets))
+}
+
+#[cfg(not(feature = "torch"))]
+fn train(_: TrainArgs, _: bool) -> Result<ExitCode, String> {
+    Err("this btc was built without the `torch` feature, so it cannot train; rebuild with default features (see the README)".into())
+}
+
+#[cfg(feature = "torch")]
+fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
+    use btc::eval::Mission;
+    use btc::rl::train::{self, Job};
+    use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+    use std::collections::HashMap;
+    let Some((p, bt)) = compiled(&args.file, color)? else {
+        return Ok(ExitCode::FAILURE);
+    };
+    let out = args.out.clone().unwrap_or_else(|| default_policy_dir(&args.file));
+    let specs: Vec<spec::RlSpec> = spec::specs(&p, &bt)
+        .specs
+        .into_iter()
+        .filter(|s| args.action.is_empty() || args.action.contains(&s.action))
+        .filter(|s| args.config == "all" || s.config == args.config)
+        .collect();
+    if specs.is_empty() {
+        return Err(format!(
+            "nothing to train: no learned action{} with configuration `{}` in `{}`",
+            if args.action.is_empty() { String::new() } else { format!(" among {}", args.action.join(", ")) },
+            args.config,
+            args.file.display()
+        ));
+    }
+    let mut missions: HashMap<u32, Mission> = HashMap::new();
+    let mut jobs_spec = Vec::new();
+    for s in &specs {
+        let a = p.action_by_name(&s.action).expect("specs name actions of the program");
+        let cfg = p.learned(a).and_then(|l| l.configs.iter().find(|c| c.name == s.config)).expect("spec from config").clone();
+        let n = cfg.scenario.ok_or_else(|| format!("the learn block gives `{}` no `scenario = N` to train in", s.action))?;
+        if !missions.contains_key(&n) {
+            let path = scenario_path(&args.file, &n.to_string())?;
+            let scenario = btc::world::minecraft::Scenario::load(&path)?;
+            missions.insert(n, Mission::new(&p, &bt, scenario)?);
+        }
+        jobs_spec.push((n, a, cfg, s.clone()));
+    }
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
+    // One libtorch thread per policy: the networks are small, and policies train side by side.
+    tch::set_num_threads(1);
+    let threads = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    let bars = MultiProgress::new();
+    let style = ProgressStyle::with_template("{prefix:<28} {bar:30} {pos}/{len} steps {msg}")
+        .map_err(|e| e.to_string())?;
+    let results: Vec<Result<(String, String, train::Summary), String>> = pool.install(|| {
+        use rayon::prelude::*;
+        jobs_spec
+            .par_iter()
+            .map(|(n, a, cfg, s)| {
+                let timesteps = args.timesteps.unwrap_or(cfg.timesteps);
+                let bar = bars.add(ProgressBar::new(timesteps));
+                bar.set_style(style.clone());
+                bar.set_prefix(format!("{}/{}", s.action, s.config));
+                let job = Job {
+                    mission: &missions[n],
+                    action: *a,
+                    cfg: cfg.clone(),
+                    spec: s.clone(),
+                };
+                let r = train::train(&job, timesteps, args.seed, &out, &mut |done, row| {
+                    bar.set_position(done);
+                    bar.set_message(format!("reward {:.1}  {:.0} steps/s", row.ep_rew_mean, row.steps_per_s));
+                });
+                bar.finish();
+                r.map(|sum| (s.action.clone(), s.config.clone(), sum))
+            })
+            .collect()
+    });
+    let mut ok = Vec::new();
+    for r in results {
+        ok.push(r?);
+    }
+    let mut by_action: Vec<String> = Vec::new();
+    for (a, _, _) in &ok {
+        if !by_action.contains(a) {
+            by_action.push(a.clone());
+        }
+    }
+    for a in &by_action {
+        let configs: Vec<String> = p
+            .learned(p.action_by_name(a).expect("learned action"))
+            .map(|l| l.configs.iter().map(|c| c.name.clone()).collect())
+            .unwrap_or_default();
+        let series: Vec<(String, Vec<train::LogRow>)> = configs
+            .iter()
+            .map(|c| (c.clone(), train::read_log(&train::log_path(&out, a, c))))
+            .filter(|(_, rows)| !rows.is_empty())
+            .collect();
+        let svg = btc::rl::plot::svg(&format!("Training results for {a}"), &series);
+        let path = out.join(format!("{a}.svg"));
+        btc::atomic_write(&path, svg.as_bytes()).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    }
+    println!("{:<16} {:<12} {:>10} {:>9} {:>14} {:>10}", "action", "config", "timesteps", "episodes", "best reward", "steps/s");
+    for (a, c, s) in &ok {
+        let resumed = if s.resumed_from > 0 { format!("  (resumed at {})", s.resumed_from) } else { String::new() };
+        println!(
+            "{a:<16} {c:<12} {:>10} {:>9} {:>14.1} {:>10.0}{resumed}",
+            s.timesteps, s.episodes, s.best_mean_reward, s.steps_per_s
+        );
+    }
+    println!("policies, logs and plots in {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

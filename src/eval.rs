@@ -21,6 +21,8 @@ pub struct Mission {
     pub skills: Vec<Skill>,
     /// ACCs of each action (over all its occurrences), by action id.
     pub accs: Vec<Vec<CondId>>,
+    /// Postconditions of each action, by action id.
+    pub post: Vec<Vec<CondId>>,
     pub scenario: Scenario,
     pub arena: Arc<Arena>,
 }
@@ -40,6 +42,7 @@ impl Mission {
             accs: (0..p.actions.len())
                 .map(|i| acc_of(bt, p, ActionId(i as u32)))
                 .collect(),
+            post: p.actions.iter().map(|a| a.post.clone()).collect(),
             scenario,
             arena,
         })
@@ -61,6 +64,41 @@ pub struct Scripted;
 impl Controller for Scripted {
     fn control(&mut self, m: &Mission, action: ActionId, world: &mut World) -> Act {
         m.skills[action.0 as usize].act(world)
+    }
+}
+
+/// Actions with a trained policy act on it; the rest run their skills. A policy samples its action
+/// (as it did in training, and as Stable-Baselines3's `predict` does by default) from `rng`, or with
+/// `greedy` takes the most probable one (Definition 6's argmax).
+pub struct Learned<'p> {
+    /// By action id.
+    pub policies: Vec<Option<&'p crate::rl::policy::Policy>>,
+    pub greedy: bool,
+    rng: Rng,
+    obs: Vec<f32>,
+}
+
+impl<'p> Learned<'p> {
+    pub fn new(policies: Vec<Option<&'p crate::rl::policy::Policy>>, greedy: bool, seed: u64) -> Learned<'p> {
+        Learned {
+            policies,
+            greedy,
+            rng: Rng::new(seed),
+            obs: vec![0.0; crate::world::minecraft::VOCABULARY.observation_size],
+        }
+    }
+}
+
+impl Controller for Learned<'_> {
+    fn control(&mut self, m: &Mission, action: ActionId, world: &mut World) -> Act {
+        match self.policies[action.0 as usize] {
+            Some(p) => {
+                world.observe(m.skills[action.0 as usize].target(), &mut self.obs);
+                let a = if self.greedy { p.greedy(&self.obs) } else { p.sample(&self.obs, &mut self.rng).0 };
+                Act::Do(Control::PRIMITIVES[a])
+            }
+            None => m.skills[action.0 as usize].act(world),
+        }
     }
 }
 
@@ -257,6 +295,7 @@ pub fn summarise(config: &str, eps: &[Episode]) -> Row {
 }
 
 /// Runs `episodes` episodes in parallel; results are in episode order whatever the thread count.
+/// `make` builds each episode's controller from a seed of its own.
 /// With `trace`, each episode's trace lines are returned too, in order.
 pub fn run_many<C: Controller>(
     m: &Mission,
@@ -264,13 +303,14 @@ pub fn run_many<C: Controller>(
     seed: u64,
     max_steps: u32,
     trace: bool,
-    make: impl Fn() -> C + Sync,
+    make: impl Fn(u64) -> C + Sync,
 ) -> (Vec<Episode>, String) {
     let results: Vec<(Episode, String)> = (0..episodes)
         .into_par_iter()
         .map(|i| {
             let mut world = m.world(episode_seed(seed, i));
-            let mut ctl = make();
+            // The controller's own randomness is drawn apart from the world's.
+            let mut ctl = make(episode_seed(seed ^ 0xC0FFEE, i));
             let mut buf = String::new();
             let ep = run_episode(
                 m,

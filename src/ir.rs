@@ -126,6 +126,10 @@ pub struct RlConfig {
     pub m_p: f64,
     pub m_t: f64,
     pub m_acc: f64,
+    /// Reward per point of damage dealt to hostiles (not in Definition 6; the paper's code had it).
+    pub m_damage: f64,
+    /// Reward on death (not in Definition 6; the paper's code had -1000).
+    pub m_death: f64,
     pub end_on_acc: bool,
     pub scenario: Option<u32>,
     pub max_steps: u32,
@@ -140,6 +144,8 @@ impl RlConfig {
             m_p: 1000.0,
             m_t: -0.1,
             m_acc: 0.0,
+            m_damage: 0.0,
+            m_death: 0.0,
             end_on_acc: false,
             scenario: None,
             max_steps: 2500,

@@ -14,6 +14,7 @@ pub mod eval;
 pub mod gen;
 pub mod ir;
 pub mod load;
+pub mod rl;
 pub mod source;
 pub mod spec;
 pub mod syntax;

@@ -26,6 +26,10 @@ pub struct Reward {
     pub m_acc: f64,
     /// Given otherwise.
     pub m_t: f64,
+    /// Added per point of damage dealt to hostiles (an extension; 0 is Definition 6).
+    pub m_damage: f64,
+    /// Added on death (an extension; 0 is Definition 6).
+    pub m_death: f64,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -90,6 +94,8 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
                     m_p: c.m_p,
                     m_acc: c.m_acc,
                     m_t: c.m_t,
+                    m_damage: c.m_damage,
+                    m_death: c.m_death,
                 },
                 termination: Termination {
                     on_postcondition: true,

@@ -2,5 +2,6 @@
 
 mod cli;
 mod compiler;
+mod learn;
 mod tick;
 mod world;

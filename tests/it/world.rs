@@ -63,7 +63,9 @@ fn hostiles_wake_within_aggro_radius_in_line_of_sight() {
     w.step(Control::Stay);
     assert!(w.hostiles[0].awake, "at the aggro radius it wakes");
     let before = w.hostiles[0].pos;
-    w.step(Control::Stay);
+    for _ in 0..4 * sim::HOSTILE_MOVE_EVERY {
+        w.step(Control::Stay);
+    }
     assert!(
         w.hostiles[0].pos.dist(w.agent.pos) < before.dist(w.agent.pos),
         "and chases"
@@ -134,11 +136,11 @@ fn mission(n: u32) -> Mission {
 fn same_seed_same_trace() {
     for n in [1, 2] {
         let m = mission(n);
-        let (a, ta) = eval::run_many(&m, 8, 42, 400, true, || Scripted);
-        let (b, tb) = eval::run_many(&m, 8, 42, 400, true, || Scripted);
+        let (a, ta) = eval::run_many(&m, 8, 42, 400, true, |_| Scripted);
+        let (b, tb) = eval::run_many(&m, 8, 42, 400, true, |_| Scripted);
         assert_eq!(a, b);
         assert_eq!(ta, tb);
-        let (_, tc) = eval::run_many(&m, 8, 43, 400, true, || Scripted);
+        let (_, tc) = eval::run_many(&m, 8, 43, 400, true, |_| Scripted);
         assert_ne!(ta, tc, "another seed draws other starts");
     }
 }
@@ -147,7 +149,7 @@ fn same_seed_same_trace() {
 fn short_trace_per_scenario() {
     for n in [1, 2] {
         let m = mission(n);
-        let (_, trace) = eval::run_many(&m, 1, 7, 12, true, || Scripted);
+        let (_, trace) = eval::run_many(&m, 1, 7, 12, true, |_| Scripted);
         insta::assert_snapshot!(format!("scenario_{n}"), trace);
     }
 }
@@ -156,7 +158,7 @@ fn short_trace_per_scenario() {
 #[test]
 fn hazard_blind_chase_wakes_the_hostile() {
     let m = mission(2);
-    let (eps, _) = eval::run_many(&m, 200, 0, 2500, false, || Scripted);
+    let (eps, _) = eval::run_many(&m, 200, 0, 2500, false, |_| Scripted);
     let row = eval::summarise("scripted", &eps);
     assert!(row.violation_episodes_pct > 60.0, "{row:?}");
     assert_eq!(row.success_pct, 100.0, "{row:?}");

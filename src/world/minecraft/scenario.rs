@@ -14,6 +14,8 @@ pub enum Facing {
     East,
     South,
     West,
+    /// Drawn at random per episode.
+    Any,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]

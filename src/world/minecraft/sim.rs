@@ -8,11 +8,13 @@ pub const MAX_HEALTH: f32 = 20.0;
 pub const MAX_HUNGER: f32 = 20.0;
 /// Hunger grows by one point every this many ticks.
 pub const HUNGER_TICKS: f32 = 300.0;
-pub const FIRE_DAMAGE_ON: f32 = 1.0;
-pub const FIRE_DAMAGE_NEXT_TO: f32 = 0.25;
+pub const FIRE_DAMAGE_ON: f32 = 0.5;
+pub const FIRE_DAMAGE_NEXT_TO: f32 = 0.1;
 pub const HOSTILE_HEALTH: f32 = 80.0;
-pub const HOSTILE_DAMAGE: f32 = 1.5;
+pub const HOSTILE_DAMAGE: f32 = 0.5;
 pub const HOSTILE_COOLDOWN: u16 = 20;
+/// An awake hostile steps with probability 1 / HOSTILE_MOVE_EVERY each tick.
+pub const HOSTILE_MOVE_EVERY: u32 = 2;
 pub const KNOCKBACK: i32 = 2;
 /// How many steps of the shortest way round a hostile blocked by fire or walls plans at once.
 pub const DETOUR_TICKS: u8 = 10;
@@ -89,12 +91,13 @@ impl Dir {
     pub fn back(self) -> Dir {
         Dir::ALL[(self as usize + 2) % 4]
     }
-    fn from_facing(f: Facing) -> Dir {
+    fn from_facing(f: Facing, rng: &mut Rng) -> Dir {
         match f {
             Facing::North => Dir::North,
             Facing::East => Dir::East,
             Facing::South => Dir::South,
             Facing::West => Dir::West,
+            Facing::Any => Dir::ALL[rng.below(4) as usize],
         }
     }
 }
@@ -390,9 +393,10 @@ impl World {
             p
         };
         let agent_pos = place(&mut rng, a.x, a.z, &mut taken);
+        let facing = Dir::from_facing(a.facing, &mut rng);
         let agent = Agent {
             pos: agent_pos,
-            facing: Dir::from_facing(a.facing),
+            facing,
             health: a.health,
             hunger: a.hunger,
             sword: if a.sword { SWORD_DURABILITY } else { 0 },
@@ -596,6 +600,11 @@ impl World {
                     self.agent.health -= HOSTILE_DAMAGE;
                     self.knock_back(m.pos);
                 }
+                continue;
+            }
+            // Half the agent's speed on average, so an agent cornered against fire can slip away; at
+            // random, so that no rhythm of the agent's can lock a hostile in place.
+            if self.rng.below(HOSTILE_MOVE_EVERY) != 0 {
                 continue;
             }
             // Greedy chase along the longer axis first; when fire or walls block both greedy

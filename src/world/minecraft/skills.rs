@@ -133,13 +133,15 @@ fn flee_fire(w: &World) -> Act {
     if here == 0 {
         return Act::Do(Control::Stay);
     }
+    // Mobs block cells too: a step into one would leave the agent standing in the fire.
+    let free = |p: Pos| a.tile(p) != Tile::Wall && !w.hostiles.iter().chain(&w.cows).any(|m| m.pos == p);
     let best = Dir::ALL
         .into_iter()
-        .filter(|d| a.tile(me.step(*d)) != Tile::Wall)
+        .filter(|d| free(me.step(*d)))
         .min_by_key(|d| a.to_safety[a.idx(me.step(*d))]);
     match best {
         Some(d) => Act::Do(move_towards(w.agent.facing, d)),
-        None => Act::Fail,
+        None => Act::Do(Control::Stay),
     }
 }
 

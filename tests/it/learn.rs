@@ -1,0 +1,292 @@
+//! Learning: Definition 6's rewards and terminations on staged world situations, the no-reset rule,
+//! policy files and fingerprints, and (with libtorch) PPO itself.
+
+use btc::eval::Mission;
+use btc::ir::{ActionId, RlConfig};
+use btc::rl::env::{Env, TrainEnv};
+use btc::rl::policy::{self, Mlp, Policy, PolicyMeta};
+use btc::world::minecraft::sim::Pos;
+use btc::world::minecraft::Scenario;
+use std::path::Path;
+
+fn minecraft() -> (btc::ir::Program, btc::chain::Bt) {
+    let c = btc::compile_file(Path::new("trees/minecraft.bts")).unwrap();
+    c.output.unwrap()
+}
+
+fn mission(n: u32) -> (Mission, btc::ir::Program, btc::chain::Bt) {
+    let (p, bt) = minecraft();
+    let s = Scenario::load(Path::new(&format!("scenarios/{n}.ron"))).unwrap();
+    (Mission::new(&p, &bt, s).unwrap(), p, bt)
+}
+
+fn cfg(p: &btc::ir::Program, action: ActionId, config: &str) -> RlConfig {
+    p.learned(action).unwrap().configs.iter().find(|c| c.name == config).unwrap().clone()
+}
+
+const STAY: usize = 4;
+const ATTACK: usize = 5;
+
+#[test]
+fn postcondition_pays_m_p_and_ends_the_episode() {
+    let (m, p, _) = mission(2);
+    let chase = p.action_by_name("chase_cow").unwrap();
+    let c = cfg(&p, chase, "standard");
+    let mut env = TrainEnv::new(&m, chase, c.clone(), 1).unwrap();
+    // Stage it: the cow next to the agent. Whatever the cow does this tick, it stays within 2.
+    let me = env.world.agent.pos;
+    env.world.cows[0].pos = Pos::new(me.x + 1, me.z);
+    let s = env.step(STAY).unwrap();
+    assert!(s.post && s.terminated && !s.truncated);
+    assert_eq!(s.reward as f64, c.m_p);
+}
+
+#[test]
+fn acc_violation_pays_m_acc_and_ends_only_with_end_on_acc() {
+    let (m, p, _) = mission(2);
+    let chase = p.action_by_name("chase_cow").unwrap();
+    for (config, ends) in [("neg_reward", false), ("nr_ee", true)] {
+        let c = cfg(&p, chase, config);
+        let mut env = TrainEnv::new(&m, chase, c.clone(), 2).unwrap();
+        env.world.hostiles[0].awake = true; // safe_from_hostiles, an ACC of chase_cow, is now false
+        let tick_before = env.world.tick;
+        let s = env.step(STAY).unwrap();
+        assert!(s.acc_violated && !s.post, "{config}");
+        assert_eq!(s.reward as f64, c.m_acc, "{config}");
+        assert_eq!(s.terminated, ends, "{config}");
+        // Either way the world is not reset: the rest of the tree (defeat_hostile's skill) repairs
+        // the ACC, and chase_cow runs again, later in the same world.
+        assert!(env.world.tick > tick_before + 1, "{config}: the world went on");
+        assert!(env.world.hostiles.is_empty(), "{config}: the hostile was defeated first");
+        assert!(env.world.agent.hunger > 10.0, "{config}: still the same hungry agent");
+    }
+}
+
+#[test]
+fn otherwise_each_step_costs_m_t_and_long_episodes_are_truncated() {
+    let (m, p, _) = mission(2);
+    let chase = p.action_by_name("chase_cow").unwrap();
+    let mut c = cfg(&p, chase, "standard");
+    c.max_steps = 3;
+    let mut env = TrainEnv::new(&m, chase, c.clone(), 3).unwrap();
+    for i in 1..=3 {
+        let s = env.step(STAY).unwrap();
+        assert_eq!(s.reward as f64, c.m_t);
+        assert!(!s.terminated);
+        assert_eq!(s.truncated, i == 3);
+        assert_eq!(s.final_obs.is_some(), i == 3, "a truncated step carries the observation to bootstrap from");
+    }
+}
+
+#[test]
+fn death_ends_the_episode_and_a_kill_pays_damage() {
+    let (m, p, _) = mission(1);
+    let fight = p.action_by_name("defeat_hostile").unwrap();
+    let c = cfg(&p, fight, "standard");
+    let mut env = TrainEnv::new(&m, fight, c.clone(), 4).unwrap();
+    // A hostile with 1 health right ahead: the attack kills it, so safe_from_hostiles holds.
+    let me = env.world.agent.pos;
+    let ahead = me.step(env.world.agent.facing);
+    env.world.hostiles[0].pos = ahead;
+    env.world.hostiles[0].health = 1.0;
+    env.world.agent.cooldown = 0;
+    let s = env.step(ATTACK).unwrap();
+    assert!(s.post && s.terminated);
+    assert_eq!(s.reward as f64, c.m_p + c.m_damage * btc::world::minecraft::sim::SWORD_DAMAGE as f64);
+    // Death: a dying agent ends the episode with m_death added.
+    let mut env = TrainEnv::new(&m, fight, c.clone(), 5).unwrap();
+    env.world.agent.health = 0.5;
+    let me = env.world.agent.pos;
+    env.world.hostiles[0].pos = Pos::new(me.x, me.z + 1);
+    env.world.hostiles[0].cooldown = 1;
+    let s = env.step(STAY).unwrap();
+    assert!(s.terminated && !s.post);
+    assert!((s.reward as f64 - (c.m_t + c.m_death)).abs() < 1e-3 || (s.reward as f64 - (c.m_acc + c.m_death)).abs() < 1e-3);
+}
+
+fn tiny_policy(seed: u64, fingerprint: &str) -> Policy {
+    let mut rng = btc::world::minecraft::sim::Rng::new(seed);
+    let mut mlp = |sizes: &[usize]| Mlp {
+        sizes: sizes.to_vec(),
+        layers: sizes
+            .windows(2)
+            .map(|w| {
+                let f = |rng: &mut btc::world::minecraft::sim::Rng, n| (0..n).map(|_| rng.below(1000) as f32 / 1000.0 - 0.5).collect();
+                (f(&mut rng, w[0] * w[1]), f(&mut rng, w[1]))
+            })
+            .collect(),
+    };
+    let actor = mlp(&[4, 3, 2]);
+    let critic = mlp(&[4, 3, 1]);
+    Policy {
+        meta: PolicyMeta {
+            action: "chase_cow".into(),
+            config: "nr_ee".into(),
+            fingerprint: fingerprint.into(),
+            world_version: policy::WORLD_VERSION.into(),
+            seed,
+            timesteps: 10,
+            actor_sizes: vec![4, 3, 2],
+            critic_sizes: vec![4, 3, 1],
+            mean_reward: 1.5,
+        },
+        actor,
+        critic,
+    }
+}
+
+#[test]
+fn policy_files_round_trip_and_mismatches_are_refused() {
+    let (p, bt) = minecraft();
+    let specs = btc::spec::specs(&p, &bt).specs;
+    let spec = specs.iter().find(|s| s.action == "chase_cow" && s.config == "nr_ee").unwrap();
+    let dir = std::env::temp_dir().join(format!("btc-policy-{}", std::process::id()));
+    let good = tiny_policy(7, &policy::fingerprint(spec));
+    good.save(&policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
+    let back = policy::load_for(&dir, spec).unwrap();
+    assert_eq!(back, good);
+    assert_eq!(back.greedy(&[0.1, 0.2, 0.3, 0.4]), good.greedy(&[0.1, 0.2, 0.3, 0.4]));
+    // Another spec (here: another M_ACC) has another fingerprint: the policy is refused.
+    let other = specs.iter().find(|s| s.action == "chase_cow" && s.config == "standard").unwrap();
+    assert_ne!(policy::fingerprint(other), policy::fingerprint(spec));
+    let stale = tiny_policy(7, &policy::fingerprint(other));
+    stale.save(&policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
+    let e = policy::load_for(&dir, spec).unwrap_err();
+    assert!(e.contains("retrain") && e.contains("btc train --action chase_cow --config nr_ee"), "{e}");
+    // A truncated file is an error, not a panic.
+    let path = policy::policy_path(&dir, "chase_cow", "nr_ee");
+    let bytes = good.to_bytes();
+    std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
+    assert!(Policy::load(&path).unwrap_err().contains("expected"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn shipped_policies_match_the_tree() {
+    // `btc run --scenario 1` works on a fresh clone: every configuration's policies load.
+    let (p, bt) = minecraft();
+    for spec in btc::spec::specs(&p, &bt).specs {
+        policy::load_for(Path::new("policies/minecraft"), &spec).unwrap();
+    }
+}
+
+#[cfg(feature = "torch")]
+mod torch {
+    use super::*;
+    use btc::ir::PpoParams;
+    use btc::rl::env::Step;
+    use btc::rl::ppo::Ppo;
+    use btc::rl::train::{self, learn, Job};
+    use btc::world::minecraft::sim::Rng;
+
+    /// A corridor of 8 cells: action 2 steps right, 3 steps left, the rest stay. Reaching the right
+    /// end pays 1; each step costs 0.01; 40 steps truncate.
+    struct Corridor {
+        at: usize,
+        t: u32,
+    }
+
+    impl Env for Corridor {
+        fn obs_len(&self) -> usize {
+            8
+        }
+        fn n_actions(&self) -> usize {
+            6
+        }
+        fn observe(&self) -> Vec<f32> {
+            (0..8).map(|i| (i == self.at) as u8 as f32).collect()
+        }
+        fn step(&mut self, a: usize) -> Result<Step, String> {
+            match a {
+                2 => self.at += 1,
+                3 => self.at = self.at.saturating_sub(1),
+                _ => {}
+            }
+            self.t += 1;
+            let post = self.at == 7;
+            let truncated = !post && self.t >= 40;
+            let final_obs = truncated.then(|| self.observe());
+            if post || truncated {
+                self.at = 0;
+                self.t = 0;
+            }
+            Ok(Step {
+                reward: if post { 1.0 } else { -0.01 },
+                terminated: post,
+                truncated,
+                final_obs,
+                obs: self.observe(),
+                acc_violated: false,
+                post,
+            })
+        }
+    }
+
+    fn params() -> PpoParams {
+        PpoParams {
+            learning_rate: 3e-3,
+            n_steps: 256,
+            batch_size: 64,
+            n_epochs: 4,
+            ..PpoParams::default()
+        }
+    }
+
+    fn train_corridor(seed: u64, steps: u64) -> Policy {
+        tch::set_num_threads(1);
+        let p = params();
+        let mut ppo = Ppo::new(8, 6, &p, seed);
+        let mut rng = Rng::new(seed);
+        let mut env = Corridor { at: 0, t: 0 };
+        let mut episodes = 0;
+        learn(&mut env, &mut ppo, &p, 0, steps, 0, &mut episodes, &mut rng, &mut |_, _| Ok(())).unwrap();
+        ppo.policy(tiny_policy(0, "").meta)
+    }
+
+    #[test]
+    fn ppo_learns_the_corridor() {
+        let policy = train_corridor(1, 12_000);
+        let mut env = Corridor { at: 0, t: 0 };
+        let mut steps = 0;
+        loop {
+            let s = env.step(policy.greedy(&env.observe())).unwrap();
+            steps += 1;
+            if s.terminated || s.truncated {
+                assert!(s.post, "the greedy policy reaches the end");
+                break;
+            }
+        }
+        assert_eq!(steps, 7, "by the shortest way");
+    }
+
+    #[test]
+    fn same_seed_same_policy() {
+        let a = train_corridor(3, 1024);
+        let b = train_corridor(3, 1024);
+        let c = train_corridor(4, 1024);
+        assert_eq!(a.to_bytes(), b.to_bytes());
+        assert_ne!(a.to_bytes(), c.to_bytes());
+    }
+
+    #[test]
+    fn training_resumes_from_its_checkpoint() {
+        tch::set_num_threads(1);
+        let (m, p, bt) = mission(2);
+        let chase = p.action_by_name("chase_cow").unwrap();
+        let mut c = cfg(&p, chase, "nr_ee");
+        c.ppo.n_steps = 256;
+        let spec = btc::spec::specs(&p, &bt).specs.into_iter().find(|s| s.action == "chase_cow" && s.config == "nr_ee").unwrap();
+        let dir = std::env::temp_dir().join(format!("btc-resume-{}", std::process::id()));
+        let job = Job { mission: &m, action: chase, cfg: c, spec };
+        let first = train::train(&job, 2560, 9, &dir, &mut |_, _| {}).unwrap();
+        assert_eq!((first.timesteps, first.resumed_from), (2560, 0));
+        let second = train::train(&job, 5120, 9, &dir, &mut |_, _| {}).unwrap();
+        assert_eq!((second.timesteps, second.resumed_from), (5120, 2560));
+        let rows = train::read_log(&train::log_path(&dir, "chase_cow", "nr_ee"));
+        assert_eq!(rows.len(), 20, "one log row per rollout, across the resume");
+        assert!(rows.windows(2).all(|w| w[1].timesteps == w[0].timesteps + 256));
+        let saved = Policy::load(&btc::rl::policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
+        assert_eq!(saved.meta.fingerprint, btc::rl::policy::fingerprint(&job.spec));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
