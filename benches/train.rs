@@ -14,7 +14,12 @@ fn train_steps(c: &mut Criterion) {
     tch::set_num_threads(1);
     let comp = btc::compile_file(Path::new("trees/minecraft.bts")).unwrap();
     let (p, bt) = comp.output.unwrap();
-    let m = Mission::new(&p, &bt, Scenario::load(Path::new("scenarios/2.ron")).unwrap()).unwrap();
+    let m = Mission::new(
+        &p,
+        &bt,
+        Scenario::load(Path::new("scenarios/2.ron")).unwrap(),
+    )
+    .unwrap();
     let chase = p.action_by_name("chase_cow").unwrap();
     let cfg = p.learned(chase).unwrap().configs[0].clone();
     assert_eq!(cfg.ppo, btc::ir::PpoParams::default(), "SB3's defaults");
@@ -28,7 +33,18 @@ fn train_steps(c: &mut Criterion) {
             let mut ppo = Ppo::new(137, 6, &cfg.ppo, 0);
             let mut rng = Rng::new(0);
             let mut episodes = 0;
-            learn(&mut env, &mut ppo, &cfg.ppo, 0, STEPS, 0, &mut episodes, &mut rng, &mut |_, _| Ok(())).unwrap()
+            learn(
+                &mut env,
+                &mut ppo,
+                &cfg.ppo,
+                0,
+                STEPS,
+                0,
+                &mut episodes,
+                &mut rng,
+                &mut |_, _| Ok(()),
+            )
+            .unwrap()
         })
     });
     g.finish();

@@ -314,7 +314,10 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
     let Some((p, bt)) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
-    let dir = args.policies.clone().unwrap_or_else(|| default_policy_dir(&args.file));
+    let dir = args
+        .policies
+        .clone()
+        .unwrap_or_else(|| default_policy_dir(&args.file));
     let (configs, policies) = load_policies(&p, &bt, &dir, &args.config)?;
     if args.episodes == 0 {
         return Err("`--episodes` must be at least 1".into());
@@ -345,17 +348,33 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
                 eval::episode_seed(args.seed ^ 0xC0FFEE, 0),
             )),
         };
-        eval::run_episode(&mission, &mut world, ctl.as_mut(), max_steps, None, Some(&mut frame));
+        eval::run_episode(
+            &mission,
+            &mut world,
+            ctl.as_mut(),
+            max_steps,
+            None,
+            Some(&mut frame),
+        );
     }
     let mut rows = Vec::new();
     let mut traces = String::new();
     for (c, pols) in configs.iter().zip(&policies) {
         let trace = args.trace.is_some();
         let (eps, t) = match pols {
-            None => eval::run_many(&mission, args.episodes, args.seed, max_steps, trace, |_| Scripted),
-            Some(ps) => eval::run_many(&mission, args.episodes, args.seed, max_steps, trace, |seed| {
-                eval::Learned::new(ps.iter().map(Option::as_ref).collect(), args.greedy, seed)
+            None => eval::run_many(&mission, args.episodes, args.seed, max_steps, trace, |_| {
+                Scripted
             }),
+            Some(ps) => eval::run_many(
+                &mission,
+                args.episodes,
+                args.seed,
+                max_steps,
+                trace,
+                |seed| {
+                    eval::Learned::new(ps.iter().map(Option::as_ref).collect(), args.greedy, seed)
+                },
+            ),
         };
         rows.push(eval::summarise(c, &eps));
         traces.push_str(&t);
@@ -383,7 +402,10 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
 }
 
 fn default_policy_dir(tree: &Path) -> PathBuf {
-    let stem = tree.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = tree
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     tree.parent()
         .and_then(Path::parent)
         .unwrap_or(Path::new("."))
@@ -396,7 +418,12 @@ type PolicySet = Option<Vec<Option<btc::rl::policy::Policy>>>;
 /// The configurations to evaluate and, for learned ones, each action's policy (by action id).
 /// `all` is `scripted` plus every configuration whose policies are all trained; a named
 /// configuration must be complete. A policy trained for another spec is always refused.
-fn load_policies(p: &Program, bt: &Bt, dir: &Path, which: &str) -> Result<(Vec<String>, Vec<PolicySet>), String> {
+fn load_policies(
+    p: &Program,
+    bt: &Bt,
+    dir: &Path,
+    which: &str,
+) -> Result<(Vec<String>, Vec<PolicySet>), String> {
     let specs = spec::specs(p, bt).specs;
     let mut names: Vec<String> = Vec::new();
     for s in &specs {
@@ -405,13 +432,18 @@ fn load_policies(p: &Program, bt: &Bt, dir: &Path, which: &str) -> Result<(Vec<S
         }
     }
     let wanted: Vec<String> = match which {
-        "all" => std::iter::once("scripted".to_string()).chain(names.iter().cloned()).collect(),
+        "all" => std::iter::once("scripted".to_string())
+            .chain(names.iter().cloned())
+            .collect(),
         "scripted" => vec!["scripted".to_string()],
         c if names.iter().any(|n| n == c) => vec![c.to_string()],
         c => {
             let mut all = vec!["scripted".to_string(), "all".to_string()];
             all.extend(names.iter().cloned());
-            return Err(format!("unknown configuration `{c}`: this tree has {}", all.join(", ")));
+            return Err(format!(
+                "unknown configuration `{c}`: this tree has {}",
+                all.join(", ")
+            ));
         }
     };
     let (mut configs, mut sets) = (Vec::new(), Vec::new());
@@ -429,7 +461,9 @@ fn load_policies(p: &Program, bt: &Bt, dir: &Path, which: &str) -> Result<(Vec<S
                 missing.push(s.action.clone());
                 continue;
             }
-            let a = p.action_by_name(&s.action).expect("specs name actions of the program");
+            let a = p
+                .action_by_name(&s.action)
+                .expect("specs name actions of the program");
             set[a.0 as usize] = Some(btc::rl::policy::load_for(dir, s)?);
         }
         if !missing.is_empty() {
@@ -464,7 +498,10 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     let Some((p, bt)) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
-    let out = args.out.clone().unwrap_or_else(|| default_policy_dir(&args.file));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_policy_dir(&args.file));
     let specs: Vec<spec::RlSpec> = spec::specs(&p, &bt)
         .specs
         .into_iter()
@@ -474,7 +511,11 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     if specs.is_empty() {
         return Err(format!(
             "nothing to train: no learned action{} with configuration `{}` in `{}`",
-            if args.action.is_empty() { String::new() } else { format!(" among {}", args.action.join(", ")) },
+            if args.action.is_empty() {
+                String::new()
+            } else {
+                format!(" among {}", args.action.join(", "))
+            },
             args.config,
             args.file.display()
         ));
@@ -482,21 +523,38 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     let mut missions: HashMap<u32, Mission> = HashMap::new();
     let mut jobs_spec = Vec::new();
     for s in &specs {
-        let a = p.action_by_name(&s.action).expect("specs name actions of the program");
-        let cfg = p.learned(a).and_then(|l| l.configs.iter().find(|c| c.name == s.config)).expect("spec from config").clone();
-        let n = cfg.scenario.ok_or_else(|| format!("the learn block gives `{}` no `scenario = N` to train in", s.action))?;
-        if !missions.contains_key(&n) {
+        let a = p
+            .action_by_name(&s.action)
+            .expect("specs name actions of the program");
+        let cfg = p
+            .learned(a)
+            .and_then(|l| l.configs.iter().find(|c| c.name == s.config))
+            .expect("spec from config")
+            .clone();
+        let n = cfg.scenario.ok_or_else(|| {
+            format!(
+                "the learn block gives `{}` no `scenario = N` to train in",
+                s.action
+            )
+        })?;
+        if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n) {
             let path = scenario_path(&args.file, &n.to_string())?;
             let scenario = btc::world::minecraft::Scenario::load(&path)?;
-            missions.insert(n, Mission::new(&p, &bt, scenario)?);
+            slot.insert(Mission::new(&p, &bt, scenario)?);
         }
         jobs_spec.push((n, a, cfg, s.clone()));
     }
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
     // One libtorch thread per policy: the networks are small, and policies train side by side.
     tch::set_num_threads(1);
-    let threads = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    let threads = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
     let bars = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:<28} {bar:30} {pos}/{len} steps {msg}")
         .map_err(|e| e.to_string())?;
@@ -517,7 +575,10 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
                 };
                 let r = train::train(&job, timesteps, args.seed, &out, &mut |done, row| {
                     bar.set_position(done);
-                    bar.set_message(format!("reward {:.1}  {:.0} steps/s", row.ep_rew_mean, row.steps_per_s));
+                    bar.set_message(format!(
+                        "reward {:.1}  {:.0} steps/s",
+                        row.ep_rew_mean, row.steps_per_s
+                    ));
                 });
                 bar.finish();
                 r.map(|sum| (s.action.clone(), s.config.clone(), sum))
@@ -546,11 +607,19 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
             .collect();
         let svg = btc::rl::plot::svg(&format!("Training results for {a}"), &series);
         let path = out.join(format!("{a}.svg"));
-        btc::atomic_write(&path, svg.as_bytes()).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+        btc::atomic_write(&path, svg.as_bytes())
+            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     }
-    println!("{:<16} {:<12} {:>10} {:>9} {:>14} {:>10}", "action", "config", "timesteps", "episodes", "best reward", "steps/s");
+    println!(
+        "{:<16} {:<12} {:>10} {:>9} {:>14} {:>10}",
+        "action", "config", "timesteps", "episodes", "best reward", "steps/s"
+    );
     for (a, c, s) in &ok {
-        let resumed = if s.resumed_from > 0 { format!("  (resumed at {})", s.resumed_from) } else { String::new() };
+        let resumed = if s.resumed_from > 0 {
+            format!("  (resumed at {})", s.resumed_from)
+        } else {
+            String::new()
+        };
         println!(
             "{a:<16} {c:<12} {:>10} {:>9} {:>14.1} {:>10.0}{resumed}",
             s.timesteps, s.episodes, s.best_mean_reward, s.steps_per_s

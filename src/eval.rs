@@ -79,7 +79,11 @@ pub struct Learned<'p> {
 }
 
 impl<'p> Learned<'p> {
-    pub fn new(policies: Vec<Option<&'p crate::rl::policy::Policy>>, greedy: bool, seed: u64) -> Learned<'p> {
+    pub fn new(
+        policies: Vec<Option<&'p crate::rl::policy::Policy>>,
+        greedy: bool,
+        seed: u64,
+    ) -> Learned<'p> {
         Learned {
             policies,
             greedy,
@@ -94,7 +98,11 @@ impl Controller for Learned<'_> {
         match self.policies[action.0 as usize] {
             Some(p) => {
                 world.observe(m.skills[action.0 as usize].target(), &mut self.obs);
-                let a = if self.greedy { p.greedy(&self.obs) } else { p.sample(&self.obs, &mut self.rng).0 };
+                let a = if self.greedy {
+                    p.greedy(&self.obs)
+                } else {
+                    p.sample(&self.obs, &mut self.rng).0
+                };
                 Act::Do(Control::PRIMITIVES[a])
             }
             None => m.skills[action.0 as usize].act(world),

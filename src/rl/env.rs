@@ -64,7 +64,12 @@ pub struct TrainEnv<'m> {
 const MAX_IDLE_WORLDS: usize = 50;
 
 impl<'m> TrainEnv<'m> {
-    pub fn new(m: &'m Mission, action: ActionId, cfg: RlConfig, seed: u64) -> Result<TrainEnv<'m>, String> {
+    pub fn new(
+        m: &'m Mission,
+        action: ActionId,
+        cfg: RlConfig,
+        seed: u64,
+    ) -> Result<TrainEnv<'m>, String> {
         let obs_len = crate::world::minecraft::VOCABULARY.observation_size;
         let mut env = TrainEnv {
             m,
@@ -132,7 +137,9 @@ impl<'m> TrainEnv<'m> {
                 Some((_, Some(c))) => self.world.step(c),
                 None => self.world.step(Control::Stay),
             }
-            if self.world.outcome == Some(Outcome::Died) || self.world.tick >= self.m.scenario.max_steps {
+            if self.world.outcome == Some(Outcome::Died)
+                || self.world.tick >= self.m.scenario.max_steps
+            {
                 self.new_world();
             }
         }

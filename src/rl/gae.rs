@@ -3,12 +3,23 @@
 /// Advantages and returns of one rollout. `dones[t]` marks an episode ending after step `t`
 /// (a truncated step's reward already includes `gamma * V(final observation)`); `last_value` is
 /// V of the observation after the rollout's last step.
-pub fn gae(rewards: &[f32], values: &[f32], dones: &[bool], last_value: f32, gamma: f32, lambda: f32) -> (Vec<f32>, Vec<f32>) {
+pub fn gae(
+    rewards: &[f32],
+    values: &[f32],
+    dones: &[bool],
+    last_value: f32,
+    gamma: f32,
+    lambda: f32,
+) -> (Vec<f32>, Vec<f32>) {
     let n = rewards.len();
     let mut adv = vec![0.0; n];
     let mut running = 0.0;
     for t in (0..n).rev() {
-        let next_value = if t + 1 == n { last_value } else { values[t + 1] };
+        let next_value = if t + 1 == n {
+            last_value
+        } else {
+            values[t + 1]
+        };
         let not_done = if dones[t] { 0.0 } else { 1.0 };
         let delta = rewards[t] + gamma * next_value * not_done - values[t];
         running = delta + gamma * lambda * not_done * running;
@@ -51,7 +62,14 @@ mod tests {
 
     #[test]
     fn lambda_one_gives_discounted_returns() {
-        let (_, ret) = gae(&[1.0, 1.0, 1.0], &[0.0, 0.0, 0.0], &[false, false, false], 0.0, 0.9, 1.0);
+        let (_, ret) = gae(
+            &[1.0, 1.0, 1.0],
+            &[0.0, 0.0, 0.0],
+            &[false, false, false],
+            0.0,
+            0.9,
+            1.0,
+        );
         close(&ret, &[1.0 + 0.9 + 0.81, 1.0 + 0.9, 1.0]);
     }
 }

@@ -4,6 +4,7 @@
 
 pub mod env;
 pub mod gae;
+#[cfg(feature = "torch")]
 pub mod plot;
 pub mod policy;
 #[cfg(feature = "torch")]

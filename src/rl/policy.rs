@@ -66,13 +66,18 @@ pub struct Policy {
 
 /// FNV-1a, 64 bits: a stable hash (std's is not stable across releases).
 fn fnv(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// The fingerprint of a spec in this world version: a policy trained for it fits it exactly.
 pub fn fingerprint(spec: &RlSpec) -> String {
     let text = serde_json::to_string(spec).expect("specs serialise");
-    format!("{:016x}", fnv(format!("{WORLD_VERSION}\n{text}").as_bytes()))
+    format!(
+        "{:016x}",
+        fnv(format!("{WORLD_VERSION}\n{text}").as_bytes())
+    )
 }
 
 const MAGIC: &str = "btc-policy 1";
@@ -114,7 +119,11 @@ impl Policy {
     }
 
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut out = format!("{MAGIC}\n{}\n", serde_json::to_string(&self.meta).expect("meta serialises")).into_bytes();
+        let mut out = format!(
+            "{MAGIC}\n{}\n",
+            serde_json::to_string(&self.meta).expect("meta serialises")
+        )
+        .into_bytes();
         for mlp in [&self.actor, &self.critic] {
             for (w, b) in &mlp.layers {
                 for v in w.iter().chain(b) {
@@ -135,9 +144,14 @@ impl Policy {
         let data = lines.next().ok_or("truncated policy file")?;
         let need = 4 * (Mlp::param_count(&meta.actor_sizes) + Mlp::param_count(&meta.critic_sizes));
         if data.len() != need {
-            return Err(format!("policy file holds {} bytes of weights, expected {need}", data.len()));
+            return Err(format!(
+                "policy file holds {} bytes of weights, expected {need}",
+                data.len()
+            ));
         }
-        let mut floats = data.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
+        let mut floats = data
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
         let mut mlp = |sizes: &[usize]| Mlp {
             sizes: sizes.to_vec(),
             layers: sizes
@@ -151,19 +165,26 @@ impl Policy {
         };
         let actor = mlp(&meta.actor_sizes);
         let critic = mlp(&meta.critic_sizes);
-        Ok(Policy { meta, actor, critic })
+        Ok(Policy {
+            meta,
+            actor,
+            critic,
+        })
     }
 
     pub fn load(path: &Path) -> Result<Policy, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
         Policy::from_bytes(&bytes).map_err(|e| format!("`{}`: {e}", path.display()))
     }
 
     pub fn save(&self, path: &Path) -> Result<(), String> {
         if let Some(d) = path.parent() {
-            std::fs::create_dir_all(d).map_err(|e| format!("cannot create `{}`: {e}", d.display()))?;
+            std::fs::create_dir_all(d)
+                .map_err(|e| format!("cannot create `{}`: {e}", d.display()))?;
         }
-        crate::atomic_write(path, &self.to_bytes()).map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+        crate::atomic_write(path, &self.to_bytes())
+            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
     }
 }
 

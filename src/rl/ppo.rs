@@ -65,13 +65,38 @@ pub struct UpdateStats {
     pub clip_fraction: f64,
 }
 
+/// A `[rows, cols]` matrix with orthonormal rows or columns, times `gain`: the Q of a QR
+/// decomposition of a standard normal matrix, signs fixed by R's diagonal (as torch's `orthogonal_`).
+fn orthogonal(rng: &mut Rng, gain: f64, rows: i64, cols: i64) -> Tensor {
+    let (n, m) = if rows < cols {
+        (cols, rows)
+    } else {
+        (rows, cols)
+    };
+    let normal: Vec<f32> = (0..n * m)
+        .map(|_| {
+            // Box-Muller on two uniforms in (0, 1].
+            let u1 = ((rng.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64;
+            let u2 = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()) as f32
+        })
+        .collect();
+    let a = Tensor::from_slice(&normal).view([n, m]);
+    let (q, r) = Tensor::linalg_qr(&a, "reduced");
+    let q = q * r.diag(0).sign().unsqueeze(0);
+    let q = if rows < cols { q.tr() } else { q };
+    (q * gain).contiguous()
+}
+
 impl Ppo {
     /// Networks initialised from `seed` (orthogonal: gain sqrt 2 hidden, 0.01 policy head, 1 value head).
+    /// The random draws come from our own generator, not libtorch's global one, so that policies
+    /// trained side by side in one process cannot disturb each other's initialisation.
     pub fn new(obs: usize, n_actions: usize, p: &PpoParams, seed: u64) -> Ppo {
-        tch::manual_seed(seed as i64);
         let (h0, h1, na) = (HIDDEN[0] as i64, HIDDEN[1] as i64, n_actions as i64);
         let cpu = tch::Device::Cpu;
-        let orth = |gain: f64, out: i64, inp: i64| nn::init(nn::Init::Orthogonal { gain }, &[out, inp], cpu);
+        let mut rng = Rng::new(seed);
+        let mut orth = |gain: f64, out: i64, inp: i64| orthogonal(&mut rng, gain, out, inp);
         let g = 2f64.sqrt();
         let a1 = orth(g, h0, obs as i64);
         let c1 = orth(g, h0, obs as i64);
@@ -86,7 +111,10 @@ impl Ppo {
         let b1 = root.var_copy("b1", &Tensor::zeros([2 * h0], (Kind::Float, cpu)));
         let w2 = root.var_copy("w2", &Tensor::stack(&[a2.tr(), c2.tr()], 0).contiguous());
         let b2 = root.var_copy("b2", &Tensor::zeros([2, 1, h1], (Kind::Float, cpu)));
-        let w3 = root.var_copy("w3", &Tensor::stack(&[a3.tr(), c3_padded.tr()], 0).contiguous());
+        let w3 = root.var_copy(
+            "w3",
+            &Tensor::stack(&[a3.tr(), c3_padded.tr()], 0).contiguous(),
+        );
         let b3 = root.var_copy("b3", &Tensor::zeros([2, 1, na], (Kind::Float, cpu)));
         let opt = nn::Adam {
             eps: p.adam_eps,
@@ -122,15 +150,23 @@ impl Ppo {
 
     /// The networks as a plain-Rust policy.
     pub fn policy(&self, meta: PolicyMeta) -> Policy {
-        let v = |t: &Tensor| Vec::<f32>::try_from(&t.detach().contiguous().reshape([-1])).expect("f32 parameters");
+        let v = |t: &Tensor| {
+            Vec::<f32>::try_from(&t.detach().contiguous().reshape([-1])).expect("f32 parameters")
+        };
         let h0 = HIDDEN[0] as i64;
         let na = self.actor_sizes[3] as i64;
         let net = |k: i64, sizes: &[usize], head: i64| Mlp {
             sizes: sizes.to_vec(),
             layers: vec![
-                (v(&self.w1.narrow(0, k * h0, h0)), v(&self.b1.narrow(0, k * h0, h0))),
+                (
+                    v(&self.w1.narrow(0, k * h0, h0)),
+                    v(&self.b1.narrow(0, k * h0, h0)),
+                ),
                 (v(&self.w2.get(k).tr()), v(&self.b2.get(k))),
-                (v(&self.w3.get(k).narrow(1, 0, head).tr()), v(&self.b3.get(k).narrow(1, 0, head))),
+                (
+                    v(&self.w3.get(k).narrow(1, 0, head).tr()),
+                    v(&self.b3.get(k).narrow(1, 0, head)),
+                ),
             ],
         };
         Policy {
@@ -146,23 +182,43 @@ impl Ppo {
             return Err("checkpoint network shapes differ".into());
         }
         let h0 = HIDDEN[0] as i64;
-        let (obs, h1, na) = (self.actor_sizes[0] as i64, HIDDEN[1] as i64, self.actor_sizes[3] as i64);
+        let (obs, h1, na) = (
+            self.actor_sizes[0] as i64,
+            HIDDEN[1] as i64,
+            self.actor_sizes[3] as i64,
+        );
         let t = |x: &[f32], shape: &[i64]| Tensor::from_slice(x).view(shape);
         tch::no_grad(|| {
             for (k, m, head) in [(0i64, &p.actor, na), (1, &p.critic, 1)] {
-                self.w1.narrow(0, k * h0, h0).copy_(&t(&m.layers[0].0, &[h0, obs]));
-                self.b1.narrow(0, k * h0, h0).copy_(&t(&m.layers[0].1, &[h0]));
+                self.w1
+                    .narrow(0, k * h0, h0)
+                    .copy_(&t(&m.layers[0].0, &[h0, obs]));
+                self.b1
+                    .narrow(0, k * h0, h0)
+                    .copy_(&t(&m.layers[0].1, &[h0]));
                 self.w2.get(k).copy_(&t(&m.layers[1].0, &[h1, h0]).tr());
                 self.b2.get(k).copy_(&t(&m.layers[1].1, &[1, h1]));
-                self.w3.get(k).narrow(1, 0, head).copy_(&t(&m.layers[2].0, &[head, h1]).tr());
-                self.b3.get(k).narrow(1, 0, head).copy_(&t(&m.layers[2].1, &[1, head]));
+                self.w3
+                    .get(k)
+                    .narrow(1, 0, head)
+                    .copy_(&t(&m.layers[2].0, &[head, h1]).tr());
+                self.b3
+                    .get(k)
+                    .narrow(1, 0, head)
+                    .copy_(&t(&m.layers[2].1, &[1, head]));
             }
         });
         Ok(())
     }
 
     /// `n_epochs` passes over the rollout in shuffled minibatches of `batch_size`.
-    pub fn update(&mut self, r: &Rollout, adv: &[f32], returns: &[f32], rng: &mut Rng) -> UpdateStats {
+    pub fn update(
+        &mut self,
+        r: &Rollout,
+        adv: &[f32],
+        returns: &[f32],
+        rng: &mut Rng,
+    ) -> UpdateStats {
         let n = r.len();
         let obs_dim = self.actor_sizes[0] as i64;
         let obs = Tensor::from_slice(&r.obs).view([n as i64, obs_dim]);
@@ -190,11 +246,15 @@ impl Ppo {
                     adv_b = (&adv_b - adv_b.mean(Kind::Float)) / (adv_b.std(true) + 1e-8);
                 }
                 let ratio = (&logp - old_logp.index_select(0, &b)).exp();
-                let surrogate = (&adv_b * &ratio).minimum(&(&adv_b * ratio.clamp(1.0 - clip, 1.0 + clip)));
+                let surrogate =
+                    (&adv_b * &ratio).minimum(&(&adv_b * ratio.clamp(1.0 - clip, 1.0 + clip)));
                 let policy_loss = -surrogate.mean(Kind::Float);
-                let value_loss = (ret_all.index_select(0, &b) - &values).square().mean(Kind::Float);
+                let value_loss = (ret_all.index_select(0, &b) - &values)
+                    .square()
+                    .mean(Kind::Float);
                 let entropy_loss = -entropy.mean(Kind::Float);
-                let loss = &policy_loss + self.p.ent_coef * &entropy_loss + self.p.vf_coef * &value_loss;
+                let loss =
+                    &policy_loss + self.p.ent_coef * &entropy_loss + self.p.vf_coef * &value_loss;
                 self.opt.zero_grad();
                 loss.backward();
                 self.opt.clip_grad_norm(self.p.max_grad_norm);
@@ -205,8 +265,15 @@ impl Ppo {
                 // Statistics over the last epoch only: reading them costs tensor ops and syncs.
                 tch::no_grad(|| {
                     let log_ratio = ratio.log();
-                    stats.approx_kl += ((&ratio - 1.0) - log_ratio).mean(Kind::Float).double_value(&[]);
-                    stats.clip_fraction += (&ratio - 1.0).abs().gt(clip).to_kind(Kind::Float).mean(Kind::Float).double_value(&[]);
+                    stats.approx_kl += ((&ratio - 1.0) - log_ratio)
+                        .mean(Kind::Float)
+                        .double_value(&[]);
+                    stats.clip_fraction += (&ratio - 1.0)
+                        .abs()
+                        .gt(clip)
+                        .to_kind(Kind::Float)
+                        .mean(Kind::Float)
+                        .double_value(&[]);
                     stats.policy_loss += policy_loss.double_value(&[]);
                     stats.value_loss += value_loss.double_value(&[]);
                     stats.entropy += -entropy_loss.double_value(&[]);

@@ -59,7 +59,10 @@ impl LogRow {
     }
 
     fn parse(line: &str) -> Option<LogRow> {
-        let f: Vec<f64> = line.split(',').map(|x| x.parse().ok()).collect::<Option<_>>()?;
+        let f: Vec<f64> = line
+            .split(',')
+            .map(|x| x.parse().ok())
+            .collect::<Option<_>>()?;
         (f.len() == 11).then(|| LogRow {
             rollout: f[0] as u64,
             timesteps: f[1] as u64,
@@ -101,7 +104,13 @@ pub struct Summary {
 
 /// Trains `job` for `timesteps` environment steps with `seed`, writing under `dir`. A checkpoint
 /// there for the same spec and seed is resumed. `progress` is told the steps done after each rollout.
-pub fn train(job: &Job, timesteps: u64, seed: u64, dir: &Path, progress: &mut dyn FnMut(u64, &LogRow)) -> Result<Summary, String> {
+pub fn train(
+    job: &Job,
+    timesteps: u64,
+    seed: u64,
+    dir: &Path,
+    progress: &mut dyn FnMut(u64, &LogRow),
+) -> Result<Summary, String> {
     let (action, config) = (job.spec.action.as_str(), job.spec.config.as_str());
     let p = &job.cfg.ppo;
     let n_actions = job.spec.action_space.discrete;
@@ -129,7 +138,10 @@ pub fn train(job: &Job, timesteps: u64, seed: u64, dir: &Path, progress: &mut dy
         if c.meta.fingerprint == fp && c.meta.seed == seed && c.meta.timesteps <= timesteps {
             ppo.load(&c)?;
             done = c.meta.timesteps;
-            rows = read_log(&log).into_iter().filter(|r| r.timesteps <= done).collect();
+            rows = read_log(&log)
+                .into_iter()
+                .filter(|r| r.timesteps <= done)
+                .collect();
             best = Policy::load(&best_path)
                 .ok()
                 .filter(|b| b.meta.fingerprint == fp)
@@ -140,7 +152,12 @@ pub fn train(job: &Job, timesteps: u64, seed: u64, dir: &Path, progress: &mut dy
     // Everything random after a resume is drawn from the resume point, so a given checkpoint always
     // continues the same way.
     let mut rng = Rng::new(episode_seed(seed, done as usize));
-    let mut env = TrainEnv::new(job.mission, job.action, job.cfg.clone(), episode_seed(seed ^ 0x5EED, done as usize))?;
+    let mut env = TrainEnv::new(
+        job.mission,
+        job.action,
+        job.cfg.clone(),
+        episode_seed(seed ^ 0x5EED, done as usize),
+    )?;
     let mut episodes = rows.last().map_or(0, |r: &LogRow| r.episodes);
     let start = Instant::now();
     let first_rollout = rows.len() as u64;
@@ -158,13 +175,24 @@ pub fn train(job: &Job, timesteps: u64, seed: u64, dir: &Path, progress: &mut dy
                 text.push_str(&r.csv());
                 text.push('\n');
             }
-            crate::atomic_write(&log, text.as_bytes()).map_err(|e| format!("cannot write `{}`: {e}", log.display()))?;
+            crate::atomic_write(&log, text.as_bytes())
+                .map_err(|e| format!("cannot write `{}`: {e}", log.display()))?;
             ppo.policy(meta(done, best)).save(&ckpt)?;
         }
         progress(done, &row);
         Ok(())
     };
-    done = learn(&mut env, &mut ppo, p, done, timesteps, first_rollout, &mut episodes, &mut rng, &mut on_rollout)?;
+    done = learn(
+        &mut env,
+        &mut ppo,
+        p,
+        done,
+        timesteps,
+        first_rollout,
+        &mut episodes,
+        &mut rng,
+        &mut on_rollout,
+    )?;
     if !best_path.exists() {
         // No episode finished: keep the last networks so that the configuration can still be run.
         ppo.policy(meta(done, best)).save(&best_path)?;
@@ -243,7 +271,14 @@ pub fn learn(
             obs = step.obs;
         }
         let last_value = policy.value(&obs);
-        let (adv, ret) = gae(&roll.rewards, &roll.values, &roll.dones, last_value, gamma, p.gae_lambda as f32);
+        let (adv, ret) = gae(
+            &roll.rewards,
+            &roll.values,
+            &roll.dones,
+            last_value,
+            gamma,
+            p.gae_lambda as f32,
+        );
         let stats = ppo.update(&roll, &adv, &ret, rng);
         done += n as u64;
         rollout += 1;

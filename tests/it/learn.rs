@@ -21,7 +21,13 @@ fn mission(n: u32) -> (Mission, btc::ir::Program, btc::chain::Bt) {
 }
 
 fn cfg(p: &btc::ir::Program, action: ActionId, config: &str) -> RlConfig {
-    p.learned(action).unwrap().configs.iter().find(|c| c.name == config).unwrap().clone()
+    p.learned(action)
+        .unwrap()
+        .configs
+        .iter()
+        .find(|c| c.name == config)
+        .unwrap()
+        .clone()
 }
 
 const STAY: usize = 4;
@@ -56,9 +62,18 @@ fn acc_violation_pays_m_acc_and_ends_only_with_end_on_acc() {
         assert_eq!(s.terminated, ends, "{config}");
         // Either way the world is not reset: the rest of the tree (defeat_hostile's skill) repairs
         // the ACC, and chase_cow runs again, later in the same world.
-        assert!(env.world.tick > tick_before + 1, "{config}: the world went on");
-        assert!(env.world.hostiles.is_empty(), "{config}: the hostile was defeated first");
-        assert!(env.world.agent.hunger > 10.0, "{config}: still the same hungry agent");
+        assert!(
+            env.world.tick > tick_before + 1,
+            "{config}: the world went on"
+        );
+        assert!(
+            env.world.hostiles.is_empty(),
+            "{config}: the hostile was defeated first"
+        );
+        assert!(
+            env.world.agent.hunger > 10.0,
+            "{config}: still the same hungry agent"
+        );
     }
 }
 
@@ -71,10 +86,19 @@ fn otherwise_each_step_costs_m_t_and_long_episodes_are_truncated() {
     let mut env = TrainEnv::new(&m, chase, c.clone(), 3).unwrap();
     for i in 1..=3 {
         let s = env.step(STAY).unwrap();
-        assert_eq!(s.reward as f64, c.m_t);
+        assert!(
+            (s.reward as f64 - c.m_t).abs() < 1e-6,
+            "{} vs {}",
+            s.reward,
+            c.m_t
+        );
         assert!(!s.terminated);
         assert_eq!(s.truncated, i == 3);
-        assert_eq!(s.final_obs.is_some(), i == 3, "a truncated step carries the observation to bootstrap from");
+        assert_eq!(
+            s.final_obs.is_some(),
+            i == 3,
+            "a truncated step carries the observation to bootstrap from"
+        );
     }
 }
 
@@ -92,7 +116,10 @@ fn death_ends_the_episode_and_a_kill_pays_damage() {
     env.world.agent.cooldown = 0;
     let s = env.step(ATTACK).unwrap();
     assert!(s.post && s.terminated);
-    assert_eq!(s.reward as f64, c.m_p + c.m_damage * btc::world::minecraft::sim::SWORD_DAMAGE as f64);
+    assert_eq!(
+        s.reward as f64,
+        c.m_p + c.m_damage * btc::world::minecraft::sim::SWORD_DAMAGE as f64
+    );
     // Death: a dying agent ends the episode with m_death added.
     let mut env = TrainEnv::new(&m, fight, c.clone(), 5).unwrap();
     env.world.agent.health = 0.5;
@@ -101,7 +128,10 @@ fn death_ends_the_episode_and_a_kill_pays_damage() {
     env.world.hostiles[0].cooldown = 1;
     let s = env.step(STAY).unwrap();
     assert!(s.terminated && !s.post);
-    assert!((s.reward as f64 - (c.m_t + c.m_death)).abs() < 1e-3 || (s.reward as f64 - (c.m_acc + c.m_death)).abs() < 1e-3);
+    assert!(
+        (s.reward as f64 - (c.m_t + c.m_death)).abs() < 1e-3
+            || (s.reward as f64 - (c.m_acc + c.m_death)).abs() < 1e-3
+    );
 }
 
 fn tiny_policy(seed: u64, fingerprint: &str) -> Policy {
@@ -111,7 +141,11 @@ fn tiny_policy(seed: u64, fingerprint: &str) -> Policy {
         layers: sizes
             .windows(2)
             .map(|w| {
-                let f = |rng: &mut btc::world::minecraft::sim::Rng, n| (0..n).map(|_| rng.below(1000) as f32 / 1000.0 - 0.5).collect();
+                let f = |rng: &mut btc::world::minecraft::sim::Rng, n| {
+                    (0..n)
+                        .map(|_| rng.below(1000) as f32 / 1000.0 - 0.5)
+                        .collect()
+                };
                 (f(&mut rng, w[0] * w[1]), f(&mut rng, w[1]))
             })
             .collect(),
@@ -139,20 +173,35 @@ fn tiny_policy(seed: u64, fingerprint: &str) -> Policy {
 fn policy_files_round_trip_and_mismatches_are_refused() {
     let (p, bt) = minecraft();
     let specs = btc::spec::specs(&p, &bt).specs;
-    let spec = specs.iter().find(|s| s.action == "chase_cow" && s.config == "nr_ee").unwrap();
+    let spec = specs
+        .iter()
+        .find(|s| s.action == "chase_cow" && s.config == "nr_ee")
+        .unwrap();
     let dir = std::env::temp_dir().join(format!("btc-policy-{}", std::process::id()));
     let good = tiny_policy(7, &policy::fingerprint(spec));
-    good.save(&policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
+    good.save(&policy::policy_path(&dir, "chase_cow", "nr_ee"))
+        .unwrap();
     let back = policy::load_for(&dir, spec).unwrap();
     assert_eq!(back, good);
-    assert_eq!(back.greedy(&[0.1, 0.2, 0.3, 0.4]), good.greedy(&[0.1, 0.2, 0.3, 0.4]));
+    assert_eq!(
+        back.greedy(&[0.1, 0.2, 0.3, 0.4]),
+        good.greedy(&[0.1, 0.2, 0.3, 0.4])
+    );
     // Another spec (here: another M_ACC) has another fingerprint: the policy is refused.
-    let other = specs.iter().find(|s| s.action == "chase_cow" && s.config == "standard").unwrap();
+    let other = specs
+        .iter()
+        .find(|s| s.action == "chase_cow" && s.config == "standard")
+        .unwrap();
     assert_ne!(policy::fingerprint(other), policy::fingerprint(spec));
     let stale = tiny_policy(7, &policy::fingerprint(other));
-    stale.save(&policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
+    stale
+        .save(&policy::policy_path(&dir, "chase_cow", "nr_ee"))
+        .unwrap();
     let e = policy::load_for(&dir, spec).unwrap_err();
-    assert!(e.contains("retrain") && e.contains("btc train --action chase_cow --config nr_ee"), "{e}");
+    assert!(
+        e.contains("retrain") && e.contains("btc train --action chase_cow --config nr_ee"),
+        "{e}"
+    );
     // A truncated file is an error, not a panic.
     let path = policy::policy_path(&dir, "chase_cow", "nr_ee");
     let bytes = good.to_bytes();
@@ -239,7 +288,18 @@ mod torch {
         let mut rng = Rng::new(seed);
         let mut env = Corridor { at: 0, t: 0 };
         let mut episodes = 0;
-        learn(&mut env, &mut ppo, &p, 0, steps, 0, &mut episodes, &mut rng, &mut |_, _| Ok(())).unwrap();
+        learn(
+            &mut env,
+            &mut ppo,
+            &p,
+            0,
+            steps,
+            0,
+            &mut episodes,
+            &mut rng,
+            &mut |_, _| Ok(()),
+        )
+        .unwrap();
         ppo.policy(tiny_policy(0, "").meta)
     }
 
@@ -260,6 +320,24 @@ mod torch {
     }
 
     #[test]
+    fn initialisation_is_orthogonal() {
+        let ppo = Ppo::new(137, 6, &PpoParams::default(), 11);
+        let p = ppo.policy(tiny_policy(0, "").meta);
+        let (w, _) = &p.actor.layers[0]; // [64, 137], gain sqrt 2: W W^T = 2 I
+        for i in 0..64 {
+            for j in 0..64 {
+                let dot: f32 = (0..137).map(|k| w[i * 137 + k] * w[j * 137 + k]).sum();
+                let want = if i == j { 2.0 } else { 0.0 };
+                assert!((dot - want).abs() < 1e-4, "({i},{j}): {dot}");
+            }
+        }
+        assert!(
+            p.critic.layers[2].1.iter().all(|b| *b == 0.0),
+            "biases start at zero"
+        );
+    }
+
+    #[test]
     fn same_seed_same_policy() {
         let a = train_corridor(3, 1024);
         let b = train_corridor(3, 1024);
@@ -275,18 +353,33 @@ mod torch {
         let chase = p.action_by_name("chase_cow").unwrap();
         let mut c = cfg(&p, chase, "nr_ee");
         c.ppo.n_steps = 256;
-        let spec = btc::spec::specs(&p, &bt).specs.into_iter().find(|s| s.action == "chase_cow" && s.config == "nr_ee").unwrap();
+        let spec = btc::spec::specs(&p, &bt)
+            .specs
+            .into_iter()
+            .find(|s| s.action == "chase_cow" && s.config == "nr_ee")
+            .unwrap();
         let dir = std::env::temp_dir().join(format!("btc-resume-{}", std::process::id()));
-        let job = Job { mission: &m, action: chase, cfg: c, spec };
+        let job = Job {
+            mission: &m,
+            action: chase,
+            cfg: c,
+            spec,
+        };
         let first = train::train(&job, 2560, 9, &dir, &mut |_, _| {}).unwrap();
         assert_eq!((first.timesteps, first.resumed_from), (2560, 0));
         let second = train::train(&job, 5120, 9, &dir, &mut |_, _| {}).unwrap();
         assert_eq!((second.timesteps, second.resumed_from), (5120, 2560));
         let rows = train::read_log(&train::log_path(&dir, "chase_cow", "nr_ee"));
         assert_eq!(rows.len(), 20, "one log row per rollout, across the resume");
-        assert!(rows.windows(2).all(|w| w[1].timesteps == w[0].timesteps + 256));
-        let saved = Policy::load(&btc::rl::policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
-        assert_eq!(saved.meta.fingerprint, btc::rl::policy::fingerprint(&job.spec));
+        assert!(rows
+            .windows(2)
+            .all(|w| w[1].timesteps == w[0].timesteps + 256));
+        let saved =
+            Policy::load(&btc::rl::policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
+        assert_eq!(
+            saved.meta.fingerprint,
+            btc::rl::policy::fingerprint(&job.spec)
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

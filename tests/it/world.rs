@@ -45,7 +45,7 @@ fn walls_stop_the_agent_and_it_dies_at_zero_health() {
     assert_eq!(w.agent.pos, Pos::new(0, -10));
     assert_eq!(w.arena.tile(Pos::new(0, -11)), Tile::Wall);
     w.agent.pos = Pos::new(3, 0);
-    w.agent.health = 1.0;
+    w.agent.health = sim::FIRE_DAMAGE_ON / 2.0;
     w.step(Control::Stay);
     assert_eq!(w.outcome, Some(sim::Outcome::Died));
 }

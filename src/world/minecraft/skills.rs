@@ -134,7 +134,8 @@ fn flee_fire(w: &World) -> Act {
         return Act::Do(Control::Stay);
     }
     // Mobs block cells too: a step into one would leave the agent standing in the fire.
-    let free = |p: Pos| a.tile(p) != Tile::Wall && !w.hostiles.iter().chain(&w.cows).any(|m| m.pos == p);
+    let free =
+        |p: Pos| a.tile(p) != Tile::Wall && !w.hostiles.iter().chain(&w.cows).any(|m| m.pos == p);
     let best = Dir::ALL
         .into_iter()
         .filter(|d| free(me.step(*d)))
