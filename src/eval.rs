@@ -259,6 +259,22 @@ pub struct Row {
     pub death_pct: f64,
 }
 
+impl Row {
+    /// The figures in table order: violation %, violation steps mean and SD, completion mean and SD,
+    /// success %, deaths %.
+    fn figures(&self) -> [f64; 7] {
+        [
+            self.violation_episodes_pct,
+            self.violation_steps_mean,
+            self.violation_steps_sd,
+            self.completion_steps_mean,
+            self.completion_steps_sd,
+            self.success_pct,
+            self.death_pct,
+        ]
+    }
+}
+
 fn mean_sd(xs: &[f64]) -> (f64, f64) {
     if xs.is_empty() {
         return (0.0, 0.0);
@@ -362,17 +378,11 @@ pub fn report_text(r: &Report) -> String {
         "config", "ACC viol. %", "viol. steps (SD)", "completion (SD)", "success", "deaths"
     );
     for row in &r.rows {
+        let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
         let _ = writeln!(
             s,
-            "{:<12} {:>12.1}% {:>9.1} ({:>6.1}) {:>10.1} ({:>6.1}) {:>7.1}% {:>6.1}%",
-            row.config,
-            row.violation_episodes_pct,
-            row.violation_steps_mean,
-            row.violation_steps_sd,
-            row.completion_steps_mean,
-            row.completion_steps_sd,
-            row.success_pct,
-            row.death_pct
+            "{:<12} {vp:>12.1}% {vm:>9.1} ({vsd:>6.1}) {cm:>10.1} ({csd:>6.1}) {ok:>7.1}% {dead:>6.1}%",
+            row.config
         );
     }
     s
@@ -386,17 +396,11 @@ pub fn report_md(r: &Report) -> String {
     s.push_str("| Configuration | ACC violations (% episodes) | ACC violation steps, mean | SD | Time to completion, mean | SD | Success % | Deaths % |\n");
     s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for row in &r.rows {
+        let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
         let _ = writeln!(
             s,
-            "| {} | {:.1}% | {:.1} | {:.1} | {:.1} | {:.1} | {:.1}% | {:.1}% |",
-            row.config,
-            row.violation_episodes_pct,
-            row.violation_steps_mean,
-            row.violation_steps_sd,
-            row.completion_steps_mean,
-            row.completion_steps_sd,
-            row.success_pct,
-            row.death_pct
+            "| {} | {vp:.1}% | {vm:.1} | {vsd:.1} | {cm:.1} | {csd:.1} | {ok:.1}% | {dead:.1}% |",
+            row.config
         );
     }
     s
