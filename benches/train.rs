@@ -1,10 +1,11 @@
 //! Training speed: environment steps per second, PPO updates included, with Stable-Baselines3's
-//! default hyperparameters (n_steps 2048, batch 64, 10 epochs) on chase_cow in scenario 2, one thread.
+//! default hyperparameters (n_steps 2048, batch 64, 10 epochs) on chase_cow in scenario 2, one thread:
+//! one policy alone, and the four configurations in one lane.
 
 use btc::eval::Mission;
 use btc::rl::env::TrainEnv;
 use btc::rl::ppo::Ppo;
-use btc::rl::train::learn;
+use btc::rl::train::{learn, Learner};
 use btc::world::minecraft::sim::Rng;
 use btc::world::minecraft::Scenario;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -30,21 +31,30 @@ fn train_steps(c: &mut Criterion) {
     g.bench_function("chase_cow_sb3_defaults", |b| {
         b.iter(|| {
             let mut env = TrainEnv::new(&m, chase, cfg.clone(), 0).unwrap();
-            let mut ppo = Ppo::new(137, 6, &cfg.ppo, 0);
-            let mut rng = Rng::new(0);
-            let mut episodes = 0;
-            learn(
-                &mut env,
-                &mut ppo,
-                &cfg.ppo,
-                0,
-                STEPS,
-                0,
-                &mut episodes,
-                &mut rng,
-                &mut |_, _| Ok(()),
-            )
-            .unwrap()
+            let ppo = Ppo::new(137, 6, &cfg.ppo, 0);
+            let mut one = [Learner::new(&mut env, ppo, Rng::new(0), 0, STEPS, 0, 0)];
+            learn(&mut one, &mut |_, _, _| Ok(())).unwrap()
+        })
+    });
+    // The four configurations of chase_cow in one lane, as `btc train` runs them: four worlds, four
+    // policies, their updates batched together. Throughput counts all four jobs' steps.
+    let configs = p.learned(chase).unwrap().configs.clone();
+    g.throughput(Throughput::Elements(STEPS * configs.len() as u64));
+    g.bench_function("chase_cow_4_configs_one_lane", |b| {
+        b.iter(|| {
+            let mut envs: Vec<TrainEnv> = configs
+                .iter()
+                .map(|c| TrainEnv::new(&m, chase, c.clone(), 0).unwrap())
+                .collect();
+            let mut lane: Vec<Learner> = envs
+                .iter_mut()
+                .zip(&configs)
+                .map(|(env, c)| {
+                    let ppo = Ppo::new(137, 6, &c.ppo, 0);
+                    Learner::new(env, ppo, Rng::new(0), 0, STEPS, 0, 0)
+                })
+                .collect();
+            learn(&mut lane, &mut |_, _, _| Ok(())).unwrap()
         })
     });
     g.finish();

@@ -94,7 +94,8 @@ struct TrainArgs {
     /// Where policies, checkpoints, logs and plots go (default: as `btc run --policies`).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Policies trained at once (default: the number of cores).
+    /// Threads to train on (default: the number of cores). The policies are split into this many
+    /// lanes; a lane trains its policies side by side, updating them together.
     #[arg(long)]
     jobs: Option<usize>,
 }
@@ -558,36 +559,53 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     let bars = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:<28} {bar:30} {pos}/{len} steps {msg}")
         .map_err(|e| e.to_string())?;
-    let results: Vec<Result<(String, String, train::Summary), String>> = pool.install(|| {
+    // Jobs train in lanes, one per thread; within a lane they are updated together (see rl::train).
+    let lanes = threads.min(jobs_spec.len());
+    let per_lane = jobs_spec.len().div_ceil(lanes);
+    let lane_jobs: Vec<&[_]> = jobs_spec.chunks(per_lane).collect();
+    type Trained = Vec<(String, String, train::Summary)>;
+    let results: Vec<Result<Trained, String>> = pool.install(|| {
         use rayon::prelude::*;
-        jobs_spec
+        lane_jobs
             .par_iter()
-            .map(|(n, a, cfg, s)| {
-                let timesteps = args.timesteps.unwrap_or(cfg.timesteps);
-                let bar = bars.add(ProgressBar::new(timesteps));
-                bar.set_style(style.clone());
-                bar.set_prefix(format!("{}/{}", s.action, s.config));
-                let job = Job {
-                    mission: &missions[n],
-                    action: *a,
-                    cfg: cfg.clone(),
-                    spec: s.clone(),
-                };
-                let r = train::train(&job, timesteps, args.seed, &out, &mut |done, row| {
-                    bar.set_position(done);
-                    bar.set_message(format!(
+            .map(|lane| {
+                let mut jobs = Vec::new();
+                let mut steps = Vec::new();
+                let mut lane_bars = Vec::new();
+                for (n, a, cfg, s) in lane.iter() {
+                    let timesteps = args.timesteps.unwrap_or(cfg.timesteps);
+                    let bar = bars.add(ProgressBar::new(timesteps));
+                    bar.set_style(style.clone());
+                    bar.set_prefix(format!("{}/{}", s.action, s.config));
+                    lane_bars.push(bar);
+                    steps.push(timesteps);
+                    jobs.push(Job {
+                        mission: &missions[n],
+                        action: *a,
+                        cfg: cfg.clone(),
+                        spec: s.clone(),
+                    });
+                }
+                let r = train::train(&jobs, &steps, args.seed, &out, &mut |i, done, row| {
+                    lane_bars[i].set_position(done);
+                    lane_bars[i].set_message(format!(
                         "reward {:.1}  {:.0} steps/s",
                         row.ep_rew_mean, row.steps_per_s
                     ));
                 });
-                bar.finish();
-                r.map(|sum| (s.action.clone(), s.config.clone(), sum))
+                lane_bars.iter().for_each(|b| b.finish());
+                r.map(|sums| {
+                    lane.iter()
+                        .zip(sums)
+                        .map(|((_, _, _, s), sum)| (s.action.clone(), s.config.clone(), sum))
+                        .collect()
+                })
             })
             .collect()
     });
     let mut ok = Vec::new();
     for r in results {
-        ok.push(r?);
+        ok.extend(r?);
     }
     let mut by_action: Vec<String> = Vec::new();
     for (a, _, _) in &ok {
@@ -625,6 +643,15 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
             s.timesteps, s.episodes, s.best_mean_reward, s.steps_per_s
         );
     }
+    println!(
+        "{:<16} {:<12} {:>10} {:>9} {:>14} {:>10.0}",
+        "all",
+        "",
+        ok.iter().map(|(_, _, s)| s.timesteps - s.resumed_from).sum::<u64>(),
+        ok.iter().map(|(_, _, s)| s.episodes).sum::<u64>(),
+        "",
+        ok.iter().map(|(_, _, s)| s.steps_per_s).sum::<f64>()
+    );
     println!("policies, logs and plots in {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -3,7 +3,12 @@
 //!
 //! Reward after each of the action's steps: `m_p` when its postcondition holds, else `m_acc` when any
 //! of its ACCs is false, else `m_t`; plus `m_damage` per point of damage dealt to hostiles and `m_death`
-//! on death (extensions from the paper's public code; both default to 0). The action's episode ends
+//! on death (extensions from the paper's public code; both default to 0). When the episode goes on
+//! while the rest of the tree runs (an ACC was violated without `end_on_acc`), every world tick until
+//! the action runs again adds Definition 6's reward for that tick (`m_acc` while an ACC is false, else
+//! `m_t`; `m_death` if the agent dies) to the step that handed over: the repair is the consequence of
+//! that step, and the paper gives `M_ACC` "for every timestep in which the ACC is violated". The
+//! policy sees the repair as one (long) transition, a semi-MDP step. The action's episode ends
 //! when the postcondition holds, the agent dies, or `max_steps` of its steps pass (a truncation), and,
 //! with `end_on_acc`, when an ACC is violated: then the world is *not* reset; the rest of the tree
 //! repairs the ACC and the next episode starts when the action runs again.
@@ -85,7 +90,7 @@ impl<'m> TrainEnv<'m> {
             reset_since_step: false,
             obs_len,
         };
-        env.advance()?;
+        env.advance(false)?;
         Ok(env)
     }
 
@@ -103,9 +108,11 @@ impl<'m> TrainEnv<'m> {
 
     /// Runs the tree (other actions on their scripted skills) until the learned action is the
     /// running leaf. A new world starts when the mission completes, the agent dies, or the scenario's
-    /// step limit passes.
-    fn advance(&mut self) -> Result<(), String> {
+    /// step limit passes. With `charge`, returns the reward the world ticks on the way earn the learned
+    /// action (until the first new world); else 0.
+    fn advance(&mut self, mut charge: bool) -> Result<f64, String> {
         let start_worlds = self.worlds;
+        let mut reward = 0.0;
         loop {
             if self.worlds - start_worlds > MAX_IDLE_WORLDS {
                 return Err(format!(
@@ -132,14 +139,28 @@ impl<'m> TrainEnv<'m> {
                 }
             });
             match chosen {
-                Some((_, None)) => return Ok(()),
-                _ if root == Status::Success => self.new_world(),
+                Some((_, None)) => return Ok(reward),
+                _ if root == Status::Success => {
+                    charge = false;
+                    self.new_world();
+                    continue;
+                }
                 Some((_, Some(c))) => self.world.step(c),
                 None => self.world.step(Control::Stay),
             }
-            if self.world.outcome == Some(Outcome::Died)
-                || self.world.tick >= self.m.scenario.max_steps
-            {
+            let died = self.world.outcome == Some(Outcome::Died);
+            if charge {
+                reward += if self.acc_violated() {
+                    self.cfg.m_acc
+                } else {
+                    self.cfg.m_t
+                };
+                if died {
+                    reward += self.cfg.m_death;
+                }
+            }
+            if died || self.world.tick >= self.m.scenario.max_steps {
+                charge = false;
                 self.new_world();
             }
         }
@@ -150,11 +171,9 @@ impl<'m> TrainEnv<'m> {
         self.reset_since_step = false;
         self.world.step(Control::PRIMITIVES[action]);
         self.episode_steps += 1;
-        let s = self.world.sensors();
         let m = self.m;
-        let act = &m.accs[self.action.0 as usize];
         let post = self.post_holds();
-        let acc_violated = act.iter().any(|c| !m.conditions[c.0 as usize].holds(s));
+        let acc_violated = self.acc_violated();
         let died = self.world.outcome == Some(Outcome::Died);
         let cfg = &self.cfg;
         let mut reward = if post {
@@ -179,7 +198,8 @@ impl<'m> TrainEnv<'m> {
                 self.new_world();
             }
         }
-        self.advance()?;
+        let handed_over = self.advance(!(terminated || truncated))?;
+        reward += handed_over;
         // The world ended under other actions before the learned one ran again: the episode is over.
         let ended_between = !(terminated || truncated) && self.reset_since_step;
         if ended_between {
@@ -194,6 +214,13 @@ impl<'m> TrainEnv<'m> {
             acc_violated,
             post,
         })
+    }
+
+    fn acc_violated(&self) -> bool {
+        let s = self.world.sensors();
+        self.m.accs[self.action.0 as usize]
+            .iter()
+            .any(|c| !self.m.conditions[c.0 as usize].holds(s))
     }
 
     fn post_holds(&self) -> bool {

@@ -7,8 +7,10 @@ use crate::world::minecraft::sim::Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Bumped whenever the world's rules, observation or action space change: old policies are refused.
-pub const WORLD_VERSION: &str = "minecraft-1";
+/// Bumped whenever the world's rules, observation or action space, or the training problem built on
+/// them (rewards, terminations), change: old policies are refused. 2: the repair after an ACC
+/// violation is charged to the step that caused it.
+pub const WORLD_VERSION: &str = "minecraft-2";
 
 /// A dense tanh MLP; the last layer is linear. Weights are row-major `[out][in]`, as torch's.
 #[derive(Clone, Debug, PartialEq)]
@@ -24,8 +26,7 @@ impl Mlp {
             let (n_in, n_out) = (self.sizes[i], self.sizes[i + 1]);
             let mut next = b.clone();
             for (o, out) in next.iter_mut().enumerate() {
-                let row = &w[o * n_in..(o + 1) * n_in];
-                *out += row.iter().zip(&cur).map(|(a, b)| a * b).sum::<f32>();
+                *out += dot(&w[o * n_in..(o + 1) * n_in], &cur);
             }
             if i + 1 < self.layers.len() {
                 next.iter_mut().for_each(|v| *v = v.tanh());
@@ -39,6 +40,25 @@ impl Mlp {
     fn param_count(sizes: &[usize]) -> usize {
         sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum()
     }
+}
+
+/// A dot product in eight independent lanes, which the compiler turns into SIMD (a single running
+/// sum would have to be added in order).
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut lanes = [0.0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for i in 0..8 {
+            lanes[i] += x[i] * y[i];
+        }
+    }
+    lanes.iter().sum::<f32>() + tail
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

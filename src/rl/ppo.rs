@@ -1,33 +1,87 @@
 //! PPO (clipped surrogate, GAE, value loss, entropy bonus, per-minibatch advantage normalisation,
-//! gradient-norm clipping, orthogonal init) on libtorch, with separate 64-64 tanh actor and critic as
-//! Stable-Baselines3's MlpPolicy. Only the update runs in libtorch; rollouts use the plain-Rust copy
-//! of the networks (`Policy`), refreshed after every update.
+//! gradient-norm clipping, Adam, orthogonal init) on libtorch, with separate 64-64 tanh actor and
+//! critic as Stable-Baselines3's MlpPolicy.
+//!
+//! Only the update runs in libtorch; rollouts use the plain-Rust copy of the networks (`Policy`).
+//! Between updates a model is plain data (`Model`: its parameters, Adam's moments and step count),
+//! so that `update_group` can update several models of one shape in the same tensor ops: a 64-sample
+//! minibatch costs mostly per-op overhead, which is then paid once for the group instead of once per
+//! model. The models never mix: each one's loss depends only on its own weights and minibatch, and its
+//! gradient clipping and Adam step are computed per model, so a model trains exactly as it would alone.
 
 use super::policy::{Mlp, Policy, PolicyMeta};
 use crate::ir::PpoParams;
 use crate::world::minecraft::sim::Rng;
-use tch::nn::{self, OptimizerConfig};
 use tch::{Kind, Tensor};
 
 pub const HIDDEN: [usize; 2] = [64, 64];
+const H0: usize = HIDDEN[0];
+const H1: usize = HIDDEN[1];
+const BETA1: f64 = 0.9;
+const BETA2: f64 = 0.999;
 
-/// The actor and the critic are separate networks (no shared weights), but they are evaluated
-/// together: their first layers as one `[128, obs]` linear map, the rest as batched matrix products
-/// over a leading axis of 2 (the critic's 1-wide head padded to the actor's width; the padding never
-/// receives gradient). Half the tensor ops of two separate MLPs, and op overhead is what a 64-sample
-/// minibatch costs.
+/// Where each parameter block lies in a model's flat parameter vector, and its shape for `k` models
+/// side by side. Actor and critic are separate networks, evaluated together: both first layers as one
+/// `x @ w1` with `w1: [obs, 2*H0]` (actor columns first), the rest as batched matrix products over an
+/// axis of 2 (actor, critic); the critic's 1-wide head is padded to the actor's width, and the padding
+/// never receives gradient.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Layout {
+    obs: usize,
+    actions: usize,
+}
+
+impl Layout {
+    /// Per block: (offset, length) in the flat vector.
+    fn blocks(&self) -> [(usize, usize); 6] {
+        let sizes = [
+            self.obs * 2 * H0,
+            2 * H0,
+            2 * H0 * H1,
+            2 * H1,
+            2 * H1 * self.actions,
+            2 * self.actions,
+        ];
+        let mut off = 0;
+        sizes.map(|n| {
+            let b = (off, n);
+            off += n;
+            b
+        })
+    }
+
+    fn len(&self) -> usize {
+        self.blocks().iter().map(|b| b.1).sum()
+    }
+
+    /// Block shapes for `k` models: `[k, obs, 2H0]`, `[k, 1, 2H0]`, `[2k, H0, H1]`, `[2k, 1, H1]`,
+    /// `[2k, H1, A]`, `[2k, 1, A]`.
+    fn shapes(&self, k: i64) -> [Vec<i64>; 6] {
+        let (o, a, h0, h1) = (self.obs as i64, self.actions as i64, H0 as i64, H1 as i64);
+        [
+            vec![k, o, 2 * h0],
+            vec![k, 1, 2 * h0],
+            vec![2 * k, h0, h1],
+            vec![2 * k, 1, h1],
+            vec![2 * k, h1, a],
+            vec![2 * k, 1, a],
+        ]
+    }
+}
+
+/// One model between updates: weights, Adam's first and second moments, and Adam's step count.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    theta: Vec<f32>,
+    m: Vec<f32>,
+    v: Vec<f32>,
+    steps: u64,
+}
+
+/// A model with its hyperparameters.
 pub struct Ppo {
-    _vs: nn::VarStore,
-    /// `[2*H0, obs]` and `[2*H0]`: both first layers, actor rows first.
-    w1: Tensor,
-    b1: Tensor,
-    /// `[2, H0, H1]` and `[2, 1, H1]`, laid out for `h @ w`.
-    w2: Tensor,
-    b2: Tensor,
-    /// `[2, H1, n_actions]` and `[2, 1, n_actions]`; the critic uses column 0.
-    w3: Tensor,
-    b3: Tensor,
-    opt: nn::Optimizer,
+    model: Model,
+    layout: Layout,
     p: PpoParams,
     pub actor_sizes: Vec<usize>,
     pub critic_sizes: Vec<usize>,
@@ -56,7 +110,7 @@ impl Rollout {
     }
 }
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct UpdateStats {
     pub policy_loss: f64,
     pub value_loss: f64,
@@ -65,14 +119,20 @@ pub struct UpdateStats {
     pub clip_fraction: f64,
 }
 
+/// What one model's update consumes: its rollout with advantages and returns, and the generator that
+/// shuffles its minibatches.
+pub struct Batch<'a> {
+    pub rollout: &'a Rollout,
+    pub adv: &'a [f32],
+    pub returns: &'a [f32],
+    pub rng: &'a mut Rng,
+}
+
 /// A `[rows, cols]` matrix with orthonormal rows or columns, times `gain`: the Q of a QR
 /// decomposition of a standard normal matrix, signs fixed by R's diagonal (as torch's `orthogonal_`).
-fn orthogonal(rng: &mut Rng, gain: f64, rows: i64, cols: i64) -> Tensor {
-    let (n, m) = if rows < cols {
-        (cols, rows)
-    } else {
-        (rows, cols)
-    };
+/// Row-major.
+fn orthogonal(rng: &mut Rng, gain: f64, rows: usize, cols: usize) -> Vec<f32> {
+    let (n, m) = (rows.max(cols) as i64, rows.min(cols) as i64);
     let normal: Vec<f32> = (0..n * m)
         .map(|_| {
             // Box-Muller on two uniforms in (0, 1].
@@ -85,211 +145,328 @@ fn orthogonal(rng: &mut Rng, gain: f64, rows: i64, cols: i64) -> Tensor {
     let (q, r) = Tensor::linalg_qr(&a, "reduced");
     let q = q * r.diag(0).sign().unsqueeze(0);
     let q = if rows < cols { q.tr() } else { q };
-    (q * gain).contiguous()
+    Vec::<f32>::try_from(&(q * gain).contiguous().reshape([-1])).expect("f32 matrix")
 }
 
 impl Ppo {
-    /// Networks initialised from `seed` (orthogonal: gain sqrt 2 hidden, 0.01 policy head, 1 value head).
-    /// The random draws come from our own generator, not libtorch's global one, so that policies
-    /// trained side by side in one process cannot disturb each other's initialisation.
+    /// Networks initialised from `seed` (orthogonal: gain sqrt 2 hidden, 0.01 policy head, 1 value
+    /// head; zero biases). The draws come from our own generator, not libtorch's global one, so that
+    /// policies trained side by side cannot disturb each other's initialisation.
     pub fn new(obs: usize, n_actions: usize, p: &PpoParams, seed: u64) -> Ppo {
-        let (h0, h1, na) = (HIDDEN[0] as i64, HIDDEN[1] as i64, n_actions as i64);
-        let cpu = tch::Device::Cpu;
+        let layout = Layout {
+            obs,
+            actions: n_actions,
+        };
         let mut rng = Rng::new(seed);
-        let mut orth = |gain: f64, out: i64, inp: i64| orthogonal(&mut rng, gain, out, inp);
         let g = 2f64.sqrt();
-        let a1 = orth(g, h0, obs as i64);
-        let c1 = orth(g, h0, obs as i64);
-        let a2 = orth(g, h1, h0);
-        let c2 = orth(g, h1, h0);
-        let a3 = orth(0.01, na, h1);
-        let c3 = orth(1.0, 1, h1);
-        let c3_padded = Tensor::cat(&[c3, Tensor::zeros([na - 1, h1], (Kind::Float, cpu))], 0);
-        let vs = nn::VarStore::new(cpu);
-        let root = vs.root();
-        let w1 = root.var_copy("w1", &Tensor::cat(&[a1, c1], 0));
-        let b1 = root.var_copy("b1", &Tensor::zeros([2 * h0], (Kind::Float, cpu)));
-        let w2 = root.var_copy("w2", &Tensor::stack(&[a2.tr(), c2.tr()], 0).contiguous());
-        let b2 = root.var_copy("b2", &Tensor::zeros([2, 1, h1], (Kind::Float, cpu)));
-        let w3 = root.var_copy(
-            "w3",
-            &Tensor::stack(&[a3.tr(), c3_padded.tr()], 0).contiguous(),
-        );
-        let b3 = root.var_copy("b3", &Tensor::zeros([2, 1, na], (Kind::Float, cpu)));
-        let opt = nn::Adam {
-            eps: p.adam_eps,
-            ..Default::default()
-        }
-        .build(&vs, p.learning_rate)
-        .expect("Adam builds on a CPU var store");
-        Ppo {
-            _vs: vs,
-            w1,
-            b1,
-            w2,
-            b2,
-            w3,
-            b3,
-            opt,
+        // Drawn in the order actor 1, critic 1, actor 2, critic 2, actor head, critic head.
+        let a1 = orthogonal(&mut rng, g, H0, obs);
+        let c1 = orthogonal(&mut rng, g, H0, obs);
+        let a2 = orthogonal(&mut rng, g, H1, H0);
+        let c2 = orthogonal(&mut rng, g, H1, H0);
+        let a3 = orthogonal(&mut rng, 0.01, n_actions, H1);
+        let c3 = orthogonal(&mut rng, 1.0, 1, H1);
+        let mut ppo = Ppo {
+            model: Model {
+                theta: vec![0.0; layout.len()],
+                m: vec![0.0; layout.len()],
+                v: vec![0.0; layout.len()],
+                steps: 0,
+            },
+            layout,
             p: p.clone(),
-            actor_sizes: vec![obs, HIDDEN[0], HIDDEN[1], n_actions],
-            critic_sizes: vec![obs, HIDDEN[0], HIDDEN[1], 1],
-        }
+            actor_sizes: vec![obs, H0, H1, n_actions],
+            critic_sizes: vec![obs, H0, H1, 1],
+        };
+        let zeros = |n: usize| vec![0.0; n];
+        let actor = [(a1, zeros(H0)), (a2, zeros(H1)), (a3, zeros(n_actions))];
+        let critic = [(c1, zeros(H0)), (c2, zeros(H1)), (c3, zeros(1))];
+        ppo.set_weights(&actor, &critic);
+        ppo
     }
 
-    /// Logits `[B, n_actions]` and values `[B]` of a batch of observations.
-    fn forward(&self, x: &Tensor) -> (Tensor, Tensor) {
-        let b = x.size()[0];
-        let h0 = HIDDEN[0] as i64;
-        let h = x.linear(&self.w1, Some(&self.b1)).tanh(); // [B, 2*H0]
-        let h = h.view([b, 2, h0]).transpose(0, 1); // [2, B, H0]
-        let h = self.b2.baddbmm(&h, &self.w2, 1.0, 1.0).tanh(); // [2, B, H1]
-        let out = self.b3.baddbmm(&h, &self.w3, 1.0, 1.0); // [2, B, A]
-        (out.get(0), out.get(1).select(1, 0))
+    /// Writes torch-layout (`[out][in]`, row-major) layers into the flat vector.
+    fn set_weights(&mut self, actor: &[(Vec<f32>, Vec<f32>)], critic: &[(Vec<f32>, Vec<f32>)]) {
+        let (obs, na) = (self.layout.obs, self.layout.actions);
+        let [w1, b1, w2, b2, w3, b3] = self.layout.blocks();
+        let t = &mut self.model.theta;
+        t.iter_mut().for_each(|x| *x = 0.0);
+        for (k, net) in [actor, critic].into_iter().enumerate() {
+            let head = if k == 0 { na } else { 1 };
+            // w1[i][k*H0 + o] = layer0[o][i]
+            for o in 0..H0 {
+                for i in 0..obs {
+                    t[w1.0 + i * 2 * H0 + k * H0 + o] = net[0].0[o * obs + i];
+                }
+                t[b1.0 + k * H0 + o] = net[0].1[o];
+            }
+            // w2[k][i][o] = layer1[o][i]
+            for o in 0..H1 {
+                for i in 0..H0 {
+                    t[w2.0 + k * H0 * H1 + i * H1 + o] = net[1].0[o * H0 + i];
+                }
+                t[b2.0 + k * H1 + o] = net[1].1[o];
+            }
+            // w3[k][i][o] = layer2[o][i], o < head
+            for o in 0..head {
+                for i in 0..H1 {
+                    t[w3.0 + k * H1 * na + i * na + o] = net[2].0[o * H1 + i];
+                }
+                t[b3.0 + k * na + o] = net[2].1[o];
+            }
+        }
     }
 
     /// The networks as a plain-Rust policy.
     pub fn policy(&self, meta: PolicyMeta) -> Policy {
-        let v = |t: &Tensor| {
-            Vec::<f32>::try_from(&t.detach().contiguous().reshape([-1])).expect("f32 parameters")
-        };
-        let h0 = HIDDEN[0] as i64;
-        let na = self.actor_sizes[3] as i64;
-        let net = |k: i64, sizes: &[usize], head: i64| Mlp {
-            sizes: sizes.to_vec(),
-            layers: vec![
-                (
-                    v(&self.w1.narrow(0, k * h0, h0)),
-                    v(&self.b1.narrow(0, k * h0, h0)),
-                ),
-                (v(&self.w2.get(k).tr()), v(&self.b2.get(k))),
-                (
-                    v(&self.w3.get(k).narrow(1, 0, head).tr()),
-                    v(&self.b3.get(k).narrow(1, 0, head)),
-                ),
-            ],
+        let (obs, na) = (self.layout.obs, self.layout.actions);
+        let [w1, b1, w2, b2, w3, b3] = self.layout.blocks();
+        let t = &self.model.theta;
+        let net = |k: usize, sizes: &[usize]| {
+            let head = sizes[3];
+            let l0 = (0..H0 * obs)
+                .map(|j| t[w1.0 + (j % obs) * 2 * H0 + k * H0 + j / obs])
+                .collect();
+            let l1 = (0..H1 * H0)
+                .map(|j| t[w2.0 + k * H0 * H1 + (j % H0) * H1 + j / H0])
+                .collect();
+            let l2 = (0..head * H1)
+                .map(|j| t[w3.0 + k * H1 * na + (j % H1) * na + j / H1])
+                .collect();
+            Mlp {
+                sizes: sizes.to_vec(),
+                layers: vec![
+                    (l0, t[b1.0 + k * H0..b1.0 + (k + 1) * H0].to_vec()),
+                    (l1, t[b2.0 + k * H1..b2.0 + (k + 1) * H1].to_vec()),
+                    (l2, t[b3.0 + k * na..b3.0 + k * na + head].to_vec()),
+                ],
+            }
         };
         Policy {
             meta,
-            actor: net(0, &self.actor_sizes, na),
-            critic: net(1, &self.critic_sizes, 1),
+            actor: net(0, &self.actor_sizes),
+            critic: net(1, &self.critic_sizes),
         }
     }
 
-    /// Loads weights from a saved policy (to resume training).
+    /// Loads weights from a saved policy (to resume training). Adam starts afresh.
     pub fn load(&mut self, p: &Policy) -> Result<(), String> {
         if p.actor.sizes != self.actor_sizes || p.critic.sizes != self.critic_sizes {
             return Err("checkpoint network shapes differ".into());
         }
-        let h0 = HIDDEN[0] as i64;
-        let (obs, h1, na) = (
-            self.actor_sizes[0] as i64,
-            HIDDEN[1] as i64,
-            self.actor_sizes[3] as i64,
-        );
-        let t = |x: &[f32], shape: &[i64]| Tensor::from_slice(x).view(shape);
-        tch::no_grad(|| {
-            for (k, m, head) in [(0i64, &p.actor, na), (1, &p.critic, 1)] {
-                self.w1
-                    .narrow(0, k * h0, h0)
-                    .copy_(&t(&m.layers[0].0, &[h0, obs]));
-                self.b1
-                    .narrow(0, k * h0, h0)
-                    .copy_(&t(&m.layers[0].1, &[h0]));
-                self.w2.get(k).copy_(&t(&m.layers[1].0, &[h1, h0]).tr());
-                self.b2.get(k).copy_(&t(&m.layers[1].1, &[1, h1]));
-                self.w3
-                    .get(k)
-                    .narrow(1, 0, head)
-                    .copy_(&t(&m.layers[2].0, &[head, h1]).tr());
-                self.b3
-                    .get(k)
-                    .narrow(1, 0, head)
-                    .copy_(&t(&m.layers[2].1, &[1, head]));
-            }
-        });
+        self.set_weights(&p.actor.layers, &p.critic.layers);
+        let n = self.layout.len();
+        self.model.m = vec![0.0; n];
+        self.model.v = vec![0.0; n];
+        self.model.steps = 0;
         Ok(())
     }
 
-    /// `n_epochs` passes over the rollout in shuffled minibatches of `batch_size`.
-    pub fn update(
-        &mut self,
-        r: &Rollout,
-        adv: &[f32],
-        returns: &[f32],
-        rng: &mut Rng,
-    ) -> UpdateStats {
-        let n = r.len();
-        let obs_dim = self.actor_sizes[0] as i64;
-        let obs = Tensor::from_slice(&r.obs).view([n as i64, obs_dim]);
-        let actions = Tensor::from_slice(&r.actions);
-        let old_logp = Tensor::from_slice(&r.logp);
-        let adv_all = Tensor::from_slice(adv);
-        let ret_all = Tensor::from_slice(returns);
-        let clip = self.p.clip_range;
-        let mut idx: Vec<i64> = (0..n as i64).collect();
-        let (mut stats, mut batches) = (UpdateStats::default(), 0.0);
-        for epoch in 0..self.p.n_epochs {
-            for i in (1..idx.len()).rev() {
-                idx.swap(i, rng.below(i as u32 + 1) as usize);
-            }
-            for chunk in idx.chunks(self.p.batch_size as usize) {
-                let b = Tensor::from_slice(chunk);
-                let o = obs.index_select(0, &b);
-                let a = actions.index_select(0, &b);
-                let (logits, values) = self.forward(&o);
-                let logp_all = logits.log_softmax(-1, Kind::Float);
-                let logp = logp_all.gather(1, &a.unsqueeze(1), false).squeeze_dim(1);
-                let entropy = -(logp_all.exp() * &logp_all).sum_dim_intlist(-1, false, Kind::Float);
-                let mut adv_b = adv_all.index_select(0, &b);
-                if chunk.len() > 1 {
-                    adv_b = (&adv_b - adv_b.mean(Kind::Float)) / (adv_b.std(true) + 1e-8);
-                }
-                let ratio = (&logp - old_logp.index_select(0, &b)).exp();
-                let surrogate =
-                    (&adv_b * &ratio).minimum(&(&adv_b * ratio.clamp(1.0 - clip, 1.0 + clip)));
-                let policy_loss = -surrogate.mean(Kind::Float);
-                let value_loss = (ret_all.index_select(0, &b) - &values)
-                    .square()
-                    .mean(Kind::Float);
-                let entropy_loss = -entropy.mean(Kind::Float);
-                let loss =
-                    &policy_loss + self.p.ent_coef * &entropy_loss + self.p.vf_coef * &value_loss;
-                self.opt.zero_grad();
-                loss.backward();
-                self.opt.clip_grad_norm(self.p.max_grad_norm);
-                self.opt.step();
-                if epoch + 1 < self.p.n_epochs {
-                    continue;
-                }
-                // Statistics over the last epoch only: reading them costs tensor ops and syncs.
-                tch::no_grad(|| {
-                    let log_ratio = ratio.log();
-                    stats.approx_kl += ((&ratio - 1.0) - log_ratio)
-                        .mean(Kind::Float)
-                        .double_value(&[]);
-                    stats.clip_fraction += (&ratio - 1.0)
-                        .abs()
-                        .gt(clip)
-                        .to_kind(Kind::Float)
-                        .mean(Kind::Float)
-                        .double_value(&[]);
-                    stats.policy_loss += policy_loss.double_value(&[]);
-                    stats.value_loss += value_loss.double_value(&[]);
-                    stats.entropy += -entropy_loss.double_value(&[]);
-                });
-                batches += 1.0;
-            }
-        }
-        for v in [
-            &mut stats.policy_loss,
-            &mut stats.value_loss,
-            &mut stats.entropy,
-            &mut stats.approx_kl,
-            &mut stats.clip_fraction,
-        ] {
-            *v /= batches;
-        }
-        stats
+    pub fn model(&self) -> &Model {
+        &self.model
     }
+
+    pub fn params(&self) -> &PpoParams {
+        &self.p
+    }
+
+    /// Whether `update_group` can update `self` and `other` together.
+    pub fn groups_with(&self, other: &Ppo) -> bool {
+        self.layout == other.layout && self.p == other.p
+    }
+
+    /// `n_epochs` passes over the rollout in shuffled minibatches of `batch_size`.
+    pub fn update(&mut self, batch: Batch) -> UpdateStats {
+        update_group(&mut [self], vec![batch])[0]
+    }
+}
+
+/// Updates several models at once, each on its own rollout: `n_epochs` passes in minibatches of
+/// `batch_size` shuffled by the model's own generator. All must group (`Ppo::groups_with`) and their
+/// rollouts have the same length.
+pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateStats> {
+    assert_eq!(ppos.len(), batches.len());
+    assert!(!ppos.is_empty());
+    assert!(ppos.iter().all(|p| p.groups_with(ppos[0])));
+    let n = batches[0].rollout.len();
+    assert!(batches.iter().all(|b| b.rollout.len() == n));
+    let k = ppos.len();
+    let (layout, p) = (ppos[0].layout, ppos[0].p.clone());
+    let (ki, ni, obs) = (k as i64, n as i64, layout.obs as i64);
+    let blocks = layout.blocks();
+    let shapes = layout.shapes(ki);
+    let plen = layout.len() as i64;
+    let stacked = |f: &dyn Fn(&Model) -> &[f32]| {
+        let all: Vec<f32> = ppos.iter().flat_map(|p| f(&p.model).to_vec()).collect();
+        Tensor::from_slice(&all).view([ki, plen])
+    };
+    let theta = stacked(&|m| &m.theta);
+    let mut adam_m = stacked(&|m| &m.m);
+    let mut adam_v = stacked(&|m| &m.v);
+    let params: Vec<Tensor> = blocks
+        .iter()
+        .zip(&shapes)
+        .map(|(&(off, len), shape)| {
+            theta
+                .narrow(1, off as i64, len as i64)
+                .contiguous()
+                .view(shape.as_slice())
+                .set_requires_grad(true)
+        })
+        .collect();
+    let cat_rows =
+        |f: &dyn Fn(&Batch) -> Vec<f32>| -> Vec<f32> { batches.iter().flat_map(f).collect() };
+    let obs_all = Tensor::from_slice(&cat_rows(&|b| b.rollout.obs.clone())).view([ki * ni, obs]);
+    let act_all = Tensor::from_slice(
+        &batches
+            .iter()
+            .flat_map(|b| b.rollout.actions.clone())
+            .collect::<Vec<i64>>(),
+    );
+    let logp_all = Tensor::from_slice(&cat_rows(&|b| b.rollout.logp.clone()));
+    let adv_all = Tensor::from_slice(&cat_rows(&|b| b.adv.to_vec()));
+    let ret_all = Tensor::from_slice(&cat_rows(&|b| b.returns.to_vec()));
+    let mut rngs: Vec<&mut Rng> = batches.into_iter().map(|b| b.rng).collect();
+    let clip = p.clip_range;
+    let bs = (p.batch_size as usize).max(1);
+    let mut perms: Vec<Vec<i64>> = vec![(0..ni).collect(); k];
+    let mut sums = Tensor::zeros([5, ki], (Kind::Float, tch::Device::Cpu));
+    let mut batches_in_last = 0.0f64;
+    for epoch in 0..p.n_epochs {
+        let last = epoch + 1 == p.n_epochs;
+        for (perm, rng) in perms.iter_mut().zip(rngs.iter_mut()) {
+            for i in (1..perm.len()).rev() {
+                perm.swap(i, rng.below(i as u32 + 1) as usize);
+            }
+        }
+        let flat: Vec<i64> = perms
+            .iter()
+            .enumerate()
+            .flat_map(|(j, perm)| perm.iter().map(move |&i| j as i64 * ni + i))
+            .collect();
+        let idx = Tensor::from_slice(&flat);
+        let obs_e = obs_all.index_select(0, &idx).view([ki, ni, obs]);
+        let act_e = act_all.index_select(0, &idx).view([ki, ni]);
+        let logp_e = logp_all.index_select(0, &idx).view([ki, ni]);
+        let adv_e = adv_all.index_select(0, &idx).view([ki, ni]);
+        let ret_e = ret_all.index_select(0, &idx).view([ki, ni]);
+        for start in (0..n).step_by(bs) {
+            let len = bs.min(n - start) as i64;
+            let s = start as i64;
+            let o = obs_e.narrow(1, s, len);
+            let (logits, values) = forward(&params, &o, ki, layout.actions as i64);
+            let logp_all = logits.log_softmax(-1, Kind::Float); // [K, B, A]
+            let logp = logp_all
+                .gather(2, &act_e.narrow(1, s, len).unsqueeze(2), false)
+                .squeeze_dim(2);
+            let entropy = -(logp_all.exp() * &logp_all).sum_dim_intlist(-1, false, Kind::Float);
+            let mut adv = adv_e.narrow(1, s, len);
+            if len > 1 {
+                let mean = adv.mean_dim(1, true, Kind::Float);
+                adv = (&adv - mean) / (adv.std_dim(1, true, true) + 1e-8);
+            }
+            let ratio = (&logp - logp_e.narrow(1, s, len)).exp();
+            let surrogate = (&adv * &ratio).minimum(&(&adv * ratio.clamp(1.0 - clip, 1.0 + clip)));
+            let mean_b = |t: &Tensor| t.mean_dim(1, false, Kind::Float); // [K]
+            let policy_loss = -mean_b(&surrogate);
+            let value_loss = mean_b(&(ret_e.narrow(1, s, len) - &values).square());
+            let entropy_loss = -mean_b(&entropy);
+            let loss = (&policy_loss + p.ent_coef * &entropy_loss + p.vf_coef * &value_loss)
+                .sum(Kind::Float);
+            let grads = Tensor::run_backward(&[&loss], &params, false, false);
+            tch::no_grad(|| {
+                let g = Tensor::cat(
+                    &grads
+                        .iter()
+                        .map(|g| g.reshape([ki, -1]))
+                        .collect::<Vec<_>>(),
+                    1,
+                ); // [K, P]
+                   // Per model: clip the whole gradient's norm (as torch's clip_grad_norm_), then Adam.
+                let norm = g.square().sum_dim_intlist(1, true, Kind::Float).sqrt();
+                let g = g * (p.max_grad_norm / (norm + 1e-6)).clamp_max(1.0);
+                let mut lr_over_bc1 = Vec::with_capacity(k);
+                let mut inv_sqrt_bc2 = Vec::with_capacity(k);
+                for ppo in ppos.iter_mut() {
+                    ppo.model.steps += 1;
+                    let t = ppo.model.steps as i32;
+                    lr_over_bc1.push((-p.learning_rate / (1.0 - BETA1.powi(t))) as f32);
+                    inv_sqrt_bc2.push((1.0 / (1.0 - BETA2.powi(t)).sqrt()) as f32);
+                }
+                let _ = adam_m.lerp_(&g, 1.0 - BETA1);
+                let _ = adam_v.lerp_(&g.square(), 1.0 - BETA2);
+                let denom =
+                    adam_v.sqrt() * Tensor::from_slice(&inv_sqrt_bc2).view([ki, 1]) + p.adam_eps;
+                let step = &adam_m / denom * Tensor::from_slice(&lr_over_bc1).view([ki, 1]);
+                for (w, &(off, len)) in params.iter().zip(&blocks) {
+                    let _ = w
+                        .view([ki, -1])
+                        .g_add_(&step.narrow(1, off as i64, len as i64));
+                }
+                if last {
+                    let log_ratio = ratio.log();
+                    let kl = mean_b(&((&ratio - 1.0) - log_ratio));
+                    let clipped = mean_b(&(&ratio - 1.0).abs().gt(clip).to_kind(Kind::Float));
+                    let _ = sums.g_add_(&Tensor::stack(
+                        &[
+                            policy_loss.detach(),
+                            value_loss.detach(),
+                            -entropy_loss.detach(),
+                            kl,
+                            clipped,
+                        ],
+                        0,
+                    ));
+                }
+            });
+            if last {
+                batches_in_last += 1.0;
+            }
+        }
+    }
+    let theta = tch::no_grad(|| {
+        Tensor::cat(
+            &params.iter().map(|w| w.view([ki, -1])).collect::<Vec<_>>(),
+            1,
+        )
+    });
+    let rows =
+        |t: &Tensor| -> Vec<f32> { Vec::<f32>::try_from(&t.contiguous().view([-1])).expect("f32") };
+    let (theta, mv, vv) = (rows(&theta), rows(&adam_m), rows(&adam_v));
+    let sums = rows(&(sums / batches_in_last.max(1.0)));
+    let pl = layout.len();
+    ppos.iter_mut()
+        .enumerate()
+        .map(|(j, ppo)| {
+            ppo.model
+                .theta
+                .copy_from_slice(&theta[j * pl..(j + 1) * pl]);
+            ppo.model.m.copy_from_slice(&mv[j * pl..(j + 1) * pl]);
+            ppo.model.v.copy_from_slice(&vv[j * pl..(j + 1) * pl]);
+            let s = |r: usize| sums[r * k + j] as f64;
+            UpdateStats {
+                policy_loss: s(0),
+                value_loss: s(1),
+                entropy: s(2),
+                approx_kl: s(3),
+                clip_fraction: s(4),
+            }
+        })
+        .collect()
+}
+
+/// Logits `[K, B, A]` and values `[K, B]` of `K` models on their minibatches `x: [K, B, obs]`.
+fn forward(params: &[Tensor], x: &Tensor, k: i64, actions: i64) -> (Tensor, Tensor) {
+    let b = x.size()[1];
+    let h0 = H0 as i64;
+    let h = params[1].baddbmm(x, &params[0], 1.0, 1.0).tanh(); // [K, B, 2*H0]
+    let h = h
+        .view([k, b, 2, h0])
+        .permute([0, 2, 1, 3])
+        .reshape([2 * k, b, h0]); // [2K, B, H0]
+    let h = params[3].baddbmm(&h, &params[2], 1.0, 1.0).tanh(); // [2K, B, H1]
+    let out = params[5]
+        .baddbmm(&h, &params[4], 1.0, 1.0)
+        .view([k, 2, b, actions]);
+    (out.select(1, 0), out.select(1, 1).select(2, 0))
 }

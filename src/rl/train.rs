@@ -1,13 +1,17 @@
-//! Training one learned action in one configuration: rollouts with the tree in the loop, PPO
-//! updates, per-rollout CSV logs, the best policy (by the mean reward of the last 100 episodes)
-//! and a checkpoint to resume from, all written atomically.
+//! Training learned actions: rollouts with the tree in the loop, PPO updates, per-rollout CSV logs,
+//! the best policy (by the mean reward of the last 100 episodes) and a checkpoint to resume from, all
+//! written atomically.
+//!
+//! Several (action, configuration) jobs can train in one lane, on one thread: each collects its own
+//! rollout in its own world, then the jobs whose networks and hyperparameters agree are updated
+//! together (`ppo::update_group`), which pays libtorch's per-op overhead once for all of them.
 
 use super::env::{Env, TrainEnv};
 use super::gae::gae;
 use super::policy::{fingerprint, policy_path, Policy, PolicyMeta, WORLD_VERSION};
-use super::ppo::{Ppo, Rollout};
+use super::ppo::{update_group, Batch, Ppo, Rollout};
 use crate::eval::{episode_seed, Mission};
-use crate::ir::{ActionId, PpoParams, RlConfig};
+use crate::ir::{ActionId, RlConfig};
 use crate::spec::RlSpec;
 use crate::world::minecraft::sim::Rng;
 use std::collections::VecDeque;
@@ -22,7 +26,7 @@ pub struct Job<'m> {
     pub spec: RlSpec,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct LogRow {
     pub rollout: u64,
     pub timesteps: u64,
@@ -98,205 +102,365 @@ pub struct Summary {
     pub timesteps: u64,
     pub episodes: u64,
     pub best_mean_reward: f64,
+    /// This job's environment steps per second of the lane's wall time.
     pub steps_per_s: f64,
     pub resumed_from: u64,
 }
 
-/// Trains `job` for `timesteps` environment steps with `seed`, writing under `dir`. A checkpoint
-/// there for the same spec and seed is resumed. `progress` is told the steps done after each rollout.
-pub fn train(
-    job: &Job,
-    timesteps: u64,
+/// What `train` keeps per job besides its learner.
+struct Books {
+    fp: String,
+    action: String,
+    config: String,
     seed: u64,
-    dir: &Path,
-    progress: &mut dyn FnMut(u64, &LogRow),
-) -> Result<Summary, String> {
-    let (action, config) = (job.spec.action.as_str(), job.spec.config.as_str());
-    let p = &job.cfg.ppo;
-    let n_actions = job.spec.action_space.discrete;
-    let obs_len = job.spec.observation.size;
-    let fp = fingerprint(&job.spec);
-    let meta = |timesteps: u64, mean_reward: f64| PolicyMeta {
-        action: action.to_string(),
-        config: config.to_string(),
-        fingerprint: fp.clone(),
-        world_version: WORLD_VERSION.to_string(),
-        seed,
-        timesteps,
-        actor_sizes: vec![obs_len, 64, 64, n_actions],
-        critic_sizes: vec![obs_len, 64, 64, 1],
-        mean_reward,
-    };
-    let ckpt = checkpoint_path(dir, action, config);
-    let log = log_path(dir, action, config);
-    let best_path = policy_path(dir, action, config);
-    let mut ppo = Ppo::new(obs_len, n_actions, p, seed);
-    let mut done = 0u64;
-    let mut rows = Vec::new();
-    let mut best = f64::NEG_INFINITY;
-    if let Ok(c) = Policy::load(&ckpt) {
-        if c.meta.fingerprint == fp && c.meta.seed == seed && c.meta.timesteps <= timesteps {
-            ppo.load(&c)?;
-            done = c.meta.timesteps;
-            rows = read_log(&log)
-                .into_iter()
-                .filter(|r| r.timesteps <= done)
-                .collect();
-            best = Policy::load(&best_path)
-                .ok()
-                .filter(|b| b.meta.fingerprint == fp)
-                .map_or(f64::NEG_INFINITY, |b| b.meta.mean_reward);
+    obs_len: usize,
+    n_actions: usize,
+    timesteps: u64,
+    ckpt: PathBuf,
+    log: PathBuf,
+    best_path: PathBuf,
+    rows: Vec<LogRow>,
+    best: f64,
+    resumed_from: u64,
+}
+
+impl Books {
+    fn meta(&self, timesteps: u64, mean_reward: f64) -> PolicyMeta {
+        PolicyMeta {
+            action: self.action.clone(),
+            config: self.config.clone(),
+            fingerprint: self.fp.clone(),
+            world_version: WORLD_VERSION.to_string(),
+            seed: self.seed,
+            timesteps,
+            actor_sizes: vec![self.obs_len, 64, 64, self.n_actions],
+            critic_sizes: vec![self.obs_len, 64, 64, 1],
+            mean_reward,
         }
     }
-    let resumed_from = done;
-    // Everything random after a resume is drawn from the resume point, so a given checkpoint always
-    // continues the same way.
-    let mut rng = Rng::new(episode_seed(seed, done as usize));
-    let mut env = TrainEnv::new(
-        job.mission,
-        job.action,
-        job.cfg.clone(),
-        episode_seed(seed ^ 0x5EED, done as usize),
-    )?;
-    let mut episodes = rows.last().map_or(0, |r: &LogRow| r.episodes);
-    let start = Instant::now();
-    let first_rollout = rows.len() as u64;
-    let mut on_rollout = |ppo: &Ppo, row: LogRow| -> Result<(), String> {
+
+    /// Keeps the rollout's row; saves a better policy at once, and the log and a checkpoint every
+    /// 10 rollouts and at the end.
+    fn record(&mut self, ppo: &Ppo, row: &LogRow) -> Result<(), String> {
         let done = row.timesteps;
-        if row.episodes > 0 && row.ep_rew_mean > best {
-            best = row.ep_rew_mean;
-            ppo.policy(meta(done, best)).save(&best_path)?;
+        if row.episodes > 0 && row.ep_rew_mean > self.best {
+            self.best = row.ep_rew_mean;
+            ppo.policy(self.meta(done, self.best))
+                .save(&self.best_path)?;
         }
-        rows.push(row.clone());
-        if done >= timesteps || rows.len() % 10 == 0 {
+        self.rows.push(row.clone());
+        if done >= self.timesteps || self.rows.len().is_multiple_of(10) {
             let mut text = String::from(CSV_HEADER);
             text.push('\n');
-            for r in &rows {
+            for r in &self.rows {
                 text.push_str(&r.csv());
                 text.push('\n');
             }
-            crate::atomic_write(&log, text.as_bytes())
-                .map_err(|e| format!("cannot write `{}`: {e}", log.display()))?;
-            ppo.policy(meta(done, best)).save(&ckpt)?;
+            crate::atomic_write(&self.log, text.as_bytes())
+                .map_err(|e| format!("cannot write `{}`: {e}", self.log.display()))?;
+            ppo.policy(self.meta(done, self.best)).save(&self.ckpt)?;
         }
-        progress(done, &row);
         Ok(())
-    };
-    done = learn(
-        &mut env,
-        &mut ppo,
-        p,
-        done,
-        timesteps,
-        first_rollout,
-        &mut episodes,
-        &mut rng,
-        &mut on_rollout,
-    )?;
-    if !best_path.exists() {
-        // No episode finished: keep the last networks so that the configuration can still be run.
-        ppo.policy(meta(done, best)).save(&best_path)?;
     }
-    Ok(Summary {
-        timesteps: done,
-        episodes,
-        best_mean_reward: best,
-        steps_per_s: (done - resumed_from) as f64 / start.elapsed().as_secs_f64().max(1e-9),
-        resumed_from,
-    })
 }
 
-/// The PPO loop: rollouts of `n_steps` from `env` with the current policy, GAE, an update, and
-/// `on_rollout` with the new networks and the rollout's log row. Runs from step `done` to
-/// `timesteps`; returns the steps done.
-#[allow(clippy::too_many_arguments)]
-pub fn learn(
-    env: &mut dyn Env,
-    ppo: &mut Ppo,
-    p: &PpoParams,
-    mut done: u64,
-    timesteps: u64,
-    first_rollout: u64,
-    episodes: &mut u64,
-    rng: &mut Rng,
-    on_rollout: &mut dyn FnMut(&Ppo, LogRow) -> Result<(), String>,
-) -> Result<u64, String> {
-    let meta = PolicyMeta {
-        action: String::new(),
-        config: String::new(),
-        fingerprint: String::new(),
-        world_version: WORLD_VERSION.to_string(),
-        seed: 0,
-        timesteps: 0,
-        actor_sizes: Vec::new(),
-        critic_sizes: Vec::new(),
-        mean_reward: 0.0,
-    };
-    let mut obs = env.observe();
-    let mut recent: VecDeque<(f64, u64)> = VecDeque::with_capacity(100);
-    let (mut ep_reward, mut ep_len) = (0.0f64, 0u64);
-    let mut roll = Rollout::default();
-    let gamma = p.gamma as f32;
-    let mut rollout = first_rollout;
-    while done < timesteps {
-        let t0 = Instant::now();
-        let policy = ppo.policy(meta.clone());
-        roll.clear();
-        let n = (p.n_steps as u64).min(timesteps - done) as usize;
+/// Trains `jobs` side by side in one lane, each for `timesteps[i]` environment steps with `seed`,
+/// writing under `dir`. A checkpoint there for the same spec and seed is resumed. `progress` is told
+/// a job's index, its steps done and its log row after each of its rollouts.
+pub fn train(
+    jobs: &[Job],
+    timesteps: &[u64],
+    seed: u64,
+    dir: &Path,
+    progress: &mut dyn FnMut(usize, u64, &LogRow),
+) -> Result<Vec<Summary>, String> {
+    assert_eq!(jobs.len(), timesteps.len());
+    let mut books = Vec::new();
+    let mut envs = Vec::new();
+    let mut starts = Vec::new();
+    for (job, &timesteps) in jobs.iter().zip(timesteps) {
+        let (action, config) = (job.spec.action.as_str(), job.spec.config.as_str());
+        let n_actions = job.spec.action_space.discrete;
+        let obs_len = job.spec.observation.size;
+        let fp = fingerprint(&job.spec);
+        let mut b = Books {
+            fp: fp.clone(),
+            action: action.to_string(),
+            config: config.to_string(),
+            seed,
+            obs_len,
+            n_actions,
+            timesteps,
+            ckpt: checkpoint_path(dir, action, config),
+            log: log_path(dir, action, config),
+            best_path: policy_path(dir, action, config),
+            rows: Vec::new(),
+            best: f64::NEG_INFINITY,
+            resumed_from: 0,
+        };
+        let mut ppo = Ppo::new(obs_len, n_actions, &job.cfg.ppo, seed);
+        if let Ok(c) = Policy::load(&b.ckpt) {
+            if c.meta.fingerprint == fp && c.meta.seed == seed && c.meta.timesteps <= timesteps {
+                ppo.load(&c)?;
+                b.resumed_from = c.meta.timesteps;
+                let done = b.resumed_from;
+                b.rows = read_log(&b.log)
+                    .into_iter()
+                    .filter(|r| r.timesteps <= done)
+                    .collect();
+                b.best = Policy::load(&b.best_path)
+                    .ok()
+                    .filter(|p| p.meta.fingerprint == fp)
+                    .map_or(f64::NEG_INFINITY, |p| p.meta.mean_reward);
+            }
+        }
+        let done = b.resumed_from;
+        envs.push(TrainEnv::new(
+            job.mission,
+            job.action,
+            job.cfg.clone(),
+            episode_seed(seed ^ 0x5EED, done as usize),
+        )?);
+        // Everything random after a resume is drawn from the resume point, so a given checkpoint
+        // always continues the same way.
+        let rng = Rng::new(episode_seed(seed, done as usize));
+        starts.push((
+            ppo,
+            rng,
+            done,
+            b.rows.len() as u64,
+            b.rows.last().map_or(0, |r| r.episodes),
+        ));
+        books.push(b);
+    }
+    let mut learners: Vec<Learner> = envs
+        .iter_mut()
+        .zip(starts)
+        .zip(&books)
+        .map(|((env, (ppo, rng, done, rollouts, episodes)), b)| {
+            Learner::new(env, ppo, rng, done, b.timesteps, rollouts, episodes)
+        })
+        .collect();
+    let start = Instant::now();
+    learn(&mut learners, &mut |i, ppo, row| {
+        books[i].record(ppo, row)?;
+        progress(i, row.timesteps, row);
+        Ok(())
+    })?;
+    let secs = start.elapsed().as_secs_f64().max(1e-9);
+    learners
+        .iter()
+        .zip(&books)
+        .map(|(l, b)| {
+            if !b.best_path.exists() {
+                // No episode finished: keep the last networks so that the configuration can still run.
+                l.ppo.policy(b.meta(l.done, b.best)).save(&b.best_path)?;
+            }
+            Ok(Summary {
+                timesteps: l.done,
+                episodes: l.episodes,
+                best_mean_reward: b.best,
+                steps_per_s: (l.done - b.resumed_from) as f64 / secs,
+                resumed_from: b.resumed_from,
+            })
+        })
+        .collect()
+}
+
+/// One PPO run in progress: its environment, networks, generator and episode statistics.
+pub struct Learner<'e> {
+    env: &'e mut dyn Env,
+    pub ppo: Ppo,
+    rng: Rng,
+    /// Environment steps done, and to do in all.
+    pub done: u64,
+    pub timesteps: u64,
+    pub rollouts: u64,
+    pub episodes: u64,
+    obs: Vec<f32>,
+    recent: VecDeque<(f64, u64)>,
+    ep_reward: f64,
+    ep_len: u64,
+    roll: Rollout,
+    adv: Vec<f32>,
+    returns: Vec<f32>,
+    row: LogRow,
+}
+
+impl<'e> Learner<'e> {
+    pub fn new(
+        env: &'e mut dyn Env,
+        ppo: Ppo,
+        rng: Rng,
+        done: u64,
+        timesteps: u64,
+        rollouts: u64,
+        episodes: u64,
+    ) -> Learner<'e> {
+        let obs = env.observe();
+        Learner {
+            env,
+            ppo,
+            rng,
+            done,
+            timesteps,
+            rollouts,
+            episodes,
+            obs,
+            recent: VecDeque::with_capacity(100),
+            ep_reward: 0.0,
+            ep_len: 0,
+            roll: Rollout::default(),
+            adv: Vec::new(),
+            returns: Vec::new(),
+            row: LogRow::default(),
+        }
+    }
+
+    fn active(&self) -> bool {
+        self.done < self.timesteps
+    }
+
+    /// Collects the next rollout with the current networks, and its advantages and returns.
+    fn collect(&mut self) -> Result<(), String> {
+        let p = self.ppo.params().clone();
+        let gamma = p.gamma as f32;
+        let policy = self.ppo.policy(PolicyMeta {
+            action: String::new(),
+            config: String::new(),
+            fingerprint: String::new(),
+            world_version: WORLD_VERSION.to_string(),
+            seed: 0,
+            timesteps: 0,
+            actor_sizes: Vec::new(),
+            critic_sizes: Vec::new(),
+            mean_reward: 0.0,
+        });
+        self.roll.clear();
+        let n = (p.n_steps as u64).min(self.timesteps - self.done) as usize;
         for _ in 0..n {
-            let (a, logp) = policy.sample(&obs, rng);
-            let value = policy.value(&obs);
-            let step = env.step(a)?;
+            let (a, logp) = policy.sample(&self.obs, &mut self.rng);
+            let value = policy.value(&self.obs);
+            let step = self.env.step(a)?;
             let mut reward = step.reward;
             if let Some(f) = &step.final_obs {
                 reward += gamma * policy.value(f);
             }
-            roll.obs.extend_from_slice(&obs);
-            roll.actions.push(a as i64);
-            roll.logp.push(logp);
-            roll.values.push(value);
-            roll.rewards.push(reward);
-            roll.dones.push(step.terminated || step.truncated);
-            ep_reward += step.reward as f64;
-            ep_len += 1;
+            let r = &mut self.roll;
+            r.obs.extend_from_slice(&self.obs);
+            r.actions.push(a as i64);
+            r.logp.push(logp);
+            r.values.push(value);
+            r.rewards.push(reward);
+            r.dones.push(step.terminated || step.truncated);
+            self.ep_reward += step.reward as f64;
+            self.ep_len += 1;
             if step.terminated || step.truncated {
-                if recent.len() == 100 {
-                    recent.pop_front();
+                if self.recent.len() == 100 {
+                    self.recent.pop_front();
                 }
-                recent.push_back((ep_reward, ep_len));
-                *episodes += 1;
-                ep_reward = 0.0;
-                ep_len = 0;
+                self.recent.push_back((self.ep_reward, self.ep_len));
+                self.episodes += 1;
+                self.ep_reward = 0.0;
+                self.ep_len = 0;
             }
-            obs = step.obs;
+            self.obs = step.obs;
         }
-        let last_value = policy.value(&obs);
-        let (adv, ret) = gae(
-            &roll.rewards,
-            &roll.values,
-            &roll.dones,
+        let last_value = policy.value(&self.obs);
+        let r = &self.roll;
+        (self.adv, self.returns) = gae(
+            &r.rewards,
+            &r.values,
+            &r.dones,
             last_value,
             gamma,
             p.gae_lambda as f32,
         );
-        let stats = ppo.update(&roll, &adv, &ret, rng);
-        done += n as u64;
-        rollout += 1;
-        let k = recent.len().max(1) as f64;
-        let row = LogRow {
-            rollout,
-            timesteps: done,
-            episodes: *episodes,
-            ep_rew_mean: recent.iter().map(|e| e.0).sum::<f64>() / k,
-            ep_len_mean: recent.iter().map(|e| e.1 as f64).sum::<f64>() / k,
-            policy_loss: stats.policy_loss,
-            value_loss: stats.value_loss,
-            entropy: stats.entropy,
-            approx_kl: stats.approx_kl,
-            clip_fraction: stats.clip_fraction,
-            steps_per_s: n as f64 / t0.elapsed().as_secs_f64(),
-        };
-        on_rollout(ppo, row)?;
+        Ok(())
     }
-    Ok(done)
+}
+
+/// The PPO loop for learners side by side: each collects a rollout of `n_steps` (fewer at its end),
+/// then those whose networks group and whose rollouts are equally long are updated together, and
+/// `on_rollout` gets each learner's index, new networks and log row. Runs until every learner has
+/// done its timesteps.
+pub fn learn(
+    learners: &mut [Learner],
+    on_rollout: &mut dyn FnMut(usize, &Ppo, &LogRow) -> Result<(), String>,
+) -> Result<(), String> {
+    loop {
+        let t0 = Instant::now();
+        let active: Vec<usize> = (0..learners.len())
+            .filter(|&i| learners[i].active())
+            .collect();
+        if active.is_empty() {
+            return Ok(());
+        }
+        for &i in &active {
+            learners[i].collect()?;
+        }
+        // Groups in order of their first member, so the order of updates is fixed.
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for &i in &active {
+            let fits = |g: &Vec<usize>| {
+                let first = &learners[g[0]];
+                first.ppo.groups_with(&learners[i].ppo)
+                    && first.roll.len() == learners[i].roll.len()
+            };
+            match groups.iter_mut().find(|g| fits(g)) {
+                Some(g) => g.push(i),
+                None => groups.push(vec![i]),
+            }
+        }
+        for g in &groups {
+            let mut members: Vec<&mut Learner> = learners
+                .iter_mut()
+                .enumerate()
+                .filter(|(i, _)| g.contains(i))
+                .map(|(_, l)| l)
+                .collect();
+            let mut ppos = Vec::with_capacity(members.len());
+            let mut batches = Vec::with_capacity(members.len());
+            for l in members.iter_mut() {
+                let l: &mut Learner = l;
+                ppos.push(&mut l.ppo);
+                batches.push(Batch {
+                    rollout: &l.roll,
+                    adv: &l.adv,
+                    returns: &l.returns,
+                    rng: &mut l.rng,
+                });
+            }
+            let stats = update_group(&mut ppos, batches);
+            for (l, stats) in members.iter_mut().zip(stats) {
+                let n = l.roll.len() as u64;
+                l.done += n;
+                l.rollouts += 1;
+                let k = l.recent.len().max(1) as f64;
+                l.row = LogRow {
+                    rollout: l.rollouts,
+                    timesteps: l.done,
+                    episodes: l.episodes,
+                    ep_rew_mean: l.recent.iter().map(|e| e.0).sum::<f64>() / k,
+                    ep_len_mean: l.recent.iter().map(|e| e.1 as f64).sum::<f64>() / k,
+                    policy_loss: stats.policy_loss,
+                    value_loss: stats.value_loss,
+                    entropy: stats.entropy,
+                    approx_kl: stats.approx_kl,
+                    clip_fraction: stats.clip_fraction,
+                    steps_per_s: 0.0,
+                };
+            }
+        }
+        // Per job, per second of the lane's wall time: the jobs of a lane share its thread.
+        let secs = t0.elapsed().as_secs_f64().max(1e-9);
+        for &i in &active {
+            let l = &mut learners[i];
+            l.row.steps_per_s = l.roll.len() as f64 / secs;
+        }
+        for &i in &active {
+            let l = &learners[i];
+            on_rollout(i, &l.ppo, &l.row)?;
+        }
+    }
 }

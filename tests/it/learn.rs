@@ -58,8 +58,23 @@ fn acc_violation_pays_m_acc_and_ends_only_with_end_on_acc() {
         let tick_before = env.world.tick;
         let s = env.step(STAY).unwrap();
         assert!(s.acc_violated && !s.post, "{config}");
-        assert_eq!(s.reward as f64, c.m_acc, "{config}");
         assert_eq!(s.terminated, ends, "{config}");
+        let repair_ticks = (env.world.tick - tick_before - 1) as f64;
+        if ends {
+            assert_eq!(s.reward as f64, c.m_acc, "{config}");
+        } else {
+            // The episode goes on through the repair, and each tick of it is charged to this step:
+            // m_acc while an ACC is false, m_t after. Solve for the violated ticks: a whole number,
+            // at least the first repair tick (the hostile is still awake then).
+            let violated = (s.reward as f64 - c.m_acc - c.m_t * repair_ticks) / (c.m_acc - c.m_t);
+            assert!(
+                (violated - violated.round()).abs() < 1e-2
+                    && violated.round() >= 1.0
+                    && violated.round() <= repair_ticks,
+                "{config}: reward {} over {repair_ticks} repair ticks",
+                s.reward
+            );
+        }
         // Either way the world is not reset: the rest of the tree (defeat_hostile's skill) repairs
         // the ACC, and chase_cow runs again, later in the same world.
         assert!(
@@ -225,7 +240,7 @@ mod torch {
     use btc::ir::PpoParams;
     use btc::rl::env::Step;
     use btc::rl::ppo::Ppo;
-    use btc::rl::train::{self, learn, Job};
+    use btc::rl::train::{self, learn, Job, Learner};
     use btc::world::minecraft::sim::Rng;
 
     /// A corridor of 8 cells: action 2 steps right, 3 steps left, the rest stay. Reaching the right
@@ -281,26 +296,35 @@ mod torch {
         }
     }
 
-    fn train_corridor(seed: u64, steps: u64) -> Policy {
+    /// Trains one corridor policy per seed, all in one lane (updated together).
+    fn train_corridors(seeds: &[u64], steps: u64) -> Vec<Policy> {
         tch::set_num_threads(1);
         let p = params();
-        let mut ppo = Ppo::new(8, 6, &p, seed);
-        let mut rng = Rng::new(seed);
-        let mut env = Corridor { at: 0, t: 0 };
-        let mut episodes = 0;
-        learn(
-            &mut env,
-            &mut ppo,
-            &p,
-            0,
-            steps,
-            0,
-            &mut episodes,
-            &mut rng,
-            &mut |_, _| Ok(()),
-        )
+        let mut envs: Vec<Corridor> = seeds.iter().map(|_| Corridor { at: 0, t: 0 }).collect();
+        let mut learners: Vec<Learner> = envs
+            .iter_mut()
+            .zip(seeds)
+            .map(|(env, &seed)| {
+                let ppo = Ppo::new(8, 6, &p, seed);
+                Learner::new(env, ppo, Rng::new(seed), 0, steps, 0, 0)
+            })
+            .collect();
+        let mut rows = vec![0; seeds.len()];
+        learn(&mut learners, &mut |i, _, row| {
+            rows[i] += 1;
+            assert_eq!(row.rollout, rows[i]);
+            Ok(())
+        })
         .unwrap();
-        ppo.policy(tiny_policy(0, "").meta)
+        assert!(rows.iter().all(|&r| r == steps.div_ceil(p.n_steps as u64)));
+        learners
+            .iter()
+            .map(|l| l.ppo.policy(tiny_policy(0, "").meta))
+            .collect()
+    }
+
+    fn train_corridor(seed: u64, steps: u64) -> Policy {
+        train_corridors(&[seed], steps).pop().unwrap()
     }
 
     #[test]
@@ -347,6 +371,19 @@ mod torch {
     }
 
     #[test]
+    fn a_policy_trained_beside_others_is_the_one_trained_alone() {
+        // Updated together in one group, each model still gets exactly its own update.
+        let together = train_corridors(&[3, 4, 5], 1000);
+        for (seed, p) in [3, 4, 5].into_iter().zip(&together) {
+            assert_eq!(
+                p.to_bytes(),
+                train_corridor(seed, 1000).to_bytes(),
+                "seed {seed}"
+            );
+        }
+    }
+
+    #[test]
     fn training_resumes_from_its_checkpoint() {
         tch::set_num_threads(1);
         let (m, p, bt) = mission(2);
@@ -365,9 +402,25 @@ mod torch {
             cfg: c,
             spec,
         };
-        let first = train::train(&job, 2560, 9, &dir, &mut |_, _| {}).unwrap();
+        let first = train::train(
+            std::slice::from_ref(&job),
+            &[2560],
+            9,
+            &dir,
+            &mut |_, _, _| {},
+        )
+        .unwrap()
+        .remove(0);
         assert_eq!((first.timesteps, first.resumed_from), (2560, 0));
-        let second = train::train(&job, 5120, 9, &dir, &mut |_, _| {}).unwrap();
+        let second = train::train(
+            std::slice::from_ref(&job),
+            &[5120],
+            9,
+            &dir,
+            &mut |_, _, _| {},
+        )
+        .unwrap()
+        .remove(0);
         assert_eq!((second.timesteps, second.resumed_from), (5120, 2560));
         let rows = train::read_log(&train::log_path(&dir, "chase_cow", "nr_ee"));
         assert_eq!(rows.len(), 20, "one log row per rollout, across the resume");
