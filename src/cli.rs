@@ -560,53 +560,70 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     let style = ProgressStyle::with_template("{prefix:<28} {bar:30} {pos}/{len} steps {msg}")
         .map_err(|e| e.to_string())?;
     // Jobs train in lanes, one per thread; within a lane they are updated together (see rl::train).
+    // Dealt round-robin, so that each lane gets its share of every action's (differently costly)
+    // worlds; what a policy learns does not depend on its lane.
     let lanes = threads.min(jobs_spec.len());
-    let per_lane = jobs_spec.len().div_ceil(lanes);
-    let lane_jobs: Vec<&[_]> = jobs_spec.chunks(per_lane).collect();
-    type Trained = Vec<(String, String, train::Summary)>;
+    let lane_jobs: Vec<Vec<usize>> = (0..lanes)
+        .map(|l| (l..jobs_spec.len()).step_by(lanes).collect())
+        .collect();
+    let timesteps: Vec<u64> = jobs_spec
+        .iter()
+        .map(|(_, _, cfg, _)| args.timesteps.unwrap_or(cfg.timesteps))
+        .collect();
+    let job_bars: Vec<ProgressBar> = jobs_spec
+        .iter()
+        .zip(&timesteps)
+        .map(|((_, _, _, s), &t)| {
+            let bar = bars.add(ProgressBar::new(t));
+            bar.set_style(style.clone());
+            bar.set_prefix(format!("{}/{}", s.action, s.config));
+            bar
+        })
+        .collect();
+    type Trained = Vec<(usize, train::Summary)>;
     let results: Vec<Result<Trained, String>> = pool.install(|| {
         use rayon::prelude::*;
         lane_jobs
             .par_iter()
             .map(|lane| {
-                let mut jobs = Vec::new();
-                let mut steps = Vec::new();
-                let mut lane_bars = Vec::new();
-                for (n, a, cfg, s) in lane.iter() {
-                    let timesteps = args.timesteps.unwrap_or(cfg.timesteps);
-                    let bar = bars.add(ProgressBar::new(timesteps));
-                    bar.set_style(style.clone());
-                    bar.set_prefix(format!("{}/{}", s.action, s.config));
-                    lane_bars.push(bar);
-                    steps.push(timesteps);
-                    jobs.push(Job {
-                        mission: &missions[n],
-                        action: *a,
-                        cfg: cfg.clone(),
-                        spec: s.clone(),
-                    });
-                }
+                let jobs: Vec<Job> = lane
+                    .iter()
+                    .map(|&j| {
+                        let (n, a, cfg, s) = &jobs_spec[j];
+                        Job {
+                            mission: &missions[n],
+                            action: *a,
+                            cfg: cfg.clone(),
+                            spec: s.clone(),
+                        }
+                    })
+                    .collect();
+                let steps: Vec<u64> = lane.iter().map(|&j| timesteps[j]).collect();
                 let r = train::train(&jobs, &steps, args.seed, &out, &mut |i, done, row| {
-                    lane_bars[i].set_position(done);
-                    lane_bars[i].set_message(format!(
+                    let bar = &job_bars[lane[i]];
+                    bar.set_position(done);
+                    bar.set_message(format!(
                         "reward {:.1}  {:.0} steps/s",
                         row.ep_rew_mean, row.steps_per_s
                     ));
                 });
-                lane_bars.iter().for_each(|b| b.finish());
-                r.map(|sums| {
-                    lane.iter()
-                        .zip(sums)
-                        .map(|((_, _, _, s), sum)| (s.action.clone(), s.config.clone(), sum))
-                        .collect()
-                })
+                lane.iter().for_each(|&j| job_bars[j].finish());
+                r.map(|sums| lane.iter().copied().zip(sums).collect())
             })
             .collect()
     });
-    let mut ok = Vec::new();
+    let mut by_job = Vec::new();
     for r in results {
-        ok.extend(r?);
+        by_job.extend(r?);
     }
+    by_job.sort_by_key(|(j, _)| *j);
+    let ok: Vec<(String, String, train::Summary)> = by_job
+        .into_iter()
+        .map(|(j, sum)| {
+            let s = &jobs_spec[j].3;
+            (s.action.clone(), s.config.clone(), sum)
+        })
+        .collect();
     let mut by_action: Vec<String> = Vec::new();
     for (a, _, _) in &ok {
         if !by_action.contains(a) {
@@ -647,7 +664,9 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
         "{:<16} {:<12} {:>10} {:>9} {:>14} {:>10.0}",
         "all",
         "",
-        ok.iter().map(|(_, _, s)| s.timesteps - s.resumed_from).sum::<u64>(),
+        ok.iter()
+            .map(|(_, _, s)| s.timesteps - s.resumed_from)
+            .sum::<u64>(),
         ok.iter().map(|(_, _, s)| s.episodes).sum::<u64>(),
         "",
         ok.iter().map(|(_, _, s)| s.steps_per_s).sum::<f64>()
