@@ -375,14 +375,9 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
                 .sum(Kind::Float);
             let grads = Tensor::run_backward(&[&loss], &params, false, false);
             tch::no_grad(|| {
-                let g = Tensor::cat(
-                    &grads
-                        .iter()
-                        .map(|g| g.reshape([ki, -1]))
-                        .collect::<Vec<_>>(),
-                    1,
-                ); // [K, P]
-                   // Per model: clip the whole gradient's norm (as torch's clip_grad_norm_), then Adam.
+                let parts: Vec<Tensor> = grads.iter().map(|g| g.reshape([ki, -1])).collect();
+                let g = Tensor::cat(&parts, 1); // [K, P]
+                                                // Per model: clip the whole gradient's norm (as torch's clip_grad_norm_), then Adam.
                 let norm = g.square().sum_dim_intlist(1, true, Kind::Float).sqrt();
                 let g = g * (p.max_grad_norm / (norm + 1e-6)).clamp_max(1.0);
                 let mut lr_over_bc1 = Vec::with_capacity(k);
@@ -425,10 +420,8 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
         }
     }
     let theta = tch::no_grad(|| {
-        Tensor::cat(
-            &params.iter().map(|w| w.view([ki, -1])).collect::<Vec<_>>(),
-            1,
-        )
+        let parts: Vec<Tensor> = params.iter().map(|w| w.view([ki, -1])).collect();
+        Tensor::cat(&parts, 1)
     });
     let rows =
         |t: &Tensor| -> Vec<f32> { Vec::<f32>::try_from(&t.contiguous().view([-1])).expect("f32") };

@@ -388,6 +388,9 @@ pub fn learn(
     learners: &mut [Learner],
     on_rollout: &mut dyn FnMut(usize, &Ppo, &LogRow) -> Result<(), String>,
 ) -> Result<(), String> {
+    // The updates run on this thread alone (libtorch's own operations; for MKL's matrix products see
+    // `MKL_NUM_THREADS` in the binary's `main`).
+    tch::set_num_threads(1);
     loop {
         let t0 = Instant::now();
         let active: Vec<usize> = (0..learners.len())
