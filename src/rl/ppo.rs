@@ -71,7 +71,7 @@ impl Layout {
 
 /// One model between updates: weights, Adam's first and second moments, and Adam's step count.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Model {
+struct Model {
     theta: Vec<f32>,
     m: Vec<f32>,
     v: Vec<f32>,
@@ -262,10 +262,6 @@ impl Ppo {
         Ok(())
     }
 
-    pub fn model(&self) -> &Model {
-        &self.model
-    }
-
     pub fn params(&self) -> &PpoParams {
         &self.p
     }
@@ -273,11 +269,6 @@ impl Ppo {
     /// Whether `update_group` can update `self` and `other` together.
     pub fn groups_with(&self, other: &Ppo) -> bool {
         self.layout == other.layout && self.p == other.p
-    }
-
-    /// `n_epochs` passes over the rollout in shuffled minibatches of `batch_size`.
-    pub fn update(&mut self, batch: Batch) -> UpdateStats {
-        update_group(&mut [self], vec![batch])[0]
     }
 }
 
