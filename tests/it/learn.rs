@@ -402,25 +402,20 @@ mod torch {
             cfg: c,
             spec,
         };
-        let first = train::train(
-            std::slice::from_ref(&job),
-            &[2560],
-            9,
-            &dir,
-            &mut |_, _, _| {},
-        )
-        .unwrap()
-        .remove(0);
+        let train_to = |steps: u64| {
+            train::train(
+                std::slice::from_ref(&job),
+                &[steps],
+                9,
+                &dir,
+                &mut |_, _, _| {},
+            )
+            .unwrap()
+            .remove(0)
+        };
+        let first = train_to(2560);
         assert_eq!((first.timesteps, first.resumed_from), (2560, 0));
-        let second = train::train(
-            std::slice::from_ref(&job),
-            &[5120],
-            9,
-            &dir,
-            &mut |_, _, _| {},
-        )
-        .unwrap()
-        .remove(0);
+        let second = train_to(5120);
         assert_eq!((second.timesteps, second.resumed_from), (5120, 2560));
         let rows = train::read_log(&train::log_path(&dir, "chase_cow", "nr_ee"));
         assert_eq!(rows.len(), 20, "one log row per rollout, across the resume");
