@@ -305,18 +305,15 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
                 .set_requires_grad(true)
         })
         .collect();
-    let cat_rows =
-        |f: &dyn Fn(&Batch) -> Vec<f32>| -> Vec<f32> { batches.iter().flat_map(f).collect() };
-    let obs_all = Tensor::from_slice(&cat_rows(&|b| b.rollout.obs.clone())).view([ki * ni, obs]);
-    let act_all = Tensor::from_slice(
-        &batches
-            .iter()
-            .flat_map(|b| b.rollout.actions.clone())
-            .collect::<Vec<i64>>(),
-    );
-    let logp_all = Tensor::from_slice(&cat_rows(&|b| b.rollout.logp.clone()));
-    let adv_all = Tensor::from_slice(&cat_rows(&|b| b.adv.to_vec()));
-    let ret_all = Tensor::from_slice(&cat_rows(&|b| b.returns.to_vec()));
+    // Every model's rows one after another: `[K * N, ...]`.
+    fn cat<T: Copy>(batches: &[Batch], f: impl for<'b> Fn(&'b Batch) -> &'b [T]) -> Vec<T> {
+        batches.iter().flat_map(|b| f(b).iter().copied()).collect()
+    }
+    let obs_all = Tensor::from_slice(&cat(&batches, |b| &b.rollout.obs)).view([ki * ni, obs]);
+    let act_all = Tensor::from_slice(&cat(&batches, |b| &b.rollout.actions));
+    let logp_all = Tensor::from_slice(&cat(&batches, |b| &b.rollout.logp));
+    let adv_all = Tensor::from_slice(&cat(&batches, |b| b.adv));
+    let ret_all = Tensor::from_slice(&cat(&batches, |b| b.returns));
     let mut rngs: Vec<&mut Rng> = batches.into_iter().map(|b| b.rng).collect();
     let clip = p.clip_range;
     let bs = (p.batch_size as usize).max(1);
