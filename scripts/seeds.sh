@@ -2,6 +2,7 @@
 # Seed-to-seed variation of scenario 2: trains chase_cow's four configurations with each seed given
 # (default 1 2) into target/seeds/SEED, two seeds at a time (one lane each), with the shipped
 # defeat_hostile policies beside them, then evaluates scenario 2 (1,000 episodes, seed 0) on each.
+# One run per seed (`--restarts 1`): this shows what a single training run gives.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seeds=("${@:-1 2}")
@@ -14,7 +15,7 @@ train() {
     mkdir -p "$dir"
     cp policies/minecraft/defeat_hostile.*.btp "$dir"/
     rm -f "$dir"/defeat_hostile.*.checkpoint.btp
-    "$btc" train trees/minecraft.bts --action chase_cow --seed "$1" --jobs 1 --out "$dir" > "$dir/train.txt" 2>&1
+    "$btc" train trees/minecraft.bts --action chase_cow --seed "$1" --restarts 1 --jobs 1 --out "$dir" > "$dir/train.txt" 2>&1
 }
 for ((i = 0; i < ${#seeds[@]}; i += 2)); do
     pids=()

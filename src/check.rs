@@ -748,6 +748,9 @@ const RL_KEYS: &[&str] = &[
     "scenario",
     "max_steps",
     "timesteps",
+    "restarts",
+    "m_damage",
+    "m_death",
 ];
 const PPO_KEYS: &[&str] = &[
     "learning_rate",
@@ -869,6 +872,16 @@ fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
         (false, "scenario") => cfg.scenario = Some(int(1.0)? as u32),
         (false, "max_steps") => cfg.max_steps = int(1.0)? as u32,
         (false, "timesteps") => cfg.timesteps = int(1.0)? as u64,
+        (false, "restarts") => {
+            let v = int(1.0)?;
+            if v > 100.0 {
+                return Err(bad(
+                    format!("{v} restarts"),
+                    "at most 100 restarts: each one is a whole training run",
+                ));
+            }
+            cfg.restarts = v as u32;
+        }
         (true, "learning_rate") => p.learning_rate = positive()?,
         (true, "n_steps") => p.n_steps = int(2.0)? as u32,
         (true, "batch_size") => p.batch_size = int(2.0)? as u32,

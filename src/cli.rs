@@ -98,6 +98,10 @@ struct TrainArgs {
     /// lanes; a lane trains its policies side by side, updating them together.
     #[arg(long)]
     jobs: Option<usize>,
+    /// Training runs per policy, from different seeds (default: the learn block's `restarts`);
+    /// the run with the best mean training reward is kept.
+    #[arg(long)]
+    restarts: Option<u32>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -562,21 +566,39 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     // Jobs train in lanes, one per thread; within a lane they are updated together (see rl::train).
     // Dealt round-robin, so that each lane gets its share of every action's (differently costly)
     // worlds; what a policy learns does not depend on its lane.
-    let lanes = threads.min(jobs_spec.len());
+    // Every (action, configuration) trains `restarts` times, each run from its own seed.
+    struct Run {
+        spec: usize,
+        restart: Option<u32>,
+        seed: u64,
+        timesteps: u64,
+    }
+    let mut runs = Vec::new();
+    for (i, (_, _, cfg, _)) in jobs_spec.iter().enumerate() {
+        let n = args.restarts.unwrap_or(cfg.restarts).max(1);
+        for r in 0..n {
+            runs.push(Run {
+                spec: i,
+                restart: (n > 1).then_some(r),
+                seed: train::restart_seed(args.seed, r),
+                timesteps: args.timesteps.unwrap_or(cfg.timesteps),
+            });
+        }
+    }
+    let lanes = threads.min(runs.len());
     let lane_jobs: Vec<Vec<usize>> = (0..lanes)
-        .map(|l| (l..jobs_spec.len()).step_by(lanes).collect())
+        .map(|l| (l..runs.len()).step_by(lanes).collect())
         .collect();
-    let timesteps: Vec<u64> = jobs_spec
+    let run_name = |r: &Run| {
+        let s = &jobs_spec[r.spec].3;
+        train::stem(&s.action, &s.config, r.restart).replacen('.', "/", 1)
+    };
+    let job_bars: Vec<ProgressBar> = runs
         .iter()
-        .map(|(_, _, cfg, _)| args.timesteps.unwrap_or(cfg.timesteps))
-        .collect();
-    let job_bars: Vec<ProgressBar> = jobs_spec
-        .iter()
-        .zip(&timesteps)
-        .map(|((_, _, _, s), &t)| {
-            let bar = bars.add(ProgressBar::new(t));
+        .map(|r| {
+            let bar = bars.add(ProgressBar::new(r.timesteps));
             bar.set_style(style.clone());
-            bar.set_prefix(format!("{}/{}", s.action, s.config));
+            bar.set_prefix(run_name(r));
             bar
         })
         .collect();
@@ -589,17 +611,19 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
                 let jobs: Vec<Job> = lane
                     .iter()
                     .map(|&j| {
-                        let (n, a, cfg, s) = &jobs_spec[j];
+                        let (n, a, cfg, s) = &jobs_spec[runs[j].spec];
                         Job {
                             mission: &missions[n],
                             action: *a,
                             cfg: cfg.clone(),
                             spec: s.clone(),
+                            seed: runs[j].seed,
+                            restart: runs[j].restart,
                         }
                     })
                     .collect();
-                let steps: Vec<u64> = lane.iter().map(|&j| timesteps[j]).collect();
-                let r = train::train(&jobs, &steps, args.seed, &out, &mut |i, done, row| {
+                let steps: Vec<u64> = lane.iter().map(|&j| runs[j].timesteps).collect();
+                let r = train::train(&jobs, &steps, &out, &mut |i, done, row| {
                     let bar = &job_bars[lane[i]];
                     bar.set_position(done);
                     bar.set_message(format!(
@@ -617,11 +641,34 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
         by_job.extend(r?);
     }
     by_job.sort_by_key(|(j, _)| *j);
+    // Of several restarts, the one with the best mean training reward takes the policy's own name.
+    let mut kept: HashMap<usize, u32> = HashMap::new();
+    for (i, (_, _, _, s)) in jobs_spec.iter().enumerate() {
+        let tried: Vec<(u32, f64)> = by_job
+            .iter()
+            .filter_map(|(j, sum)| {
+                let r = &runs[*j];
+                (r.spec == i)
+                    .then_some(r.restart)
+                    .flatten()
+                    .map(|restart| (restart, sum.best_mean_reward))
+            })
+            .collect();
+        if !tried.is_empty() {
+            kept.insert(i, train::keep_best(&out, &s.action, &s.config, &tried)?);
+        }
+    }
     let ok: Vec<(String, String, train::Summary)> = by_job
         .into_iter()
         .map(|(j, sum)| {
-            let s = &jobs_spec[j].3;
-            (s.action.clone(), s.config.clone(), sum)
+            let r = &runs[j];
+            let s = &jobs_spec[r.spec].3;
+            let config = match r.restart {
+                None => s.config.clone(),
+                Some(n) if kept.get(&r.spec) == Some(&n) => format!("{}.r{n} (kept)", s.config),
+                Some(n) => format!("{}.r{n}", s.config),
+            };
+            (s.action.clone(), config, sum)
         })
         .collect();
     let mut by_action: Vec<String> = Vec::new();
@@ -637,7 +684,10 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
             .unwrap_or_default();
         let series: Vec<(String, Vec<train::LogRow>)> = configs
             .iter()
-            .map(|c| (c.clone(), train::read_log(&train::log_path(&out, a, c))))
+            .map(|c| {
+                let log = train::log_path(&out, &train::stem(a, c, None));
+                (c.clone(), train::read_log(&log))
+            })
             .filter(|(_, rows)| !rows.is_empty())
             .collect();
         let svg = btc::rl::plot::svg(&format!("Training results for {a}"), &series);
@@ -646,7 +696,7 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     }
     println!(
-        "{:<16} {:<12} {:>10} {:>9} {:>14} {:>10}",
+        "{:<16} {:<22} {:>10} {:>9} {:>14} {:>10}",
         "action", "config", "timesteps", "episodes", "best reward", "steps/s"
     );
     for (a, c, s) in &ok {
@@ -656,12 +706,12 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
             String::new()
         };
         println!(
-            "{a:<16} {c:<12} {:>10} {:>9} {:>14.1} {:>10.0}{resumed}",
+            "{a:<16} {c:<22} {:>10} {:>9} {:>14.1} {:>10.0}{resumed}",
             s.timesteps, s.episodes, s.best_mean_reward, s.steps_per_s
         );
     }
     println!(
-        "{:<16} {:<12} {:>10} {:>9} {:>14} {:>10.0}",
+        "{:<16} {:<22} {:>10} {:>9} {:>14} {:>10.0}",
         "all",
         "",
         ok.iter()

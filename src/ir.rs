@@ -134,6 +134,8 @@ pub struct RlConfig {
     pub scenario: Option<u32>,
     pub max_steps: u32,
     pub timesteps: u64,
+    /// Training runs from different seeds; the one with the best mean training reward is kept.
+    pub restarts: u32,
     pub ppo: PpoParams,
 }
 
@@ -150,6 +152,7 @@ impl RlConfig {
             scenario: None,
             max_steps: 2500,
             timesteps: 2_000_000,
+            restarts: 1,
             ppo: PpoParams::default(),
         }
     }

@@ -66,11 +66,18 @@ pub struct RlSpec {
     pub termination: Termination,
     pub scenario: Option<u32>,
     pub timesteps: u64,
+    /// Training runs from different seeds, the best kept; left out when 1.
+    #[serde(skip_serializing_if = "is_one")]
+    pub restarts: u32,
     pub ppo: PpoParams,
     /// The skill that runs the action until a policy is trained.
     pub scripted_skill: String,
     pub observation: ObservationSpace,
     pub action_space: ActionSpace,
+}
+
+fn is_one(n: &u32) -> bool {
+    *n == 1
 }
 
 pub fn specs(p: &Program, bt: &Bt) -> Specs {
@@ -106,6 +113,7 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
                 },
                 scenario: c.scenario,
                 timesteps: c.timesteps,
+                restarts: c.restarts,
                 ppo: c.ppo.clone(),
                 scripted_skill: w.skill_name(a.skill),
                 observation: ObservationSpace {

@@ -8,7 +8,7 @@
 
 use super::env::{Env, TrainEnv};
 use super::gae::gae;
-use super::policy::{fingerprint, policy_path, Policy, PolicyMeta, WORLD_VERSION};
+use super::policy::{fingerprint, Policy, PolicyMeta, WORLD_VERSION};
 use super::ppo::{update_group, Batch, Ppo, Rollout};
 use crate::eval::{episode_seed, Mission};
 use crate::ir::{ActionId, RlConfig};
@@ -18,12 +18,34 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// One (action, configuration) to train.
+/// One (action, configuration) to train, from one seed.
 pub struct Job<'m> {
     pub mission: &'m Mission,
     pub action: ActionId,
     pub cfg: RlConfig,
     pub spec: RlSpec,
+    /// Where all of the job's randomness flows from.
+    pub seed: u64,
+    /// With restarts, which run of the (action, configuration) this is: its files carry `.rN`.
+    pub restart: Option<u32>,
+}
+
+/// The seed of restart `r` of a training run seeded `seed`: the run's own seed for the first, fresh
+/// streams for the others.
+pub fn restart_seed(seed: u64, r: u32) -> u64 {
+    if r == 0 {
+        seed
+    } else {
+        episode_seed(seed ^ 0x7E57_A27, r as usize)
+    }
+}
+
+/// The file stem of a job's policy, log and checkpoint: `ACTION.CONFIG`, or `ACTION.CONFIG.rN`.
+pub fn stem(action: &str, config: &str, restart: Option<u32>) -> String {
+    match restart {
+        None => format!("{action}.{config}"),
+        Some(r) => format!("{action}.{config}.r{r}"),
+    }
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -89,12 +111,45 @@ pub fn read_log(path: &Path) -> Vec<LogRow> {
         .unwrap_or_default()
 }
 
-pub fn checkpoint_path(dir: &Path, action: &str, config: &str) -> PathBuf {
-    dir.join(format!("{action}.{config}.checkpoint.btp"))
+pub fn checkpoint_path(dir: &Path, stem: &str) -> PathBuf {
+    dir.join(format!("{stem}.checkpoint.btp"))
 }
 
-pub fn log_path(dir: &Path, action: &str, config: &str) -> PathBuf {
-    dir.join(format!("{action}.{config}.csv"))
+pub fn log_path(dir: &Path, stem: &str) -> PathBuf {
+    dir.join(format!("{stem}.csv"))
+}
+
+/// Of the restarts of one (action, configuration), given as (restart, best mean training reward),
+/// keeps the one with the highest reward (the earliest on a tie): its policy and log are copied,
+/// atomically, to the names `btc run` reads. Returns the kept restart.
+pub fn keep_best(
+    dir: &Path,
+    action: &str,
+    config: &str,
+    restarts: &[(u32, f64)],
+) -> Result<u32, String> {
+    let &(best, _) = restarts
+        .iter()
+        .fold(None, |b: Option<&(u32, f64)>, r| match b {
+            Some(b) if b.1 >= r.1 => Some(b),
+            _ => Some(r),
+        })
+        .ok_or("no restarts to choose from")?;
+    let from = stem(action, config, Some(best));
+    let to = stem(action, config, None);
+    for (src, dst) in [
+        (
+            dir.join(format!("{from}.btp")),
+            dir.join(format!("{to}.btp")),
+        ),
+        (log_path(dir, &from), log_path(dir, &to)),
+    ] {
+        let bytes =
+            std::fs::read(&src).map_err(|e| format!("cannot read `{}`: {e}", src.display()))?;
+        crate::atomic_write(&dst, &bytes)
+            .map_err(|e| format!("cannot write `{}`: {e}", dst.display()))?;
+    }
+    Ok(best)
 }
 
 #[derive(Clone, Debug)]
@@ -164,13 +219,12 @@ impl Books {
     }
 }
 
-/// Trains `jobs` side by side in one lane, each for `timesteps[i]` environment steps with `seed`,
+/// Trains `jobs` side by side in one lane, each for `timesteps[i]` environment steps from its seed,
 /// writing under `dir`. A checkpoint there for the same spec and seed is resumed. `progress` is told
 /// a job's index, its steps done and its log row after each of its rollouts.
 pub fn train(
     jobs: &[Job],
     timesteps: &[u64],
-    seed: u64,
     dir: &Path,
     progress: &mut dyn FnMut(usize, u64, &LogRow),
 ) -> Result<Vec<Summary>, String> {
@@ -180,6 +234,7 @@ pub fn train(
     let mut starts = Vec::new();
     for (job, &timesteps) in jobs.iter().zip(timesteps) {
         let (action, config) = (job.spec.action.as_str(), job.spec.config.as_str());
+        let (seed, stem) = (job.seed, stem(action, config, job.restart));
         let n_actions = job.spec.action_space.discrete;
         let obs_len = job.spec.observation.size;
         let fp = fingerprint(&job.spec);
@@ -191,9 +246,9 @@ pub fn train(
             obs_len,
             n_actions,
             timesteps,
-            ckpt: checkpoint_path(dir, action, config),
-            log: log_path(dir, action, config),
-            best_path: policy_path(dir, action, config),
+            ckpt: checkpoint_path(dir, &stem),
+            log: log_path(dir, &stem),
+            best_path: dir.join(format!("{stem}.btp")),
             rows: Vec::new(),
             best: f64::NEG_INFINITY,
             resumed_from: 0,

@@ -130,3 +130,37 @@ fn warnings_alone_do_not_fail() {
     assert_eq!(code, 0);
     assert!(stderr.contains("[W0071]"));
 }
+
+#[cfg(feature = "torch")]
+#[test]
+fn train_with_restarts_keeps_one_run_under_the_policys_name() {
+    let dir = std::env::temp_dir().join(format!("btc-cli-restarts-{}", std::process::id()));
+    let out = dir.to_str().unwrap();
+    let (code, stdout, stderr) = btc(&[
+        "train",
+        "--action",
+        "chase_cow",
+        "--config",
+        "nr_ee",
+        "--timesteps",
+        "2048",
+        "--restarts",
+        "2",
+        "--jobs",
+        "1",
+        "--out",
+        out,
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("nr_ee.r0") && stdout.contains("nr_ee.r1"), "{stdout}");
+    assert_eq!(stdout.matches("(kept)").count(), 1, "{stdout}");
+    let kept = if stdout.contains("nr_ee.r0 (kept)") { 0 } else { 1 };
+    let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    assert_eq!(
+        read("chase_cow.nr_ee.btp"),
+        read(&format!("chase_cow.nr_ee.r{kept}.btp"))
+    );
+    assert!(read("chase_cow.nr_ee.r0.btp") != read("chase_cow.nr_ee.r1.btp"));
+    assert!(dir.join("chase_cow.svg").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -401,12 +401,13 @@ mod torch {
             action: chase,
             cfg: c,
             spec,
+            seed: 9,
+            restart: None,
         };
         let train_to = |steps: u64| {
             train::train(
                 std::slice::from_ref(&job),
                 &[steps],
-                9,
                 &dir,
                 &mut |_, _, _| {},
             )
@@ -417,7 +418,7 @@ mod torch {
         assert_eq!((first.timesteps, first.resumed_from), (2560, 0));
         let second = train_to(5120);
         assert_eq!((second.timesteps, second.resumed_from), (5120, 2560));
-        let rows = train::read_log(&train::log_path(&dir, "chase_cow", "nr_ee"));
+        let rows = train::read_log(&train::log_path(&dir, "chase_cow.nr_ee"));
         assert_eq!(rows.len(), 20, "one log row per rollout, across the resume");
         assert!(rows
             .windows(2)
@@ -427,6 +428,58 @@ mod torch {
         assert_eq!(
             saved.meta.fingerprint,
             btc::rl::policy::fingerprint(&job.spec)
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn restarts_train_from_fresh_seeds_and_the_best_reward_is_kept() {
+        tch::set_num_threads(1);
+        let (m, p, bt) = mission(2);
+        let chase = p.action_by_name("chase_cow").unwrap();
+        let mut c = cfg(&p, chase, "nr_ee");
+        c.ppo.n_steps = 256;
+        let spec = btc::spec::specs(&p, &bt)
+            .specs
+            .into_iter()
+            .find(|s| s.action == "chase_cow" && s.config == "nr_ee")
+            .unwrap();
+        let dir = std::env::temp_dir().join(format!("btc-restarts-{}", std::process::id()));
+        let jobs: Vec<Job> = (0..3)
+            .map(|r| Job {
+                mission: &m,
+                action: chase,
+                cfg: c.clone(),
+                spec: spec.clone(),
+                seed: train::restart_seed(9, r),
+                restart: Some(r),
+            })
+            .collect();
+        let sums = train::train(&jobs, &[2560; 3], &dir, &mut |_, _, _| {}).unwrap();
+        let load = |stem: &str| Policy::load(&dir.join(format!("{stem}.btp"))).unwrap();
+        let runs: Vec<Policy> = (0..3)
+            .map(|r| load(&train::stem("chase_cow", "nr_ee", Some(r))))
+            .collect();
+        assert_eq!(
+            runs[0].meta.seed, 9,
+            "the first restart is the run's own seed"
+        );
+        assert!(runs[1].meta.seed != 9 && runs[2].meta.seed != runs[1].meta.seed);
+        assert!(runs[0].to_bytes() != runs[1].to_bytes());
+        let tried: Vec<(u32, f64)> = (0..3)
+            .map(|r| (r, sums[r as usize].best_mean_reward))
+            .collect();
+        let kept = train::keep_best(&dir, "chase_cow", "nr_ee", &tried).unwrap();
+        let best = tried.iter().map(|t| t.1).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(tried[kept as usize].1, best);
+        assert_eq!(
+            load("chase_cow.nr_ee").to_bytes(),
+            runs[kept as usize].to_bytes()
+        );
+        let log = |stem: &str| std::fs::read(train::log_path(&dir, stem)).unwrap();
+        assert_eq!(
+            log("chase_cow.nr_ee"),
+            log(&train::stem("chase_cow", "nr_ee", Some(kept)))
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
