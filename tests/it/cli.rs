@@ -152,9 +152,16 @@ fn train_with_restarts_keeps_one_run_under_the_policys_name() {
         out,
     ]);
     assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("nr_ee.r0") && stdout.contains("nr_ee.r1"), "{stdout}");
+    assert!(
+        stdout.contains("nr_ee.r0") && stdout.contains("nr_ee.r1"),
+        "{stdout}"
+    );
     assert_eq!(stdout.matches("(kept)").count(), 1, "{stdout}");
-    let kept = if stdout.contains("nr_ee.r0 (kept)") { 0 } else { 1 };
+    let kept = if stdout.contains("nr_ee.r0 (kept)") {
+        0
+    } else {
+        1
+    };
     let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
     assert_eq!(
         read("chase_cow.nr_ee.btp"),

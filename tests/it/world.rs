@@ -162,7 +162,6 @@ fn hazard_blind_chase_wakes_the_hostile() {
     let row = eval::summarise("scripted", &eps);
     assert!(row.violation_episodes_pct > 60.0, "{row:?}");
     assert_eq!(row.success_pct, 100.0, "{row:?}");
-    // The fight costs: episodes with a violation take far longer than those without.
     let mean = |v: bool| {
         let xs: Vec<f64> = eps
             .iter()
@@ -171,12 +170,28 @@ fn hazard_blind_chase_wakes_the_hostile() {
             .collect();
         xs.iter().sum::<f64>() / xs.len() as f64
     };
-    assert!(
-        mean(true) > 2.0 * mean(false),
-        "{} vs {}",
-        mean(true),
-        mean(false)
-    );
+    // The fight costs: in scenario 2 (hostile health 120) several times the clean chase, as in the
+    // paper's Table 6; with scenario 1's hostile (health 80) this was under 3x.
+    let (violated, clean) = (mean(true), mean(false));
+    assert!(violated - clean > 3.5 * clean, "{violated} vs {clean}");
+}
+
+#[test]
+fn a_scenario_sets_its_hostiles_health_and_policies_see_the_fraction_left() {
+    let m = mission(2);
+    let mut w = m.world(0);
+    assert_eq!(w.hostiles[0].health, 120.0);
+    let mut obs = vec![0.0; btc::world::minecraft::VOCABULARY.observation_size];
+    w.observe(sim::Kind::Cow, &mut obs);
+    assert_eq!(obs[10], 1.0);
+    w.hostiles[0].health = 30.0;
+    w.observe(sim::Kind::Cow, &mut obs);
+    assert_eq!(obs[10], 0.25);
+    let bad =
+        "Scenario(name: \"t\", half: 10, agent: (x: Range(0, 0), z: Range(0, 0), facing: East),
+        hostiles: [(x: Range(3, 3), z: Range(0, 0), health: 0)], max_steps: 10)";
+    let e = Scenario::from_ron(bad).unwrap_err();
+    assert!(e.contains("health"), "{e}");
 }
 
 #[test]

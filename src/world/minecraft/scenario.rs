@@ -64,6 +64,13 @@ pub struct HostileStart {
     /// Already chasing the agent at the start.
     #[serde(default)]
     pub awake: bool,
+    /// Its health at the start (sword hits take 5).
+    #[serde(default = "hostile_health")]
+    pub health: f32,
+}
+
+fn hostile_health() -> f32 {
+    super::sim::HOSTILE_HEALTH
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -130,6 +137,12 @@ impl Scenario {
         for m in &self.hostiles {
             check("hostile x", m.x)?;
             check("hostile z", m.z)?;
+            if !(m.health > 0.0 && m.health <= 10_000.0) {
+                return Err(format!(
+                    "hostile `health` must be in (0, 10000], got {}",
+                    m.health
+                ));
+            }
         }
         for m in &self.cows {
             check("cow x", m.x)?;

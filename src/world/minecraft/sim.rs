@@ -300,6 +300,8 @@ impl Arena {
 pub struct Mob {
     pub pos: Pos,
     pub health: f32,
+    /// The health it started with (scenarios may make hostiles tougher).
+    pub max_health: f32,
     pub awake: bool,
     pub cooldown: u16,
     /// The rest of a planned way round an obstacle, next step last.
@@ -410,7 +412,8 @@ impl World {
             .iter()
             .map(|h| Mob {
                 pos: place(&mut rng, h.x, h.z, &mut taken),
-                health: HOSTILE_HEALTH,
+                health: h.health,
+                max_health: h.health,
                 awake: h.awake,
                 cooldown: HOSTILE_COOLDOWN / 2,
                 path: Vec::new(),
@@ -422,6 +425,7 @@ impl World {
             .map(|c| Mob {
                 pos: place(&mut rng, c.x, c.z, &mut taken),
                 health: COW_HEALTH,
+                max_health: COW_HEALTH,
                 awake: false,
                 cooldown: 0,
                 path: Vec::new(),
@@ -858,7 +862,7 @@ impl World {
             .iter()
             .min_by(|x, y| x.pos.dist(me).total_cmp(&y.pos.dist(me)));
         out[9] = a.health / MAX_HEALTH;
-        out[10] = hostile.map_or(0.0, |h| h.health / HOSTILE_HEALTH);
+        out[10] = hostile.map_or(0.0, |h| h.health / h.max_health);
         out[11] = hostile.is_some_and(|h| h.awake) as u8 as f32;
         out[12] = self.sensors[5 + target as usize] as f32;
         out[13] = a.hunger / MAX_HUNGER;
