@@ -36,7 +36,7 @@ pub fn restart_seed(seed: u64, r: u32) -> u64 {
     if r == 0 {
         seed
     } else {
-        episode_seed(seed ^ 0x7E57_A27, r as usize)
+        episode_seed(seed ^ 0x07E5_7A27, r as usize)
     }
 }
 
