@@ -100,7 +100,7 @@ struct TrainArgs {
     jobs: Option<usize>,
     /// Training runs per policy, from different seeds (default: the learn block's `restarts`);
     /// the run with the best mean training reward is kept.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
     restarts: Option<u32>,
 }
 
@@ -563,9 +563,6 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     let bars = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:<28} {bar:30} {pos}/{len} steps {msg}")
         .map_err(|e| e.to_string())?;
-    // Jobs train in lanes, one per thread; within a lane they are updated together (see rl::train).
-    // Dealt round-robin, so that each lane gets its share of every action's (differently costly)
-    // worlds; what a policy learns does not depend on its lane.
     // Every (action, configuration) trains `restarts` times, each run from its own seed.
     struct Run {
         spec: usize,
@@ -575,7 +572,7 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     }
     let mut runs = Vec::new();
     for (i, (_, _, cfg, _)) in jobs_spec.iter().enumerate() {
-        let n = args.restarts.unwrap_or(cfg.restarts).max(1);
+        let n = args.restarts.unwrap_or(cfg.restarts);
         for r in 0..n {
             runs.push(Run {
                 spec: i,
@@ -585,6 +582,9 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
             });
         }
     }
+    // Runs train in lanes, one per thread; within a lane they are updated together (see rl::train).
+    // Dealt round-robin, so that each lane gets its share of every action's (differently costly)
+    // worlds; what a policy learns does not depend on its lane.
     let lanes = threads.min(runs.len());
     let lane_jobs: Vec<Vec<usize>> = (0..lanes)
         .map(|l| (l..runs.len()).step_by(lanes).collect())
