@@ -646,13 +646,8 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
     for (i, (_, _, _, s)) in jobs_spec.iter().enumerate() {
         let tried: Vec<(u32, f64)> = by_job
             .iter()
-            .filter_map(|(j, sum)| {
-                let r = &runs[*j];
-                (r.spec == i)
-                    .then_some(r.restart)
-                    .flatten()
-                    .map(|restart| (restart, sum.best_mean_reward))
-            })
+            .filter(|(j, _)| runs[*j].spec == i)
+            .filter_map(|(j, sum)| runs[*j].restart.map(|r| (r, sum.best_mean_reward)))
             .collect();
         if !tried.is_empty() {
             kept.insert(i, train::keep_best(&out, &s.action, &s.config, &tried)?);

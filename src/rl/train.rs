@@ -119,6 +119,10 @@ pub fn log_path(dir: &Path, stem: &str) -> PathBuf {
     dir.join(format!("{stem}.csv"))
 }
 
+pub fn best_policy_path(dir: &Path, stem: &str) -> PathBuf {
+    dir.join(format!("{stem}.btp"))
+}
+
 /// Of the restarts of one (action, configuration), given as (restart, best mean training reward),
 /// keeps the one with the highest reward (the earliest on a tie): its policy and log are copied,
 /// atomically, to the names `btc run` reads. Returns the kept restart.
@@ -130,18 +134,12 @@ pub fn keep_best(
 ) -> Result<u32, String> {
     let &(best, _) = restarts
         .iter()
-        .fold(None, |b: Option<&(u32, f64)>, r| match b {
-            Some(b) if b.1 >= r.1 => Some(b),
-            _ => Some(r),
-        })
+        .reduce(|b, r| if r.1 > b.1 { r } else { b })
         .ok_or("no restarts to choose from")?;
     let from = stem(action, config, Some(best));
     let to = stem(action, config, None);
     for (src, dst) in [
-        (
-            dir.join(format!("{from}.btp")),
-            dir.join(format!("{to}.btp")),
-        ),
+        (best_policy_path(dir, &from), best_policy_path(dir, &to)),
         (log_path(dir, &from), log_path(dir, &to)),
     ] {
         let bytes =
@@ -248,7 +246,7 @@ pub fn train(
             timesteps,
             ckpt: checkpoint_path(dir, &stem),
             log: log_path(dir, &stem),
-            best_path: dir.join(format!("{stem}.btp")),
+            best_path: best_policy_path(dir, &stem),
             rows: Vec::new(),
             best: f64::NEG_INFINITY,
             resumed_from: 0,

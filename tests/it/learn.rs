@@ -383,8 +383,8 @@ mod torch {
         }
     }
 
-    #[test]
-    fn training_resumes_from_its_checkpoint() {
+    /// chase_cow's nr_ee problem with 256-step rollouts, on one libtorch thread.
+    fn short_nr_ee_chase() -> (Mission, ActionId, RlConfig, btc::spec::RlSpec) {
         tch::set_num_threads(1);
         let (m, p, bt) = mission(2);
         let chase = p.action_by_name("chase_cow").unwrap();
@@ -395,6 +395,12 @@ mod torch {
             .into_iter()
             .find(|s| s.action == "chase_cow" && s.config == "nr_ee")
             .unwrap();
+        (m, chase, c, spec)
+    }
+
+    #[test]
+    fn training_resumes_from_its_checkpoint() {
+        let (m, chase, c, spec) = short_nr_ee_chase();
         let dir = std::env::temp_dir().join(format!("btc-resume-{}", std::process::id()));
         let job = Job {
             mission: &m,
@@ -434,16 +440,7 @@ mod torch {
 
     #[test]
     fn restarts_train_from_fresh_seeds_and_the_best_reward_is_kept() {
-        tch::set_num_threads(1);
-        let (m, p, bt) = mission(2);
-        let chase = p.action_by_name("chase_cow").unwrap();
-        let mut c = cfg(&p, chase, "nr_ee");
-        c.ppo.n_steps = 256;
-        let spec = btc::spec::specs(&p, &bt)
-            .specs
-            .into_iter()
-            .find(|s| s.action == "chase_cow" && s.config == "nr_ee")
-            .unwrap();
+        let (m, chase, c, spec) = short_nr_ee_chase();
         let dir = std::env::temp_dir().join(format!("btc-restarts-{}", std::process::id()));
         let jobs: Vec<Job> = (0..3)
             .map(|r| Job {
