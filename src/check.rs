@@ -764,6 +764,7 @@ const PPO_KEYS: &[&str] = &[
     "vf_coef",
     "max_grad_norm",
     "adam_eps",
+    "reward_scale",
 ];
 
 fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
@@ -893,6 +894,7 @@ fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
         (true, "vf_coef") => p.vf_coef = nonneg()?,
         (true, "max_grad_norm") => p.max_grad_norm = positive()?,
         (true, "adam_eps") => p.adam_eps = positive()?,
+        (true, "reward_scale") => p.reward_scale = positive()?,
         _ => {
             let keys = if ppo { PPO_KEYS } else { RL_KEYS };
             let other = if ppo { RL_KEYS } else { PPO_KEYS };

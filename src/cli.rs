@@ -323,7 +323,7 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
         .policies
         .clone()
         .unwrap_or_else(|| default_policy_dir(&args.file));
-    let (configs, policies) = load_policies(&p, &bt, &dir, &args.config)?;
+    let (configs, policies) = load_policies(&p, &bt, &args.file, &dir, &args.config)?;
     if args.episodes == 0 {
         return Err("`--episodes` must be at least 1".into());
     }
@@ -422,14 +422,17 @@ type PolicySet = Option<Vec<Option<btc::rl::policy::Policy>>>;
 
 /// The configurations to evaluate and, for learned ones, each action's policy (by action id).
 /// `all` is `scripted` plus every configuration whose policies are all trained; a named
-/// configuration must be complete. A policy trained for another spec is always refused.
+/// configuration must be complete. A policy trained for another spec or in another version of
+/// its training scenario (found beside `tree` as `btc train` finds it) is always refused.
 fn load_policies(
     p: &Program,
     bt: &Bt,
+    tree: &Path,
     dir: &Path,
     which: &str,
 ) -> Result<(Vec<String>, Vec<PolicySet>), String> {
     let specs = spec::specs(p, bt).specs;
+    let mut training = std::collections::HashMap::new();
     let mut names: Vec<String> = Vec::new();
     for s in &specs {
         if !names.contains(&s.config) {
@@ -469,7 +472,17 @@ fn load_policies(
             let a = p
                 .action_by_name(&s.action)
                 .expect("specs name actions of the program");
-            set[a.0 as usize] = Some(btc::rl::policy::load_for(dir, s)?);
+            let scenario = match s.scenario {
+                Some(n) => {
+                    if let std::collections::hash_map::Entry::Vacant(slot) = training.entry(n) {
+                        let path = scenario_path(tree, &n.to_string())?;
+                        slot.insert(btc::world::minecraft::Scenario::load(&path)?);
+                    }
+                    training.get(&n)
+                }
+                None => None,
+            };
+            set[a.0 as usize] = Some(btc::rl::policy::load_for(dir, s, scenario)?);
         }
         if !missing.is_empty() {
             let msg = format!(

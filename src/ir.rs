@@ -99,6 +99,20 @@ pub struct PpoParams {
     pub vf_coef: f64,
     pub max_grad_norm: f64,
     pub adam_eps: f64,
+    /// Rewards are multiplied by this before GAE and the value loss (not in SB3's PPO, whose rewards
+    /// are scaled, if at all, by a `VecNormalize` wrapper). With Definition 6's +-1000 rewards the
+    /// value loss is ~1e4, and one gradient-norm clip over actor and critic together (as SB3's) then
+    /// shrinks the actor's step to almost nothing; a scale leaves the optimal policy as it is.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub reward_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
 }
 
 impl Default for PpoParams {
@@ -115,6 +129,7 @@ impl Default for PpoParams {
             vf_coef: 0.5,
             max_grad_norm: 0.5,
             adam_eps: 1e-5,
+            reward_scale: 1.0,
         }
     }
 }

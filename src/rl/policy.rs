@@ -4,6 +4,7 @@
 
 use crate::spec::RlSpec;
 use crate::world::minecraft::sim::Rng;
+use crate::world::minecraft::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -65,7 +66,7 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
 pub struct PolicyMeta {
     pub action: String,
     pub config: String,
-    /// Hash of the RL spec and the world version the policy was trained for.
+    /// Hash of the RL spec, its training scenario and the world version the policy was trained for.
     pub fingerprint: String,
     pub world_version: String,
     pub seed: u64,
@@ -91,12 +92,20 @@ fn fnv(bytes: &[u8]) -> u64 {
     })
 }
 
-/// The fingerprint of a spec in this world version: a policy trained for it fits it exactly.
-pub fn fingerprint(spec: &RlSpec) -> String {
+/// The fingerprint of a spec trained in scenario `training`, in this world version: a policy trained
+/// for it fits it exactly. The scenario counts by its contents (its name and description left out),
+/// so editing the arena or its start ranges retires the policies trained in it.
+pub fn fingerprint(spec: &RlSpec, training: Option<&Scenario>) -> String {
     let text = serde_json::to_string(spec).expect("specs serialise");
+    let arena = training.map_or(String::new(), |s| {
+        let mut s = s.clone();
+        s.name.clear();
+        s.description.clear();
+        serde_json::to_string(&s).expect("scenarios serialise")
+    });
     format!(
         "{:016x}",
-        fnv(format!("{WORLD_VERSION}\n{text}").as_bytes())
+        fnv(format!("{WORLD_VERSION}\n{text}\n{arena}").as_bytes())
     )
 }
 
@@ -213,14 +222,15 @@ pub fn policy_path(dir: &Path, action: &str, config: &str) -> std::path::PathBuf
     dir.join(format!("{action}.{config}.btp"))
 }
 
-/// Loads a policy for `spec`, refusing one trained for another spec or world version.
-pub fn load_for(dir: &Path, spec: &RlSpec) -> Result<Policy, String> {
+/// Loads a policy for `spec` (trained in scenario `training`), refusing one trained for another
+/// spec, training scenario or world version.
+pub fn load_for(dir: &Path, spec: &RlSpec, training: Option<&Scenario>) -> Result<Policy, String> {
     let path = policy_path(dir, &spec.action, &spec.config);
     let p = Policy::load(&path)?;
-    let want = fingerprint(spec);
+    let want = fingerprint(spec, training);
     if p.meta.fingerprint != want || p.meta.world_version != WORLD_VERSION {
         return Err(format!(
-            "`{}` was trained for another spec or world (fingerprint {} in {}, this tree needs {want} in {WORLD_VERSION}); retrain it: btc train --action {} --config {}",
+            "`{}` was trained for another spec, training scenario or world (fingerprint {} in {}, this tree needs {want} in {WORLD_VERSION}); retrain it: btc train --action {} --config {}",
             path.display(),
             p.meta.fingerprint,
             p.meta.world_version,

@@ -235,7 +235,7 @@ pub fn train(
         let (seed, stem) = (job.seed, stem(action, config, job.restart));
         let n_actions = job.spec.action_space.discrete;
         let obs_len = job.spec.observation.size;
-        let fp = fingerprint(&job.spec);
+        let fp = fingerprint(&job.spec, Some(&job.mission.scenario));
         let mut b = Books {
             fp: fp.clone(),
             action: action.to_string(),
@@ -378,6 +378,7 @@ impl<'e> Learner<'e> {
     fn collect(&mut self) -> Result<(), String> {
         let p = self.ppo.params().clone();
         let gamma = p.gamma as f32;
+        let scale = p.reward_scale as f32;
         let policy = self.ppo.policy(PolicyMeta {
             action: String::new(),
             config: String::new(),
@@ -395,7 +396,7 @@ impl<'e> Learner<'e> {
             let (a, logp) = policy.sample(&self.obs, &mut self.rng);
             let value = policy.value(&self.obs);
             let step = self.env.step(a)?;
-            let mut reward = step.reward;
+            let mut reward = step.reward * scale;
             if let Some(f) = &step.final_obs {
                 reward += gamma * policy.value(f);
             }

@@ -14,10 +14,13 @@ fn minecraft() -> (btc::ir::Program, btc::chain::Bt) {
     c.output.unwrap()
 }
 
+fn scenario(n: u32) -> Scenario {
+    Scenario::load(Path::new(&format!("scenarios/{n}.ron"))).unwrap()
+}
+
 fn mission(n: u32) -> (Mission, btc::ir::Program, btc::chain::Bt) {
     let (p, bt) = minecraft();
-    let s = Scenario::load(Path::new(&format!("scenarios/{n}.ron"))).unwrap();
-    (Mission::new(&p, &bt, s).unwrap(), p, bt)
+    (Mission::new(&p, &bt, scenario(n)).unwrap(), p, bt)
 }
 
 fn cfg(p: &btc::ir::Program, action: ActionId, config: &str) -> RlConfig {
@@ -192,11 +195,12 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
         .iter()
         .find(|s| s.action == "chase_cow" && s.config == "nr_ee")
         .unwrap();
+    let arena = scenario(2);
     let dir = std::env::temp_dir().join(format!("btc-policy-{}", std::process::id()));
-    let good = tiny_policy(7, &policy::fingerprint(spec));
-    good.save(&policy::policy_path(&dir, "chase_cow", "nr_ee"))
-        .unwrap();
-    let back = policy::load_for(&dir, spec).unwrap();
+    let path = policy::policy_path(&dir, "chase_cow", "nr_ee");
+    let good = tiny_policy(7, &policy::fingerprint(spec, Some(&arena)));
+    good.save(&path).unwrap();
+    let back = policy::load_for(&dir, spec, Some(&arena)).unwrap();
     assert_eq!(back, good);
     assert_eq!(
         back.greedy(&[0.1, 0.2, 0.3, 0.4]),
@@ -207,18 +211,32 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
         .iter()
         .find(|s| s.action == "chase_cow" && s.config == "standard")
         .unwrap();
-    assert_ne!(policy::fingerprint(other), policy::fingerprint(spec));
-    let stale = tiny_policy(7, &policy::fingerprint(other));
-    stale
-        .save(&policy::policy_path(&dir, "chase_cow", "nr_ee"))
+    assert_ne!(
+        policy::fingerprint(other, Some(&arena)),
+        policy::fingerprint(spec, Some(&arena))
+    );
+    tiny_policy(7, &policy::fingerprint(other, Some(&arena)))
+        .save(&path)
         .unwrap();
-    let e = policy::load_for(&dir, spec).unwrap_err();
+    let e = policy::load_for(&dir, spec, Some(&arena)).unwrap_err();
     assert!(
         e.contains("retrain") && e.contains("btc train --action chase_cow --config nr_ee"),
         "{e}"
     );
+    // So is one trained in another version of its scenario; a renamed or redescribed one is the same.
+    good.save(&path).unwrap();
+    let mut edited = arena.clone();
+    edited.hostiles[0].health += 10.0;
+    let e = policy::load_for(&dir, spec, Some(&edited)).unwrap_err();
+    assert!(
+        e.contains("training scenario") && e.contains("retrain"),
+        "{e}"
+    );
+    let mut renamed = arena.clone();
+    renamed.name = "another name".into();
+    renamed.description = "another description".into();
+    assert_eq!(policy::load_for(&dir, spec, Some(&renamed)).unwrap(), good);
     // A truncated file is an error, not a panic.
-    let path = policy::policy_path(&dir, "chase_cow", "nr_ee");
     let bytes = good.to_bytes();
     std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
     assert!(Policy::load(&path).unwrap_err().contains("expected"));
@@ -230,7 +248,8 @@ fn shipped_policies_match_the_tree() {
     // `btc run --scenario 1` works on a fresh clone: every configuration's policies load.
     let (p, bt) = minecraft();
     for spec in btc::spec::specs(&p, &bt).specs {
-        policy::load_for(Path::new("policies/minecraft"), &spec).unwrap();
+        let arena = scenario(spec.scenario.unwrap());
+        policy::load_for(Path::new("policies/minecraft"), &spec, Some(&arena)).unwrap();
     }
 }
 
@@ -244,10 +263,20 @@ mod torch {
     use btc::world::minecraft::sim::Rng;
 
     /// A corridor of 8 cells: action 2 steps right, 3 steps left, the rest stay. Reaching the right
-    /// end pays 1; each step costs 0.01; 40 steps truncate.
+    /// end pays `gain`; each step costs `gain / 100`; 40 steps truncate.
     struct Corridor {
         at: usize,
         t: u32,
+        gain: f32,
+    }
+
+    impl Corridor {
+        fn new() -> Corridor {
+            Corridor::paying(1.0)
+        }
+        fn paying(gain: f32) -> Corridor {
+            Corridor { at: 0, t: 0, gain }
+        }
     }
 
     impl Env for Corridor {
@@ -275,7 +304,7 @@ mod torch {
                 self.t = 0;
             }
             Ok(Step {
-                reward: if post { 1.0 } else { -0.01 },
+                reward: self.gain * if post { 1.0 } else { -0.01 },
                 terminated: post,
                 truncated,
                 final_obs,
@@ -298,29 +327,42 @@ mod torch {
 
     /// Trains one corridor policy per seed, all in one lane (updated together).
     fn train_corridors(seeds: &[u64], steps: u64) -> Vec<Policy> {
+        train_corridors_paying(seeds, steps, 1.0, &params()).0
+    }
+
+    /// As `train_corridors`, in corridors paying `gain`, with PPO settings `p`; also gives each
+    /// learner's log rows.
+    fn train_corridors_paying(
+        seeds: &[u64],
+        steps: u64,
+        gain: f32,
+        p: &PpoParams,
+    ) -> (Vec<Policy>, Vec<Vec<train::LogRow>>) {
         tch::set_num_threads(1);
-        let p = params();
-        let mut envs: Vec<Corridor> = seeds.iter().map(|_| Corridor { at: 0, t: 0 }).collect();
+        let mut envs: Vec<Corridor> = seeds.iter().map(|_| Corridor::paying(gain)).collect();
         let mut learners: Vec<Learner> = envs
             .iter_mut()
             .zip(seeds)
             .map(|(env, &seed)| {
-                let ppo = Ppo::new(8, 6, &p, seed);
+                let ppo = Ppo::new(8, 6, p, seed);
                 Learner::new(env, ppo, Rng::new(seed), 0, steps, 0, 0)
             })
             .collect();
-        let mut rows = vec![0; seeds.len()];
+        let mut rows: Vec<Vec<train::LogRow>> = vec![Vec::new(); seeds.len()];
         learn(&mut learners, &mut |i, _, row| {
-            rows[i] += 1;
-            assert_eq!(row.rollout, rows[i]);
+            rows[i].push(row.clone());
+            assert_eq!(row.rollout, rows[i].len() as u64);
             Ok(())
         })
         .unwrap();
-        assert!(rows.iter().all(|&r| r == steps.div_ceil(p.n_steps as u64)));
-        learners
+        assert!(rows
+            .iter()
+            .all(|r| r.len() as u64 == steps.div_ceil(p.n_steps as u64)));
+        let policies = learners
             .iter()
             .map(|l| l.ppo.policy(tiny_policy(0, "").meta))
-            .collect()
+            .collect();
+        (policies, rows)
     }
 
     fn train_corridor(seed: u64, steps: u64) -> Policy {
@@ -330,7 +372,7 @@ mod torch {
     #[test]
     fn ppo_learns_the_corridor() {
         let policy = train_corridor(1, 12_000);
-        let mut env = Corridor { at: 0, t: 0 };
+        let mut env = Corridor::new();
         let mut steps = 0;
         loop {
             let s = env.step(policy.greedy(&env.observe())).unwrap();
@@ -341,6 +383,29 @@ mod torch {
             }
         }
         assert_eq!(steps, 7, "by the shortest way");
+    }
+
+    #[test]
+    fn reward_scale_only_rescales_what_ppo_learns_from() {
+        // A corridor paying 1024 times as much, learned with reward_scale = 1/1024 (exact in
+        // binary), is the plain corridor to PPO: the same policy, byte for byte. The log keeps the
+        // rewards the environment paid.
+        let scaled = PpoParams {
+            reward_scale: 1.0 / 1024.0,
+            ..params()
+        };
+        let (plain, plain_rows) = train_corridors_paying(&[6], 2048, 1.0, &params());
+        let (big, big_rows) = train_corridors_paying(&[6], 2048, 1024.0, &scaled);
+        assert_eq!(plain[0].to_bytes(), big[0].to_bytes());
+        for (a, b) in plain_rows[0].iter().zip(&big_rows[0]) {
+            assert!(
+                (b.ep_rew_mean - 1024.0 * a.ep_rew_mean).abs()
+                    < 1e-3 * b.ep_rew_mean.abs().max(1.0)
+            );
+            assert_eq!(a.ep_len_mean, b.ep_len_mean);
+        }
+        let (unscaled, _) = train_corridors_paying(&[6], 2048, 1024.0, &params());
+        assert_ne!(unscaled[0].to_bytes(), big[0].to_bytes());
     }
 
     #[test]
@@ -433,7 +498,7 @@ mod torch {
             Policy::load(&btc::rl::policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
         assert_eq!(
             saved.meta.fingerprint,
-            btc::rl::policy::fingerprint(&job.spec)
+            btc::rl::policy::fingerprint(&job.spec, Some(&job.mission.scenario))
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
