@@ -22,8 +22,12 @@ fn train_steps(c: &mut Criterion) {
     )
     .unwrap();
     let chase = p.action_by_name("chase_cow").unwrap();
-    let cfg = p.learned(chase).unwrap().configs[0].clone();
-    assert_eq!(cfg.ppo, btc::ir::PpoParams::default(), "SB3's defaults");
+    // SB3's defaults: the tree's `reward_scale` (one multiplication a step) is not one of them.
+    let sb3 = |c: &btc::ir::RlConfig| btc::ir::RlConfig {
+        ppo: btc::ir::PpoParams::default(),
+        ..c.clone()
+    };
+    let cfg = sb3(&p.learned(chase).unwrap().configs[0]);
     const STEPS: u64 = 2 * 2048;
     let mut g = c.benchmark_group("train");
     g.sample_size(10);
@@ -38,7 +42,7 @@ fn train_steps(c: &mut Criterion) {
     });
     // The four configurations of chase_cow in one lane, as `btc train` runs them: four worlds, four
     // policies, their updates batched together. Throughput counts all four jobs' steps.
-    let configs = p.learned(chase).unwrap().configs.clone();
+    let configs: Vec<_> = p.learned(chase).unwrap().configs.iter().map(sb3).collect();
     g.throughput(Throughput::Elements(STEPS * configs.len() as u64));
     g.bench_function("chase_cow_4_configs_one_lane", |b| {
         b.iter(|| {

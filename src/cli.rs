@@ -312,6 +312,11 @@ fn scenario_path(tree: &Path, arg: &str) -> Result<PathBuf, String> {
         .ok_or_else(|| format!("no scenario {arg}: looked for scenarios/{arg}.ron beside the tree's folder and in the working directory"))
 }
 
+/// Scenario `n`, found as `scenario_path` finds it: where a learned action trains.
+fn numbered_scenario(tree: &Path, n: u32) -> Result<btc::world::minecraft::Scenario, String> {
+    btc::world::minecraft::Scenario::load(&scenario_path(tree, &n.to_string())?)
+}
+
 fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
     use btc::eval::{self, Mission, Report, Scripted};
     let path = scenario_path(&args.file, &args.scenario)?;
@@ -475,8 +480,7 @@ fn load_policies(
             let scenario = match s.scenario {
                 Some(n) => {
                     if let std::collections::hash_map::Entry::Vacant(slot) = training.entry(n) {
-                        let path = scenario_path(tree, &n.to_string())?;
-                        slot.insert(btc::world::minecraft::Scenario::load(&path)?);
+                        slot.insert(numbered_scenario(tree, n)?);
                     }
                     training.get(&n)
                 }
@@ -556,9 +560,7 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
             )
         })?;
         if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n) {
-            let path = scenario_path(&args.file, &n.to_string())?;
-            let scenario = btc::world::minecraft::Scenario::load(&path)?;
-            slot.insert(Mission::new(&p, &bt, scenario)?);
+            slot.insert(Mission::new(&p, &bt, numbered_scenario(&args.file, n)?)?);
         }
         jobs_spec.push((n, a, cfg, s.clone()));
     }

@@ -101,7 +101,7 @@ pub struct PpoParams {
     pub adam_eps: f64,
     /// Rewards are multiplied by this before GAE and the value loss (not in SB3's PPO, whose rewards
     /// are scaled, if at all, by a `VecNormalize` wrapper). With Definition 6's +-1000 rewards the
-    /// value loss is ~1e4, and one gradient-norm clip over actor and critic together (as SB3's) then
+    /// value loss is ~1e5, and one gradient-norm clip over actor and critic together (as SB3's) then
     /// shrinks the actor's step to almost nothing; a scale leaves the optimal policy as it is.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub reward_scale: f64,

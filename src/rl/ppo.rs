@@ -266,9 +266,14 @@ impl Ppo {
         &self.p
     }
 
-    /// Whether `update_group` can update `self` and `other` together.
+    /// Whether `update_group` can update `self` and `other` together: their networks and update
+    /// settings agree (`reward_scale` acts on the rollouts only, so it may differ).
     pub fn groups_with(&self, other: &Ppo) -> bool {
-        self.layout == other.layout && self.p == other.p
+        let update = |p: &PpoParams| PpoParams {
+            reward_scale: 1.0,
+            ..p.clone()
+        };
+        self.layout == other.layout && update(&self.p) == update(&other.p)
     }
 }
 

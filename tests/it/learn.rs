@@ -409,6 +409,26 @@ mod torch {
     }
 
     #[test]
+    fn models_group_unless_their_update_settings_differ() {
+        let p = params();
+        let scaled = PpoParams {
+            reward_scale: 0.001,
+            ..params()
+        };
+        let faster = PpoParams {
+            learning_rate: 1e-2,
+            ..params()
+        };
+        let a = Ppo::new(8, 6, &p, 1);
+        assert!(
+            a.groups_with(&Ppo::new(8, 6, &scaled, 2)),
+            "reward_scale acts on rollouts only"
+        );
+        assert!(!a.groups_with(&Ppo::new(8, 6, &faster, 2)));
+        assert!(!a.groups_with(&Ppo::new(9, 6, &p, 2)));
+    }
+
+    #[test]
     fn initialisation_is_orthogonal() {
         let ppo = Ppo::new(137, 6, &PpoParams::default(), 11);
         let p = ppo.policy(tiny_policy(0, "").meta);
