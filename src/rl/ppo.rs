@@ -307,7 +307,6 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
                 .narrow(1, off as i64, len as i64)
                 .contiguous()
                 .view(shape.as_slice())
-                .set_requires_grad(true)
         })
         .collect();
     // Every model's rows one after another: `[K * N, ...]`.
@@ -320,8 +319,9 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
     let adv_all = Tensor::from_slice(&cat(&batches, |b| b.adv));
     let ret_all = Tensor::from_slice(&cat(&batches, |b| b.returns));
     let mut rngs: Vec<&mut Rng> = batches.into_iter().map(|b| b.rng).collect();
-    let clip = p.clip_range;
     let bs = (p.batch_size as usize).max(1);
+    let actions = layout.actions as i64;
+    let onehot_all = act_all.one_hot(actions).to_kind(Kind::Float);
     let mut perms: Vec<Vec<i64>> = vec![(0..ni).collect(); k];
     let mut sums = Tensor::zeros([5, ki], (Kind::Float, tch::Device::Cpu));
     let mut batches_in_last = 0.0f64;
@@ -340,74 +340,32 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
         let idx = Tensor::from_slice(&flat);
         let obs_e = obs_all.index_select(0, &idx).view([ki, ni, obs]);
         let act_e = act_all.index_select(0, &idx).view([ki, ni]);
+        let onehot_e = onehot_all.index_select(0, &idx).view([ki, ni, actions]);
         let logp_e = logp_all.index_select(0, &idx).view([ki, ni]);
-        let adv_e = adv_all.index_select(0, &idx).view([ki, ni]);
+        let adv_e = normalised(&adv_all.index_select(0, &idx).view([ki, ni]), bs);
         let ret_e = ret_all.index_select(0, &idx).view([ki, ni]);
         for start in (0..n).step_by(bs) {
             let len = bs.min(n - start) as i64;
             let s = start as i64;
-            let o = obs_e.narrow(1, s, len);
-            let (logits, values) = forward(&params, &o, ki, layout.actions as i64);
-            let logp_all = logits.log_softmax(-1, Kind::Float); // [K, B, A]
-            let logp = logp_all
-                .gather(2, &act_e.narrow(1, s, len).unsqueeze(2), false)
-                .squeeze_dim(2);
-            let entropy = -(logp_all.exp() * &logp_all).sum_dim_intlist(-1, false, Kind::Float);
-            let mut adv = adv_e.narrow(1, s, len);
-            if len > 1 {
-                let mean = adv.mean_dim(1, true, Kind::Float);
-                adv = (&adv - mean) / (adv.std_dim(1, true, true) + 1e-8);
-            }
-            let ratio = (&logp - logp_e.narrow(1, s, len)).exp();
-            let surrogate = (&adv * &ratio).minimum(&(&adv * ratio.clamp(1.0 - clip, 1.0 + clip)));
-            let mean_b = |t: &Tensor| t.mean_dim(1, false, Kind::Float); // [K]
-            let policy_loss = -mean_b(&surrogate);
-            let value_loss = mean_b(&(ret_e.narrow(1, s, len) - &values).square());
-            let entropy_loss = -mean_b(&entropy);
-            let loss = (&policy_loss + p.ent_coef * &entropy_loss + p.vf_coef * &value_loss)
-                .sum(Kind::Float);
-            let grads = Tensor::run_backward(&[&loss], &params, false, false);
-            tch::no_grad(|| {
-                let parts: Vec<Tensor> = grads.iter().map(|g| g.reshape([ki, -1])).collect();
-                let g = Tensor::cat(&parts, 1); // [K, P]
-                                                // Per model: clip the whole gradient's norm (as torch's clip_grad_norm_), then Adam.
-                let norm = g.square().sum_dim_intlist(1, true, Kind::Float).sqrt();
-                let g = g * (p.max_grad_norm / (norm + 1e-6)).clamp_max(1.0);
-                let mut lr_over_bc1 = Vec::with_capacity(k);
-                let mut inv_sqrt_bc2 = Vec::with_capacity(k);
-                for ppo in ppos.iter_mut() {
+            let mb = Minibatch {
+                obs: obs_e.narrow(1, s, len),
+                actions: act_e.narrow(1, s, len),
+                onehot: onehot_e.narrow(1, s, len),
+                old_logp: logp_e.narrow(1, s, len),
+                adv: adv_e.narrow(1, s, len),
+                returns: ret_e.narrow(1, s, len),
+            };
+            let (g, stats) = loss_gradient(&params, &mb, &p, last);
+            let steps: Vec<u64> = ppos
+                .iter_mut()
+                .map(|ppo| {
                     ppo.model.steps += 1;
-                    let t = ppo.model.steps as i32;
-                    lr_over_bc1.push((-p.learning_rate / (1.0 - BETA1.powi(t))) as f32);
-                    inv_sqrt_bc2.push((1.0 / (1.0 - BETA2.powi(t)).sqrt()) as f32);
-                }
-                let _ = adam_m.lerp_(&g, 1.0 - BETA1);
-                let _ = adam_v.lerp_(&g.square(), 1.0 - BETA2);
-                let denom =
-                    adam_v.sqrt() * Tensor::from_slice(&inv_sqrt_bc2).view([ki, 1]) + p.adam_eps;
-                let step = &adam_m / denom * Tensor::from_slice(&lr_over_bc1).view([ki, 1]);
-                for (w, &(off, len)) in params.iter().zip(&blocks) {
-                    let _ = w
-                        .view([ki, -1])
-                        .g_add_(&step.narrow(1, off as i64, len as i64));
-                }
-                if last {
-                    let log_ratio = ratio.log();
-                    let kl = mean_b(&((&ratio - 1.0) - log_ratio));
-                    let clipped = mean_b(&(&ratio - 1.0).abs().gt(clip).to_kind(Kind::Float));
-                    let _ = sums.g_add_(&Tensor::stack(
-                        &[
-                            policy_loss.detach(),
-                            value_loss.detach(),
-                            -entropy_loss.detach(),
-                            kl,
-                            clipped,
-                        ],
-                        0,
-                    ));
-                }
-            });
-            if last {
+                    ppo.model.steps
+                })
+                .collect();
+            clip_and_step(g, &mut adam_m, &mut adam_v, &params, &blocks, &steps, &p);
+            if let Some(stats) = stats {
+                let _ = sums.g_add_(&stats);
                 batches_in_last += 1.0;
             }
         }
@@ -441,18 +399,389 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
         .collect()
 }
 
-/// Logits `[K, B, A]` and values `[K, B]` of `K` models on their minibatches `x: [K, B, obs]`.
-fn forward(params: &[Tensor], x: &Tensor, k: i64, actions: i64) -> (Tensor, Tensor) {
-    let b = x.size()[1];
+/// One optimiser step of `K` models, each with its own Adam step count (`steps`, this step
+/// included): clip each model's whole gradient `g: [K, P]` to norm `max_grad_norm` (as torch's
+/// `clip_grad_norm_`), then Adam (as torch's): m <- lerp(m, g, 1 - b1), v <- lerp(v, g^2, 1 - b2),
+/// w <- w - lr/bc1 * m / (sqrt(v)/sqrt(bc2) + eps), the last written as w + m / d with
+/// d = -(sqrt(v)/sqrt(bc2) + eps) * bc1/lr, all in place.
+fn clip_and_step(
+    mut g: Tensor,
+    adam_m: &mut Tensor,
+    adam_v: &mut Tensor,
+    params: &[Tensor],
+    blocks: &[(usize, usize)],
+    steps: &[u64],
+    p: &PpoParams,
+) {
+    let ki = steps.len() as i64;
+    tch::no_grad(|| {
+        let norm = g.norm_scalaropt_dim(2, [1i64].as_slice(), true);
+        let _ = g.g_mul_(&(p.max_grad_norm / (norm + 1e-6)).clamp_max(1.0));
+        let (mut scale, mut shift) = (Vec::with_capacity(steps.len()), Vec::new());
+        for &t in steps {
+            let step_size = p.learning_rate / (1.0 - BETA1.powi(t as i32));
+            let bc2_sqrt = (1.0 - BETA2.powi(t as i32)).sqrt();
+            scale.push((-1.0 / (bc2_sqrt * step_size)) as f32);
+            shift.push((-p.adam_eps / step_size) as f32);
+        }
+        let _ = adam_m.lerp_(&g, 1.0 - BETA1);
+        let _ = adam_v.lerp_(&g.square(), 1.0 - BETA2);
+        // MKL's vectorised sqrt takes a slow path on zeros, and `v` has many (inputs that stay 0,
+        // the critic head's padding): 1e-30 moves no denominator by more than 1e-15/sqrt(bc2),
+        // far below eps.
+        let mut d = (&*adam_v + 1e-30).sqrt();
+        let _ = d.g_mul_(&Tensor::from_slice(&scale).view([ki, 1]));
+        let _ = d.g_add_(&Tensor::from_slice(&shift).view([ki, 1]));
+        for (w, &(off, len)) in params.iter().zip(blocks) {
+            let (off, len) = (off as i64, len as i64);
+            let _ = w
+                .view([ki, -1])
+                .addcdiv_(&adam_m.narrow(1, off, len), &d.narrow(1, off, len));
+        }
+    });
+}
+
+/// One minibatch of `K` models, `B` rows each: observations `[K, B, obs]`, actions `[K, B]` and
+/// their one-hot rows `[K, B, A]`, the rollout's log-probabilities, normalised advantages and
+/// returns `[K, B]`.
+struct Minibatch {
+    obs: Tensor,
+    actions: Tensor,
+    onehot: Tensor,
+    old_logp: Tensor,
+    adv: Tensor,
+    returns: Tensor,
+}
+
+/// Advantages `[K, N]` normalised per minibatch of `bs` consecutive rows (mean 0, sample standard
+/// deviation 1, as SB3), all minibatches in one pass; a minibatch of one row is left as it is.
+fn normalised(adv: &Tensor, bs: usize) -> Tensor {
+    let (k, n) = (adv.size()[0], adv.size()[1]);
+    let bs = bs as i64;
+    let norm =
+        |a: &Tensor| (a - a.mean_dim(-1, true, Kind::Float)) / (a.std_dim(-1, true, true) + 1e-8);
+    let full = n / bs * bs;
+    let mut parts = Vec::with_capacity(2);
+    if full > 0 {
+        let a = adv.narrow(1, 0, full).reshape([k, full / bs, bs]);
+        parts.push(if bs > 1 { norm(&a) } else { a }.reshape([k, full]));
+    }
+    if full < n {
+        let a = adv.narrow(1, full, n - full);
+        parts.push(if n - full > 1 { norm(&a) } else { a });
+    }
+    Tensor::cat(&parts, 1)
+}
+
+/// Activations of `K` models on `x: [K, B, obs]`: the first layers `[K, B, 2*H0]` (actor's columns
+/// first), the same rearranged as `[2K, B, H0]`, the second layers `[2K, B, H1]`, and the heads
+/// `[K, 2, B, A]` (actor's logits, critic's value in column 0).
+struct Forward {
+    h1: Tensor,
+    h1r: Tensor,
+    h2: Tensor,
+    out: Tensor,
+}
+
+fn forward(params: &[Tensor], x: &Tensor, actions: i64) -> Forward {
+    let (k, b) = (x.size()[0], x.size()[1]);
     let h0 = H0 as i64;
-    let h = params[1].baddbmm(x, &params[0], 1.0, 1.0).tanh(); // [K, B, 2*H0]
-    let h = h
+    let h1 = params[1].baddbmm(x, &params[0], 1.0, 1.0).tanh();
+    let h1r = h1
         .view([k, b, 2, h0])
         .permute([0, 2, 1, 3])
-        .reshape([2 * k, b, h0]); // [2K, B, H0]
-    let h = params[3].baddbmm(&h, &params[2], 1.0, 1.0).tanh(); // [2K, B, H1]
+        .reshape([2 * k, b, h0]);
+    let h2 = params[3].baddbmm(&h1r, &params[2], 1.0, 1.0).tanh();
     let out = params[5]
-        .baddbmm(&h, &params[4], 1.0, 1.0)
+        .baddbmm(&h2, &params[4], 1.0, 1.0)
         .view([k, 2, b, actions]);
-    (out.select(1, 0), out.select(1, 1).select(2, 0))
+    Forward { h1, h1r, h2, out }
+}
+
+/// The gradient `[K, P]` (each model's flat parameter layout) of each model's PPO loss
+/// `-mean(min(r*A, clip(r)*A)) - ent_coef * mean(entropy) + vf_coef * mean((R - V)^2)` on its
+/// minibatch, derived by hand: autograd's bookkeeping cost more than the arithmetic at these sizes,
+/// and the hand-derived backward pass is a dozen tensor operations. `loss_gradient_matches_autograd`
+/// checks it against libtorch's autograd. With `stats`, also the per-model means `[5, K]` of policy
+/// loss, value loss, entropy, approximate KL and clip fraction.
+fn loss_gradient(
+    params: &[Tensor],
+    mb: &Minibatch,
+    p: &PpoParams,
+    stats: bool,
+) -> (Tensor, Option<Tensor>) {
+    let (k, b) = (mb.obs.size()[0], mb.obs.size()[1]);
+    let a = mb.onehot.size()[2];
+    let (h0, clip) = (H0 as i64, p.clip_range);
+    let inv_b = 1.0 / b as f64;
+    let f = forward(params, &mb.obs, a);
+    let logits = f.out.select(1, 0); // [K, B, A]
+    let values = f.out.select(1, 1).select(2, 0); // [K, B]
+    let logp_all = logits.log_softmax(-1, Kind::Float);
+    let probs = logp_all.exp();
+    let logp = logp_all
+        .gather(2, &mb.actions.unsqueeze(2), false)
+        .squeeze_dim(2);
+    let ratio = (&logp - &mb.old_logp).exp();
+    let unclipped = &mb.adv * &ratio;
+    let clipped = &mb.adv * ratio.clamp(1.0 - clip, 1.0 + clip);
+    // d(-mean(min(u, c)))/d(logp) = -u/B where the unclipped term is the smaller (on a tie, inside
+    // the clip range, both branches' gradients add up to the unclipped one's), 0 where the clipped
+    // one is; and d(logp)/d(logits) = onehot - probs.
+    let g = unclipped.masked_fill(&unclipped.gt_tensor(&clipped), 0.0) * inv_b;
+    let mut d_logits = (&probs - &mb.onehot) * g.unsqueeze(2);
+    let entropy = (stats || p.ent_coef != 0.0)
+        .then(|| -(&probs * &logp_all).sum_dim_intlist(-1, false, Kind::Float));
+    if p.ent_coef != 0.0 {
+        // d(entropy)/d(logits) = -probs * (logp + entropy).
+        let e = entropy.as_ref().expect("computed when ent_coef != 0");
+        d_logits += &probs * (&logp_all + e.unsqueeze(2)) * (p.ent_coef * inv_b);
+    }
+    let d_values = (&values - &mb.returns) * (2.0 * p.vf_coef * inv_b);
+    let first_column =
+        Tensor::from_slice(&(0..a).map(|i| (i == 0) as i32 as f32).collect::<Vec<_>>());
+    let d_out =
+        Tensor::stack(&[d_logits, d_values.unsqueeze(2) * first_column], 1).view([2 * k, b, a]);
+    // Back through the layers: linear, tanh, linear, tanh, linear.
+    let bias = |d: &Tensor| d.sum_dim_intlist(1, true, Kind::Float);
+    let dw3 = f.h2.transpose(1, 2).bmm(&d_out);
+    let db3 = bias(&d_out);
+    let dz2 = Tensor::tanh_backward(&d_out.bmm(&params[4].transpose(1, 2)), &f.h2);
+    let dw2 = f.h1r.transpose(1, 2).bmm(&dz2);
+    let db2 = bias(&dz2);
+    let dh1 = dz2
+        .bmm(&params[2].transpose(1, 2))
+        .view([k, 2, b, h0])
+        .permute([0, 2, 1, 3])
+        .reshape([k, b, 2 * h0]);
+    let dz1 = Tensor::tanh_backward(&dh1, &f.h1);
+    let dw1 = mb.obs.transpose(1, 2).bmm(&dz1);
+    let db1 = bias(&dz1);
+    let parts: Vec<Tensor> = [dw1, db1, dw2, db2, dw3, db3]
+        .iter()
+        .map(|g| g.reshape([k, -1]))
+        .collect();
+    let grad = Tensor::cat(&parts, 1);
+    let stats = stats.then(|| {
+        let mean_b = |t: &Tensor| t.mean_dim(1, false, Kind::Float); // [K]
+        Tensor::stack(
+            &[
+                -mean_b(&unclipped.minimum(&clipped)),
+                mean_b(&(&mb.returns - &values).square()),
+                mean_b(entropy.as_ref().expect("computed with stats")),
+                mean_b(&((&ratio - 1.0) - ratio.log())),
+                mean_b(&(&ratio - 1.0).abs().gt(clip).to_kind(Kind::Float)),
+            ],
+            0,
+        )
+    });
+    (grad, stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The same loss as `loss_gradient`'s, written plainly and differentiated by autograd.
+    fn autograd_gradient(params: &[Tensor], mb: &Minibatch, p: &PpoParams) -> Tensor {
+        let params: Vec<Tensor> = params
+            .iter()
+            .map(|w| w.detach().copy().set_requires_grad(true))
+            .collect();
+        let k = mb.obs.size()[0];
+        let f = forward(&params, &mb.obs, mb.onehot.size()[2]);
+        let logp_all = f.out.select(1, 0).log_softmax(-1, Kind::Float);
+        let values = f.out.select(1, 1).select(2, 0);
+        let logp = logp_all
+            .gather(2, &mb.actions.unsqueeze(2), false)
+            .squeeze_dim(2);
+        let entropy = -(logp_all.exp() * &logp_all).sum_dim_intlist(-1, false, Kind::Float);
+        let ratio = (&logp - &mb.old_logp).exp();
+        let c = p.clip_range;
+        let surrogate = (&mb.adv * &ratio).minimum(&(&mb.adv * ratio.clamp(1.0 - c, 1.0 + c)));
+        let mean_b = |t: &Tensor| t.mean_dim(1, false, Kind::Float);
+        let loss = (-mean_b(&surrogate) - p.ent_coef * mean_b(&entropy)
+            + p.vf_coef * mean_b(&(&mb.returns - &values).square()))
+        .sum(Kind::Float);
+        let grads = Tensor::run_backward(&[&loss], &params, false, false);
+        let parts: Vec<Tensor> = grads.iter().map(|g| g.reshape([k, -1])).collect();
+        Tensor::cat(&parts, 1)
+    }
+
+    fn uniform(rng: &mut Rng, n: usize, lo: f32, hi: f32) -> Vec<f32> {
+        (0..n)
+            .map(|_| lo + (hi - lo) * (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32)
+            .collect()
+    }
+
+    #[test]
+    fn loss_gradient_matches_autograd() {
+        let (obs, na, b) = (7usize, 5usize, 33usize);
+        for (k, ent_coef) in [(1usize, 0.0), (3, 0.0), (2, 0.01)] {
+            let p = PpoParams {
+                ent_coef,
+                ..PpoParams::default()
+            };
+            let mut rng = Rng::new(k as u64);
+            // Weights other than the initial ones (whose policy head is nearly zero), so that
+            // every layer's gradient is far from zero.
+            let models: Vec<Ppo> = (0..k)
+                .map(|j| {
+                    let mut ppo = Ppo::new(obs, na, &p, j as u64);
+                    let len = ppo.model.theta.len();
+                    let noise = uniform(&mut rng, len, -0.3, 0.3);
+                    ppo.model
+                        .theta
+                        .iter_mut()
+                        .zip(noise)
+                        .for_each(|(t, e)| *t += e);
+                    ppo
+                })
+                .collect();
+            let layout = models[0].layout;
+            let ki = k as i64;
+            let theta: Vec<f32> = models.iter().flat_map(|m| m.model.theta.clone()).collect();
+            let theta = Tensor::from_slice(&theta).view([ki, layout.len() as i64]);
+            let params: Vec<Tensor> = layout
+                .blocks()
+                .iter()
+                .zip(&layout.shapes(ki))
+                .map(|(&(off, len), s)| {
+                    theta
+                        .narrow(1, off as i64, len as i64)
+                        .contiguous()
+                        .view(s.as_slice())
+                })
+                .collect();
+            let rows = (k * b) as i64;
+            let t = |v: Vec<f32>| Tensor::from_slice(&v).view([ki, b as i64]);
+            let actions: Vec<i64> = (0..rows).map(|_| rng.below(na as u32) as i64).collect();
+            let actions = Tensor::from_slice(&actions).view([ki, b as i64]);
+            let mb = Minibatch {
+                obs: Tensor::from_slice(&uniform(&mut rng, k * b * obs, -2.0, 2.0))
+                    .view([ki, b as i64, obs as i64]),
+                onehot: actions.one_hot(na as i64).to_kind(Kind::Float),
+                actions,
+                // Old log-probabilities that put some ratios beyond the clip range either way.
+                old_logp: t(uniform(&mut rng, k * b, -2.5, -0.8)),
+                adv: t(uniform(&mut rng, k * b, -2.0, 2.0)),
+                returns: t(uniform(&mut rng, k * b, -3.0, 3.0)),
+            };
+            let (explicit, _) = loss_gradient(&params, &mb, &p, false);
+            let reference = autograd_gradient(&params, &mb, &p);
+            let scale = reference.abs().max().double_value(&[]);
+            let err = (&explicit - &reference).abs().max().double_value(&[]);
+            assert!(scale > 1e-2, "a gradient to compare: {scale}");
+            assert!(
+                err <= 1e-5 * scale,
+                "k {k}, ent {ent_coef}: max error {err}, scale {scale}"
+            );
+            // Both sides of the clip range are exercised.
+            let f = forward(&params, &mb.obs, na as i64);
+            let logp = f
+                .out
+                .select(1, 0)
+                .log_softmax(-1, Kind::Float)
+                .gather(2, &mb.actions.unsqueeze(2), false)
+                .squeeze_dim(2);
+            let ratio = (logp - &mb.old_logp).exp();
+            assert!(ratio.gt(1.0 + p.clip_range).any().int64_value(&[]) == 1);
+            assert!(ratio.lt(1.0 - p.clip_range).any().int64_value(&[]) == 1);
+        }
+    }
+
+    /// torch's `clip_grad_norm_` and Adam, in f64 on plain vectors, for one model.
+    fn reference_step(
+        w: &mut [f64],
+        m: &mut [f64],
+        v: &mut [f64],
+        g: &[f64],
+        t: i32,
+        p: &PpoParams,
+    ) {
+        let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let coef = (p.max_grad_norm / (norm + 1e-6)).min(1.0);
+        for i in 0..w.len() {
+            let gi = g[i] * coef;
+            m[i] = BETA1 * m[i] + (1.0 - BETA1) * gi;
+            v[i] = BETA2 * v[i] + (1.0 - BETA2) * gi * gi;
+            let denom = v[i].sqrt() / (1.0 - BETA2.powi(t)).sqrt() + p.adam_eps;
+            w[i] -= p.learning_rate / (1.0 - BETA1.powi(t)) * m[i] / denom;
+        }
+    }
+
+    #[test]
+    fn clip_and_step_is_torch_adam_per_model() {
+        let p = PpoParams {
+            learning_rate: 0.01,
+            ..PpoParams::default()
+        };
+        let layout = Layout { obs: 3, actions: 2 };
+        let (k, n) = (2usize, layout.len());
+        let mut rng = Rng::new(7);
+        let theta = uniform(&mut rng, k * n, -1.0, 1.0);
+        let t = Tensor::from_slice(&theta).view([k as i64, n as i64]);
+        let params: Vec<Tensor> = layout
+            .blocks()
+            .iter()
+            .zip(&layout.shapes(k as i64))
+            .map(|(&(off, len), s)| {
+                t.narrow(1, off as i64, len as i64)
+                    .contiguous()
+                    .view(s.as_slice())
+            })
+            .collect();
+        let mut adam_m = Tensor::zeros([k as i64, n as i64], (Kind::Float, tch::Device::Cpu));
+        let mut adam_v = adam_m.copy();
+        let mut w: Vec<f64> = theta.iter().map(|&x| x as f64).collect();
+        let (mut m, mut v) = (vec![0.0; k * n], vec![0.0; k * n]);
+        // Model 1 starts two steps behind model 0; model 0's gradients are clipped (norm ~ 10),
+        // model 1's are not (norm ~ 0.1).
+        let mut steps = [2u64, 0];
+        for _ in 0..3 {
+            let mut g = uniform(&mut rng, k * n, -1.0, 1.0);
+            g[..n]
+                .iter_mut()
+                .for_each(|x| *x *= 10.0 / (n as f32 / 3.0).sqrt());
+            g[n..]
+                .iter_mut()
+                .for_each(|x| *x *= 0.1 / (n as f32 / 3.0).sqrt());
+            steps.iter_mut().for_each(|s| *s += 1);
+            let gt = Tensor::from_slice(&g).view([k as i64, n as i64]);
+            clip_and_step(
+                gt,
+                &mut adam_m,
+                &mut adam_v,
+                &params,
+                &layout.blocks(),
+                &steps,
+                &p,
+            );
+            for j in 0..k {
+                let r = j * n..(j + 1) * n;
+                let g: Vec<f64> = g[r.clone()].iter().map(|&x| x as f64).collect();
+                reference_step(
+                    &mut w[r.clone()],
+                    &mut m[r.clone()],
+                    &mut v[r],
+                    &g,
+                    steps[j] as i32,
+                    &p,
+                );
+            }
+        }
+        let got: Vec<f32> = {
+            let parts: Vec<Tensor> = params.iter().map(|x| x.view([k as i64, -1])).collect();
+            Vec::<f32>::try_from(&Tensor::cat(&parts, 1).view([-1])).unwrap()
+        };
+        let moved = w
+            .iter()
+            .zip(&theta)
+            .map(|(a, &b)| (a - b as f64).abs())
+            .fold(0.0, f64::max);
+        assert!(moved > 0.01, "the weights moved: {moved}");
+        for (i, (&a, &b)) in got.iter().zip(&w).enumerate() {
+            assert!((a as f64 - b).abs() < 1e-5, "weight {i}: {a} against {b}");
+        }
+    }
 }
