@@ -757,7 +757,7 @@ mod tests {
                 &steps,
                 &p,
             );
-            for j in 0..k {
+            for (j, &t) in steps.iter().enumerate() {
                 let r = j * n..(j + 1) * n;
                 let g: Vec<f64> = g[r.clone()].iter().map(|&x| x as f64).collect();
                 reference_step(
@@ -765,7 +765,7 @@ mod tests {
                     &mut m[r.clone()],
                     &mut v[r],
                     &g,
-                    steps[j] as i32,
+                    t as i32,
                     &p,
                 );
             }
