@@ -217,9 +217,24 @@ impl Policy {
     }
 }
 
-/// Where the policy of an action and configuration lives under a policy folder.
+/// The file stem of a training run's policy, log and checkpoint: `ACTION.CONFIG`, or
+/// `ACTION.CONFIG.rN` for restart N.
+pub fn stem(action: &str, config: &str, restart: Option<u32>) -> String {
+    match restart {
+        None => format!("{action}.{config}"),
+        Some(r) => format!("{action}.{config}.r{r}"),
+    }
+}
+
+/// The policy file of a stem under a policy folder.
+pub fn stem_path(dir: &Path, stem: &str) -> std::path::PathBuf {
+    dir.join(format!("{stem}.btp"))
+}
+
+/// Where the policy of an action and configuration lives under a policy folder (the one `btc run`
+/// reads; training writes it under the same name).
 pub fn policy_path(dir: &Path, action: &str, config: &str) -> std::path::PathBuf {
-    dir.join(format!("{action}.{config}.btp"))
+    stem_path(dir, &stem(action, config, None))
 }
 
 /// Loads a policy for `spec` (trained in scenario `training`), refusing one trained for another

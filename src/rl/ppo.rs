@@ -67,6 +67,20 @@ impl Layout {
             vec![2 * k, 1, a],
         ]
     }
+    /// `K` models' flat parameters `theta: [K, P]` as the six blocks of `shapes(K)`, each its own
+    /// contiguous tensor.
+    fn split(&self, theta: &Tensor, k: i64) -> Vec<Tensor> {
+        self.blocks()
+            .iter()
+            .zip(&self.shapes(k))
+            .map(|(&(off, len), shape)| {
+                theta
+                    .narrow(1, off as i64, len as i64)
+                    .contiguous()
+                    .view(shape.as_slice())
+            })
+            .collect()
+    }
 }
 
 /// One model between updates: weights, Adam's first and second moments, and Adam's step count.
@@ -290,7 +304,6 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
     let (layout, p) = (ppos[0].layout, ppos[0].p.clone());
     let (ki, ni, obs) = (k as i64, n as i64, layout.obs as i64);
     let blocks = layout.blocks();
-    let shapes = layout.shapes(ki);
     let plen = layout.len() as i64;
     let stacked = |f: &dyn Fn(&Model) -> &[f32]| {
         let all: Vec<f32> = ppos.iter().flat_map(|p| f(&p.model).to_vec()).collect();
@@ -299,16 +312,7 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
     let theta = stacked(&|m| &m.theta);
     let mut adam_m = stacked(&|m| &m.m);
     let mut adam_v = stacked(&|m| &m.v);
-    let params: Vec<Tensor> = blocks
-        .iter()
-        .zip(&shapes)
-        .map(|(&(off, len), shape)| {
-            theta
-                .narrow(1, off as i64, len as i64)
-                .contiguous()
-                .view(shape.as_slice())
-        })
-        .collect();
+    let params = layout.split(&theta, ki);
     // Every model's rows one after another: `[K * N, ...]`.
     fn cat<T: Copy>(batches: &[Batch], f: impl for<'b> Fn(&'b Batch) -> &'b [T]) -> Vec<T> {
         batches.iter().flat_map(|b| f(b).iter().copied()).collect()
@@ -642,17 +646,7 @@ mod tests {
             let ki = k as i64;
             let theta: Vec<f32> = models.iter().flat_map(|m| m.model.theta.clone()).collect();
             let theta = Tensor::from_slice(&theta).view([ki, layout.len() as i64]);
-            let params: Vec<Tensor> = layout
-                .blocks()
-                .iter()
-                .zip(&layout.shapes(ki))
-                .map(|(&(off, len), s)| {
-                    theta
-                        .narrow(1, off as i64, len as i64)
-                        .contiguous()
-                        .view(s.as_slice())
-                })
-                .collect();
+            let params = layout.split(&theta, ki);
             let rows = (k * b) as i64;
             let t = |v: Vec<f32>| Tensor::from_slice(&v).view([ki, b as i64]);
             let actions: Vec<i64> = (0..rows).map(|_| rng.below(na as u32) as i64).collect();
@@ -721,16 +715,7 @@ mod tests {
         let mut rng = Rng::new(7);
         let theta = uniform(&mut rng, k * n, -1.0, 1.0);
         let t = Tensor::from_slice(&theta).view([k as i64, n as i64]);
-        let params: Vec<Tensor> = layout
-            .blocks()
-            .iter()
-            .zip(&layout.shapes(k as i64))
-            .map(|(&(off, len), s)| {
-                t.narrow(1, off as i64, len as i64)
-                    .contiguous()
-                    .view(s.as_slice())
-            })
-            .collect();
+        let params = layout.split(&t, k as i64);
         let mut adam_m = Tensor::zeros([k as i64, n as i64], (Kind::Float, tch::Device::Cpu));
         let mut adam_v = adam_m.copy();
         let mut w: Vec<f64> = theta.iter().map(|&x| x as f64).collect();

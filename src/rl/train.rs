@@ -40,13 +40,7 @@ pub fn restart_seed(seed: u64, r: u32) -> u64 {
     }
 }
 
-/// The file stem of a job's policy, log and checkpoint: `ACTION.CONFIG`, or `ACTION.CONFIG.rN`.
-pub fn stem(action: &str, config: &str, restart: Option<u32>) -> String {
-    match restart {
-        None => format!("{action}.{config}"),
-        Some(r) => format!("{action}.{config}.r{r}"),
-    }
-}
+pub use super::policy::stem;
 
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LogRow {
@@ -120,7 +114,7 @@ pub fn log_path(dir: &Path, stem: &str) -> PathBuf {
 }
 
 pub fn best_policy_path(dir: &Path, stem: &str) -> PathBuf {
-    dir.join(format!("{stem}.btp"))
+    super::policy::stem_path(dir, stem)
 }
 
 /// Of the restarts of one (action, configuration), given as (restart, best mean training reward),
