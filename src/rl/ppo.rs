@@ -83,13 +83,14 @@ impl Layout {
     }
 }
 
-/// One model between updates: weights, Adam's first and second moments, and Adam's step count.
+/// One model between updates, all a checkpoint needs to go on training it: weights (in the update's
+/// flat layout), Adam's first and second moments, and Adam's step count.
 #[derive(Clone, Debug, PartialEq)]
-struct Model {
-    theta: Vec<f32>,
-    m: Vec<f32>,
-    v: Vec<f32>,
-    steps: u64,
+pub struct Model {
+    pub theta: Vec<f32>,
+    pub m: Vec<f32>,
+    pub v: Vec<f32>,
+    pub steps: u64,
 }
 
 /// A model with its hyperparameters.
@@ -263,16 +264,21 @@ impl Ppo {
         }
     }
 
-    /// Loads weights from a saved policy (to resume training). Adam starts afresh.
-    pub fn load(&mut self, p: &Policy) -> Result<(), String> {
-        if p.actor.sizes != self.actor_sizes || p.critic.sizes != self.critic_sizes {
+    /// The model's whole training state (to checkpoint it).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Goes on from a checkpointed training state, Adam's moments and step count included.
+    pub fn restore(&mut self, model: Model) -> Result<(), String> {
+        let n = self.layout.len();
+        if [&model.theta, &model.m, &model.v]
+            .iter()
+            .any(|x| x.len() != n)
+        {
             return Err("checkpoint network shapes differ".into());
         }
-        self.set_weights(&p.actor.layers, &p.critic.layers);
-        let n = self.layout.len();
-        self.model.m = vec![0.0; n];
-        self.model.v = vec![0.0; n];
-        self.model.steps = 0;
+        self.model = model;
         Ok(())
     }
 

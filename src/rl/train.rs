@@ -9,7 +9,7 @@
 use super::env::{Env, TrainEnv};
 use super::gae::gae;
 use super::policy::{fingerprint, Policy, PolicyMeta, WORLD_VERSION};
-use super::ppo::{update_group, Batch, Ppo, Rollout};
+use super::ppo::{update_group, Batch, Model, Ppo, Rollout};
 use crate::eval::{episode_seed, Mission};
 use crate::ir::{ActionId, RlConfig};
 use crate::spec::RlSpec;
@@ -109,6 +109,71 @@ pub fn checkpoint_path(dir: &Path, stem: &str) -> PathBuf {
     dir.join(format!("{stem}.checkpoint.btp"))
 }
 
+const CHECKPOINT_MAGIC: &str = "btc-checkpoint 1";
+
+/// A checkpoint's header line: the policy's metadata, Adam's step count and the length of each of
+/// the three vectors that follow (weights, Adam's first and second moments, little-endian f32).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct CheckpointHeader {
+    meta: PolicyMeta,
+    adam_steps: u64,
+    params: usize,
+}
+
+/// Writes a checkpoint atomically: the model's weights with Adam's state, so that a resumed run
+/// goes on with the optimiser where it was (a fresh Adam's first steps move every weight by about
+/// the learning rate, whatever its gradient).
+fn save_checkpoint(path: &Path, meta: PolicyMeta, model: &Model) -> Result<(), String> {
+    let header = CheckpointHeader {
+        meta,
+        adam_steps: model.steps,
+        params: model.theta.len(),
+    };
+    let mut out = format!(
+        "{CHECKPOINT_MAGIC}\n{}\n",
+        serde_json::to_string(&header).expect("header serialises")
+    )
+    .into_bytes();
+    for v in model.theta.iter().chain(&model.m).chain(&model.v) {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    crate::atomic_write(path, &out).map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+}
+
+/// Reads a checkpoint written by `save_checkpoint`: the policy's metadata and the model.
+pub fn read_checkpoint(path: &Path) -> Result<(PolicyMeta, Model), String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    let bad = |what: &str| format!("`{}`: {what}", path.display());
+    let mut parts = bytes.splitn(3, |b| *b == b'\n');
+    if parts.next() != Some(CHECKPOINT_MAGIC.as_bytes()) {
+        return Err(bad("not a btc checkpoint"));
+    }
+    let header: CheckpointHeader =
+        serde_json::from_slice(parts.next().ok_or_else(|| bad("truncated checkpoint"))?)
+            .map_err(|e| bad(&format!("bad checkpoint header: {e}")))?;
+    let data = parts.next().ok_or_else(|| bad("truncated checkpoint"))?;
+    let n = header.params;
+    if data.len() != 3 * 4 * n {
+        return Err(bad(&format!(
+            "holds {} bytes of state, expected {}",
+            data.len(),
+            12 * n
+        )));
+    }
+    let floats: Vec<f32> = data
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let model = Model {
+        theta: floats[..n].to_vec(),
+        m: floats[n..2 * n].to_vec(),
+        v: floats[2 * n..].to_vec(),
+        steps: header.adam_steps,
+    };
+    Ok((header.meta, model))
+}
+
 pub fn log_path(dir: &Path, stem: &str) -> PathBuf {
     dir.join(format!("{stem}.csv"))
 }
@@ -205,7 +270,7 @@ impl Books {
             }
             crate::atomic_write(&self.log, text.as_bytes())
                 .map_err(|e| format!("cannot write `{}`: {e}", self.log.display()))?;
-            ppo.policy(self.meta(done, self.best)).save(&self.ckpt)?;
+            save_checkpoint(&self.ckpt, self.meta(done, self.best), ppo.model())?;
         }
         Ok(())
     }
@@ -246,10 +311,10 @@ pub fn train(
             resumed_from: 0,
         };
         let mut ppo = Ppo::new(obs_len, n_actions, &job.cfg.ppo, seed);
-        if let Ok(c) = Policy::load(&b.ckpt) {
-            if c.meta.fingerprint == fp && c.meta.seed == seed && c.meta.timesteps <= timesteps {
-                ppo.load(&c)?;
-                b.resumed_from = c.meta.timesteps;
+        if let Ok((meta, model)) = read_checkpoint(&b.ckpt) {
+            if meta.fingerprint == fp && meta.seed == seed && meta.timesteps <= timesteps {
+                ppo.restore(model)?;
+                b.resumed_from = meta.timesteps;
                 let done = b.resumed_from;
                 b.rows = read_log(&b.log)
                     .into_iter()

@@ -505,10 +505,26 @@ mod torch {
             .unwrap()
             .remove(0)
         };
+        // Adam's step count goes on across the resume: one step per minibatch per epoch.
+        let adam_steps = || {
+            train::read_checkpoint(&train::checkpoint_path(&dir, "chase_cow.nr_ee"))
+                .unwrap()
+                .1
+                .steps
+        };
+        let p = &job.cfg.ppo;
+        let per_rollout = 256u64.div_ceil(p.batch_size as u64) * p.n_epochs as u64;
         let first = train_to(2560);
         assert_eq!((first.timesteps, first.resumed_from), (2560, 0));
+        assert_eq!(adam_steps(), 10 * per_rollout);
         let second = train_to(5120);
         assert_eq!((second.timesteps, second.resumed_from), (5120, 2560));
+        assert_eq!(adam_steps(), 20 * per_rollout);
+        let ckpt = train::checkpoint_path(&dir, "chase_cow.nr_ee");
+        let bytes = std::fs::read(&ckpt).unwrap();
+        std::fs::write(&ckpt, &bytes[..bytes.len() - 5]).unwrap();
+        let err = train::read_checkpoint(&ckpt).unwrap_err();
+        assert!(err.contains("bytes of state"), "{err}");
         let rows = train::read_log(&train::log_path(&dir, "chase_cow.nr_ee"));
         assert_eq!(rows.len(), 20, "one log row per rollout, across the resume");
         assert!(rows
