@@ -8,6 +8,9 @@
 //! minibatch costs mostly per-op overhead, which is then paid once for the group instead of once per
 //! model. The models never mix: each one's loss depends only on its own weights and minibatch, and its
 //! gradient clipping and Adam step are computed per model, so a model trains exactly as it would alone.
+//! For the same reason the loss's gradient is derived by hand (`loss_gradient`, a dozen tensor ops)
+//! instead of by autograd, whose graph bookkeeping cost more than the arithmetic; the unit tests below
+//! check it against autograd's, and `clip_and_step` against torch's `clip_grad_norm_` and Adam.
 
 use super::policy::{Mlp, Policy, PolicyMeta};
 use crate::ir::PpoParams;
