@@ -154,11 +154,12 @@ pub fn read_checkpoint(path: &Path) -> Result<(PolicyMeta, Model), String> {
             .map_err(|e| bad(&format!("bad checkpoint header: {e}")))?;
     let data = parts.next().ok_or_else(|| bad("truncated checkpoint"))?;
     let n = header.params;
-    if data.len() != 3 * 4 * n {
+    // Three vectors of n four-byte floats.
+    let want = 3 * 4 * n;
+    if data.len() != want {
         return Err(bad(&format!(
-            "holds {} bytes of state, expected {}",
-            data.len(),
-            12 * n
+            "holds {} bytes of state, expected {want}",
+            data.len()
         )));
     }
     let floats: Vec<f32> = data
