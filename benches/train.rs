@@ -2,11 +2,12 @@
 //! default hyperparameters (n_steps 2048, batch 64, 10 epochs) on chase_cow in scenario 2, one thread:
 //! one policy alone, and the four configurations in one lane.
 
-use btc::eval::Mission;
 use btc::rl::env::TrainEnv;
 use btc::rl::ppo::Ppo;
 use btc::rl::train::{learn, Learner};
-use btc::world::minecraft::sim::Rng;
+use btc::rng::Rng;
+use btc::runtime::Mission;
+use btc::world::minecraft::Minecraft;
 use btc::world::minecraft::Scenario;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
@@ -15,7 +16,7 @@ fn train_steps(c: &mut Criterion) {
     tch::set_num_threads(1);
     let comp = btc::compile_file(Path::new("trees/minecraft.bts")).unwrap();
     let (p, bt) = comp.output.unwrap();
-    let m = Mission::new(
+    let m: Mission<Minecraft> = Mission::new(
         &p,
         &bt,
         Scenario::load(Path::new("scenarios/2.ron")).unwrap(),
@@ -46,7 +47,7 @@ fn train_steps(c: &mut Criterion) {
     g.throughput(Throughput::Elements(STEPS * configs.len() as u64));
     g.bench_function("chase_cow_4_configs_one_lane", |b| {
         b.iter(|| {
-            let mut envs: Vec<TrainEnv> = configs
+            let mut envs: Vec<TrainEnv<Minecraft>> = configs
                 .iter()
                 .map(|c| TrainEnv::new(&m, chase, c.clone(), 0).unwrap())
                 .collect();

@@ -1,14 +1,17 @@
 //! World and interpreter speed: world steps per second, nanoseconds per full tick of the
 //! minecraft tree, and 1,000 scripted episodes of each scenario.
 
-use btc::eval::{self, Mission, Scripted};
+use btc::eval;
+use btc::runtime::{Mission, Scripted};
 use btc::tick::{FlatTree, Status, Ticker};
-use btc::world::minecraft::sim::Control;
+use btc::world::minecraft::Control;
+use btc::world::minecraft::Minecraft;
 use btc::world::minecraft::Scenario;
+use btc::world::World as _;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
 
-fn mission(n: u32) -> Mission {
+fn mission(n: u32) -> Mission<Minecraft> {
     let c = btc::compile_file(Path::new("trees/minecraft.bts")).unwrap();
     let (p, bt) = c.output.unwrap();
     let s = Scenario::load(Path::new(&format!("scenarios/{n}.ron"))).unwrap();
@@ -34,7 +37,7 @@ fn world_steps(c: &mut Criterion) {
             b.iter(|| {
                 let mut w = m.world(1);
                 for i in 0..STEPS as usize {
-                    if w.outcome.is_some() {
+                    if w.outcome().is_some() {
                         w = m.world(i as u64);
                     }
                     w.step(pattern[i % pattern.len()]);

@@ -6,13 +6,18 @@ use crate::ir::{self, ActionId, CondId, Learned, PpoParams, Program, RlConfig};
 use crate::load::Loaded;
 use crate::source::Span;
 use crate::syntax::ast::{self, Item, Setting, Settings, Value};
-use crate::world::{self, Param, SkillRef, Ty, Vocabulary};
+use crate::world::{Param, Sign, SkillRef, Ty, Vocabulary};
 use std::collections::HashMap;
 
 /// Checks the loaded files. `None` when errors leave no program to build (diagnostics say why).
-pub fn check(loaded: &Loaded, diags: &mut Vec<Diag>) -> Option<Program> {
+/// `worlds` are the vocabularies of the worlds a `world` line may name.
+pub fn check(
+    loaded: &Loaded,
+    worlds: &[&'static Vocabulary],
+    diags: &mut Vec<Diag>,
+) -> Option<Program> {
     let root_ast = &loaded.files.iter().find(|(id, _)| *id == loaded.root)?.1;
-    let vocab = world_of(loaded, diags)?;
+    let vocab = world_of(loaded, worlds, diags)?;
     let mut cx = Cx {
         vocab,
         loaded,
@@ -36,7 +41,12 @@ pub fn check(loaded: &Loaded, diags: &mut Vec<Diag>) -> Option<Program> {
 }
 
 /// The world the root declares; every imported file must declare the same one.
-fn world_of(loaded: &Loaded, diags: &mut Vec<Diag>) -> Option<&'static Vocabulary> {
+fn world_of(
+    loaded: &Loaded,
+    worlds: &[&'static Vocabulary],
+    diags: &mut Vec<Diag>,
+) -> Option<&'static Vocabulary> {
+    let names: Vec<&str> = worlds.iter().map(|w| w.name).collect();
     let mut root_world = None;
     for (id, ast) in &loaded.files {
         let decls: Vec<&ast::Ident> = ast
@@ -51,7 +61,10 @@ fn world_of(loaded: &Loaded, diags: &mut Vec<Diag>) -> Option<&'static Vocabular
             [] if !ast.items.is_empty() => diags.push(
                 Diag::error("E0012", Span::new(*id, 0, 0), "missing `world` declaration")
                     .label("this file does not say which world it targets")
-                    .hint(format!("add `world {}` at the top", world::names()[0])),
+                    .hint(format!(
+                        "add `world NAME` at the top, NAME one of: {}",
+                        names.join(", ")
+                    )),
             ),
             [] => {}
             [first, rest @ ..] => {
@@ -70,14 +83,14 @@ fn world_of(loaded: &Loaded, diags: &mut Vec<Diag>) -> Option<&'static Vocabular
         }
     }
     let root = root_world?;
-    let Some(vocab) = world::by_name(&root.name) else {
+    let Some(vocab) = worlds.iter().copied().find(|w| w.name == root.name) else {
         let mut d = Diag::error("E0010", root.span, format!("unknown world `{}`", root.name))
-            .label("no embedded world has this name");
-        d = match did_you_mean(&root.name, world::names()) {
+            .label("no registered world has this name");
+        d = match did_you_mean(&root.name, names.iter().copied()) {
             Some(m) => d.hint(format!("did you mean `{m}`?")),
             None => d.hint(format!(
-                "the embedded worlds are: {}",
-                world::names().join(", ")
+                "the registered worlds are: {} (docs/your-own-world.md says how to add one)",
+                names.join(", ")
             )),
         };
         diags.push(d);
@@ -404,17 +417,18 @@ impl<'a> Cx<'a> {
         match choices.iter().position(|c| *c == arg.name) {
             Some(i) => Some(i),
             None => {
-                let what_kind = if param == Param::Entity {
-                    "entity"
+                let what_kind = v.param_kind(param);
+                let article = if what_kind.starts_with(['a', 'e', 'i', 'o', 'u']) {
+                    "an"
                 } else {
-                    "item"
+                    "a"
                 };
                 let mut d = Diag::error(
                     "E0044",
                     arg.span,
                     format!("unknown {what_kind} `{}`", arg.name),
                 )
-                .label(format!("`{what}` takes an {what_kind}"));
+                .label(format!("`{what}` takes {article} {what_kind}"));
                 d = match did_you_mean(&arg.name, choices.iter().copied()) {
                     Some(m) => d.hint(format!("did you mean `{m}`?")),
                     None => d.hint(format!("write {usage}")),
@@ -636,7 +650,7 @@ impl<'a> Cx<'a> {
         let mut learned: Vec<Learned> = Vec::new();
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for block in blocks {
-            let mut base = RlConfig::defaults("default");
+            let mut base = RlConfig::defaults("default", self.vocab);
             ok &= self.apply(&block.settings, &mut base, true);
             let mut configs = Vec::new();
             let mut config_names: HashMap<&str, Span> = HashMap::new();
@@ -729,7 +743,7 @@ impl<'a> Cx<'a> {
                 continue;
             }
             seen.insert((&setting.key.name, ppo), setting.key.span);
-            if let Err(d) = set(cfg, setting, ppo) {
+            if let Err(d) = set(cfg, self.vocab, setting, ppo) {
                 if report {
                     self.diags.push(*d);
                 }
@@ -749,8 +763,6 @@ const RL_KEYS: &[&str] = &[
     "max_steps",
     "timesteps",
     "restarts",
-    "m_damage",
-    "m_death",
 ];
 const PPO_KEYS: &[&str] = &[
     "learning_rate",
@@ -767,7 +779,8 @@ const PPO_KEYS: &[&str] = &[
     "reward_scale",
 ];
 
-fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
+/// Applies one setting. The RL settings are `RL_KEYS` and the world's reward weights.
+fn set(cfg: &mut RlConfig, world: &Vocabulary, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
     let key = s.key.name.as_str();
     let bad = |msg: String, hint: &str| {
         Box::new(
@@ -853,13 +866,18 @@ fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
             }
             cfg.m_acc = v;
         }
-        (false, "m_damage") => cfg.m_damage = nonneg()?,
-        (false, "m_death") => {
+        (false, k) if world.reward(k).is_some() => {
+            let (i, term) = world.reward(k).expect("matched");
             let v = num()?;
-            if v > 0.0 {
-                return Err(bad(format!("m_death = {v} is > 0"), "dying must not pay"));
+            match term.sign {
+                Sign::NonNegative if v < 0.0 => {
+                    return Err(bad("must be >= 0".into(), term.why));
+                }
+                Sign::NonPositive if v > 0.0 => {
+                    return Err(bad(format!("{k} = {v} is > 0"), term.why));
+                }
+                _ => cfg.world_rewards[i] = v,
             }
-            cfg.m_death = v;
         }
         (false, "end_on_acc") => match s.value {
             Value::Bool(b) => cfg.end_on_acc = b,
@@ -896,8 +914,16 @@ fn set(cfg: &mut RlConfig, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
         (true, "adam_eps") => p.adam_eps = positive()?,
         (true, "reward_scale") => p.reward_scale = positive()?,
         _ => {
-            let keys = if ppo { PPO_KEYS } else { RL_KEYS };
-            let other = if ppo { RL_KEYS } else { PPO_KEYS };
+            let rl_keys: Vec<&str> = RL_KEYS
+                .iter()
+                .copied()
+                .chain(world.rewards.iter().map(|r| r.setting))
+                .collect();
+            let (keys, other) = if ppo {
+                (PPO_KEYS, rl_keys.as_slice())
+            } else {
+                (rl_keys.as_slice(), PPO_KEYS)
+            };
             let mut d = Diag::error("E0080", s.key.span, format!("unknown setting `{key}`")).label(
                 if ppo {
                     "not a PPO hyperparameter"

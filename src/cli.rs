@@ -1,8 +1,10 @@
-//! clap definitions, turned into checked configurations, and the commands that run them.
+//! clap definitions, turned into checked configurations, and the library calls that do the work.
 
 use btc::chain::Bt;
+use btc::eval::{self, Configs, EvalOptions};
 use btc::ir::Program;
-use btc::{emit, spec, Compilation};
+use btc::runtime::Pick;
+use btc::{emit, project, spec, Compilation, Worlds};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -35,7 +37,7 @@ enum Command {
     Compile(CompileArgs),
     /// Report every diagnostic of a .bts file; exit 1 on any error.
     Check { file: PathBuf },
-    /// Run a tree in the minecraft world and print the paper's evaluation table.
+    /// Run a tree in its world and print the paper's evaluation table.
     Run(RunArgs),
     /// Train the tree's learned actions with PPO, every configuration in parallel.
     Train(TrainArgs),
@@ -294,216 +296,64 @@ fn write_output(path: Option<&Path>, text: &str) -> Result<(), String> {
     }
 }
 
-/// Finds a scenario: a number names `scenarios/N.ron` next to the tree's folder (then in the
-/// working directory); anything else is a path.
-fn scenario_path(tree: &Path, arg: &str) -> Result<PathBuf, String> {
-    if arg.parse::<u32>().is_err() {
-        return Ok(PathBuf::from(arg));
+/// `--config`: a name, or `all`.
+fn configs(arg: &str) -> Configs {
+    match arg {
+        "all" => Configs::All,
+        c => Configs::One(c.to_string()),
     }
-    let beside = tree
-        .parent()
-        .and_then(Path::parent)
-        .map(|d| d.join("scenarios").join(format!("{arg}.ron")));
-    let here = PathBuf::from("scenarios").join(format!("{arg}.ron"));
-    beside
-        .into_iter()
-        .chain(std::iter::once(here))
-        .find(|p| p.exists())
-        .ok_or_else(|| format!("no scenario {arg}: looked for scenarios/{arg}.ron beside the tree's folder and in the working directory"))
 }
 
-/// Scenario `n`, found as `scenario_path` finds it: where a learned action trains.
-fn numbered_scenario(tree: &Path, n: u32) -> Result<btc::world::minecraft::Scenario, String> {
-    btc::world::minecraft::Scenario::load(&scenario_path(tree, &n.to_string())?)
+impl RunArgs {
+    fn options(&self) -> EvalOptions {
+        EvalOptions {
+            scenario: self.scenario.clone(),
+            episodes: self.episodes,
+            seed: self.seed,
+            configs: configs(&self.config),
+            max_steps: self.max_steps,
+            trace: self.trace.is_some(),
+            pick: if self.greedy {
+                Pick::Greedy
+            } else {
+                Pick::Sample
+            },
+            policies: self
+                .policies
+                .clone()
+                .unwrap_or_else(|| project::default_policy_dir(&self.file)),
+        }
+    }
 }
 
 fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
-    use btc::eval::{self, Mission, Report, Scripted};
-    let path = scenario_path(&args.file, &args.scenario)?;
-    let scenario = btc::world::minecraft::Scenario::load(&path)?;
     let Some((p, bt)) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
-    let dir = args
-        .policies
-        .clone()
-        .unwrap_or_else(|| default_policy_dir(&args.file));
-    let (configs, policies) = load_policies(&p, &bt, &args.file, &dir, &args.config)?;
-    if args.episodes == 0 {
-        return Err("`--episodes` must be at least 1".into());
-    }
-    let mission = Mission::new(&p, &bt, scenario)?;
-    let max_steps = args.max_steps.unwrap_or(mission.scenario.max_steps);
-    if args.render {
-        // The first configuration asked for, with its policies.
-        let mut world = mission.world(eval::episode_seed(args.seed, 0));
-        let mut frame = |w: &btc::world::minecraft::World, action: Option<&str>| {
-            println!(
-                "\x1b[H\x1b[2J{}{} t={} action={} health={:.1} hunger={:.1}",
-                w.render(),
-                configs[0],
-                w.tick,
-                action.unwrap_or("-"),
-                w.agent.health,
-                w.agent.hunger
-            );
-            let _ = std::io::stdout().flush();
-            std::thread::sleep(std::time::Duration::from_millis(50));
-        };
-        let mut ctl: Box<dyn eval::Controller> = match &policies[0] {
-            None => Box::new(Scripted),
-            Some(ps) => Box::new(eval::Learned::new(
-                ps.iter().map(Option::as_ref).collect(),
-                args.greedy,
-                eval::episode_seed(args.seed ^ 0xC0FFEE, 0),
-            )),
-        };
-        eval::run_episode(
-            &mission,
-            &mut world,
-            ctl.as_mut(),
-            max_steps,
-            None,
-            Some(&mut frame),
-        );
-    }
-    let mut rows = Vec::new();
-    let mut traces = String::new();
-    for (c, pols) in configs.iter().zip(&policies) {
-        let trace = args.trace.is_some();
-        let (eps, t) = match pols {
-            None => eval::run_many(&mission, args.episodes, args.seed, max_steps, trace, |_| {
-                Scripted
-            }),
-            Some(ps) => eval::run_many(
-                &mission,
-                args.episodes,
-                args.seed,
-                max_steps,
-                trace,
-                |seed| {
-                    eval::Learned::new(ps.iter().map(Option::as_ref).collect(), args.greedy, seed)
-                },
-            ),
-        };
-        rows.push(eval::summarise(c, &eps));
-        traces.push_str(&t);
+    let worlds = Worlds::embedded();
+    let mut show = |frame: &str| {
+        println!("\x1b[H\x1b[2J{frame}");
+        let _ = std::io::stdout().flush();
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let render: Option<&mut eval::Render> = if args.render { Some(&mut show) } else { None };
+    let e = worlds
+        .of(&p)?
+        .evaluate(&args.file, &p, &bt, &args.options(), render)?;
+    for n in &e.notes {
+        eprintln!("note: {n}");
     }
     if let Some(t) = &args.trace {
-        btc::atomic_write(t, traces.as_bytes())
-            .map_err(|e| format!("cannot write `{}`: {e}", t.display()))?;
+        btc::atomic_write(t, e.trace.as_bytes())
+            .map_err(|err| format!("cannot write `{}`: {err}", t.display()))?;
     }
-    let report = Report {
-        scenario: match args.scenario.parse::<u64>() {
-            Ok(n) => n.into(),
-            Err(_) => args.scenario.clone().into(),
-        },
-        episodes: args.episodes,
-        seed: args.seed,
-        rows,
-    };
     let text = match args.format {
-        TableFormat::Text => eval::report_text(&report),
-        TableFormat::Md => eval::report_md(&report),
-        TableFormat::Json => serde_json::to_string(&report).map_err(|e| e.to_string())? + "\n",
+        TableFormat::Text => eval::report_text(&e.report),
+        TableFormat::Md => eval::report_md(&e.report),
+        TableFormat::Json => serde_json::to_string(&e.report).map_err(|e| e.to_string())? + "\n",
     };
     write_output(None, &text)?;
     Ok(ExitCode::SUCCESS)
-}
-
-fn default_policy_dir(tree: &Path) -> PathBuf {
-    let stem = tree
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    tree.parent()
-        .and_then(Path::parent)
-        .unwrap_or(Path::new("."))
-        .join("policies")
-        .join(stem)
-}
-
-type PolicySet = Option<Vec<Option<btc::rl::policy::Policy>>>;
-
-/// The configurations to evaluate and, for learned ones, each action's policy (by action id).
-/// `all` is `scripted` plus every configuration whose policies are all trained; a named
-/// configuration must be complete. A policy trained for another spec or in another version of
-/// its training scenario (found beside `tree` as `btc train` finds it) is always refused.
-fn load_policies(
-    p: &Program,
-    bt: &Bt,
-    tree: &Path,
-    dir: &Path,
-    which: &str,
-) -> Result<(Vec<String>, Vec<PolicySet>), String> {
-    let specs = spec::specs(p, bt).specs;
-    let mut training = std::collections::HashMap::new();
-    let mut names: Vec<String> = Vec::new();
-    for s in &specs {
-        if !names.contains(&s.config) {
-            names.push(s.config.clone());
-        }
-    }
-    let wanted: Vec<String> = match which {
-        "all" => std::iter::once("scripted".to_string())
-            .chain(names.iter().cloned())
-            .collect(),
-        "scripted" => vec!["scripted".to_string()],
-        c if names.iter().any(|n| n == c) => vec![c.to_string()],
-        c => {
-            let mut all = vec!["scripted".to_string(), "all".to_string()];
-            all.extend(names.iter().cloned());
-            return Err(format!(
-                "unknown configuration `{c}`: this tree has {}",
-                all.join(", ")
-            ));
-        }
-    };
-    let (mut configs, mut sets) = (Vec::new(), Vec::new());
-    for c in wanted {
-        if c == "scripted" {
-            configs.push(c);
-            sets.push(None);
-            continue;
-        }
-        let mut set: Vec<Option<btc::rl::policy::Policy>> = vec![None; p.actions.len()];
-        let mut missing = Vec::new();
-        for s in specs.iter().filter(|s| s.config == c) {
-            let path = btc::rl::policy::policy_path(dir, &s.action, &s.config);
-            if !path.exists() {
-                missing.push(s.action.clone());
-                continue;
-            }
-            let a = p
-                .action_by_name(&s.action)
-                .expect("specs name actions of the program");
-            let scenario = match s.scenario {
-                Some(n) => {
-                    if let std::collections::hash_map::Entry::Vacant(slot) = training.entry(n) {
-                        slot.insert(numbered_scenario(tree, n)?);
-                    }
-                    training.get(&n)
-                }
-                None => None,
-            };
-            set[a.0 as usize] = Some(btc::rl::policy::load_for(dir, s, scenario)?);
-        }
-        if !missing.is_empty() {
-            let msg = format!(
-                "no trained policy for {} in configuration `{c}` under `{}`; train with: btc train --config {c}",
-                missing.join(", "),
-                dir.display()
-            );
-            if which == "all" {
-                eprintln!("note: {msg}");
-                continue;
-            }
-            return Err(msg);
-        }
-        configs.push(c);
-        sets.push(Some(set));
-    }
-    Ok((configs, sets))
 }
 
 #[cfg(not(feature = "torch"))]
@@ -511,226 +361,72 @@ fn train(_: TrainArgs, _: bool) -> Result<ExitCode, String> {
     Err("this btc was built without the `torch` feature, so it cannot train; rebuild with default features (see the README)".into())
 }
 
+/// One progress bar per training run.
+#[cfg(feature = "torch")]
+struct Bars {
+    all: indicatif::MultiProgress,
+    runs: std::sync::OnceLock<Vec<indicatif::ProgressBar>>,
+}
+
+#[cfg(feature = "torch")]
+impl btc::rl::sweep::Progress for Bars {
+    fn plan(&self, runs: &[btc::rl::sweep::RunInfo]) {
+        let style = indicatif::ProgressStyle::with_template(
+            "{prefix:<28} {bar:30} {pos}/{len} steps {msg}",
+        )
+        .expect("the template parses");
+        let bars = runs
+            .iter()
+            .map(|r| {
+                let bar = self.all.add(indicatif::ProgressBar::new(r.timesteps));
+                bar.set_style(style.clone());
+                bar.set_prefix(r.name.clone());
+                bar
+            })
+            .collect();
+        let _ = self.runs.set(bars);
+    }
+    fn rollout(&self, run: usize, done: u64, row: &btc::rl::train::LogRow) {
+        if let Some(bar) = self.runs.get().and_then(|b| b.get(run)) {
+            bar.set_position(done);
+            bar.set_message(format!(
+                "reward {:.1}  {:.0} steps/s",
+                row.ep_rew_mean, row.steps_per_s
+            ));
+        }
+    }
+    fn finished(&self, run: usize) {
+        if let Some(bar) = self.runs.get().and_then(|b| b.get(run)) {
+            bar.finish();
+        }
+    }
+}
+
 #[cfg(feature = "torch")]
 fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
-    use btc::eval::Mission;
-    use btc::rl::train::{self, Job};
-    use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-    use std::collections::HashMap;
     let Some((p, bt)) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_policy_dir(&args.file));
-    let specs: Vec<spec::RlSpec> = spec::specs(&p, &bt)
-        .specs
-        .into_iter()
-        .filter(|s| args.action.is_empty() || args.action.contains(&s.action))
-        .filter(|s| args.config == "all" || s.config == args.config)
-        .collect();
-    if specs.is_empty() {
-        return Err(format!(
-            "nothing to train: no learned action{} with configuration `{}` in `{}`",
-            if args.action.is_empty() {
-                String::new()
-            } else {
-                format!(" among {}", args.action.join(", "))
-            },
-            args.config,
-            args.file.display()
-        ));
-    }
-    let mut missions: HashMap<u32, Mission> = HashMap::new();
-    let mut jobs_spec = Vec::new();
-    for s in &specs {
-        let a = p
-            .action_by_name(&s.action)
-            .expect("specs name actions of the program");
-        let cfg = p
-            .learned(a)
-            .and_then(|l| l.configs.iter().find(|c| c.name == s.config))
-            .expect("spec from config")
-            .clone();
-        let n = cfg.scenario.ok_or_else(|| {
-            format!(
-                "the learn block gives `{}` no `scenario = N` to train in",
-                s.action
-            )
-        })?;
-        if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n) {
-            slot.insert(Mission::new(&p, &bt, numbered_scenario(&args.file, n)?)?);
-        }
-        jobs_spec.push((n, a, cfg, s.clone()));
-    }
-    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
-    // One libtorch thread per policy: the networks are small, and policies train side by side.
-    tch::set_num_threads(1);
-    let threads = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
-    let bars = MultiProgress::new();
-    let style = ProgressStyle::with_template("{prefix:<28} {bar:30} {pos}/{len} steps {msg}")
-        .map_err(|e| e.to_string())?;
-    // Every (action, configuration) trains `restarts` times, each run from its own seed.
-    struct Run {
-        spec: usize,
-        restart: Option<u32>,
-        seed: u64,
-        timesteps: u64,
-    }
-    let mut runs = Vec::new();
-    for (i, (_, _, cfg, _)) in jobs_spec.iter().enumerate() {
-        let n = args.restarts.unwrap_or(cfg.restarts);
-        for r in 0..n {
-            runs.push(Run {
-                spec: i,
-                restart: (n > 1).then_some(r),
-                seed: train::restart_seed(args.seed, r),
-                timesteps: args.timesteps.unwrap_or(cfg.timesteps),
-            });
-        }
-    }
-    // Runs train in lanes, one per thread; within a lane they are updated together (see rl::train).
-    // Dealt round-robin, so that each lane gets its share of every action's (differently costly)
-    // worlds; what a policy learns does not depend on its lane.
-    let lanes = threads.min(runs.len());
-    let lane_jobs: Vec<Vec<usize>> = (0..lanes)
-        .map(|l| (l..runs.len()).step_by(lanes).collect())
-        .collect();
-    let run_name = |r: &Run| {
-        let s = &jobs_spec[r.spec].3;
-        train::stem(&s.action, &s.config, r.restart).replacen('.', "/", 1)
+    let options = btc::rl::sweep::TrainOptions {
+        actions: args.action.clone(),
+        configs: configs(&args.config),
+        timesteps: args.timesteps,
+        seed: args.seed,
+        out: args
+            .out
+            .clone()
+            .unwrap_or_else(|| project::default_policy_dir(&args.file)),
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        restarts: args.restarts,
     };
-    let job_bars: Vec<ProgressBar> = runs
-        .iter()
-        .map(|r| {
-            let bar = bars.add(ProgressBar::new(r.timesteps));
-            bar.set_style(style.clone());
-            bar.set_prefix(run_name(r));
-            bar
-        })
-        .collect();
-    type Trained = Vec<(usize, train::Summary)>;
-    let results: Vec<Result<Trained, String>> = pool.install(|| {
-        use rayon::prelude::*;
-        lane_jobs
-            .par_iter()
-            .map(|lane| {
-                let jobs: Vec<Job> = lane
-                    .iter()
-                    .map(|&j| {
-                        let (n, a, cfg, s) = &jobs_spec[runs[j].spec];
-                        Job {
-                            mission: &missions[n],
-                            action: *a,
-                            cfg: cfg.clone(),
-                            spec: s.clone(),
-                            seed: runs[j].seed,
-                            restart: runs[j].restart,
-                        }
-                    })
-                    .collect();
-                let steps: Vec<u64> = lane.iter().map(|&j| runs[j].timesteps).collect();
-                let r = train::train(&jobs, &steps, &out, &mut |i, done, row| {
-                    let bar = &job_bars[lane[i]];
-                    bar.set_position(done);
-                    bar.set_message(format!(
-                        "reward {:.1}  {:.0} steps/s",
-                        row.ep_rew_mean, row.steps_per_s
-                    ));
-                });
-                lane.iter().for_each(|&j| job_bars[j].finish());
-                r.map(|sums| lane.iter().copied().zip(sums).collect())
-            })
-            .collect()
-    });
-    let mut by_job = Vec::new();
-    for r in results {
-        by_job.extend(r?);
-    }
-    by_job.sort_by_key(|(j, _)| *j);
-    // Of several restarts, the one with the best mean training reward takes the policy's own name.
-    let mut kept: HashMap<usize, u32> = HashMap::new();
-    for (i, (_, _, _, s)) in jobs_spec.iter().enumerate() {
-        let tried: Vec<(u32, f64)> = by_job
-            .iter()
-            .filter(|(j, _)| runs[*j].spec == i)
-            .filter_map(|(j, sum)| runs[*j].restart.map(|r| (r, sum.best_mean_reward)))
-            .collect();
-        if !tried.is_empty() {
-            kept.insert(i, train::keep_best(&out, &s.action, &s.config, &tried)?);
-        }
-    }
-    let ok: Vec<(String, String, train::Summary)> = by_job
-        .into_iter()
-        .map(|(j, sum)| {
-            let r = &runs[j];
-            let s = &jobs_spec[r.spec].3;
-            let config = match r.restart {
-                None => s.config.clone(),
-                Some(n) if kept.get(&r.spec) == Some(&n) => format!("{}.r{n} (kept)", s.config),
-                Some(n) => format!("{}.r{n}", s.config),
-            };
-            (s.action.clone(), config, sum)
-        })
-        .collect();
-    let mut by_action: Vec<String> = Vec::new();
-    for (a, _, _) in &ok {
-        if !by_action.contains(a) {
-            by_action.push(a.clone());
-        }
-    }
-    for a in &by_action {
-        let configs: Vec<String> = p
-            .learned(p.action_by_name(a).expect("learned action"))
-            .map(|l| l.configs.iter().map(|c| c.name.clone()).collect())
-            .unwrap_or_default();
-        let series: Vec<(String, Vec<train::LogRow>)> = configs
-            .iter()
-            .map(|c| {
-                let log = train::log_path(&out, &train::stem(a, c, None));
-                (c.clone(), train::read_log(&log))
-            })
-            .filter(|(_, rows)| !rows.is_empty())
-            .collect();
-        let svg = btc::rl::plot::svg(&format!("Training results for {a}"), &series);
-        let path = out.join(format!("{a}.svg"));
-        btc::atomic_write(&path, svg.as_bytes())
-            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
-    }
-    println!(
-        "{:<16} {:<22} {:>10} {:>9} {:>14} {:>10}",
-        "action", "config", "timesteps", "episodes", "best reward", "steps/s"
-    );
-    for (a, c, s) in &ok {
-        let resumed = if s.resumed_from > 0 {
-            format!("  (resumed at {})", s.resumed_from)
-        } else {
-            String::new()
-        };
-        println!(
-            "{a:<16} {c:<22} {:>10} {:>9} {:>14.1} {:>10.0}{resumed}",
-            s.timesteps, s.episodes, s.best_mean_reward, s.steps_per_s
-        );
-    }
-    println!(
-        "{:<16} {:<22} {:>10} {:>9} {:>14} {:>10.0}",
-        "all",
-        "",
-        ok.iter()
-            .map(|(_, _, s)| s.timesteps - s.resumed_from)
-            .sum::<u64>(),
-        ok.iter().map(|(_, _, s)| s.episodes).sum::<u64>(),
-        "",
-        ok.iter().map(|(_, _, s)| s.steps_per_s).sum::<f64>()
-    );
-    println!("policies, logs and plots in {}", out.display());
+    let bars = Bars {
+        all: indicatif::MultiProgress::new(),
+        runs: std::sync::OnceLock::new(),
+    };
+    let worlds = Worlds::embedded();
+    let report = worlds.of(&p)?.train(&args.file, &p, &bt, &options, &bars)?;
+    print!("{}", report.text());
     Ok(ExitCode::SUCCESS)
 }

@@ -1,119 +1,25 @@
-//! Episodes of a compiled tree in the minecraft world, and the paper's evaluation metrics
-//! (Tables 5 and 6): ACC violations, violation steps, time to completion, success and deaths.
+//! Evaluation: episodes of a compiled tree in a world, and the paper's metrics (Tables 5 and 6):
+//! ACC violations, violation steps, time to completion, success and terminal outcomes (deaths).
 
-use crate::acc::acc_of;
 use crate::chain::Bt;
-use crate::ir::{ActionId, CondId, Expr, Program};
-use crate::tick::{FlatTree, Status, Ticker};
-use crate::world::minecraft::sim::{Control, Outcome, Rng};
-use crate::world::minecraft::{Act, Arena, Scenario, Skill, World};
+use crate::ir::{CondId, Program};
+use crate::project::{numbered_scenario, scenario_path};
+use crate::rng::episode_seed;
+use crate::runtime::policy::{self, Policy};
+use crate::runtime::{Controller, Learned, Mission, Pick, Run, Scripted};
+use crate::tick::Status;
+use crate::world::{load_scenario, Scenario, World};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::collections::hash_map::{Entry, HashMap};
 use std::fmt::Write as _;
-use std::sync::Arc;
-
-/// What a compiled tree needs to run: the flat tree, its conditions, each action's skill and ACCs.
-pub struct Mission {
-    pub tree: FlatTree,
-    pub conditions: Vec<Expr>,
-    pub condition_names: Vec<String>,
-    pub action_names: Vec<String>,
-    pub skills: Vec<Skill>,
-    /// ACCs of each action (over all its occurrences), by action id.
-    pub accs: Vec<Vec<CondId>>,
-    /// Postconditions of each action, by action id.
-    pub post: Vec<Vec<CondId>>,
-    pub scenario: Scenario,
-    pub arena: Arc<Arena>,
-}
-
-impl Mission {
-    pub fn new(p: &Program, bt: &Bt, scenario: Scenario) -> Result<Mission, String> {
-        if p.world.name != crate::world::minecraft::VOCABULARY.name {
-            return Err(format!("world `{}` cannot be simulated", p.world.name));
-        }
-        let arena = Arc::new(Arena::build(&scenario));
-        Ok(Mission {
-            tree: FlatTree::new(bt),
-            conditions: p.conditions.iter().map(|c| c.expr.clone()).collect(),
-            condition_names: p.conditions.iter().map(|c| c.name.clone()).collect(),
-            action_names: p.actions.iter().map(|a| a.name.clone()).collect(),
-            skills: p.actions.iter().map(|a| Skill::from_ref(a.skill)).collect(),
-            accs: (0..p.actions.len())
-                .map(|i| acc_of(bt, p, ActionId(i as u32)))
-                .collect(),
-            post: p.actions.iter().map(|a| a.post.clone()).collect(),
-            scenario,
-            arena,
-        })
-    }
-
-    pub fn world(&self, seed: u64) -> World {
-        World::new(&self.scenario, self.arena.clone(), seed)
-    }
-}
-
-/// Decides each tick's control for the action the tree is running.
-pub trait Controller {
-    fn control(&mut self, m: &Mission, action: ActionId, world: &mut World) -> Act;
-}
-
-/// Every action runs its scripted skill.
-pub struct Scripted;
-
-impl Controller for Scripted {
-    fn control(&mut self, m: &Mission, action: ActionId, world: &mut World) -> Act {
-        m.skills[action.0 as usize].act(world)
-    }
-}
-
-/// Actions with a trained policy act on it; the rest run their skills. A policy samples its action
-/// (as it did in training, and as Stable-Baselines3's `predict` does by default) from `rng`, or with
-/// `greedy` takes the most probable one (Definition 6's argmax).
-pub struct Learned<'p> {
-    /// By action id.
-    pub policies: Vec<Option<&'p crate::rl::policy::Policy>>,
-    pub greedy: bool,
-    rng: Rng,
-    obs: Vec<f32>,
-}
-
-impl<'p> Learned<'p> {
-    pub fn new(
-        policies: Vec<Option<&'p crate::rl::policy::Policy>>,
-        greedy: bool,
-        seed: u64,
-    ) -> Learned<'p> {
-        Learned {
-            policies,
-            greedy,
-            rng: Rng::new(seed),
-            obs: vec![0.0; crate::world::minecraft::VOCABULARY.observation_size],
-        }
-    }
-}
-
-impl Controller for Learned<'_> {
-    fn control(&mut self, m: &Mission, action: ActionId, world: &mut World) -> Act {
-        match self.policies[action.0 as usize] {
-            Some(p) => {
-                world.observe(m.skills[action.0 as usize].target(), &mut self.obs);
-                let a = if self.greedy {
-                    p.greedy(&self.obs)
-                } else {
-                    p.sample(&self.obs, &mut self.rng).0
-                };
-                Act::Do(Control::PRIMITIVES[a])
-            }
-            None => m.skills[action.0 as usize].act(world),
-        }
-    }
-}
+use std::path::{Path, PathBuf};
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Episode {
     pub steps: u32,
     pub success: bool,
+    /// The episode ended in one of the world's terminal outcomes (minecraft's death).
     pub died: bool,
     /// At least one ACC violation happened.
     pub violated: bool,
@@ -122,7 +28,7 @@ pub struct Episode {
 }
 
 #[derive(Serialize)]
-struct TraceLine<'a> {
+struct TraceLine<'a, T: Serialize> {
     episode: usize,
     t: u32,
     root: Status,
@@ -130,90 +36,57 @@ struct TraceLine<'a> {
     control: Option<String>,
     conditions: Vec<(&'a str, bool)>,
     acc_violations: Vec<&'a str>,
-    /// x, z, health, hunger.
-    agent: (i32, i32, f32, f32),
-    /// x, z, awake.
-    hostiles: Vec<(i32, i32, bool)>,
-    cows: Vec<(i32, i32)>,
+    #[serde(flatten)]
+    world: T,
 }
 
-/// Episode seeds: distinct, and independent of how episodes are spread over threads.
-pub fn episode_seed(seed: u64, episode: usize) -> u64 {
-    Rng::new(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ episode as u64).next_u64()
-}
-
-/// Called before each tick's control is applied, with the action about to run (for `--render`).
-pub type OnFrame<'a> = dyn FnMut(&World, Option<&str>) + 'a;
+/// Called before each tick's control is applied, with the world and the action about to run
+/// (for `--render`).
+pub type OnFrame<'a, W> = dyn FnMut(&W, Option<&str>) + 'a;
 
 /// Runs one episode. An ACC violation begins at the first tick at which an ACC of the action that
 /// just ran is false, and lasts until every violated ACC holds again.
-pub fn run_episode(
-    m: &Mission,
-    world: &mut World,
-    ctl: &mut dyn Controller,
+pub fn run_episode<W: World>(
+    m: &Mission<W>,
+    world: W,
+    ctl: &mut impl Controller<W>,
     max_steps: u32,
     mut trace: Option<(&mut String, usize)>,
-    mut on_frame: Option<&mut OnFrame>,
+    mut on_frame: Option<&mut OnFrame<W>>,
 ) -> Episode {
-    let mut ticker = Ticker::new();
+    let mut run = Run::new(m, world);
     let mut ep = Episode::default();
-    let mut open: Vec<CondId> = Vec::new();
-    // Skills may update the world's memory (explore's waypoint), so conditions read a copy.
-    let mut frame: Vec<f64> = Vec::new();
     for t in 0..=max_steps {
-        frame.clear();
-        frame.extend_from_slice(world.sensors());
-        let mut chosen: Option<(ActionId, Control)> = None;
-        let root = ticker.tick(&m.tree, &m.conditions, &frame, |a| {
-            match ctl.control(m, a, world) {
-                Act::Do(c) => {
-                    chosen = Some((a, c));
-                    Status::Running
-                }
-                Act::Fail => Status::Failure,
-            }
-        });
+        let d = run.decide(ctl);
+        let ran = d.chosen.and_then(|(a, c)| c.map(|c| (a, c)));
+        let action = d.chosen.map(|(a, _)| m.action_name(a));
         if let Some((buf, episode)) = trace.as_mut() {
             let line = TraceLine {
                 episode: *episode,
                 t,
-                root,
-                action: chosen.map(|(a, _)| m.action_names[a.0 as usize].as_str()),
-                control: chosen.map(|(_, c)| format!("{c:?}")),
+                root: d.root,
+                action,
+                control: ran.map(|(_, c)| format!("{c:?}")),
                 conditions: (0..m.conditions.len())
                     .filter_map(|i| {
-                        ticker
-                            .evaluated(CondId(i as u32))
+                        run.evaluated(CondId(i as u32))
                             .map(|v| (m.condition_names[i].as_str(), v))
                     })
                     .collect(),
-                acc_violations: open
+                acc_violations: run
+                    .open_violations()
                     .iter()
                     .map(|c| m.condition_names[c.0 as usize].as_str())
                     .collect(),
-                agent: (
-                    world.agent.pos.x,
-                    world.agent.pos.z,
-                    world.agent.health,
-                    world.agent.hunger,
-                ),
-                hostiles: world
-                    .hostiles
-                    .iter()
-                    .map(|h| (h.pos.x, h.pos.z, h.awake))
-                    .collect(),
-                cows: world.cows.iter().map(|c| (c.pos.x, c.pos.z)).collect(),
+                world: run.world.trace(),
             };
             buf.push_str(&serde_json::to_string(&line).expect("trace lines serialise"));
             buf.push('\n');
         }
         if let Some(f) = on_frame.as_mut() {
-            f(
-                world,
-                chosen.map(|(a, _)| m.action_names[a.0 as usize].as_str()),
-            );
+            f(&run.world, action);
         }
-        if root == Status::Success {
+        if d.root == Status::Success {
             ep.success = true;
             ep.steps = t;
             return ep;
@@ -221,22 +94,12 @@ pub fn run_episode(
         if t == max_steps {
             break;
         }
-        let control = chosen.map_or(Control::Stay, |(_, c)| c);
-        world.step(control);
-        let s = world.sensors();
-        open.retain(|c| !m.conditions[c.0 as usize].holds(s));
-        if let Some((a, _)) = chosen {
-            for &c in &m.accs[a.0 as usize] {
-                if !open.contains(&c) && !m.conditions[c.0 as usize].holds(s) {
-                    open.push(c);
-                    ep.violated = true;
-                }
-            }
-        }
-        if !open.is_empty() {
+        let s = run.step(ran);
+        ep.violated |= s.violation_began;
+        if s.violating {
             ep.violation_steps += 1;
         }
-        if world.outcome == Some(Outcome::Died) {
+        if run.world.outcome().is_some() {
             ep.died = true;
             ep.steps = t + 1;
             return ep;
@@ -321,24 +184,27 @@ pub fn summarise(config: &str, eps: &[Episode]) -> Row {
 /// Runs `episodes` episodes in parallel; results are in episode order whatever the thread count.
 /// `make` builds each episode's controller from a seed of its own.
 /// With `trace`, each episode's trace lines are returned too, in order.
-pub fn run_many<C: Controller>(
-    m: &Mission,
+pub fn run_many<W: World, C: Controller<W>>(
+    m: &Mission<W>,
     episodes: usize,
     seed: u64,
     max_steps: u32,
     trace: bool,
     make: impl Fn(u64) -> C + Sync,
-) -> (Vec<Episode>, String) {
+) -> (Vec<Episode>, String)
+where
+    W::Scenario: Sync,
+{
     let results: Vec<(Episode, String)> = (0..episodes)
         .into_par_iter()
         .map(|i| {
-            let mut world = m.world(episode_seed(seed, i));
+            let world = m.world(episode_seed(seed, i));
             // The controller's own randomness is drawn apart from the world's.
             let mut ctl = make(episode_seed(seed ^ 0xC0FFEE, i));
             let mut buf = String::new();
             let ep = run_episode(
                 m,
-                &mut world,
+                world,
                 &mut ctl,
                 max_steps,
                 trace.then_some((&mut buf, i)),
@@ -365,6 +231,9 @@ pub struct Report {
     pub episodes: usize,
     pub seed: u64,
     pub rows: Vec<Row>,
+    /// What the world calls episodes that ended in an outcome (the `death_pct` column).
+    #[serde(skip)]
+    pub outcome_heading: &'static str,
 }
 
 pub fn report_text(r: &Report) -> String {
@@ -375,7 +244,12 @@ pub fn report_text(r: &Report) -> String {
     let _ = writeln!(
         s,
         "{:<12} {:>13} {:>18} {:>20} {:>8} {:>7}",
-        "config", "ACC viol. %", "viol. steps (SD)", "completion (SD)", "success", "deaths"
+        "config",
+        "ACC viol. %",
+        "viol. steps (SD)",
+        "completion (SD)",
+        "success",
+        r.outcome_heading
     );
     for row in &r.rows {
         let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
@@ -393,7 +267,11 @@ pub fn report_md(r: &Report) -> String {
         "Scenario {} ({} episodes, seed {})\n\n",
         r.scenario, r.episodes, r.seed
     );
-    s.push_str("| Configuration | ACC violations (% episodes) | ACC violation steps, mean | SD | Time to completion, mean | SD | Success % | Deaths % |\n");
+    let mut heading = r.outcome_heading.to_string();
+    if let Some(first) = heading.get_mut(..1) {
+        first.make_ascii_uppercase();
+    }
+    let _ = writeln!(s, "| Configuration | ACC violations (% episodes) | ACC violation steps, mean | SD | Time to completion, mean | SD | Success % | {heading} % |");
     s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for row in &r.rows {
         let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
@@ -404,4 +282,226 @@ pub fn report_md(r: &Report) -> String {
         );
     }
     s
+}
+
+/// Which configurations to evaluate.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Configs {
+    /// `scripted` and every configuration whose policies are all trained.
+    All,
+    /// One configuration (`scripted`: every action on its skill), whose policies must all be trained.
+    One(String),
+}
+
+/// A checked `btc run`.
+#[derive(Clone, Debug)]
+pub struct EvalOptions {
+    /// A scenario number (see [`crate::project::scenario_path`]) or a scenario file.
+    pub scenario: String,
+    pub episodes: usize,
+    pub seed: u64,
+    pub configs: Configs,
+    /// Step limit per episode (default: the scenario's).
+    pub max_steps: Option<u32>,
+    /// Keep one JSON line per tick of every episode.
+    pub trace: bool,
+    pub pick: Pick,
+    /// The folder of trained policies.
+    pub policies: PathBuf,
+}
+
+pub struct Evaluation {
+    pub report: Report,
+    /// With `trace`: the trace lines of every configuration's episodes, in order.
+    pub trace: String,
+    /// What the user should know: configurations left out for want of policies.
+    pub notes: Vec<String>,
+}
+
+/// Shows one rendered frame: the world as text with a status line under it.
+pub type Render<'a> = dyn FnMut(&str) + 'a;
+
+/// Evaluates a compiled tree in world `W`: each configuration asked for, with its trained policies,
+/// over the same episodes. With `render`, the first configuration's first episode is shown frame by
+/// frame first.
+pub fn evaluate<W: World>(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    o: &EvalOptions,
+    render: Option<&mut Render>,
+) -> Result<Evaluation, String> {
+    let scenario: W::Scenario = load_scenario(&scenario_path(tree, &o.scenario)?)?;
+    let Selected {
+        configs,
+        policies,
+        notes,
+    } = load_policies::<W>(p, bt, tree, &o.policies, &o.configs)?;
+    if o.episodes == 0 {
+        return Err("`--episodes` must be at least 1".into());
+    }
+    let mission = Mission::<W>::new(p, bt, scenario)?;
+    let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
+    fn learned(ps: &[Option<Policy>], pick: Pick, seed: u64) -> Learned<'_> {
+        Learned::new(ps.iter().map(Option::as_ref).collect(), pick, seed)
+    }
+    if let Some(show) = render {
+        let world = mission.world(episode_seed(o.seed, 0));
+        let mut frame = |w: &W, action: Option<&str>| {
+            show(&format!(
+                "{}{} t={} action={} {}",
+                w.render(),
+                configs[0],
+                w.tick(),
+                action.unwrap_or("-"),
+                w.status()
+            ))
+        };
+        let ctl_seed = episode_seed(o.seed ^ 0xC0FFEE, 0);
+        match &policies[0] {
+            None => run_episode(
+                &mission,
+                world,
+                &mut Scripted,
+                max_steps,
+                None,
+                Some(&mut frame),
+            ),
+            Some(ps) => run_episode(
+                &mission,
+                world,
+                &mut learned(ps, o.pick, ctl_seed),
+                max_steps,
+                None,
+                Some(&mut frame),
+            ),
+        };
+    }
+    let mut rows = Vec::new();
+    let mut trace = String::new();
+    for (c, pols) in configs.iter().zip(&policies) {
+        let (eps, t) = match pols {
+            None => run_many(&mission, o.episodes, o.seed, max_steps, o.trace, |_| {
+                Scripted
+            }),
+            Some(ps) => run_many(&mission, o.episodes, o.seed, max_steps, o.trace, |seed| {
+                learned(ps, o.pick, seed)
+            }),
+        };
+        rows.push(summarise(c, &eps));
+        trace.push_str(&t);
+    }
+    let report = Report {
+        scenario: match o.scenario.parse::<u64>() {
+            Ok(n) => n.into(),
+            Err(_) => o.scenario.clone().into(),
+        },
+        episodes: o.episodes,
+        seed: o.seed,
+        rows,
+        outcome_heading: W::vocabulary().outcome_heading,
+    };
+    Ok(Evaluation {
+        report,
+        trace,
+        notes,
+    })
+}
+
+/// One configuration's policies, by action id; `None` for `scripted`.
+type PolicySet = Option<Vec<Option<Policy>>>;
+
+/// The configurations to evaluate, each with its policies, and notes on those left out.
+struct Selected {
+    configs: Vec<String>,
+    policies: Vec<PolicySet>,
+    notes: Vec<String>,
+}
+
+/// The configurations to evaluate and, for learned ones, each action's policy (by action id).
+/// A policy trained for another spec or in another version of its training scenario is always
+/// refused.
+fn load_policies<W: World>(
+    p: &Program,
+    bt: &Bt,
+    tree: &Path,
+    dir: &Path,
+    which: &Configs,
+) -> Result<Selected, String> {
+    let specs = crate::spec::specs(p, bt).specs;
+    let mut training: HashMap<u32, W::Scenario> = HashMap::new();
+    let mut names: Vec<String> = Vec::new();
+    for s in &specs {
+        if !names.contains(&s.config) {
+            names.push(s.config.clone());
+        }
+    }
+    let wanted: Vec<String> = match which {
+        Configs::All => std::iter::once("scripted".to_string())
+            .chain(names.iter().cloned())
+            .collect(),
+        Configs::One(c) if c == "scripted" || names.contains(c) => vec![c.clone()],
+        Configs::One(c) => {
+            let mut all = vec!["scripted".to_string(), "all".to_string()];
+            all.extend(names.iter().cloned());
+            return Err(format!(
+                "unknown configuration `{c}`: this tree has {}",
+                all.join(", ")
+            ));
+        }
+    };
+    let (mut configs, mut sets, mut notes) = (Vec::new(), Vec::new(), Vec::new());
+    for c in wanted {
+        if c == "scripted" {
+            configs.push(c);
+            sets.push(None);
+            continue;
+        }
+        let mut set: Vec<Option<Policy>> = vec![None; p.actions.len()];
+        let mut missing = Vec::new();
+        for s in specs.iter().filter(|s| s.config == c) {
+            let path = policy::policy_path(dir, &s.action, &s.config);
+            if !path.exists() {
+                missing.push(s.action.clone());
+                continue;
+            }
+            let a = p
+                .action_by_name(&s.action)
+                .expect("specs name actions of the program");
+            let scenario = match s.scenario {
+                Some(n) => {
+                    if let Entry::Vacant(slot) = training.entry(n) {
+                        slot.insert(numbered_scenario(tree, n)?);
+                    }
+                    training.get(&n).map(|s| s.contents())
+                }
+                None => None,
+            };
+            set[a.0 as usize] = Some(policy::load_for(
+                dir,
+                s,
+                W::vocabulary().version,
+                scenario.as_deref(),
+            )?);
+        }
+        if !missing.is_empty() {
+            let msg = format!(
+                "no trained policy for {} in configuration `{c}` under `{}`; train with: btc train --config {c}",
+                missing.join(", "),
+                dir.display()
+            );
+            if *which == Configs::All {
+                notes.push(msg);
+                continue;
+            }
+            return Err(msg);
+        }
+        configs.push(c);
+        sets.push(Some(set));
+    }
+    Ok(Selected {
+        configs,
+        policies: sets,
+        notes,
+    })
 }

@@ -141,10 +141,9 @@ pub struct RlConfig {
     pub m_p: f64,
     pub m_t: f64,
     pub m_acc: f64,
-    /// Reward per point of damage dealt to hostiles (not in Definition 6; the paper's code had it).
-    pub m_damage: f64,
-    /// Reward on death (not in Definition 6; the paper's code had -1000).
-    pub m_death: f64,
+    /// The weights of the world's own reward terms (`Vocabulary::rewards`, in that order; minecraft's
+    /// `m_damage` and `m_death`): not in Definition 6, all 0 unless set.
+    pub world_rewards: Vec<f64>,
     pub end_on_acc: bool,
     pub scenario: Option<u32>,
     pub max_steps: u32,
@@ -155,14 +154,13 @@ pub struct RlConfig {
 }
 
 impl RlConfig {
-    pub fn defaults(name: &str) -> RlConfig {
+    pub fn defaults(name: &str, world: &Vocabulary) -> RlConfig {
         RlConfig {
             name: name.to_string(),
             m_p: 1000.0,
             m_t: -0.1,
             m_acc: 0.0,
-            m_damage: 0.0,
-            m_death: 0.0,
+            world_rewards: vec![0.0; world.rewards.len()],
             end_on_acc: false,
             scenario: None,
             max_steps: 2500,

@@ -1,8 +1,10 @@
 //! btc: a compiler and interpreter for backward-chained behavior trees that learn.
 //!
-//! The pipeline, one module per stage: [`load`] (files and imports) → [`syntax`] (parse) →
+//! The compiler, one module per stage: [`load`] (files and imports) → [`syntax`] (parse) →
 //! [`check`] (names, types, learn blocks → [`ir`]) → [`chain`] (Algorithm 1) → [`acc`]
-//! (Definition 5) → [`spec`] (Definition 6) and [`emit`] (DOT, text, tables).
+//! (Definition 5) → [`spec`] (Definition 6) and [`emit`] (DOT, text, tables). Past the compiler,
+//! everything is generic over [`world::World`]: [`tick`] and [`runtime`] run a tree in a world,
+//! [`eval`] measures it, [`rl`] trains its learned actions; [`registry`] picks a world by name.
 //! See ARCHITECTURE.md for the map and its invariants.
 
 pub mod acc;
@@ -14,7 +16,11 @@ pub mod eval;
 pub mod gen;
 pub mod ir;
 pub mod load;
+pub mod project;
+pub mod registry;
 pub mod rl;
+pub mod rng;
+pub mod runtime;
 pub mod source;
 pub mod spec;
 pub mod syntax;
@@ -22,6 +28,7 @@ pub mod tick;
 pub mod world;
 
 pub use gen::bench_table;
+pub use registry::Worlds;
 
 use std::path::Path;
 
@@ -42,17 +49,33 @@ impl Compilation {
     }
 }
 
-/// Compiles a `.bts` file: load, parse, check, chain. Only an unreadable root file is an `Err`.
+/// Compiles a `.bts` file against the embedded worlds: load, parse, check, chain. Only an
+/// unreadable root file is an `Err`.
 pub fn compile_file(path: &Path) -> Result<Compilation, String> {
+    compile_file_in(&Worlds::embedded(), path)
+}
+
+/// As [`compile_file`], for the worlds registered in `worlds`.
+pub fn compile_file_in(worlds: &Worlds, path: &Path) -> Result<Compilation, String> {
     let bytes =
         std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-    Ok(compile_bytes(path, path.display().to_string(), bytes))
+    Ok(compile_bytes_in(
+        worlds,
+        path,
+        path.display().to_string(),
+        bytes,
+    ))
 }
 
 /// As [`compile_file`], with the root's contents given; imports are read relative to `path`.
 pub fn compile_bytes(path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
+    compile_bytes_in(&Worlds::embedded(), path, name, bytes)
+}
+
+/// As [`compile_bytes`], for the worlds registered in `worlds`.
+pub fn compile_bytes_in(worlds: &Worlds, path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
     let (loaded, mut diags) = load::load_bytes(path, name, bytes);
-    let program = check::check(&loaded, &mut diags);
+    let program = check::check(&loaded, &worlds.vocabularies(), &mut diags);
     let output = match program {
         Some(p) if !diag::has_errors(&diags) => {
             let bt = chain::backchain(&p, &mut diags);

@@ -18,7 +18,7 @@ pub struct CondSpec {
     pub expr: String,
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Reward {
     /// Given when the postcondition holds after the step.
     pub m_p: f64,
@@ -26,10 +26,25 @@ pub struct Reward {
     pub m_acc: f64,
     /// Given otherwise.
     pub m_t: f64,
-    /// Added per point of damage dealt to hostiles (an extension; 0 is Definition 6).
-    pub m_damage: f64,
-    /// Added on death (an extension; 0 is Definition 6).
-    pub m_death: f64,
+    /// The world's own terms, added on top (an extension; all 0 is Definition 6), by their settings'
+    /// names: minecraft's `m_damage` per point of damage dealt to hostiles, `m_death` on death.
+    pub world: Vec<(&'static str, f64)>,
+}
+
+/// As a struct whose fields are `m_p`, `m_acc`, `m_t` and then the world's settings, so a spec reads
+/// the same whichever world declares the terms.
+impl Serialize for Reward {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut st = s.serialize_struct("Reward", 3 + self.world.len())?;
+        st.serialize_field("m_p", &self.m_p)?;
+        st.serialize_field("m_acc", &self.m_acc)?;
+        st.serialize_field("m_t", &self.m_t)?;
+        for (name, v) in &self.world {
+            st.serialize_field(name, v)?;
+        }
+        st.end()
+    }
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -101,8 +116,12 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
                     m_p: c.m_p,
                     m_acc: c.m_acc,
                     m_t: c.m_t,
-                    m_damage: c.m_damage,
-                    m_death: c.m_death,
+                    world: w
+                        .rewards
+                        .iter()
+                        .zip(&c.world_rewards)
+                        .map(|(r, v)| (r.setting, *v))
+                        .collect(),
                 },
                 termination: Termination {
                     on_postcondition: true,

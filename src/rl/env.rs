@@ -2,22 +2,23 @@
 //! tree, and only while the tree's running leaf is the learned action does the policy act.
 //!
 //! Reward after each of the action's steps: `m_p` when its postcondition holds, else `m_acc` when any
-//! of its ACCs is false, else `m_t`; plus `m_damage` per point of damage dealt to hostiles and `m_death`
-//! on death (extensions from the paper's public code; both default to 0). When the episode goes on
-//! while the rest of the tree runs (an ACC was violated without `end_on_acc`), every world tick until
-//! the action runs again adds Definition 6's reward for that tick (`m_acc` while an ACC is false, else
-//! `m_t`; `m_death` if the agent dies) to the step that handed over: the repair is the consequence of
+//! of its ACCs is false, else `m_t`; plus the world's own reward terms, each weighted by its setting
+//! (minecraft's `m_damage` per point of damage dealt to hostiles and `m_death` on death, extensions from
+//! the paper's public code; all default to 0). When the episode goes on while the rest of the tree runs
+//! (an ACC was violated without `end_on_acc`), every world tick until the action runs again adds
+//! Definition 6's reward for that tick (`m_acc` while an ACC is false, else `m_t`, and the world's
+//! terms of that tick) to the step that handed over: the repair is the consequence of
 //! that step, and the paper gives `M_ACC` "for every timestep in which the ACC is violated". The
 //! policy sees the repair as one (long) transition, a semi-MDP step. The action's episode ends
-//! when the postcondition holds, the agent dies, or `max_steps` of its steps pass (a truncation), and,
+//! when the postcondition holds, the world reports a terminal outcome (death), or `max_steps` of its steps pass (a truncation), and,
 //! with `end_on_acc`, when an ACC is violated: then the world is *not* reset; the rest of the tree
 //! repairs the ACC and the next episode starts when the action runs again.
 
-use crate::eval::{episode_seed, Mission};
 use crate::ir::{ActionId, RlConfig};
-use crate::tick::{Status, Ticker};
-use crate::world::minecraft::sim::{Control, Outcome};
-use crate::world::minecraft::{Act, Kind, World};
+use crate::rng::episode_seed;
+use crate::runtime::{Choice, Controller, Mission, Run};
+use crate::tick::Status;
+use crate::world::{Scenario, World};
 
 /// What one step of the learned action led to.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,15 +47,25 @@ pub trait Env {
     fn step(&mut self, action: usize) -> Result<Step, String>;
 }
 
+/// The other actions of the tree on their scripted skills; the learned one hands the tick back.
+struct AllBut(ActionId);
+
+impl<W: World> Controller<W> for AllBut {
+    #[inline]
+    fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
+        if action == self.0 {
+            Choice::Hand
+        } else {
+            world.act(m.skills[action.0 as usize]).into()
+        }
+    }
+}
+
 /// A training environment for one learned action in one scenario.
-pub struct TrainEnv<'m> {
-    m: &'m Mission,
+pub struct TrainEnv<'m, W: World> {
+    run: Run<'m, W>,
     pub action: ActionId,
     pub cfg: RlConfig,
-    target: Kind,
-    pub world: World,
-    ticker: Ticker,
-    frame: Vec<f64>,
     seed: u64,
     /// Worlds started so far (for seeding each start).
     worlds: usize,
@@ -62,104 +73,109 @@ pub struct TrainEnv<'m> {
     pub episode_steps: u32,
     /// Set when the world was reset since the action last acted.
     reset_since_step: bool,
-    obs_len: usize,
+    /// The world's reward terms of the last step.
+    terms: Vec<f64>,
 }
 
 /// Worlds started in a row without the learned action ever running: the scenario cannot train it.
 const MAX_IDLE_WORLDS: usize = 50;
 
-impl<'m> TrainEnv<'m> {
+impl<'m, W: World> TrainEnv<'m, W> {
     pub fn new(
-        m: &'m Mission,
+        m: &'m Mission<W>,
         action: ActionId,
         cfg: RlConfig,
         seed: u64,
-    ) -> Result<TrainEnv<'m>, String> {
-        let obs_len = crate::world::minecraft::VOCABULARY.observation_size;
+    ) -> Result<TrainEnv<'m, W>, String> {
         let mut env = TrainEnv {
-            m,
+            run: Run::new(m, m.world(episode_seed(seed, 0))),
             action,
-            target: m.skills[action.0 as usize].target(),
             cfg,
-            world: m.world(episode_seed(seed, 0)),
-            ticker: Ticker::new(),
-            frame: Vec::new(),
             seed,
             worlds: 1,
             episode_steps: 0,
             reset_since_step: false,
-            obs_len,
+            terms: vec![0.0; W::vocabulary().rewards.len()],
         };
         env.advance(false)?;
         Ok(env)
     }
 
+    /// The world as it is now, as the policy will act on it.
+    pub fn world(&self) -> &W {
+        &self.run.world
+    }
+
+    /// The world, to stage a situation (tests).
+    pub fn world_mut(&mut self) -> &mut W {
+        &mut self.run.world
+    }
+
     fn observation(&self) -> Vec<f32> {
-        let mut o = vec![0.0; self.obs_len];
-        self.world.observe(self.target, &mut o);
+        let mut o = vec![0.0; W::vocabulary().observation_size];
+        let skill = self.run.mission.skills[self.action.0 as usize];
+        self.run.world.observe(skill, &mut o);
         o
     }
 
     fn new_world(&mut self) {
-        self.world = self.m.world(episode_seed(self.seed, self.worlds));
+        let m = self.run.mission;
+        self.run
+            .restart(m.world(episode_seed(self.seed, self.worlds)));
         self.worlds += 1;
         self.reset_since_step = true;
     }
 
+    /// Adds the world's reward terms of the last step, weighted by the configuration's settings,
+    /// one by one (so the sum rounds the same whatever the number of terms).
+    fn add_world_reward(&mut self, reward: &mut f64) {
+        self.run.world.reward_terms(&mut self.terms);
+        for (w, amount) in self.cfg.world_rewards.iter().zip(&self.terms) {
+            *reward += w * amount;
+        }
+    }
+
+    fn episode_over(&self) -> bool {
+        self.run.world.outcome().is_some()
+            || self.run.world.tick() >= self.run.mission.scenario.max_steps()
+    }
+
     /// Runs the tree (other actions on their scripted skills) until the learned action is the
-    /// running leaf. A new world starts when the mission completes, the agent dies, or the scenario's
-    /// step limit passes. With `charge`, returns the reward the world ticks on the way earn the learned
-    /// action (until the first new world); else 0.
+    /// running leaf. A new world starts when the mission completes, the world reports an outcome,
+    /// or the scenario's step limit passes. With `charge`, returns the reward the world ticks on the
+    /// way earn the learned action (until the first new world); else 0.
     fn advance(&mut self, mut charge: bool) -> Result<f64, String> {
         let start_worlds = self.worlds;
         let mut reward = 0.0;
         loop {
             if self.worlds - start_worlds > MAX_IDLE_WORLDS {
+                let m = self.run.mission;
                 return Err(format!(
                     "`{}` never ran in {MAX_IDLE_WORLDS} episodes of scenario `{}`: it cannot be trained there",
-                    self.m.action_names[self.action.0 as usize], self.m.scenario.name
+                    m.action_name(self.action),
+                    m.scenario.name()
                 ));
             }
-            self.frame.clear();
-            self.frame.extend_from_slice(self.world.sensors());
-            let me = self.action;
-            let (m, world) = (self.m, &mut self.world);
-            let mut chosen: Option<(ActionId, Option<Control>)> = None;
-            let root = self.ticker.tick(&m.tree, &m.conditions, &self.frame, |a| {
-                if a == me {
-                    chosen = Some((a, None));
-                    return Status::Running;
-                }
-                match m.skills[a.0 as usize].act(world) {
-                    Act::Do(c) => {
-                        chosen = Some((a, Some(c)));
-                        Status::Running
-                    }
-                    Act::Fail => Status::Failure,
-                }
-            });
-            match chosen {
+            let d = self.run.decide(&mut AllBut(self.action));
+            match d.chosen {
                 Some((_, None)) => return Ok(reward),
-                _ if root == Status::Success => {
+                _ if d.root == Status::Success => {
                     charge = false;
                     self.new_world();
                     continue;
                 }
-                Some((_, Some(c))) => self.world.step(c),
-                None => self.world.step(Control::Stay),
-            }
-            let died = self.world.outcome == Some(Outcome::Died);
+                Some((a, Some(c))) => self.run.step(Some((a, c))),
+                None => self.run.step(None),
+            };
             if charge {
-                reward += if self.acc_violated() {
+                reward += if self.run.acc_violated(self.action) {
                     self.cfg.m_acc
                 } else {
                     self.cfg.m_t
                 };
-                if died {
-                    reward += self.cfg.m_death;
-                }
+                self.add_world_reward(&mut reward);
             }
-            if died || self.world.tick >= self.m.scenario.max_steps {
+            if self.episode_over() {
                 charge = false;
                 self.new_world();
             }
@@ -169,12 +185,11 @@ impl<'m> TrainEnv<'m> {
     /// Applies the policy's primitive action (an index into the Discrete action space).
     fn step_action(&mut self, action: usize) -> Result<Step, String> {
         self.reset_since_step = false;
-        self.world.step(Control::PRIMITIVES[action]);
+        self.run.step(Some((self.action, W::primitive(action))));
         self.episode_steps += 1;
-        let m = self.m;
-        let post = self.post_holds();
-        let acc_violated = self.acc_violated();
-        let died = self.world.outcome == Some(Outcome::Died);
+        let post = self.run.post_holds(self.action);
+        let acc_violated = self.run.acc_violated(self.action);
+        let ended = self.run.world.outcome().is_some();
         let cfg = &self.cfg;
         let mut reward = if post {
             cfg.m_p
@@ -183,17 +198,15 @@ impl<'m> TrainEnv<'m> {
         } else {
             cfg.m_t
         };
-        reward += cfg.m_damage * self.world.damage_dealt as f64;
-        if died {
-            reward += cfg.m_death;
-        }
-        let terminated = post || died || (cfg.end_on_acc && acc_violated);
-        let truncated = !terminated
-            && (self.episode_steps >= cfg.max_steps || self.world.tick >= m.scenario.max_steps);
+        self.add_world_reward(&mut reward);
+        let cfg = &self.cfg;
+        let terminated = post || ended || (cfg.end_on_acc && acc_violated);
+        let out_of_time = self.run.world.tick() >= self.run.mission.scenario.max_steps();
+        let truncated = !terminated && (self.episode_steps >= cfg.max_steps || out_of_time);
         let final_obs = truncated.then(|| self.observation());
         if terminated || truncated {
             self.episode_steps = 0;
-            if died || post || self.world.tick >= m.scenario.max_steps {
+            if ended || post || out_of_time {
                 // After success the rest of the tree would finish the mission; a fresh start trains more.
                 self.new_world();
             }
@@ -215,28 +228,14 @@ impl<'m> TrainEnv<'m> {
             post,
         })
     }
-
-    fn acc_violated(&self) -> bool {
-        let s = self.world.sensors();
-        self.m.accs[self.action.0 as usize]
-            .iter()
-            .any(|c| !self.m.conditions[c.0 as usize].holds(s))
-    }
-
-    fn post_holds(&self) -> bool {
-        let s = self.world.sensors();
-        self.m.post[self.action.0 as usize]
-            .iter()
-            .all(|c| self.m.conditions[c.0 as usize].holds(s))
-    }
 }
 
-impl Env for TrainEnv<'_> {
+impl<W: World> Env for TrainEnv<'_, W> {
     fn obs_len(&self) -> usize {
-        self.obs_len
+        W::vocabulary().observation_size
     }
     fn n_actions(&self) -> usize {
-        Control::PRIMITIVES.len()
+        W::vocabulary().primitive_actions.len()
     }
     fn observe(&self) -> Vec<f32> {
         self.observation()

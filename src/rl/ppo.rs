@@ -12,9 +12,9 @@
 //! instead of by autograd, whose graph bookkeeping cost more than the arithmetic; the unit tests below
 //! check it against autograd's, and `clip_and_step` against torch's `clip_grad_norm_` and Adam.
 
-use super::policy::{Mlp, Policy, PolicyMeta};
 use crate::ir::PpoParams;
-use crate::world::minecraft::sim::Rng;
+use crate::rng::Rng;
+use crate::runtime::policy::{Mlp, Policy, PolicyMeta};
 use tch::{Kind, Tensor};
 
 pub const HIDDEN: [usize; 2] = [64, 64];

@@ -8,19 +8,20 @@
 
 use super::env::{Env, TrainEnv};
 use super::gae::gae;
-use super::policy::{fingerprint, Policy, PolicyMeta, WORLD_VERSION};
 use super::ppo::{update_group, Batch, Model, Ppo, Rollout};
-use crate::eval::{episode_seed, Mission};
 use crate::ir::{ActionId, RlConfig};
+use crate::rng::{episode_seed, Rng};
+use crate::runtime::policy::{fingerprint, Policy, PolicyMeta};
+use crate::runtime::Mission;
 use crate::spec::RlSpec;
-use crate::world::minecraft::sim::Rng;
+use crate::world::{Scenario, World};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// One (action, configuration) to train, from one seed.
-pub struct Job<'m> {
-    pub mission: &'m Mission,
+pub struct Job<'m, W: World> {
+    pub mission: &'m Mission<W>,
     pub action: ActionId,
     pub cfg: RlConfig,
     pub spec: RlSpec,
@@ -40,7 +41,7 @@ pub fn restart_seed(seed: u64, r: u32) -> u64 {
     }
 }
 
-pub use super::policy::stem;
+pub use crate::runtime::policy::stem;
 
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LogRow {
@@ -180,7 +181,7 @@ pub fn log_path(dir: &Path, stem: &str) -> PathBuf {
 }
 
 pub fn best_policy_path(dir: &Path, stem: &str) -> PathBuf {
-    super::policy::stem_path(dir, stem)
+    crate::runtime::policy::stem_path(dir, stem)
 }
 
 /// Of the restarts of one (action, configuration), given as (restart, best mean training reward),
@@ -223,6 +224,7 @@ pub struct Summary {
 /// What `train` keeps per job besides its learner.
 struct Books {
     fp: String,
+    world_version: &'static str,
     action: String,
     config: String,
     seed: u64,
@@ -243,7 +245,7 @@ impl Books {
             action: self.action.clone(),
             config: self.config.clone(),
             fingerprint: self.fp.clone(),
-            world_version: WORLD_VERSION.to_string(),
+            world_version: self.world_version.to_string(),
             seed: self.seed,
             timesteps,
             actor_sizes: vec![self.obs_len, 64, 64, self.n_actions],
@@ -280,8 +282,8 @@ impl Books {
 /// Trains `jobs` side by side in one lane, each for `timesteps[i]` environment steps from its seed,
 /// writing under `dir`. A checkpoint there for the same spec and seed is resumed. `progress` is told
 /// a job's index, its steps done and its log row after each of its rollouts.
-pub fn train(
-    jobs: &[Job],
+pub fn train<W: World>(
+    jobs: &[Job<W>],
     timesteps: &[u64],
     dir: &Path,
     progress: &mut dyn FnMut(usize, u64, &LogRow),
@@ -295,9 +297,11 @@ pub fn train(
         let (seed, stem) = (job.seed, stem(action, config, job.restart));
         let n_actions = job.spec.action_space.discrete;
         let obs_len = job.spec.observation.size;
-        let fp = fingerprint(&job.spec, Some(&job.mission.scenario));
+        let version = W::vocabulary().version;
+        let fp = fingerprint(&job.spec, version, Some(&job.mission.scenario.contents()));
         let mut b = Books {
             fp: fp.clone(),
+            world_version: version,
             action: action.to_string(),
             config: config.to_string(),
             seed,
@@ -443,7 +447,7 @@ impl<'e> Learner<'e> {
             action: String::new(),
             config: String::new(),
             fingerprint: String::new(),
-            world_version: WORLD_VERSION.to_string(),
+            world_version: String::new(),
             seed: 0,
             timesteps: 0,
             actor_sizes: Vec::new(),

@@ -1,13 +1,16 @@
 //! Learning: Definition 6's rewards and terminations on staged world situations, the no-reset rule,
 //! policy files and fingerprints, and (with libtorch) PPO itself.
 
-use btc::eval::Mission;
 use btc::ir::{ActionId, RlConfig};
 use btc::rl::env::{Env, TrainEnv};
-use btc::rl::policy::{self, Mlp, Policy, PolicyMeta};
-use btc::world::minecraft::sim::Pos;
-use btc::world::minecraft::Scenario;
+use btc::runtime::policy::{self, Mlp, Policy, PolicyMeta};
+use btc::runtime::Mission;
+use btc::world::grid::Pos;
+use btc::world::minecraft::{Minecraft, Scenario, VOCABULARY};
+use btc::world::Scenario as _;
 use std::path::Path;
+
+const VERSION: &str = VOCABULARY.version;
 
 fn minecraft() -> (btc::ir::Program, btc::chain::Bt) {
     let c = btc::compile_file(Path::new("trees/minecraft.bts")).unwrap();
@@ -18,7 +21,7 @@ fn scenario(n: u32) -> Scenario {
     Scenario::load(Path::new(&format!("scenarios/{n}.ron"))).unwrap()
 }
 
-fn mission(n: u32) -> (Mission, btc::ir::Program, btc::chain::Bt) {
+fn mission(n: u32) -> (Mission<Minecraft>, btc::ir::Program, btc::chain::Bt) {
     let (p, bt) = minecraft();
     (Mission::new(&p, &bt, scenario(n)).unwrap(), p, bt)
 }
@@ -43,8 +46,8 @@ fn postcondition_pays_m_p_and_ends_the_episode() {
     let c = cfg(&p, chase, "standard");
     let mut env = TrainEnv::new(&m, chase, c.clone(), 1).unwrap();
     // Stage it: the cow next to the agent. Whatever the cow does this tick, it stays within 2.
-    let me = env.world.agent.pos;
-    env.world.cows[0].pos = Pos::new(me.x + 1, me.z);
+    let me = env.world().agent.pos;
+    env.world_mut().cows[0].pos = Pos::new(me.x + 1, me.z);
     let s = env.step(STAY).unwrap();
     assert!(s.post && s.terminated && !s.truncated);
     assert_eq!(s.reward as f64, c.m_p);
@@ -57,12 +60,12 @@ fn acc_violation_pays_m_acc_and_ends_only_with_end_on_acc() {
     for (config, ends) in [("neg_reward", false), ("nr_ee", true)] {
         let c = cfg(&p, chase, config);
         let mut env = TrainEnv::new(&m, chase, c.clone(), 2).unwrap();
-        env.world.hostiles[0].awake = true; // safe_from_hostiles, an ACC of chase_cow, is now false
-        let tick_before = env.world.tick;
+        env.world_mut().hostiles[0].awake = true; // safe_from_hostiles, an ACC of chase_cow, is now false
+        let tick_before = env.world().tick;
         let s = env.step(STAY).unwrap();
         assert!(s.acc_violated && !s.post, "{config}");
         assert_eq!(s.terminated, ends, "{config}");
-        let repair_ticks = (env.world.tick - tick_before - 1) as f64;
+        let repair_ticks = (env.world().tick - tick_before - 1) as f64;
         if ends {
             assert_eq!(s.reward as f64, c.m_acc, "{config}");
         } else {
@@ -81,15 +84,15 @@ fn acc_violation_pays_m_acc_and_ends_only_with_end_on_acc() {
         // Either way the world is not reset: the rest of the tree (defeat_hostile's skill) repairs
         // the ACC, and chase_cow runs again, later in the same world.
         assert!(
-            env.world.tick > tick_before + 1,
+            env.world().tick > tick_before + 1,
             "{config}: the world went on"
         );
         assert!(
-            env.world.hostiles.is_empty(),
+            env.world().hostiles.is_empty(),
             "{config}: the hostile was defeated first"
         );
         assert!(
-            env.world.agent.hunger > 10.0,
+            env.world().agent.hunger > 10.0,
             "{config}: still the same hungry agent"
         );
     }
@@ -127,39 +130,39 @@ fn death_ends_the_episode_and_a_kill_pays_damage() {
     let c = cfg(&p, fight, "standard");
     let mut env = TrainEnv::new(&m, fight, c.clone(), 4).unwrap();
     // A hostile with 1 health right ahead: the attack kills it, so safe_from_hostiles holds.
-    let me = env.world.agent.pos;
-    let ahead = me.step(env.world.agent.facing);
-    env.world.hostiles[0].pos = ahead;
-    env.world.hostiles[0].health = 1.0;
-    env.world.agent.cooldown = 0;
+    let me = env.world().agent.pos;
+    let ahead = me.step(env.world().agent.facing);
+    env.world_mut().hostiles[0].pos = ahead;
+    env.world_mut().hostiles[0].health = 1.0;
+    env.world_mut().agent.cooldown = 0;
     let s = env.step(ATTACK).unwrap();
     assert!(s.post && s.terminated);
     assert_eq!(
         s.reward as f64,
-        c.m_p + c.m_damage * btc::world::minecraft::sim::SWORD_DAMAGE as f64
+        c.m_p + c.world_rewards[0] * btc::world::minecraft::rules::SWORD_DAMAGE as f64
     );
     // Death: a dying agent ends the episode with m_death added.
     let mut env = TrainEnv::new(&m, fight, c.clone(), 5).unwrap();
-    env.world.agent.health = 0.5;
-    let me = env.world.agent.pos;
-    env.world.hostiles[0].pos = Pos::new(me.x, me.z + 1);
-    env.world.hostiles[0].cooldown = 1;
+    env.world_mut().agent.health = 0.5;
+    let me = env.world().agent.pos;
+    env.world_mut().hostiles[0].pos = Pos::new(me.x, me.z + 1);
+    env.world_mut().hostiles[0].cooldown = 1;
     let s = env.step(STAY).unwrap();
     assert!(s.terminated && !s.post);
     assert!(
-        (s.reward as f64 - (c.m_t + c.m_death)).abs() < 1e-3
-            || (s.reward as f64 - (c.m_acc + c.m_death)).abs() < 1e-3
+        (s.reward as f64 - (c.m_t + c.world_rewards[1])).abs() < 1e-3
+            || (s.reward as f64 - (c.m_acc + c.world_rewards[1])).abs() < 1e-3
     );
 }
 
 fn tiny_policy(seed: u64, fingerprint: &str) -> Policy {
-    let mut rng = btc::world::minecraft::sim::Rng::new(seed);
+    let mut rng = btc::rng::Rng::new(seed);
     let mut mlp = |sizes: &[usize]| Mlp {
         sizes: sizes.to_vec(),
         layers: sizes
             .windows(2)
             .map(|w| {
-                let f = |rng: &mut btc::world::minecraft::sim::Rng, n| {
+                let f = |rng: &mut btc::rng::Rng, n| {
                     (0..n)
                         .map(|_| rng.below(1000) as f32 / 1000.0 - 0.5)
                         .collect()
@@ -175,7 +178,7 @@ fn tiny_policy(seed: u64, fingerprint: &str) -> Policy {
             action: "chase_cow".into(),
             config: "nr_ee".into(),
             fingerprint: fingerprint.into(),
-            world_version: policy::WORLD_VERSION.into(),
+            world_version: VERSION.into(),
             seed,
             timesteps: 10,
             actor_sizes: vec![4, 3, 2],
@@ -198,9 +201,12 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
     let arena = scenario(2);
     let dir = std::env::temp_dir().join(format!("btc-policy-{}", std::process::id()));
     let path = policy::policy_path(&dir, "chase_cow", "nr_ee");
-    let good = tiny_policy(7, &policy::fingerprint(spec, Some(&arena)));
+    let good = tiny_policy(
+        7,
+        &policy::fingerprint(spec, VERSION, Some(&arena.contents())),
+    );
     good.save(&path).unwrap();
-    let back = policy::load_for(&dir, spec, Some(&arena)).unwrap();
+    let back = policy::load_for(&dir, spec, VERSION, Some(&arena.contents())).unwrap();
     assert_eq!(back, good);
     assert_eq!(
         back.greedy(&[0.1, 0.2, 0.3, 0.4]),
@@ -212,13 +218,16 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
         .find(|s| s.action == "chase_cow" && s.config == "standard")
         .unwrap();
     assert_ne!(
-        policy::fingerprint(other, Some(&arena)),
-        policy::fingerprint(spec, Some(&arena))
+        policy::fingerprint(other, VERSION, Some(&arena.contents())),
+        policy::fingerprint(spec, VERSION, Some(&arena.contents()))
     );
-    tiny_policy(7, &policy::fingerprint(other, Some(&arena)))
-        .save(&path)
-        .unwrap();
-    let e = policy::load_for(&dir, spec, Some(&arena)).unwrap_err();
+    tiny_policy(
+        7,
+        &policy::fingerprint(other, VERSION, Some(&arena.contents())),
+    )
+    .save(&path)
+    .unwrap();
+    let e = policy::load_for(&dir, spec, VERSION, Some(&arena.contents())).unwrap_err();
     assert!(
         e.contains("retrain") && e.contains("btc train --action chase_cow --config nr_ee"),
         "{e}"
@@ -227,7 +236,7 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
     good.save(&path).unwrap();
     let mut edited = arena.clone();
     edited.hostiles[0].health += 10.0;
-    let e = policy::load_for(&dir, spec, Some(&edited)).unwrap_err();
+    let e = policy::load_for(&dir, spec, VERSION, Some(&edited.contents())).unwrap_err();
     assert!(
         e.contains("training scenario") && e.contains("retrain"),
         "{e}"
@@ -235,7 +244,10 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
     let mut renamed = arena.clone();
     renamed.name = "another name".into();
     renamed.description = "another description".into();
-    assert_eq!(policy::load_for(&dir, spec, Some(&renamed)).unwrap(), good);
+    assert_eq!(
+        policy::load_for(&dir, spec, VERSION, Some(&renamed.contents())).unwrap(),
+        good
+    );
     // A truncated file is an error, not a panic.
     let bytes = good.to_bytes();
     std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
@@ -249,7 +261,13 @@ fn shipped_policies_match_the_tree() {
     let (p, bt) = minecraft();
     for spec in btc::spec::specs(&p, &bt).specs {
         let arena = scenario(spec.scenario.unwrap());
-        policy::load_for(Path::new("policies/minecraft"), &spec, Some(&arena)).unwrap();
+        policy::load_for(
+            Path::new("policies/minecraft"),
+            &spec,
+            VERSION,
+            Some(&arena.contents()),
+        )
+        .unwrap();
     }
 }
 
@@ -260,7 +278,7 @@ mod torch {
     use btc::rl::env::Step;
     use btc::rl::ppo::Ppo;
     use btc::rl::train::{self, learn, Job, Learner};
-    use btc::world::minecraft::sim::Rng;
+    use btc::rng::Rng;
 
     /// A corridor of 8 cells: action 2 steps right, 3 steps left, the rest stay. Reaching the right
     /// end pays `gain`; each step costs `gain / 100`; 40 steps truncate.
@@ -469,7 +487,7 @@ mod torch {
     }
 
     /// chase_cow's nr_ee problem with 256-step rollouts, on one libtorch thread.
-    fn short_nr_ee_chase() -> (Mission, ActionId, RlConfig, btc::spec::RlSpec) {
+    fn short_nr_ee_chase() -> (Mission<Minecraft>, ActionId, RlConfig, btc::spec::RlSpec) {
         tch::set_num_threads(1);
         let (m, p, bt) = mission(2);
         let chase = p.action_by_name("chase_cow").unwrap();
@@ -530,11 +548,19 @@ mod torch {
         assert!(rows
             .windows(2)
             .all(|w| w[1].timesteps == w[0].timesteps + 256));
-        let saved =
-            Policy::load(&btc::rl::policy::policy_path(&dir, "chase_cow", "nr_ee")).unwrap();
+        let saved = Policy::load(&btc::runtime::policy::policy_path(
+            &dir,
+            "chase_cow",
+            "nr_ee",
+        ))
+        .unwrap();
         assert_eq!(
             saved.meta.fingerprint,
-            btc::rl::policy::fingerprint(&job.spec, Some(&job.mission.scenario))
+            btc::runtime::policy::fingerprint(
+                &job.spec,
+                VERSION,
+                Some(&job.mission.scenario.contents())
+            )
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -543,7 +569,7 @@ mod torch {
     fn restarts_train_from_fresh_seeds_and_the_best_reward_is_kept() {
         let (m, chase, c, spec) = short_nr_ee_chase();
         let dir = std::env::temp_dir().join(format!("btc-restarts-{}", std::process::id()));
-        let jobs: Vec<Job> = (0..3)
+        let jobs: Vec<Job<Minecraft>> = (0..3)
             .map(|r| Job {
                 mission: &m,
                 action: chase,

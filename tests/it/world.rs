@@ -1,9 +1,12 @@
 //! World rules, scenarios and episodes: fire, knockback, aggro, determinism, the paper's problem.
 
-use btc::eval::{self, Mission, Scripted};
+use btc::eval;
+use btc::runtime::{Mission, Scripted};
+use btc::world::grid::{Dir, Pos};
+use btc::world::minecraft::rules::{self as sim, Control, Kind, Tile};
 use btc::world::minecraft::scenario::Scenario;
-use btc::world::minecraft::sim::{self, Control, Dir, Pos, Tile};
-use btc::world::minecraft::{Arena, World};
+use btc::world::minecraft::{Arena, Minecraft};
+use btc::world::World as _;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -19,7 +22,7 @@ const OPEN: &str = "Scenario(name: \"t\", half: 10, fire: [Tile(x: 3, z: 0)],
 #[test]
 fn fire_hurts_on_and_next_to_it() {
     let (s, a) = scenario(OPEN);
-    let mut w = World::new(&s, a, 0);
+    let mut w = Minecraft::new(&s, a, 0);
     w.step(Control::Stay);
     assert_eq!(w.agent.health, 20.0);
     w.step(Control::Forward); // (1,0): two cells from the fire.
@@ -37,7 +40,7 @@ fn fire_hurts_on_and_next_to_it() {
 #[test]
 fn walls_stop_the_agent_and_it_dies_at_zero_health() {
     let (s, a) = scenario(OPEN);
-    let mut w = World::new(&s, a, 0);
+    let mut w = Minecraft::new(&s, a, 0);
     w.agent.facing = Dir::North;
     for _ in 0..20 {
         w.step(Control::Forward);
@@ -56,7 +59,7 @@ fn hostiles_wake_within_aggro_radius_in_line_of_sight() {
         "Scenario(name: \"t\", half: 15, agent: (x: Range(-12, -12), z: Range(0, 0), facing: East),
         hostiles: [(x: Range(0, 0), z: Range(0, 0))], max_steps: 100)";
     let (s, a) = scenario(text);
-    let mut w = World::new(&s, a, 0);
+    let mut w = Minecraft::new(&s, a, 0);
     w.step(Control::Stay);
     assert!(!w.hostiles[0].awake, "12 cells away it stays idle");
     w.agent.pos = Pos::new(-(sim::AGGRO_RADIUS as i32), 0);
@@ -82,7 +85,7 @@ fn hostile_strikes_with_knockback_into_fire() {
         agent: (x: Range(0, 0), z: Range(0, 0), facing: East),
         hostiles: [(x: Range(1, 1), z: Range(0, 0), awake: true)], max_steps: 100)";
     let (s, a) = scenario(text);
-    let mut w = World::new(&s, a, 0);
+    let mut w = Minecraft::new(&s, a, 0);
     let mut struck = false;
     for _ in 0..sim::HOSTILE_COOLDOWN {
         w.step(Control::Stay);
@@ -108,7 +111,7 @@ fn attacks_kill_and_a_cow_drops_food() {
     let text = "Scenario(name: \"t\", half: 10, agent: (x: Range(0, 0), z: Range(0, 0), facing: East, sword: true),
         cows: [(x: Range(1, 1), z: Range(0, 0))], max_steps: 100)";
     let (s, a) = scenario(text);
-    let mut w = World::new(&s, a, 0);
+    let mut w = Minecraft::new(&s, a, 0);
     let hits = (sim::COW_HEALTH / sim::SWORD_DAMAGE).ceil() as u32;
     let mut t = 0;
     while !w.cows.is_empty() && t < 200 {
@@ -125,7 +128,7 @@ fn attacks_kill_and_a_cow_drops_food() {
     );
 }
 
-fn mission(n: u32) -> Mission {
+fn mission(n: u32) -> Mission<Minecraft> {
     let c = btc::compile_file(Path::new("trees/minecraft.bts")).unwrap();
     let (p, bt) = c.output.unwrap();
     let s = Scenario::load(Path::new(&format!("scenarios/{n}.ron"))).unwrap();
@@ -182,10 +185,10 @@ fn a_scenario_sets_its_hostiles_health_and_policies_see_the_fraction_left() {
     let mut w = m.world(0);
     assert_eq!(w.hostiles[0].health, 120.0);
     let mut obs = vec![0.0; btc::world::minecraft::VOCABULARY.observation_size];
-    w.observe(sim::Kind::Cow, &mut obs);
+    w.observation(Kind::Cow, &mut obs);
     assert_eq!(obs[10], 1.0);
     w.hostiles[0].health = 30.0;
-    w.observe(sim::Kind::Cow, &mut obs);
+    w.observation(Kind::Cow, &mut obs);
     assert_eq!(obs[10], 0.25);
     let bad =
         "Scenario(name: \"t\", half: 10, agent: (x: Range(0, 0), z: Range(0, 0), facing: East),

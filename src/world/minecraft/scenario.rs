@@ -70,7 +70,7 @@ pub struct HostileStart {
 }
 
 fn hostile_health() -> f32 {
-    super::sim::HOSTILE_HEALTH
+    super::rules::HOSTILE_HEALTH
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -101,17 +101,37 @@ pub struct Scenario {
     pub max_steps: u32,
 }
 
-impl Scenario {
-    pub fn from_ron(text: &str) -> Result<Scenario, String> {
+impl crate::world::Scenario for Scenario {
+    fn from_ron(text: &str) -> Result<Scenario, String> {
         let s: Scenario = ron::from_str(text).map_err(|e| e.to_string())?;
         s.validate()?;
         Ok(s)
     }
 
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn max_steps(&self) -> u32 {
+        self.max_steps
+    }
+
+    fn contents(&self) -> String {
+        let mut s = self.clone();
+        s.name.clear();
+        s.description.clear();
+        serde_json::to_string(&s).expect("scenarios serialise")
+    }
+}
+
+impl Scenario {
+    /// Parses and validates a scenario file's text (as [`crate::world::Scenario::from_ron`]).
+    pub fn from_ron(text: &str) -> Result<Scenario, String> {
+        <Scenario as crate::world::Scenario>::from_ron(text)
+    }
+
     pub fn load(path: &Path) -> Result<Scenario, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read scenario `{}`: {e}", path.display()))?;
-        Scenario::from_ron(&text).map_err(|e| format!("{}: {e}", path.display()))
+        crate::world::load_scenario(path)
     }
 
     fn validate(&self) -> Result<(), String> {

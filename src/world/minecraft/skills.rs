@@ -1,16 +1,12 @@
 //! The scripted skills that non-learned actions run. Each turns the world's state into one
 //! [`Control`] per tick, or reports that it cannot act (the action then returns Failure).
 
-use super::sim::{Control, Dir, Item, Kind, Pos, Tile, World};
-use std::collections::VecDeque;
+use super::rules::{Control, Item, Kind, Tile};
+use super::sim::Minecraft;
+use crate::world::grid::{Dir, Pos, Search, UNREACHED};
 
-/// A skill's answer for this tick.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Act {
-    Do(Control),
-    /// The skill has nothing to act on (no target, no food, …).
-    Fail,
-}
+/// A minecraft skill's answer for this tick.
+pub type Act = crate::world::Act<Control>;
 
 /// The minecraft skills, in the vocabulary's order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -60,7 +56,7 @@ impl Skill {
         }
     }
 
-    pub fn act(self, w: &mut World) -> Act {
+    pub fn act(self, w: &mut Minecraft) -> Act {
         match self {
             Skill::Flee(Kind::Fire) => flee_fire(w),
             Skill::Flee(k) => match w.nearest(k) {
@@ -123,11 +119,11 @@ fn face(facing: Dir, d: Dir) -> Control {
 }
 
 /// Down the arena's precomputed distance-to-safety field: the shortest way out of fire's reach.
-fn flee_fire(w: &World) -> Act {
+fn flee_fire(w: &Minecraft) -> Act {
     let a = &w.arena;
     let me = w.agent.pos;
     let here = a.to_safety[a.idx(me)];
-    if here == u16::MAX {
+    if here == UNREACHED {
         return Act::Fail;
     }
     if here == 0 {
@@ -146,7 +142,7 @@ fn flee_fire(w: &World) -> Act {
     }
 }
 
-fn step_away(w: &World, from: Pos) -> Act {
+fn step_away(w: &Minecraft, from: Pos) -> Act {
     let me = w.agent.pos;
     let best = Dir::ALL
         .into_iter()
@@ -158,7 +154,7 @@ fn step_away(w: &World, from: Pos) -> Act {
     }
 }
 
-fn fight(w: &mut World, k: Kind) -> Act {
+fn fight(w: &mut Minecraft, k: Kind) -> Act {
     let Some((p, _)) = w.nearest(k) else {
         return Act::Fail;
     };
@@ -180,7 +176,7 @@ fn fight(w: &mut World, k: Kind) -> Act {
 /// Shortest path (4-connected, around walls and other entities, through fire: blind to hazards) to a
 /// cell next to `target`. Among equally short first steps it takes the one along the longer axis,
 /// so that in open ground the path follows the straight line.
-fn approach(w: &World, target: Pos) -> Act {
+fn approach(w: &Minecraft, target: Pos) -> Act {
     let me = w.agent.pos;
     if me.manhattan(target) <= 1 {
         return Act::Do(Control::Stay);
@@ -193,29 +189,17 @@ fn approach(w: &World, target: Pos) -> Act {
                 || w.trees.iter().any(|t| t.pos == p))
     };
     // Breadth-first from the target until the agent is reached.
-    let mut dist = vec![u16::MAX; a.tiles.len()];
-    let mut queue = VecDeque::new();
-    dist[a.idx(target)] = 0;
-    queue.push_back(target);
-    while let Some(p) = queue.pop_front() {
-        if p == me {
-            break;
-        }
-        let d = dist[a.idx(p)];
-        for dir in Dir::ALL {
-            let q = p.step(dir);
-            if a.tile(q) == Tile::Wall || (q != me && occupied(q)) {
-                continue;
-            }
-            let i = a.idx(q);
-            if dist[i] == u16::MAX {
-                dist[i] = d + 1;
-                queue.push_back(q);
-            }
-        }
-    }
+    let mut search = Search::default();
+    search.run(
+        a.tiles.len(),
+        |p| a.idx(p),
+        [target],
+        Some(me),
+        |q| a.tile(q) != Tile::Wall && (q == me || !occupied(q)),
+    );
+    let dist = &search.dist;
     let here = dist[a.idx(me)];
-    if here == u16::MAX {
+    if here == UNREACHED {
         return Act::Fail;
     }
     let (dx, dz) = (target.x - me.x, target.z - me.z);
@@ -237,7 +221,7 @@ fn approach(w: &World, target: Pos) -> Act {
 }
 
 /// Tours the four quadrant centres in turn.
-fn explore(w: &mut World) -> Act {
+fn explore(w: &mut Minecraft) -> Act {
     let h = w.arena.half / 2;
     let points = [
         Pos::new(h, h),

@@ -2,16 +2,10 @@
 //! (inference is a few matrix-vector products, cheaper than any tensor call), and the `.btp` file
 //! that holds them with a fingerprint of the spec they were trained for.
 
+use crate::rng::Rng;
 use crate::spec::RlSpec;
-use crate::world::minecraft::sim::Rng;
-use crate::world::minecraft::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-
-/// Bumped whenever the world's rules, observation or action space, or the training problem built on
-/// them (rewards, terminations), change: old policies are refused. 2: the repair after an ACC
-/// violation is charged to the step that caused it.
-pub const WORLD_VERSION: &str = "minecraft-2";
 
 /// A dense tanh MLP; the last layer is linear. Weights are row-major `[out][in]`, as torch's.
 #[derive(Clone, Debug, PartialEq)]
@@ -92,20 +86,15 @@ fn fnv(bytes: &[u8]) -> u64 {
     })
 }
 
-/// The fingerprint of a spec trained in scenario `training`, in this world version: a policy trained
-/// for it fits it exactly. The scenario counts by its contents (its name and description left out),
-/// so editing the arena or its start ranges retires the policies trained in it.
-pub fn fingerprint(spec: &RlSpec, training: Option<&Scenario>) -> String {
+/// The fingerprint of a spec trained in world version `version`, in a scenario with `contents`
+/// ([`crate::world::Scenario::contents`]): a policy trained for it fits it exactly. Editing the
+/// arena or its start ranges retires the policies trained in it; renaming it does not.
+pub fn fingerprint(spec: &RlSpec, version: &str, training: Option<&str>) -> String {
     let text = serde_json::to_string(spec).expect("specs serialise");
-    let arena = training.map_or(String::new(), |s| {
-        let mut s = s.clone();
-        s.name.clear();
-        s.description.clear();
-        serde_json::to_string(&s).expect("scenarios serialise")
-    });
+    let arena = training.unwrap_or_default();
     format!(
         "{:016x}",
-        fnv(format!("{WORLD_VERSION}\n{text}\n{arena}").as_bytes())
+        fnv(format!("{version}\n{text}\n{arena}").as_bytes())
     )
 }
 
@@ -237,15 +226,20 @@ pub fn policy_path(dir: &Path, action: &str, config: &str) -> std::path::PathBuf
     stem_path(dir, &stem(action, config, None))
 }
 
-/// Loads a policy for `spec` (trained in scenario `training`), refusing one trained for another
-/// spec, training scenario or world version.
-pub fn load_for(dir: &Path, spec: &RlSpec, training: Option<&Scenario>) -> Result<Policy, String> {
+/// Loads a policy for `spec` (trained in world version `version`, in a scenario with `training`
+/// contents), refusing one trained for another spec, training scenario or world version.
+pub fn load_for(
+    dir: &Path,
+    spec: &RlSpec,
+    version: &str,
+    training: Option<&str>,
+) -> Result<Policy, String> {
     let path = policy_path(dir, &spec.action, &spec.config);
     let p = Policy::load(&path)?;
-    let want = fingerprint(spec, training);
-    if p.meta.fingerprint != want || p.meta.world_version != WORLD_VERSION {
+    let want = fingerprint(spec, version, training);
+    if p.meta.fingerprint != want || p.meta.world_version != version {
         return Err(format!(
-            "`{}` was trained for another spec, training scenario or world (fingerprint {} in {}, this tree needs {want} in {WORLD_VERSION}); retrain it: btc train --action {} --config {}",
+            "`{}` was trained for another spec, training scenario or world (fingerprint {} in {}, this tree needs {want} in {version}); retrain it: btc train --action {} --config {}",
             path.display(),
             p.meta.fingerprint,
             p.meta.world_version,

@@ -1,0 +1,124 @@
+//! Worlds registered by name, as BehaviorTree.CPP's factory registers node types: the checker
+//! resolves a `world NAME` line through a [`Worlds`], and running or training a compiled tree goes
+//! through the world's [`Driver`], an object-safe shell over the generic runtime, so each world's
+//! hot paths stay monomorphic while the binary picks a world at run time.
+
+use crate::chain::Bt;
+use crate::eval::{self, EvalOptions, Evaluation, Render};
+use crate::ir::Program;
+use crate::world::{minecraft, Vocabulary, World};
+use std::marker::PhantomData;
+use std::path::Path;
+
+/// What the library does with a compiled tree in one world.
+pub trait Driver: Send + Sync {
+    fn vocabulary(&self) -> &'static Vocabulary;
+    /// `btc run`: see [`eval::evaluate`].
+    fn evaluate(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &EvalOptions,
+        render: Option<&mut Render>,
+    ) -> Result<Evaluation, String>;
+    /// `btc train`: see [`crate::rl::sweep::train`].
+    #[cfg(feature = "torch")]
+    fn train(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &crate::rl::sweep::TrainOptions,
+        progress: &dyn crate::rl::sweep::Progress,
+    ) -> Result<crate::rl::sweep::TrainReport, String>;
+}
+
+/// The driver of a world type.
+struct Of<W>(PhantomData<fn() -> W>);
+
+impl<W: World> Driver for Of<W>
+where
+    W::Scenario: Sync,
+{
+    fn vocabulary(&self) -> &'static Vocabulary {
+        W::vocabulary()
+    }
+    fn evaluate(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &EvalOptions,
+        render: Option<&mut Render>,
+    ) -> Result<Evaluation, String> {
+        eval::evaluate::<W>(tree, p, bt, o, render)
+    }
+    #[cfg(feature = "torch")]
+    fn train(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &crate::rl::sweep::TrainOptions,
+        progress: &dyn crate::rl::sweep::Progress,
+    ) -> Result<crate::rl::sweep::TrainReport, String> {
+        crate::rl::sweep::train::<W>(tree, p, bt, o, progress)
+    }
+}
+
+/// The worlds a tree may name.
+pub struct Worlds {
+    drivers: Vec<Box<dyn Driver>>,
+}
+
+impl Worlds {
+    /// No worlds at all.
+    pub fn empty() -> Worlds {
+        Worlds {
+            drivers: Vec::new(),
+        }
+    }
+
+    /// The worlds btc embeds: `minecraft` and `warehouse`.
+    pub fn embedded() -> Worlds {
+        let mut w = Worlds::empty();
+        w.register::<minecraft::Minecraft>()
+            .expect("the embedded worlds have distinct names");
+        w
+    }
+
+    /// Adds world `W` under its vocabulary's name; a name already taken is an error.
+    pub fn register<W: World>(&mut self) -> Result<&mut Worlds, String>
+    where
+        W::Scenario: Sync,
+    {
+        let name = W::vocabulary().name;
+        if self.get(name).is_some() {
+            return Err(format!("a world named `{name}` is registered already"));
+        }
+        self.drivers.push(Box::new(Of::<W>(PhantomData)));
+        Ok(self)
+    }
+
+    pub fn get(&self, name: &str) -> Option<&dyn Driver> {
+        self.drivers
+            .iter()
+            .find(|d| d.vocabulary().name == name)
+            .map(|d| d.as_ref())
+    }
+
+    /// The driver of the world a compiled program targets.
+    pub fn of(&self, p: &Program) -> Result<&dyn Driver, String> {
+        self.get(p.world.name)
+            .ok_or_else(|| format!("world `{}` is not registered", p.world.name))
+    }
+
+    pub fn vocabularies(&self) -> Vec<&'static Vocabulary> {
+        self.drivers.iter().map(|d| d.vocabulary()).collect()
+    }
+
+    pub fn names(&self) -> Vec<&'static str> {
+        self.drivers.iter().map(|d| d.vocabulary().name).collect()
+    }
+}

@@ -1,0 +1,271 @@
+//! The one runtime under `btc run` and training: a compiled tree ticking in a world, generic over
+//! [`World`]. A [`Mission`] is what a tree needs to run in a scenario; a [`Run`] is one episode in
+//! progress: it ticks the tree (asking a [`Controller`] for each action the tick reaches), steps the
+//! world, and tracks ACC violations. The evaluation and the learner drive the same `Run`.
+
+pub mod policy;
+
+use crate::acc::acc_of;
+use crate::chain::Bt;
+use crate::ir::{ActionId, CondId, Expr, Program};
+use crate::rng::Rng;
+use crate::tick::{FlatTree, Status, Ticker};
+use crate::world::{Act, World};
+use policy::Policy;
+use std::sync::Arc;
+
+/// What a compiled tree needs to run in one scenario: the flat tree, its conditions, each action's
+/// skill, ACCs and postconditions, and the scenario with its shared layout.
+pub struct Mission<W: World> {
+    pub tree: FlatTree,
+    pub conditions: Vec<Expr>,
+    pub condition_names: Vec<String>,
+    pub action_names: Vec<String>,
+    pub skills: Vec<W::Skill>,
+    /// ACCs of each action (over all its occurrences), by action id.
+    pub accs: Vec<Vec<CondId>>,
+    /// Postconditions of each action, by action id.
+    pub post: Vec<Vec<CondId>>,
+    pub scenario: W::Scenario,
+    pub layout: Arc<W::Layout>,
+}
+
+impl<W: World> Mission<W> {
+    pub fn new(p: &Program, bt: &Bt, scenario: W::Scenario) -> Result<Mission<W>, String> {
+        let world = W::vocabulary().name;
+        if p.world.name != world {
+            return Err(format!(
+                "a tree of world `{}` cannot run in world `{world}`",
+                p.world.name
+            ));
+        }
+        let layout = Arc::new(W::layout(&scenario));
+        Ok(Mission {
+            tree: FlatTree::new(bt),
+            conditions: p.conditions.iter().map(|c| c.expr.clone()).collect(),
+            condition_names: p.conditions.iter().map(|c| c.name.clone()).collect(),
+            action_names: p.actions.iter().map(|a| a.name.clone()).collect(),
+            skills: p.actions.iter().map(|a| W::skill(a.skill)).collect(),
+            accs: (0..p.actions.len())
+                .map(|i| acc_of(bt, p, ActionId(i as u32)))
+                .collect(),
+            post: p.actions.iter().map(|a| a.post.clone()).collect(),
+            scenario,
+            layout,
+        })
+    }
+
+    /// A fresh episode's world.
+    pub fn world(&self, seed: u64) -> W {
+        W::reset(&self.scenario, &self.layout, seed)
+    }
+
+    pub fn action_name(&self, a: ActionId) -> &str {
+        &self.action_names[a.0 as usize]
+    }
+
+    /// Whether every condition of `cs` holds in `sensors`.
+    pub fn all_hold(&self, cs: &[CondId], sensors: &[f64]) -> bool {
+        cs.iter()
+            .all(|c| self.conditions[c.0 as usize].holds(sensors))
+    }
+}
+
+/// A controller's answer for an action the tick reaches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Choice<C> {
+    /// The action acts with this control (it is Running).
+    Do(C),
+    /// The action cannot act (Failure).
+    Fail,
+    /// The action is Running, and the caller acts for it: the tick stops there (training's policy).
+    Hand,
+}
+
+impl<C> From<Act<C>> for Choice<C> {
+    fn from(a: Act<C>) -> Choice<C> {
+        match a {
+            Act::Do(c) => Choice::Do(c),
+            Act::Fail => Choice::Fail,
+        }
+    }
+}
+
+/// Decides each tick's control for the action the tree is running.
+pub trait Controller<W: World> {
+    fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control>;
+}
+
+/// Every action runs its scripted skill.
+pub struct Scripted;
+
+impl<W: World> Controller<W> for Scripted {
+    #[inline]
+    fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
+        world.act(m.skills[action.0 as usize]).into()
+    }
+}
+
+/// How a trained action picks its primitive from its policy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pick {
+    /// Sampled from the policy's distribution, as in training and as Stable-Baselines3's `predict`
+    /// does by default.
+    Sample,
+    /// The most probable (Definition 6's argmax).
+    Greedy,
+}
+
+/// Actions with a trained policy act on it; the rest run their skills.
+pub struct Learned<'p> {
+    /// By action id.
+    pub policies: Vec<Option<&'p Policy>>,
+    pub pick: Pick,
+    rng: Rng,
+    obs: Vec<f32>,
+}
+
+impl<'p> Learned<'p> {
+    pub fn new(policies: Vec<Option<&'p Policy>>, pick: Pick, seed: u64) -> Learned<'p> {
+        Learned {
+            policies,
+            pick,
+            rng: Rng::new(seed),
+            obs: Vec::new(),
+        }
+    }
+}
+
+impl<W: World> Controller<W> for Learned<'_> {
+    fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
+        let skill = m.skills[action.0 as usize];
+        match self.policies[action.0 as usize] {
+            Some(p) => {
+                self.obs.resize(W::vocabulary().observation_size, 0.0);
+                world.observe(skill, &mut self.obs);
+                let a = match self.pick {
+                    Pick::Greedy => p.greedy(&self.obs),
+                    Pick::Sample => p.sample(&self.obs, &mut self.rng).0,
+                };
+                Choice::Do(W::primitive(a))
+            }
+            None => world.act(skill).into(),
+        }
+    }
+}
+
+/// What one tick of the tree decided.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision<C> {
+    pub root: Status,
+    /// The action the tick ran, with its control (`None`: handed to the caller).
+    pub chosen: Option<(ActionId, Option<C>)>,
+}
+
+/// What one world step did to the ACCs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stepped {
+    /// An ACC of the action that just ran turned false (a violation began).
+    pub violation_began: bool,
+    /// Some violation is open after the step.
+    pub violating: bool,
+}
+
+/// One episode of a mission in progress.
+pub struct Run<'m, W: World> {
+    pub mission: &'m Mission<W>,
+    pub world: W,
+    ticker: Ticker,
+    /// The sensor frame conditions read this tick: skills may change the world's memory as the tick
+    /// runs (explore's waypoint), so conditions read a copy.
+    frame: Vec<f64>,
+    /// ACCs now violated: each turned false right after an action whose ACC it is ran, and stays
+    /// open until it holds again.
+    open: Vec<CondId>,
+}
+
+impl<'m, W: World> Run<'m, W> {
+    pub fn new(mission: &'m Mission<W>, world: W) -> Run<'m, W> {
+        Run {
+            mission,
+            world,
+            ticker: Ticker::new(),
+            frame: Vec::new(),
+            open: Vec::new(),
+        }
+    }
+
+    /// Starts another episode in `world`.
+    pub fn restart(&mut self, world: W) {
+        self.world = world;
+        self.open.clear();
+    }
+
+    /// Ticks the tree once from the root, asking `ctl` for each action the tick reaches.
+    pub fn decide(&mut self, ctl: &mut impl Controller<W>) -> Decision<W::Control> {
+        self.frame.clear();
+        self.frame.extend_from_slice(self.world.sensors());
+        let (m, world) = (self.mission, &mut self.world);
+        let mut chosen = None;
+        let root = self.ticker.tick(&m.tree, &m.conditions, &self.frame, |a| {
+            match ctl.control(m, a, world) {
+                Choice::Do(c) => {
+                    chosen = Some((a, Some(c)));
+                    Status::Running
+                }
+                Choice::Hand => {
+                    chosen = Some((a, None));
+                    Status::Running
+                }
+                Choice::Fail => Status::Failure,
+            }
+        });
+        Decision { root, chosen }
+    }
+
+    /// Steps the world under `action`'s control (the idle control when no action ran) and updates
+    /// the open ACC violations: an ACC of the action that ran that is false after the step opens
+    /// one; an open one closes when its condition holds again.
+    pub fn step(&mut self, ran: Option<(ActionId, W::Control)>) -> Stepped {
+        self.world.step(ran.map_or_else(W::idle, |(_, c)| c));
+        let m = self.mission;
+        let s = self.world.sensors();
+        self.open.retain(|c| !m.conditions[c.0 as usize].holds(s));
+        let mut began = false;
+        if let Some((a, _)) = ran {
+            for &c in &m.accs[a.0 as usize] {
+                if !self.open.contains(&c) && !m.conditions[c.0 as usize].holds(s) {
+                    self.open.push(c);
+                    began = true;
+                }
+            }
+        }
+        Stepped {
+            violation_began: began,
+            violating: !self.open.is_empty(),
+        }
+    }
+
+    /// The ACC violations open now, in the order they began.
+    pub fn open_violations(&self) -> &[CondId] {
+        &self.open
+    }
+
+    /// The value a condition had in the last tick, if the tick evaluated it.
+    pub fn evaluated(&self, c: CondId) -> Option<bool> {
+        self.ticker.evaluated(c)
+    }
+
+    /// Whether some ACC of `action` is false now.
+    pub fn acc_violated(&self, action: ActionId) -> bool {
+        !self
+            .mission
+            .all_hold(&self.mission.accs[action.0 as usize], self.world.sensors())
+    }
+
+    /// Whether every postcondition of `action` holds now.
+    pub fn post_holds(&self, action: ActionId) -> bool {
+        self.mission
+            .all_hold(&self.mission.post[action.0 as usize], self.world.sensors())
+    }
+}
