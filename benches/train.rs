@@ -9,6 +9,7 @@ use btc::rng::Rng;
 use btc::runtime::Mission;
 use btc::world::minecraft::Minecraft;
 use btc::world::minecraft::Scenario;
+use btc::world::Scenario as _;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
 

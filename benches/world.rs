@@ -7,6 +7,7 @@ use btc::tick::{FlatTree, Status, Ticker};
 use btc::world::minecraft::Control;
 use btc::world::minecraft::Minecraft;
 use btc::world::minecraft::Scenario;
+use btc::world::Scenario as _;
 use btc::world::World as _;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;

@@ -331,7 +331,8 @@ pub fn evaluate<W: World>(
     o: &EvalOptions,
     render: Option<&mut Render>,
 ) -> Result<Evaluation, String> {
-    let scenario: W::Scenario = load_scenario(&scenario_path(tree, &o.scenario)?)?;
+    let world = W::vocabulary().name;
+    let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
     let Selected {
         configs,
         policies,
@@ -471,7 +472,7 @@ fn load_policies<W: World>(
             let scenario = match s.scenario {
                 Some(n) => {
                     if let Entry::Vacant(slot) = training.entry(n) {
-                        slot.insert(numbered_scenario(tree, n)?);
+                        slot.insert(numbered_scenario(tree, W::vocabulary().name, n)?);
                     }
                     training.get(&n).map(|s| s.contents())
                 }

@@ -6,7 +6,7 @@
 use crate::chain::Bt;
 use crate::eval::{self, EvalOptions, Evaluation, Render};
 use crate::ir::Program;
-use crate::world::{minecraft, Vocabulary, World};
+use crate::world::{minecraft, warehouse, Vocabulary, World};
 use std::marker::PhantomData;
 use std::path::Path;
 
@@ -84,6 +84,7 @@ impl Worlds {
     pub fn embedded() -> Worlds {
         let mut w = Worlds::empty();
         w.register::<minecraft::Minecraft>()
+            .and_then(|w| w.register::<warehouse::Warehouse>())
             .expect("the embedded worlds have distinct names");
         w
     }

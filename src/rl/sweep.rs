@@ -173,7 +173,8 @@ where
             )
         })?;
         if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n) {
-            slot.insert(Mission::new(p, bt, numbered_scenario(tree, n)?)?);
+            let scenario = numbered_scenario(tree, W::vocabulary().name, n)?;
+            slot.insert(Mission::new(p, bt, scenario)?);
         }
         pairs.push(Pair {
             scenario: n,

@@ -7,6 +7,7 @@
 pub mod grid;
 pub mod minecraft;
 pub mod vocab;
+pub mod warehouse;
 
 pub use vocab::{
     Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef, SkillSpec, Slot, Ty,
@@ -34,13 +35,18 @@ pub trait Scenario: Clone + Send + Sync + Sized + 'static {
     /// Everything a policy trained in the scenario depends on, as stable text (its name and
     /// description left out): part of a policy's fingerprint.
     fn contents(&self) -> String;
+
+    /// Reads and validates a scenario file.
+    fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read scenario `{}`: {e}", path.display()))?;
+        Self::from_ron(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
 }
 
 /// Reads a scenario file of any world.
 pub fn load_scenario<S: Scenario>(path: &Path) -> Result<S, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read scenario `{}`: {e}", path.display()))?;
-    S::from_ron(&text).map_err(|e| format!("{}: {e}", path.display()))
+    S::load(path)
 }
 
 /// A simulated world. One value is one episode's state; everything random in it flows from the

@@ -171,3 +171,75 @@ fn train_with_restarts_keeps_one_run_under_the_policys_name() {
     assert!(dir.join("chase_cow.svg").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn warehouse_trees_check_compile_and_run_through_the_same_cli() {
+    let (code, _, stderr) = btc(&["check", "trees/warehouse.bts"]);
+    assert_eq!(code, 0, "{stderr}");
+    let (code, dot, _) = btc(&[
+        "compile",
+        "trees/warehouse.bts",
+        "--dot",
+        "--acc-of",
+        "drive_to_zone",
+    ]);
+    assert_eq!(code, 0);
+    assert!(dot.contains("drive_to_zone") && dot.contains("palegreen"));
+    let (code, spec, _) = btc(&[
+        "compile",
+        "trees/warehouse.bts",
+        "--emit",
+        "spec",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&spec).unwrap();
+    assert_eq!(v["world"], "warehouse");
+    let (code, table, stderr) = btc(&[
+        "run",
+        "trees/warehouse.bts",
+        "--scenario",
+        "2",
+        "--config",
+        "all",
+        "--episodes",
+        "50",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    // scripted and the four trained configurations, from the shipped policies.
+    for config in ["scripted", "standard", "neg_reward", "end_episode", "nr_ee"] {
+        assert!(
+            table.lines().any(|l| l.starts_with(config)),
+            "{config}: {table}"
+        );
+    }
+    assert!(table.contains("stranded"), "the world's outcome column");
+    // Scenario 2 of a warehouse tree is the warehouse's, not minecraft's `scenarios/2.ron`.
+    assert!(table.starts_with("scenario 2: 50 episodes"), "{table}");
+}
+
+#[cfg(feature = "torch")]
+#[test]
+fn warehouse_trains_through_the_same_cli() {
+    let dir = std::env::temp_dir().join(format!("btc-cli-warehouse-{}", std::process::id()));
+    let (code, stdout, stderr) = btc(&[
+        "train",
+        "trees/warehouse.bts",
+        "--config",
+        "standard",
+        "--timesteps",
+        "2048",
+        "--restarts",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("drive_to_zone    standard"), "{stdout}");
+    let policy =
+        btc::runtime::policy::Policy::load(&dir.join("drive_to_zone.standard.btp")).unwrap();
+    assert_eq!(policy.meta.world_version, "warehouse-1");
+    assert_eq!(policy.meta.actor_sizes, [69, 64, 64, 5]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

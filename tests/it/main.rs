@@ -4,4 +4,6 @@ mod cli;
 mod compiler;
 mod learn;
 mod tick;
+mod warehouse;
 mod world;
+mod worlds;

@@ -6,6 +6,7 @@ use btc::world::grid::{Dir, Pos};
 use btc::world::minecraft::rules::{self as sim, Control, Kind, Tile};
 use btc::world::minecraft::scenario::Scenario;
 use btc::world::minecraft::{Arena, Minecraft};
+use btc::world::Scenario as _;
 use btc::world::World as _;
 use std::path::Path;
 use std::sync::Arc;

@@ -2,7 +2,6 @@
 //! `scenarios/`, so users can add their own without touching code.
 
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// An inclusive integer range a start coordinate is drawn from (uniformly).
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
@@ -125,15 +124,6 @@ impl crate::world::Scenario for Scenario {
 }
 
 impl Scenario {
-    /// Parses and validates a scenario file's text (as [`crate::world::Scenario::from_ron`]).
-    pub fn from_ron(text: &str) -> Result<Scenario, String> {
-        <Scenario as crate::world::Scenario>::from_ron(text)
-    }
-
-    pub fn load(path: &Path) -> Result<Scenario, String> {
-        crate::world::load_scenario(path)
-    }
-
     fn validate(&self) -> Result<(), String> {
         if !(3..=200).contains(&self.half) {
             return Err(format!(

@@ -1,0 +1,223 @@
+//! Warehouse scenarios as data: the floor plan (shelves, the delivery zone, the dock), where the
+//! robot and the packages start, and the people's routes, read from RON files.
+
+use serde::{Deserialize, Serialize};
+
+/// An inclusive integer range a start coordinate is drawn from (uniformly).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+pub struct Range(pub i32, pub i32);
+
+/// The cells `x..x + w` by `z..z + h`.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Rect {
+    pub x: i32,
+    pub z: i32,
+    pub w: i32,
+    pub h: i32,
+}
+
+impl Rect {
+    pub fn contains(&self, x: i32, z: i32) -> bool {
+        (self.x..self.x + self.w).contains(&x) && (self.z..self.z + self.h).contains(&z)
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Cell {
+    pub x: i32,
+    pub z: i32,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotStart {
+    pub x: Range,
+    pub z: Range,
+    /// Battery at the start, in percent.
+    pub battery: Range,
+    /// Already holding a package.
+    #[serde(default)]
+    pub carrying: bool,
+}
+
+/// A package on a shelf cell drawn from the ranges.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PackageStart {
+    pub x: Range,
+    pub z: Range,
+}
+
+/// A person walking back and forth along straight legs between `points` (each leg along one axis),
+/// starting at a random cell of the route in a random direction.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Route {
+    pub points: Vec<Cell>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Interior cells: x in `0..width`, z in `0..height`; walls lie just outside.
+    pub width: i32,
+    pub height: i32,
+    #[serde(default)]
+    pub shelves: Vec<Rect>,
+    pub zone: Rect,
+    pub dock: Cell,
+    pub robot: RobotStart,
+    #[serde(default)]
+    pub packages: Vec<PackageStart>,
+    #[serde(default)]
+    pub people: Vec<Route>,
+    /// Step limit of an evaluation episode.
+    pub max_steps: u32,
+}
+
+/// The largest floor a scenario may have, per side.
+pub const MAX_SIDE: i32 = 200;
+/// The most people a scenario may have.
+pub const MAX_PEOPLE: usize = 100;
+
+impl crate::world::Scenario for Scenario {
+    fn from_ron(text: &str) -> Result<Scenario, String> {
+        let s: Scenario = ron::from_str(text).map_err(|e| e.to_string())?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn max_steps(&self) -> u32 {
+        self.max_steps
+    }
+
+    fn contents(&self) -> String {
+        let mut s = self.clone();
+        s.name.clear();
+        s.description.clear();
+        serde_json::to_string(&s).expect("scenarios serialise")
+    }
+}
+
+impl Scenario {
+    pub fn shelf_at(&self, x: i32, z: i32) -> bool {
+        self.shelves.iter().any(|r| r.contains(x, z))
+    }
+
+    fn inside(&self, x: i32, z: i32) -> bool {
+        (0..self.width).contains(&x) && (0..self.height).contains(&z)
+    }
+
+    /// Every cell of the ranges.
+    fn cells(x: Range, z: Range) -> impl Iterator<Item = (i32, i32)> {
+        (z.0..=z.1).flat_map(move |zz| (x.0..=x.1).map(move |xx| (xx, zz)))
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        for (what, v) in [("width", self.width), ("height", self.height)] {
+            if !(5..=MAX_SIDE).contains(&v) {
+                return Err(format!(
+                    "`{what}` must be between 5 and {MAX_SIDE}, got {v}"
+                ));
+            }
+        }
+        let rect_inside = |what: &str, r: &Rect| {
+            if r.w < 1
+                || r.h < 1
+                || !self.inside(r.x, r.z)
+                || !self.inside(r.x + r.w - 1, r.z + r.h - 1)
+            {
+                Err(format!("{what} ({}, {}, {}x{}) must be at least 1x1 and lie on the floor (0..{}, 0..{})", r.x, r.z, r.w, r.h, self.width, self.height))
+            } else {
+                Ok(())
+            }
+        };
+        for r in &self.shelves {
+            rect_inside("shelf", r)?;
+        }
+        rect_inside("zone", &self.zone)?;
+        let zone = self.zone;
+        if Self::cells(
+            Range(zone.x, zone.x + zone.w - 1),
+            Range(zone.z, zone.z + zone.h - 1),
+        )
+        .any(|(x, z)| self.shelf_at(x, z))
+        {
+            return Err("the delivery zone overlaps a shelf".into());
+        }
+        let d = self.dock;
+        if !self.inside(d.x, d.z) || self.shelf_at(d.x, d.z) {
+            return Err(format!("the dock ({}, {}) must be a floor cell", d.x, d.z));
+        }
+        let range = |what: &str, x: Range, z: Range| {
+            if x.0 > x.1 || z.0 > z.1 || !self.inside(x.0, z.0) || !self.inside(x.1, z.1) {
+                Err(format!(
+                    "{what} ranges ({}, {}) x ({}, {}) must be ordered and lie on the floor",
+                    x.0, x.1, z.0, z.1
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let r = &self.robot;
+        range("robot", r.x, r.z)?;
+        if Self::cells(r.x, r.z).any(|(x, z)| self.shelf_at(x, z)) {
+            return Err("the robot's start ranges cover a shelf".into());
+        }
+        if r.battery.0 > r.battery.1 || r.battery.0 < 1 || r.battery.1 > 100 {
+            return Err(format!(
+                "robot battery range ({}, {}) must be ordered and lie in 1..=100",
+                r.battery.0, r.battery.1
+            ));
+        }
+        for p in &self.packages {
+            range("package", p.x, p.z)?;
+            if !Self::cells(p.x, p.z).all(|(x, z)| self.shelf_at(x, z)) {
+                return Err("a package's ranges must cover shelf cells only".into());
+            }
+        }
+        if self.people.len() > MAX_PEOPLE {
+            return Err(format!(
+                "at most {MAX_PEOPLE} people, got {}",
+                self.people.len()
+            ));
+        }
+        for route in &self.people {
+            let pts = &route.points;
+            if pts.len() < 2 {
+                return Err("a route needs at least two points".into());
+            }
+            for leg in pts.windows(2) {
+                let (a, b) = (leg[0], leg[1]);
+                if (a.x != b.x && a.z != b.z) || (a.x == b.x && a.z == b.z) {
+                    return Err(format!(
+                        "route leg ({}, {}) -> ({}, {}) must run along one axis",
+                        a.x, a.z, b.x, b.z
+                    ));
+                }
+                let xs = Range(a.x.min(b.x), a.x.max(b.x));
+                let zs = Range(a.z.min(b.z), a.z.max(b.z));
+                range("route", xs, zs)?;
+                if Self::cells(xs, zs).any(|(x, z)| self.shelf_at(x, z)) {
+                    return Err(format!(
+                        "route leg ({}, {}) -> ({}, {}) crosses a shelf",
+                        a.x, a.z, b.x, b.z
+                    ));
+                }
+            }
+        }
+        if self.max_steps == 0 {
+            return Err("`max_steps` must be > 0".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,137 @@
+//! The scripted skills of the warehouse: each turns the state into one [`Control`] per tick, or
+//! reports that it cannot act (the action then returns Failure).
+
+use super::rules::{Control, Place, Tile};
+use super::sim::Warehouse;
+use crate::world::grid::{Dir, Pos, Search, UNREACHED};
+
+/// A warehouse skill's answer for this tick.
+pub type Act = crate::world::Act<Control>;
+
+/// The warehouse skills, in the vocabulary's order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Skill {
+    GoTo(Place),
+    BackOff(Place),
+    Pick,
+    Drop,
+    Charge,
+    Wait,
+}
+
+impl Skill {
+    /// Decodes a checked skill reference (indices into the vocabulary's skill and place lists).
+    pub fn from_ref(r: crate::world::SkillRef) -> Skill {
+        let place = Place::ALL[r.arg as usize % Place::ALL.len()];
+        match r.skill {
+            0 => Skill::GoTo(place),
+            1 => Skill::BackOff(place),
+            2 => Skill::Pick,
+            3 => Skill::Drop,
+            4 => Skill::Charge,
+            _ => Skill::Wait,
+        }
+    }
+
+    /// The place the skill is about, for a learned policy's observation.
+    pub fn target(self) -> Place {
+        match self {
+            Skill::GoTo(p) | Skill::BackOff(p) => p,
+            Skill::Pick => Place::Package,
+            Skill::Charge => Place::Dock,
+            Skill::Drop | Skill::Wait => Place::Zone,
+        }
+    }
+
+    pub fn act(self, w: &Warehouse) -> Act {
+        match self {
+            Skill::GoTo(p) => go_to(w, p),
+            Skill::BackOff(p) => back_off(w, p),
+            Skill::Pick if !w.robot.carrying && w.package_next_to().is_some() => {
+                Act::Do(Control::Pick)
+            }
+            Skill::Drop if w.robot.carrying && w.in_zone() => Act::Do(Control::Drop),
+            Skill::Charge if w.robot.pos == w.layout.dock => Act::Do(Control::Charge),
+            Skill::Wait => Act::Do(Control::Stay),
+            Skill::Pick | Skill::Drop | Skill::Charge => Act::Fail,
+        }
+    }
+}
+
+/// The cells from which the robot has reached a place: next to a person or a package's shelf, on
+/// the dock, in the zone.
+fn goal_cells(w: &Warehouse, place: Place) -> Vec<Pos> {
+    match place {
+        Place::Person | Place::Package => w
+            .cells_of(place)
+            .into_iter()
+            .flat_map(|c| Dir::ALL.map(|d| c.step(d)))
+            .filter(|&p| w.layout.tile(p) != Tile::Blocked)
+            .collect(),
+        Place::Dock | Place::Zone => w.cells_of(place),
+    }
+}
+
+/// The shortest way (4-connected, round shelves and people, blind to the safety radius) to the
+/// place; among equally short first steps the one along the longer axis towards the nearest goal.
+fn go_to(w: &Warehouse, place: Place) -> Act {
+    let me = w.robot.pos;
+    let goals = goal_cells(w, place);
+    if goals.is_empty() {
+        return Act::Fail;
+    }
+    if goals.contains(&me) {
+        return Act::Do(Control::Stay);
+    }
+    let l = &w.layout;
+    let mut search = Search::default();
+    search.run(
+        l.cells(),
+        |p| l.idx(p),
+        goals.iter().copied(),
+        Some(me),
+        |q| q == me || w.free(q),
+    );
+    let dist = &search.dist;
+    let here = dist[l.idx(me)];
+    if here == UNREACHED {
+        return Act::Fail;
+    }
+    let goal = goals
+        .iter()
+        .min_by_key(|g| g.manhattan(me))
+        .copied()
+        .unwrap_or(me);
+    let prefer_x = (goal.x - me.x).abs() >= (goal.z - me.z).abs();
+    Dir::ALL
+        .into_iter()
+        .filter(|&d| {
+            let q = me.step(d);
+            w.free(q) && dist[l.idx(q)] < here
+        })
+        .max_by_key(|d| (matches!(d, Dir::East | Dir::West) == prefer_x) as u8)
+        .map_or(Act::Fail, |d| Act::Do(Control::Move(d)))
+}
+
+/// A step away from the nearest cell of the place, to the free neighbour farthest from it; standing
+/// still when no step gets farther.
+fn back_off(w: &Warehouse, place: Place) -> Act {
+    let cells = w.cells_of(place);
+    if cells.is_empty() {
+        return Act::Fail;
+    }
+    let away = |p: Pos| {
+        cells
+            .iter()
+            .map(|c| c.dist(p))
+            .fold(f32::INFINITY, f32::min)
+    };
+    let me = w.robot.pos;
+    let now = away(me);
+    Dir::ALL
+        .into_iter()
+        .map(|d| (d, me.step(d)))
+        .filter(|&(_, q)| w.free(q) && away(q) > now)
+        .max_by(|a, b| away(a.1).total_cmp(&away(b.1)))
+        .map_or(Act::Do(Control::Stay), |(d, _)| Act::Do(Control::Move(d)))
+}
