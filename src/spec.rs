@@ -50,6 +50,8 @@ impl Serialize for Reward {
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Termination {
     pub on_postcondition: bool,
+    /// On any of the world's terminal outcomes (`Vocabulary::outcomes`: minecraft's death, the
+    /// warehouse's flat battery); the name is minecraft's, kept so that specs and fingerprints stay as they were.
     pub on_death: bool,
     pub max_steps: u32,
     pub on_acc_violation: bool,

@@ -111,6 +111,9 @@ struct Pair {
     spec: RlSpec,
 }
 
+/// A mission per training scenario, by its number.
+type Missions<W> = HashMap<u32, Mission<W>>;
+
 /// One training run of a pair.
 struct Run {
     pair: usize,
@@ -131,6 +134,38 @@ pub fn train<W: World>(
 where
     W::Scenario: Sync,
 {
+    let (pairs, missions) = pairs::<W>(tree, p, bt, o)?;
+    let out = &o.out;
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
+    let runs = runs(&pairs, o);
+    progress.plan(
+        &runs
+            .iter()
+            .map(|r| {
+                let s = &pairs[r.pair].spec;
+                RunInfo {
+                    name: train::stem(&s.action, &s.config, r.restart).replacen('.', "/", 1),
+                    timesteps: r.timesteps,
+                }
+            })
+            .collect::<Vec<_>>(),
+    );
+    let summaries = train_in_lanes(&pairs, &missions, &runs, o, progress)?;
+    let done = keep_best(&pairs, &runs, summaries, out)?;
+    plot(p, &done, out)?;
+    Ok(TrainReport {
+        runs: done,
+        out: out.clone(),
+    })
+}
+
+/// The (action, configuration) pairs the options select, and a mission per training scenario.
+fn pairs<W: World>(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    o: &TrainOptions,
+) -> Result<(Vec<Pair>, Missions<W>), String> {
     let specs: Vec<RlSpec> = spec::specs(p, bt)
         .specs
         .into_iter()
@@ -155,9 +190,9 @@ where
             tree.display()
         ));
     }
-    let mut missions: HashMap<u32, Mission<W>> = HashMap::new();
+    let mut missions: Missions<W> = HashMap::new();
     let mut pairs = Vec::new();
-    for s in &specs {
+    for s in specs {
         let a = p
             .action_by_name(&s.action)
             .expect("specs name actions of the program");
@@ -180,18 +215,14 @@ where
             scenario: n,
             action: a,
             cfg,
-            spec: s.clone(),
+            spec: s,
         });
     }
-    let out = &o.out;
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
-    // One libtorch thread per lane: the networks are small, and policies train side by side.
-    tch::set_num_threads(1);
-    let threads = o.jobs.max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
+    Ok((pairs, missions))
+}
+
+/// Every pair `restarts` times, each run from its own seed.
+fn runs(pairs: &[Pair], o: &TrainOptions) -> Vec<Run> {
     let mut runs = Vec::new();
     for (i, pair) in pairs.iter().enumerate() {
         let n = o.restarts.unwrap_or(pair.cfg.restarts);
@@ -204,24 +235,34 @@ where
             });
         }
     }
-    // Runs train in lanes, one per thread; within a lane they are updated together (see rl::train).
+    runs
+}
+
+/// Trains the runs in lanes, one per thread; within a lane they are updated together (see
+/// [`train::learn`]). Returns each run's summary, in run order.
+fn train_in_lanes<W: World>(
+    pairs: &[Pair],
+    missions: &Missions<W>,
+    runs: &[Run],
+    o: &TrainOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<Summary>, String>
+where
+    W::Scenario: Sync,
+{
+    // One libtorch thread per lane: the networks are small, and policies train side by side.
+    tch::set_num_threads(1);
+    let threads = o.jobs.max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
     // Dealt round-robin, so that each lane gets its share of every action's (differently costly)
     // worlds; what a policy learns does not depend on its lane.
     let lanes = threads.min(runs.len());
     let lane_runs: Vec<Vec<usize>> = (0..lanes)
         .map(|l| (l..runs.len()).step_by(lanes).collect())
         .collect();
-    let infos: Vec<RunInfo> = runs
-        .iter()
-        .map(|r| {
-            let s = &pairs[r.pair].spec;
-            RunInfo {
-                name: train::stem(&s.action, &s.config, r.restart).replacen('.', "/", 1),
-                timesteps: r.timesteps,
-            }
-        })
-        .collect();
-    progress.plan(&infos);
     type Trained = Vec<(usize, Summary)>;
     let results: Vec<Result<Trained, String>> = pool.install(|| {
         use rayon::prelude::*;
@@ -243,7 +284,7 @@ where
                     })
                     .collect();
                 let steps: Vec<u64> = lane.iter().map(|&j| runs[j].timesteps).collect();
-                let r = train::train(&jobs, &steps, out, &mut |i, done, row| {
+                let r = train::train(&jobs, &steps, &o.out, &mut |i, done, row| {
                     progress.rollout(lane[i], done, row)
                 });
                 lane.iter().for_each(|&j| progress.finished(j));
@@ -256,23 +297,34 @@ where
         by_run.extend(r?);
     }
     by_run.sort_by_key(|(j, _)| *j);
-    // Of several restarts, the one with the best mean training reward takes the policy's own name.
+    Ok(by_run.into_iter().map(|(_, s)| s).collect())
+}
+
+/// Of several restarts of a pair, the one with the best mean training reward takes the policy's
+/// own name. Returns (action, configuration as run, summary) per run, marking the kept ones.
+fn keep_best(
+    pairs: &[Pair],
+    runs: &[Run],
+    summaries: Vec<Summary>,
+    out: &Path,
+) -> Result<Vec<(String, String, Summary)>, String> {
     let mut kept: HashMap<usize, u32> = HashMap::new();
     for (i, pair) in pairs.iter().enumerate() {
-        let tried: Vec<(u32, f64)> = by_run
+        let tried: Vec<(u32, f64)> = runs
             .iter()
-            .filter(|(j, _)| runs[*j].pair == i)
-            .filter_map(|(j, sum)| runs[*j].restart.map(|r| (r, sum.best_mean_reward)))
+            .zip(&summaries)
+            .filter(|(r, _)| r.pair == i)
+            .filter_map(|(r, sum)| r.restart.map(|n| (n, sum.best_mean_reward)))
             .collect();
         if !tried.is_empty() {
             let s = &pair.spec;
             kept.insert(i, train::keep_best(out, &s.action, &s.config, &tried)?);
         }
     }
-    let done: Vec<(String, String, Summary)> = by_run
-        .into_iter()
-        .map(|(j, sum)| {
-            let r = &runs[j];
+    Ok(runs
+        .iter()
+        .zip(summaries)
+        .map(|(r, sum)| {
             let s = &pairs[r.pair].spec;
             let config = match r.restart {
                 None => s.config.clone(),
@@ -281,14 +333,18 @@ where
             };
             (s.action.clone(), config, sum)
         })
-        .collect();
-    let mut by_action: Vec<&str> = Vec::new();
-    for (a, _, _) in &done {
-        if !by_action.contains(&a.as_str()) {
-            by_action.push(a);
+        .collect())
+}
+
+/// The training curves of every configuration of each action trained: `ACTION.svg`.
+fn plot(p: &Program, done: &[(String, String, Summary)], out: &Path) -> Result<(), String> {
+    let mut actions: Vec<&str> = Vec::new();
+    for (a, _, _) in done {
+        if !actions.contains(&a.as_str()) {
+            actions.push(a);
         }
     }
-    for a in by_action {
+    for a in actions {
         let configs: Vec<String> = p
             .learned(p.action_by_name(a).expect("learned action"))
             .map(|l| l.configs.iter().map(|c| c.name.clone()).collect())
@@ -306,8 +362,5 @@ where
         crate::atomic_write(&path, svg.as_bytes())
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     }
-    Ok(TrainReport {
-        runs: done,
-        out: out.clone(),
-    })
+    Ok(())
 }

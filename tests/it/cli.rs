@@ -196,6 +196,18 @@ fn warehouse_trees_check_compile_and_run_through_the_same_cli() {
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&spec).unwrap();
     assert_eq!(v["world"], "warehouse");
+    let (code, acc, _) = btc(&[
+        "compile",
+        "trees/warehouse.bts",
+        "--emit",
+        "acc",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0);
+    assert!(acc.contains(
+        r#"{"action":"drive_to_zone","pre":["carrying"],"post":["in_zone"],"acc":["clear_of_people","battery_ok"],"learn":true}"#
+    ), "{acc}");
     let (code, table, stderr) = btc(&[
         "run",
         "trees/warehouse.bts",
