@@ -2,7 +2,7 @@
 //! its own scenario files, and simulates: reset from a scenario and a seed, fill the sensor slots,
 //! turn a skill into a control, give a learned action its observation, step. The runtime, the
 //! evaluation and the learner are generic over [`World`]; nothing here knows the `.bts` syntax.
-//! The registry that picks a world by name is `crate::registry`.
+//! The registry module picks a world by name.
 
 pub mod grid;
 pub mod minecraft;

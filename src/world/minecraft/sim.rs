@@ -132,7 +132,7 @@ impl Minecraft {
             outcome: None,
             explore_target: 0,
             damage_dealt: 0.0,
-            sensors: vec![0.0; super::VOCABULARY.slot_count()],
+            sensors: vec![0.0; super::vocabulary::VOCABULARY.slot_count()],
             search: Search::default(),
         };
         w.sense();

@@ -121,7 +121,7 @@ impl Warehouse {
             tick: 0,
             rng,
             outcome: None,
-            sensors: vec![0.0; super::VOCABULARY.slot_count()],
+            sensors: vec![0.0; super::vocabulary::VOCABULARY.slot_count()],
         };
         w.sense();
         w
