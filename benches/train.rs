@@ -39,7 +39,7 @@ fn train_steps(c: &mut Criterion) {
             let mut env = TrainEnv::new(&m, chase, cfg.clone(), 0).unwrap();
             let ppo = Ppo::new(137, 6, &cfg.ppo, 0);
             let mut one = [Learner::new(&mut env, ppo, Rng::new(0), 0, STEPS, 0, 0)];
-            learn(&mut one, &mut |_, _, _| Ok(())).unwrap()
+            learn(&mut one, &mut |_, _| Ok(())).unwrap()
         })
     });
     // The four configurations of chase_cow in one lane, as `btc train` runs them: four worlds, four
@@ -60,7 +60,7 @@ fn train_steps(c: &mut Criterion) {
                     Learner::new(env, ppo, Rng::new(0), 0, STEPS, 0, 0)
                 })
                 .collect();
-            learn(&mut lane, &mut |_, _, _| Ok(())).unwrap()
+            learn(&mut lane, &mut |_, _| Ok(())).unwrap()
         })
     });
     g.finish();

@@ -254,6 +254,7 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
             out: policies.clone(),
             jobs: 1,
             restarts: None,
+            start: btc::rl::train::Start::Fresh,
         };
         let report = driver.train(&tree, &p, &bt, &options, &btc::rl::sweep::Quiet)?;
         report.text().lines().map(str::to_string).collect()

@@ -104,6 +104,10 @@ struct TrainArgs {
     /// the run with the best mean training reward is kept.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
     restarts: Option<u32>,
+    /// Start every run over, deleting its checkpoint, policy and log (default: go on from
+    /// checkpoints found in the output folder).
+    #[arg(long)]
+    fresh: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -148,6 +152,34 @@ enum Format {
     Ron,
 }
 
+/// How a command stops early: with an error to report, or on a closed pipe, which ends it quietly
+/// (as `head` users expect of Unix tools).
+enum Stop {
+    Error(String),
+    ClosedPipe,
+}
+
+impl From<String> for Stop {
+    fn from(e: String) -> Stop {
+        Stop::Error(e)
+    }
+}
+
+/// Writes to standard output; a write error is an error, a closed pipe a quiet stop.
+fn print(text: &str) -> Result<(), Stop> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Stop::ClosedPipe),
+        Err(e) => Err(Stop::Error(format!("cannot write to standard output: {e}"))),
+    }
+}
+
+/// Writes diagnostics to standard error. Where that fails there is nowhere left to say so.
+fn eprint(text: &str) {
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+}
+
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let color = match cli.color {
@@ -163,32 +195,45 @@ pub fn run() -> ExitCode {
     };
     match result {
         Ok(code) => code,
-        Err(msg) => {
-            eprintln!("error: {msg}");
+        Err(Stop::ClosedPipe) => ExitCode::SUCCESS,
+        Err(Stop::Error(msg)) => {
+            eprint(&format!("error: {msg}\n"));
             ExitCode::FAILURE
         }
     }
 }
 
+/// A compiled tree and the files it was read from.
+struct Compiled {
+    program: Program,
+    bt: Bt,
+    sources: Vec<PathBuf>,
+}
+
 /// Compiles and prints diagnostics; `None` when errors stopped compilation.
-fn compiled(file: &Path, color: bool) -> Result<Option<(Program, Bt)>, String> {
+fn compiled(file: &Path, color: bool) -> Result<Option<Compiled>, String> {
     let c: Compilation = btc::compile_file(file)?;
     if !c.diags.is_empty() {
-        eprint!("{}", c.render_diags(color));
+        eprint(&c.render_diags(color));
     }
     let errors = c.diags.iter().filter(|d| d.is_error()).count();
     if errors > 0 {
-        eprintln!(
-            "error: could not compile `{}` ({errors} error{})",
+        eprint(&format!(
+            "error: could not compile `{}` ({errors} error{})\n",
             file.display(),
             if errors == 1 { "" } else { "s" }
-        );
+        ));
         return Ok(None);
     }
-    Ok(c.output)
+    let sources = c.sources.iter().map(|(_, f)| f.path.clone()).collect();
+    Ok(c.output.map(|(program, bt)| Compiled {
+        program,
+        bt,
+        sources,
+    }))
 }
 
-fn check(file: &Path, color: bool) -> Result<ExitCode, String> {
+fn check(file: &Path, color: bool) -> Result<ExitCode, Stop> {
     Ok(match compiled(file, color)? {
         Some(_) => ExitCode::SUCCESS,
         None => ExitCode::FAILURE,
@@ -234,11 +279,19 @@ impl CompileArgs {
     }
 }
 
-fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, String> {
+fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, Stop> {
     let cfg = args.config()?;
-    let Some((p, bt)) = compiled(&args.file, color)? else {
+    let Some(Compiled {
+        program: p,
+        bt,
+        sources,
+    }) = compiled(&args.file, color)?
+    else {
         return Ok(ExitCode::FAILURE);
     };
+    if let Some(out) = &args.output {
+        writable(out, &sources)?;
+    }
     let text = match cfg.emit {
         Emit::Dot => {
             let focus = match &cfg.acc_of {
@@ -283,17 +336,49 @@ fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, String> {
 }
 
 /// Writes to stdout, or atomically to a file (a temporary beside it, then a rename).
-fn write_output(path: Option<&Path>, text: &str) -> Result<(), String> {
+fn write_output(path: Option<&Path>, text: &str) -> Result<(), Stop> {
     match path {
-        None => {
-            let mut out = std::io::stdout().lock();
-            // A closed pipe (`btc … | head`) is not an error worth reporting.
-            let _ = out.write_all(text.as_bytes());
-            Ok(())
-        }
+        None => print(text),
         Some(p) => btc::atomic_write(p, text.as_bytes())
-            .map_err(|e| format!("cannot write `{}`: {e}", p.display())),
+            .map_err(|e| Stop::Error(format!("cannot write `{}`: {e}", p.display()))),
     }
+}
+
+/// Refuses an output path that would overwrite one of the tree's source files, or that names
+/// something other than a regular file or a new path (a link, a device, a folder): atomic writes
+/// replace whatever is there with a regular file.
+fn writable(out: &Path, sources: &[PathBuf]) -> Result<(), String> {
+    match std::fs::symlink_metadata(out) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(format!("cannot write `{}`: {e}", out.display())),
+        Ok(m) if m.file_type().is_symlink() => Err(format!(
+            "`{}` is a symbolic link: name the file itself (outputs are written as new regular files)",
+            out.display()
+        )),
+        Ok(m) if !m.is_file() => Err(format!(
+            "`{}` is not a regular file: outputs are written as regular files, to a new path or over one",
+            out.display()
+        )),
+        Ok(m) => match sources.iter().find(|s| same_file(&m, s)) {
+            Some(s) => Err(format!(
+                "`{}` is the source file `{}`: writing there would overwrite it",
+                out.display(),
+                s.display()
+            )),
+            None => Ok(()),
+        },
+    }
+}
+
+#[cfg(unix)]
+fn same_file(out: &std::fs::Metadata, source: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(source).is_ok_and(|s| s.dev() == out.dev() && s.ino() == out.ino())
+}
+
+#[cfg(not(unix))]
+fn same_file(_: &std::fs::Metadata, _: &Path) -> bool {
+    false
 }
 
 /// `--config`: a name, or `all`.
@@ -326,22 +411,34 @@ impl RunArgs {
     }
 }
 
-fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
-    let Some((p, bt)) = compiled(&args.file, color)? else {
+fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
+    let Some(Compiled {
+        program: p,
+        bt,
+        sources,
+    }) = compiled(&args.file, color)?
+    else {
         return Ok(ExitCode::FAILURE);
     };
+    if let Some(t) = &args.trace {
+        writable(t, &sources)?;
+    }
     let worlds = Worlds::embedded();
+    // The first failed write stops the animation; the rest of the episode runs unseen.
+    let mut shown: Result<(), Stop> = Ok(());
     let mut show = |frame: &str| {
-        println!("\x1b[H\x1b[2J{frame}");
-        let _ = std::io::stdout().flush();
-        std::thread::sleep(std::time::Duration::from_millis(50));
+        if shown.is_ok() {
+            shown = print(&format!("\x1b[H\x1b[2J{frame}\n"));
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
     };
     let render: Option<&mut eval::Render> = if args.render { Some(&mut show) } else { None };
     let e = worlds
         .of(&p)?
         .evaluate(&args.file, &p, &bt, &args.options(), render)?;
+    shown?;
     for n in &e.notes {
-        eprintln!("note: {n}");
+        eprint(&format!("note: {n}\n"));
     }
     if let Some(t) = &args.trace {
         btc::atomic_write(t, e.trace.as_bytes())
@@ -357,22 +454,52 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, String> {
 }
 
 #[cfg(not(feature = "torch"))]
-fn train(_: TrainArgs, _: bool) -> Result<ExitCode, String> {
-    Err("this btc was built without the `torch` feature, so it cannot train; rebuild with default features (see the README)".into())
+fn train(_: TrainArgs, _: bool) -> Result<ExitCode, Stop> {
+    Err(Stop::Error("this btc was built without the `torch` feature, so it cannot train; rebuild with default features (see the README)".into()))
 }
 
-/// One progress bar per training run.
+/// Training progress: a bar per run on a terminal, else a plain line per rollout (for logs).
 #[cfg(feature = "torch")]
 struct Bars {
     all: indicatif::MultiProgress,
     runs: std::sync::OnceLock<Vec<indicatif::ProgressBar>>,
+    names: std::sync::OnceLock<Vec<(String, u64)>>,
+    terminal: bool,
+    /// The first failed write of a progress line; the rest are not tried.
+    failed: std::sync::Mutex<Option<Stop>>,
+}
+
+#[cfg(feature = "torch")]
+impl Bars {
+    fn line(&self, text: String) {
+        let mut failed = self.failed.lock().expect("no panics while holding it");
+        if failed.is_none() {
+            if let Err(e) = print(&text) {
+                *failed = Some(e);
+            }
+        }
+    }
 }
 
 #[cfg(feature = "torch")]
 impl btc::rl::sweep::Progress for Bars {
-    fn plan(&self, runs: &[btc::rl::sweep::RunInfo]) {
+    fn plan(&self, runs: &[btc::rl::sweep::RunInfo], lanes: usize) {
+        let steps: u64 = runs.iter().map(|r| r.timesteps).sum();
+        self.line(format!(
+            "training {} run{} ({steps} environment steps in all) in {lanes} lane{}\n",
+            runs.len(),
+            if runs.len() == 1 { "" } else { "s" },
+            if lanes == 1 { "" } else { "s" },
+        ));
+        let _ = self
+            .names
+            .set(runs.iter().map(|r| (r.name.clone(), r.timesteps)).collect());
+        if !self.terminal {
+            return;
+        }
+        // 80 columns: 28 + 1 + 20 + 1 + 4 + 1 + 22 = 77.
         let style = indicatif::ProgressStyle::with_template(
-            "{prefix:<28} {bar:30} {pos}/{len} steps {msg}",
+            "{prefix:<28!} {bar:20} {percent:>3}% {msg:<22!}",
         )
         .expect("the template parses");
         let bars = runs
@@ -387,12 +514,23 @@ impl btc::rl::sweep::Progress for Bars {
         let _ = self.runs.set(bars);
     }
     fn rollout(&self, run: usize, done: u64, row: &btc::rl::train::LogRow) {
-        if let Some(bar) = self.runs.get().and_then(|b| b.get(run)) {
-            bar.set_position(done);
-            bar.set_message(format!(
-                "reward {:.1}  {:.0} steps/s",
-                row.ep_rew_mean, row.steps_per_s
-            ));
+        match self.runs.get().and_then(|b| b.get(run)) {
+            Some(bar) => {
+                bar.set_position(done);
+                bar.set_message(format!("r {:.1} {:.0}/s", row.ep_rew_mean, row.steps_per_s));
+            }
+            None => {
+                let (name, of) = self
+                    .names
+                    .get()
+                    .and_then(|n| n.get(run))
+                    .cloned()
+                    .unwrap_or_default();
+                self.line(format!(
+                    "{name} {done}/{of} steps, {} episodes, reward {:.1}, {:.0} steps/s\n",
+                    row.episodes, row.ep_rew_mean, row.steps_per_s
+                ));
+            }
         }
     }
     fn finished(&self, run: usize) {
@@ -403,8 +541,8 @@ impl btc::rl::sweep::Progress for Bars {
 }
 
 #[cfg(feature = "torch")]
-fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
-    let Some((p, bt)) = compiled(&args.file, color)? else {
+fn train(args: TrainArgs, color: bool) -> Result<ExitCode, Stop> {
+    let Some(Compiled { program: p, bt, .. }) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
     let options = btc::rl::sweep::TrainOptions {
@@ -420,13 +558,35 @@ fn train(args: TrainArgs, color: bool) -> Result<ExitCode, String> {
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         restarts: args.restarts,
+        start: if args.fresh {
+            btc::rl::train::Start::Fresh
+        } else {
+            btc::rl::train::Start::Resume
+        },
     };
     let bars = Bars {
         all: indicatif::MultiProgress::new(),
         runs: std::sync::OnceLock::new(),
+        names: std::sync::OnceLock::new(),
+        terminal: std::io::stdout().is_terminal(),
+        failed: std::sync::Mutex::new(None),
     };
     let worlds = Worlds::embedded();
     let report = worlds.of(&p)?.train(&args.file, &p, &bt, &options, &bars)?;
-    print!("{}", report.text());
+    if let Some(stop) = bars
+        .failed
+        .into_inner()
+        .expect("no panics while holding it")
+    {
+        return Err(stop);
+    }
+    print(&report.text())?;
+    let unfinished = report.unfinished();
+    if !unfinished.is_empty() {
+        return Err(Stop::Error(format!(
+            "no episode finished in {}: they wrote no policy; train them longer (`--timesteps`)",
+            unfinished.join(", ")
+        )));
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -478,18 +478,22 @@ fn load_policies<W: World>(
                 }
                 None => None,
             };
+            let retrain =
+                retrain_command(tree, dir, &format!(" --action {} --config {c}", s.action));
             set[a.0 as usize] = Some(policy::load_for(
                 dir,
                 s,
                 W::vocabulary().version,
                 scenario.as_deref(),
+                &retrain,
             )?);
         }
         if !missing.is_empty() {
             let msg = format!(
-                "no trained policy for {} in configuration `{c}` under `{}`; train with: btc train --config {c}",
+                "no trained policy for {} in configuration `{c}` under `{}`; train with: {}",
                 missing.join(", "),
-                dir.display()
+                dir.display(),
+                retrain_command(tree, dir, &format!(" --config {c}"))
             );
             if *which == Configs::All {
                 notes.push(msg);
@@ -505,4 +509,15 @@ fn load_policies<W: World>(
         policies: sets,
         notes,
     })
+}
+
+/// The `btc train` command that trains `tree`'s policies into `dir`, with `what` (e.g.
+/// ` --config nr_ee`) selecting which.
+fn retrain_command(tree: &Path, dir: &Path, what: &str) -> String {
+    let out = if dir == crate::project::default_policy_dir(tree) {
+        String::new()
+    } else {
+        format!(" --out {}", dir.display())
+    };
+    format!("btc train {}{what}{out}", tree.display())
 }

@@ -45,6 +45,22 @@ pub trait Env {
     /// The observation the policy acts on now.
     fn observe(&self) -> Vec<f32>;
     fn step(&mut self, action: usize) -> Result<Step, String>;
+    /// Where the environment is, for a checkpoint to bring it back to exactly; `None` if it cannot.
+    fn resume_point(&self) -> Option<ResumePoint> {
+        None
+    }
+}
+
+/// Where a training environment is: which world of its stream it is in, and the learned action's
+/// steps since that world began. Worlds are deterministic given their seed and the controls they
+/// get, so starting that world afresh and replaying the steps brings the environment back exactly
+/// (the world's own generator included), without saving any world's state.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ResumePoint {
+    /// Worlds started so far; the current one is the last.
+    pub worlds: usize,
+    /// The policy's actions in the current world, in order.
+    pub actions: Vec<u8>,
 }
 
 /// The other actions of the tree on their scripted skills; the learned one hands the tick back.
@@ -75,6 +91,8 @@ pub struct TrainEnv<'m, W: World> {
     reset_since_step: bool,
     /// The world's reward terms of the last step.
     terms: Vec<f64>,
+    /// The policy's actions since the current world began (see [`ResumePoint`]).
+    since_reset: Vec<u8>,
 }
 
 /// Worlds started in a row without the learned action ever running: the scenario cannot train it.
@@ -87,17 +105,58 @@ impl<'m, W: World> TrainEnv<'m, W> {
         cfg: RlConfig,
         seed: u64,
     ) -> Result<TrainEnv<'m, W>, String> {
+        TrainEnv::in_world(m, action, cfg, seed, 1)
+    }
+
+    /// An environment in world `worlds - 1` of its stream, the tree run up to the learned action.
+    fn in_world(
+        m: &'m Mission<W>,
+        action: ActionId,
+        cfg: RlConfig,
+        seed: u64,
+        worlds: usize,
+    ) -> Result<TrainEnv<'m, W>, String> {
+        if W::vocabulary().primitive_actions.len() > 256 {
+            return Err("a world with more than 256 primitive actions cannot be trained".into());
+        }
         let mut env = TrainEnv {
-            run: Run::new(m, m.world(episode_seed(seed, 0))),
+            run: Run::new(m, m.world(episode_seed(seed, worlds - 1))),
             action,
             cfg,
             seed,
-            worlds: 1,
+            worlds,
             episode_steps: 0,
             reset_since_step: false,
             terms: vec![0.0; W::vocabulary().rewards.len()],
+            since_reset: Vec::new(),
         };
         env.advance(false)?;
+        Ok(env)
+    }
+
+    /// The environment `TrainEnv::new(m, action, cfg, seed)` was in at `point`: its world started
+    /// afresh and the policy's steps in it replayed.
+    pub fn resume(
+        m: &'m Mission<W>,
+        action: ActionId,
+        cfg: RlConfig,
+        seed: u64,
+        point: &ResumePoint,
+    ) -> Result<TrainEnv<'m, W>, String> {
+        let n = W::vocabulary().primitive_actions.len();
+        if point.worlds == 0 || point.actions.iter().any(|&a| a as usize >= n) {
+            return Err(format!(
+                "a resume point in world {} with actions outside 0..{n}",
+                point.worlds
+            ));
+        }
+        let mut env = TrainEnv::in_world(m, action, cfg, seed, point.worlds)?;
+        for &a in &point.actions {
+            env.step_action(a as usize)?;
+        }
+        if env.worlds != point.worlds {
+            return Err("replaying the resume point's steps ended another world: the checkpoint does not fit this environment".into());
+        }
         Ok(env)
     }
 
@@ -124,6 +183,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
             .restart(m.world(episode_seed(self.seed, self.worlds)));
         self.worlds += 1;
         self.reset_since_step = true;
+        self.since_reset.clear();
     }
 
     /// Adds the world's reward terms of the last step, weighted by the configuration's settings,
@@ -185,6 +245,8 @@ impl<'m, W: World> TrainEnv<'m, W> {
     /// Applies the policy's primitive action (an index into the Discrete action space).
     fn step_action(&mut self, action: usize) -> Result<Step, String> {
         self.reset_since_step = false;
+        // Primitive action spaces are small (the vocabulary has a handful); u8 holds them.
+        self.since_reset.push(action as u8);
         self.run.step(Some((self.action, W::primitive(action))));
         self.episode_steps += 1;
         let post = self.run.post_holds(self.action);
@@ -242,5 +304,11 @@ impl<W: World> Env for TrainEnv<'_, W> {
     }
     fn step(&mut self, action: usize) -> Result<Step, String> {
         self.step_action(action)
+    }
+    fn resume_point(&self) -> Option<ResumePoint> {
+        Some(ResumePoint {
+            worlds: self.worlds,
+            actions: self.since_reset.clone(),
+        })
     }
 }

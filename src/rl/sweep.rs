@@ -29,6 +29,8 @@ pub struct TrainOptions {
     pub jobs: usize,
     /// Runs per (action, configuration) (default: the learn block's `restarts`).
     pub restarts: Option<u32>,
+    /// Whether to go on from checkpoints found in `out`, or start over.
+    pub start: train::Start,
 }
 
 /// One training run of the sweep, as progress reports name it.
@@ -41,8 +43,8 @@ pub struct RunInfo {
 
 /// Told how the sweep goes; lanes report from their own threads.
 pub trait Progress: Sync {
-    /// The runs, before any starts.
-    fn plan(&self, runs: &[RunInfo]);
+    /// The runs, before any starts, and the lanes they train in.
+    fn plan(&self, runs: &[RunInfo], lanes: usize);
     /// Run `run` has done `done` steps; `row` is its last rollout's log row.
     fn rollout(&self, run: usize, done: u64, row: &LogRow);
     fn finished(&self, run: usize);
@@ -52,7 +54,7 @@ pub trait Progress: Sync {
 pub struct Quiet;
 
 impl Progress for Quiet {
-    fn plan(&self, _: &[RunInfo]) {}
+    fn plan(&self, _: &[RunInfo], _: usize) {}
     fn rollout(&self, _: usize, _: u64, _: &LogRow) {}
     fn finished(&self, _: usize) {}
 }
@@ -65,29 +67,38 @@ pub struct TrainReport {
 }
 
 impl TrainReport {
-    /// The summary table `btc train` prints.
+    /// Runs in which no episode finished, so that they wrote no policy, as `ACTION/CONFIG`.
+    pub fn unfinished(&self) -> Vec<String> {
+        self.runs
+            .iter()
+            .filter(|(_, _, s)| s.best_mean_reward.is_none())
+            .map(|(a, c, _)| format!("{a}/{c}"))
+            .collect()
+    }
+}
+
+impl TrainReport {
+    /// The summary table `btc train` prints (80 columns), with a line for each resumed run.
     pub fn text(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{:<16} {:<22} {:>10} {:>9} {:>14} {:>10}",
+            "{:<15} {:<21} {:>9} {:>8} {:>11} {:>8}",
             "action", "config", "timesteps", "episodes", "best reward", "steps/s"
         );
         for (a, c, r) in &self.runs {
-            let resumed = if r.resumed_from > 0 {
-                format!("  (resumed at {})", r.resumed_from)
-            } else {
-                String::new()
-            };
+            let best = r
+                .best_mean_reward
+                .map_or("-".to_string(), |b| format!("{b:.1}"));
             let _ = writeln!(
                 s,
-                "{a:<16} {c:<22} {:>10} {:>9} {:>14.1} {:>10.0}{resumed}",
-                r.timesteps, r.episodes, r.best_mean_reward, r.steps_per_s
+                "{a:<15} {c:<21} {:>9} {:>8} {best:>11} {:>8.0}",
+                r.timesteps, r.episodes, r.steps_per_s
             );
         }
         let _ = writeln!(
             s,
-            "{:<16} {:<22} {:>10} {:>9} {:>14} {:>10.0}",
+            "{:<15} {:<21} {:>9} {:>8} {:>11} {:>8.0}",
             "all",
             "",
             self.runs
@@ -98,6 +109,13 @@ impl TrainReport {
             "",
             self.runs.iter().map(|(_, _, r)| r.steps_per_s).sum::<f64>()
         );
+        for (a, c, r) in &self.runs {
+            if r.resumed_from == r.timesteps {
+                let _ = writeln!(s, "{a}/{c}: done already; --fresh starts over");
+            } else if r.resumed_from > 0 {
+                let _ = writeln!(s, "{a}/{c}: resumed at {} steps", r.resumed_from);
+            }
+        }
         let _ = writeln!(s, "policies, logs and plots in {}", self.out.display());
         s
     }
@@ -137,6 +155,7 @@ where
     let (pairs, missions) = pairs::<W>(tree, p, bt, o)?;
     let out = &o.out;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
+    let _lock = OutLock::take(out)?;
     let runs = runs(&pairs, o);
     progress.plan(
         &runs
@@ -149,6 +168,7 @@ where
                 }
             })
             .collect::<Vec<_>>(),
+        o.jobs.max(1).min(runs.len()),
     );
     let summaries = train_in_lanes(&pairs, &missions, &runs, o, progress)?;
     let done = keep_best(&pairs, &runs, summaries, out)?;
@@ -284,7 +304,7 @@ where
                     })
                     .collect();
                 let steps: Vec<u64> = lane.iter().map(|&j| runs[j].timesteps).collect();
-                let r = train::train(&jobs, &steps, &o.out, &mut |i, done, row| {
+                let r = train::train(&jobs, &steps, &o.out, o.start, &mut |i, done, row| {
                     progress.rollout(lane[i], done, row)
                 });
                 lane.iter().for_each(|&j| progress.finished(j));
@@ -314,7 +334,7 @@ fn keep_best(
             .iter()
             .zip(&summaries)
             .filter(|(r, _)| r.pair == i)
-            .filter_map(|(r, sum)| r.restart.map(|n| (n, sum.best_mean_reward)))
+            .filter_map(|(r, sum)| Some((r.restart?, sum.best_mean_reward?)))
             .collect();
         if !tried.is_empty() {
             let s = &pair.spec;
@@ -363,4 +383,57 @@ fn plot(p: &Program, done: &[(String, String, Summary)], out: &Path) -> Result<(
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     }
     Ok(())
+}
+
+/// A training run's hold on its output folder: `.btc-train.lock` there, naming the process, so that
+/// two runs cannot write one folder's policies and logs at once. Removed when dropped; one left by
+/// a process that no longer runs (killed) is taken over.
+struct OutLock(PathBuf);
+
+impl OutLock {
+    fn take(dir: &Path) -> Result<OutLock, String> {
+        let path = dir.join(".btc-train.lock");
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    writeln!(f, "{}", std::process::id())
+                        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+                    return Ok(OutLock(path));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                    let pid = holder.trim().parse::<u32>().ok();
+                    let alive = match pid {
+                        // Where /proc is there, a pid without an entry no longer runs.
+                        Some(p) if Path::new("/proc/self").exists() => {
+                            Path::new(&format!("/proc/{p}")).exists()
+                        }
+                        _ => true,
+                    };
+                    if alive {
+                        return Err(format!(
+                            "`{}` is in use by another `btc train` (process {}, lock `{}`); wait for it to finish, or train into another `--out`",
+                            dir.display(),
+                            pid.map_or("unknown".to_string(), |p| p.to_string()),
+                            path.display()
+                        ));
+                    }
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => return Err(format!("cannot create `{}`: {e}", path.display())),
+            }
+        }
+        Err(format!("cannot take the lock `{}`", path.display()))
+    }
+}
+
+impl Drop for OutLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }

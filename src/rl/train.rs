@@ -6,12 +6,12 @@
 //! rollout in its own world, then the jobs whose networks and hyperparameters agree are updated
 //! together (`ppo::update_group`), which pays libtorch's per-op overhead once for all of them.
 
-use super::env::{Env, TrainEnv};
+use super::env::{Env, ResumePoint, TrainEnv};
 use super::gae::gae;
 use super::ppo::{update_group, Batch, Model, Ppo, Rollout};
 use crate::ir::{ActionId, RlConfig};
 use crate::rng::{episode_seed, Rng};
-use crate::runtime::policy::{fingerprint, Policy, PolicyMeta};
+use crate::runtime::policy::{fingerprint, PolicyMeta};
 use crate::runtime::Mission;
 use crate::spec::RlSpec;
 use crate::world::{Scenario, World};
@@ -58,13 +58,15 @@ pub struct LogRow {
     pub steps_per_s: f64,
 }
 
+/// The log's columns: everything in a row but its wall-clock speed, so that a run's log is the same
+/// bytes however fast the machine (and an interrupted run's, resumed, the uninterrupted run's).
 pub const CSV_HEADER: &str =
-    "rollout,timesteps,episodes,ep_rew_mean,ep_len_mean,policy_loss,value_loss,entropy,approx_kl,clip_fraction,steps_per_s";
+    "rollout,timesteps,episodes,ep_rew_mean,ep_len_mean,policy_loss,value_loss,entropy,approx_kl,clip_fraction";
 
 impl LogRow {
     fn csv(&self) -> String {
         format!(
-            "{},{},{},{:.4},{:.2},{:.6},{:.4},{:.5},{:.6},{:.5},{:.0}",
+            "{},{},{},{:.4},{:.2},{:.6},{:.4},{:.5},{:.6},{:.5}",
             self.rollout,
             self.timesteps,
             self.episodes,
@@ -75,16 +77,16 @@ impl LogRow {
             self.entropy,
             self.approx_kl,
             self.clip_fraction,
-            self.steps_per_s
         )
     }
 
+    /// A row of a log; logs of earlier versions had an 11th column, the steps per second.
     fn parse(line: &str) -> Option<LogRow> {
         let f: Vec<f64> = line
             .split(',')
             .map(|x| x.parse().ok())
             .collect::<Option<_>>()?;
-        (f.len() == 11).then(|| LogRow {
+        (f.len() == 10 || f.len() == 11).then(|| LogRow {
             rollout: f[0] as u64,
             timesteps: f[1] as u64,
             episodes: f[2] as u64,
@@ -95,8 +97,23 @@ impl LogRow {
             entropy: f[7],
             approx_kl: f[8],
             clip_fraction: f[9],
-            steps_per_s: f[10],
+            steps_per_s: f.get(10).copied().unwrap_or(0.0),
         })
+    }
+
+    /// Every figure of the row is a number (not NaN or infinite).
+    fn finite(&self) -> bool {
+        [
+            self.ep_rew_mean,
+            self.ep_len_mean,
+            self.policy_loss,
+            self.value_loss,
+            self.entropy,
+            self.approx_kl,
+            self.clip_fraction,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
     }
 }
 
@@ -110,70 +127,81 @@ pub fn checkpoint_path(dir: &Path, stem: &str) -> PathBuf {
     dir.join(format!("{stem}.checkpoint.btp"))
 }
 
-const CHECKPOINT_MAGIC: &str = "btc-checkpoint 1";
+/// The checkpoint format: see [`crate::runtime::blob`]; the floats are the model's weights, then
+/// Adam's first and second moments.
+const CHECKPOINT_MAGIC: &str = "btc-checkpoint 2";
 
-/// A checkpoint's header line: the policy's metadata, Adam's step count and the length of each of
-/// the three vectors that follow (weights, Adam's first and second moments, little-endian f32).
+/// A checkpoint's header: the policy's metadata, Adam's step count, the length of each of the
+/// three vectors that follow, and the learner's state.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct CheckpointHeader {
     meta: PolicyMeta,
     adam_steps: u64,
     params: usize,
+    learner: LearnerState,
 }
 
 /// Writes a checkpoint atomically: the model's weights with Adam's state, so that a resumed run
 /// goes on with the optimiser where it was (a fresh Adam's first steps move every weight by about
-/// the learning rate, whatever its gradient).
-fn save_checkpoint(path: &Path, meta: PolicyMeta, model: &Model) -> Result<(), String> {
+/// the learning rate, whatever its gradient), and the learner's state, so that it goes on exactly
+/// as the uninterrupted run.
+fn save_checkpoint(
+    path: &Path,
+    meta: PolicyMeta,
+    model: &Model,
+    learner: LearnerState,
+) -> Result<(), String> {
     let header = CheckpointHeader {
         meta,
         adam_steps: model.steps,
         params: model.theta.len(),
+        learner,
     };
-    let mut out = format!(
-        "{CHECKPOINT_MAGIC}\n{}\n",
-        serde_json::to_string(&header).expect("header serialises")
-    )
-    .into_bytes();
-    for v in model.theta.iter().chain(&model.m).chain(&model.v) {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-    crate::atomic_write(path, &out).map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+    let bytes = crate::runtime::blob::write(
+        CHECKPOINT_MAGIC,
+        &header,
+        model.theta.iter().chain(&model.m).chain(&model.v),
+    );
+    crate::atomic_write(path, &bytes).map_err(|e| format!("cannot write `{}`: {e}", path.display()))
 }
 
-/// Reads a checkpoint written by `save_checkpoint`: the policy's metadata and the model.
-pub fn read_checkpoint(path: &Path) -> Result<(PolicyMeta, Model), String> {
+/// A checkpoint read back: the policy's metadata, the model and the learner's state.
+#[derive(Debug)]
+pub struct Checkpoint {
+    pub meta: PolicyMeta,
+    pub model: Model,
+    pub learner: LearnerState,
+}
+
+/// Reads a checkpoint written by `save_checkpoint`.
+pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, String> {
     let bytes =
         std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-    let bad = |what: &str| format!("`{}`: {what}", path.display());
-    let mut parts = bytes.splitn(3, |b| *b == b'\n');
-    if parts.next() != Some(CHECKPOINT_MAGIC.as_bytes()) {
-        return Err(bad("not a btc checkpoint"));
-    }
-    let header: CheckpointHeader =
-        serde_json::from_slice(parts.next().ok_or_else(|| bad("truncated checkpoint"))?)
-            .map_err(|e| bad(&format!("bad checkpoint header: {e}")))?;
-    let data = parts.next().ok_or_else(|| bad("truncated checkpoint"))?;
+    let bad = |what: String| format!("`{}`: {what}", path.display());
+    let (header, floats): (CheckpointHeader, Vec<f32>) = crate::runtime::blob::read(
+        &bytes,
+        CHECKPOINT_MAGIC,
+        "written by another btc; `--fresh` starts the run over",
+    )
+    .map_err(bad)?;
     let n = header.params;
-    // Three vectors of n four-byte floats.
-    let want = 3 * 4 * n;
-    if data.len() != want {
-        return Err(bad(&format!(
-            "holds {} bytes of state, expected {want}",
-            data.len()
+    if Some(floats.len()) != n.checked_mul(3) {
+        return Err(bad(format!(
+            "holds {} numbers of state, its header says 3 x {n}",
+            floats.len()
         )));
     }
-    let floats: Vec<f32> = data
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
     let model = Model {
         theta: floats[..n].to_vec(),
         m: floats[n..2 * n].to_vec(),
         v: floats[2 * n..].to_vec(),
         steps: header.adam_steps,
     };
-    Ok((header.meta, model))
+    Ok(Checkpoint {
+        meta: header.meta,
+        model,
+        learner: header.learner,
+    })
 }
 
 pub fn log_path(dir: &Path, stem: &str) -> PathBuf {
@@ -215,10 +243,21 @@ pub fn keep_best(
 pub struct Summary {
     pub timesteps: u64,
     pub episodes: u64,
-    pub best_mean_reward: f64,
+    /// The best mean reward of the last 100 episodes at a rollout's end; `None` when no episode
+    /// finished (then no policy was written).
+    pub best_mean_reward: Option<f64>,
     /// This job's environment steps per second of the lane's wall time.
     pub steps_per_s: f64,
     pub resumed_from: u64,
+}
+
+/// How `train` treats a checkpoint it finds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// Go on from it (one that cannot be used is an error).
+    Resume,
+    /// Delete it, and the run's policy and log, and start over.
+    Fresh,
 }
 
 /// What `train` keeps per job besides its learner.
@@ -227,6 +266,7 @@ struct Books {
     world_version: &'static str,
     action: String,
     config: String,
+    stem: String,
     seed: u64,
     obs_len: usize,
     n_actions: usize,
@@ -235,7 +275,7 @@ struct Books {
     log: PathBuf,
     best_path: PathBuf,
     rows: Vec<LogRow>,
-    best: f64,
+    best: Option<f64>,
     resumed_from: u64,
 }
 
@@ -255,12 +295,25 @@ impl Books {
     }
 
     /// Keeps the rollout's row; saves a better policy at once, and the log and a checkpoint every
-    /// 10 rollouts and at the end.
-    fn record(&mut self, ppo: &Ppo, row: &LogRow) -> Result<(), String> {
+    /// 10 rollouts and at the end. A non-finite loss or weight stops the run, keeping the last good
+    /// policy and checkpoint.
+    fn record(&mut self, l: &Learner) -> Result<(), String> {
+        let (ppo, row) = (&l.ppo, &l.row);
+        if !row.finite() || ppo.model().theta.iter().any(|w| !w.is_finite()) {
+            return Err(format!(
+                "`{}` diverged: the update of rollout {} ({} steps) gave a loss or weight that is not a number (policy loss {}, value loss {}); stopped, keeping the last good policy `{}` and checkpoint",
+                self.stem,
+                row.rollout,
+                row.timesteps,
+                row.policy_loss,
+                row.value_loss,
+                self.best_path.display()
+            ));
+        }
         let done = row.timesteps;
-        if row.episodes > 0 && row.ep_rew_mean > self.best {
-            self.best = row.ep_rew_mean;
-            ppo.policy(self.meta(done, self.best))
+        if row.episodes > 0 && self.best.is_none_or(|b| row.ep_rew_mean > b) {
+            self.best = Some(row.ep_rew_mean);
+            ppo.policy(self.meta(done, row.ep_rew_mean))
                 .save(&self.best_path)?;
         }
         self.rows.push(row.clone());
@@ -273,19 +326,62 @@ impl Books {
             }
             crate::atomic_write(&self.log, text.as_bytes())
                 .map_err(|e| format!("cannot write `{}`: {e}", self.log.display()))?;
-            save_checkpoint(&self.ckpt, self.meta(done, self.best), ppo.model())?;
+            save_checkpoint(
+                &self.ckpt,
+                self.meta(done, self.best.unwrap_or(0.0)),
+                ppo.model(),
+                l.state(self.best),
+            )?;
         }
         Ok(())
+    }
+
+    /// Removes what an earlier run of this job left: checkpoint, policy, log.
+    fn clear(&self) -> Result<(), String> {
+        for p in [&self.ckpt, &self.best_path, &self.log] {
+            match std::fs::remove_file(p) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(format!("cannot remove `{}`: {e}", p.display()))
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The checkpoint to go on from, if there is one this job can use; one it cannot is an error.
+    fn resumable(&self) -> Result<Option<Checkpoint>, String> {
+        if !self.ckpt.exists() {
+            return Ok(None);
+        }
+        let at = self.ckpt.display();
+        let c = read_checkpoint(&self.ckpt)
+            .map_err(|e| format!("cannot resume from {e}; `--fresh` starts the run over"))?;
+        if c.meta.fingerprint != self.fp || c.meta.seed != self.seed {
+            return Err(format!(
+                "`{at}` is the checkpoint of another spec, training scenario or seed (fingerprint {}, seed {}; this run: {}, {}); `--fresh` starts the run over",
+                c.meta.fingerprint, c.meta.seed, self.fp, self.seed
+            ));
+        }
+        if c.learner.done > self.timesteps {
+            return Err(format!(
+                "`{at}` has trained {} steps, more than the {} asked for; ask for more, or `--fresh` starts over",
+                c.learner.done, self.timesteps
+            ));
+        }
+        Ok(Some(c))
     }
 }
 
 /// Trains `jobs` side by side in one lane, each for `timesteps[i]` environment steps from its seed,
-/// writing under `dir`. A checkpoint there for the same spec and seed is resumed. `progress` is told
-/// a job's index, its steps done and its log row after each of its rollouts.
+/// writing under `dir`. With [`Start::Resume`] a checkpoint there is gone on from, so that the run
+/// ends as an uninterrupted one would, byte for byte. `progress` is told a job's index, its steps
+/// done and its log row after each of its rollouts.
 pub fn train<W: World>(
     jobs: &[Job<W>],
     timesteps: &[u64],
     dir: &Path,
+    start: Start,
     progress: &mut dyn FnMut(usize, u64, &LogRow),
 ) -> Result<Vec<Summary>, String> {
     assert_eq!(jobs.len(), timesteps.len());
@@ -300,7 +396,7 @@ pub fn train<W: World>(
         let version = W::vocabulary().version;
         let fp = fingerprint(&job.spec, version, Some(&job.mission.scenario.contents()));
         let mut b = Books {
-            fp: fp.clone(),
+            fp,
             world_version: version,
             action: action.to_string(),
             config: config.to_string(),
@@ -311,77 +407,115 @@ pub fn train<W: World>(
             ckpt: checkpoint_path(dir, &stem),
             log: log_path(dir, &stem),
             best_path: best_policy_path(dir, &stem),
+            stem,
             rows: Vec::new(),
-            best: f64::NEG_INFINITY,
+            best: None,
             resumed_from: 0,
         };
         let mut ppo = Ppo::new(obs_len, n_actions, &job.cfg.ppo, seed);
-        if let Ok((meta, model)) = read_checkpoint(&b.ckpt) {
-            if meta.fingerprint == fp && meta.seed == seed && meta.timesteps <= timesteps {
-                ppo.restore(model)?;
-                b.resumed_from = meta.timesteps;
-                let done = b.resumed_from;
+        let resumed = match start {
+            Start::Fresh => {
+                b.clear()?;
+                None
+            }
+            Start::Resume => b.resumable()?,
+        };
+        // The environment's own stream, the same whether the run is resumed or not.
+        let env_seed = episode_seed(seed ^ 0x5EED, 0);
+        let state = match resumed {
+            None => {
+                envs.push(TrainEnv::new(
+                    job.mission,
+                    job.action,
+                    job.cfg.clone(),
+                    env_seed,
+                )?);
+                None
+            }
+            Some(c) => {
+                ppo.restore(c.model)?;
+                let st = c.learner;
+                b.resumed_from = st.done;
+                b.best = st.best;
                 b.rows = read_log(&b.log)
                     .into_iter()
-                    .filter(|r| r.timesteps <= done)
+                    .filter(|r| r.timesteps <= st.done)
                     .collect();
-                b.best = Policy::load(&b.best_path)
-                    .ok()
-                    .filter(|p| p.meta.fingerprint == fp)
-                    .map_or(f64::NEG_INFINITY, |p| p.meta.mean_reward);
+                if b.rows.len() as u64 != st.rollouts {
+                    return Err(format!(
+                        "`{}` holds {} rows up to the checkpoint at {} steps, which was written after {} rollouts; `--fresh` starts the run over",
+                        b.log.display(),
+                        b.rows.len(),
+                        st.done,
+                        st.rollouts
+                    ));
+                }
+                let point = st.env.clone().ok_or_else(|| {
+                    format!(
+                        "`{}` does not say where its environment was; `--fresh` starts the run over",
+                        b.ckpt.display()
+                    )
+                })?;
+                envs.push(TrainEnv::resume(
+                    job.mission,
+                    job.action,
+                    job.cfg.clone(),
+                    env_seed,
+                    &point,
+                )?);
+                Some(st)
             }
-        }
-        let done = b.resumed_from;
-        envs.push(TrainEnv::new(
-            job.mission,
-            job.action,
-            job.cfg.clone(),
-            episode_seed(seed ^ 0x5EED, done as usize),
-        )?);
-        // Everything random after a resume is drawn from the resume point, so a given checkpoint
-        // always continues the same way.
-        let rng = Rng::new(episode_seed(seed, done as usize));
-        starts.push((
-            ppo,
-            rng,
-            done,
-            b.rows.len() as u64,
-            b.rows.last().map_or(0, |r| r.episodes),
-        ));
+        };
+        // Everything random in the learner (sampling, shuffles) flows from its own stream.
+        starts.push((ppo, state, Rng::new(episode_seed(seed, 0))));
         books.push(b);
     }
     let mut learners: Vec<Learner> = envs
         .iter_mut()
         .zip(starts)
         .zip(&books)
-        .map(|((env, (ppo, rng, done, rollouts, episodes)), b)| {
-            Learner::new(env, ppo, rng, done, b.timesteps, rollouts, episodes)
+        .map(|((env, (ppo, state, rng)), b)| match state {
+            Some(st) => Learner::resume(env, ppo, b.timesteps, st),
+            None => Learner::new(env, ppo, rng, 0, b.timesteps, 0, 0),
         })
         .collect();
     let start = Instant::now();
-    learn(&mut learners, &mut |i, ppo, row| {
-        books[i].record(ppo, row)?;
-        progress(i, row.timesteps, row);
+    learn(&mut learners, &mut |i, l| {
+        books[i].record(l)?;
+        progress(i, l.row.timesteps, &l.row);
         Ok(())
     })?;
     let secs = start.elapsed().as_secs_f64().max(1e-9);
-    learners
+    Ok(learners
         .iter()
         .zip(&books)
-        .map(|(l, b)| {
-            if !b.best_path.exists() {
-                // No episode finished: keep the last networks so that the configuration can still run.
-                l.ppo.policy(b.meta(l.done, b.best)).save(&b.best_path)?;
-            }
-            Ok(Summary {
-                timesteps: l.done,
-                episodes: l.episodes,
-                best_mean_reward: b.best,
-                steps_per_s: (l.done - b.resumed_from) as f64 / secs,
-                resumed_from: b.resumed_from,
-            })
+        .map(|(l, b)| Summary {
+            timesteps: l.done,
+            episodes: l.episodes,
+            best_mean_reward: b.best,
+            steps_per_s: (l.done - b.resumed_from) as f64 / secs,
+            resumed_from: b.resumed_from,
         })
-        .collect()
+        .collect())
+}
+
+/// What a checkpoint keeps of a learner besides its model: with it and the environment's resume
+/// point a run goes on exactly as if it had never stopped.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LearnerState {
+    /// The generator's state (action sampling and minibatch shuffles).
+    pub rng: u64,
+    pub done: u64,
+    pub rollouts: u64,
+    pub episodes: u64,
+    /// The last 100 finished episodes' (reward, length), oldest first.
+    pub recent: Vec<(f64, u64)>,
+    /// The episode in progress: its reward and length so far.
+    pub ep_reward: f64,
+    pub ep_len: u64,
+    /// The best mean reward so far, if an episode finished.
+    pub best: Option<f64>,
+    pub env: Option<ResumePoint>,
 }
 
 /// One PPO run in progress: its environment, networks, generator and episode statistics.
@@ -432,6 +566,43 @@ impl<'e> Learner<'e> {
             returns: Vec::new(),
             row: LogRow::default(),
         }
+    }
+
+    /// A learner that goes on from a checkpoint's state, its environment already where it was.
+    pub fn resume(env: &'e mut dyn Env, ppo: Ppo, timesteps: u64, st: LearnerState) -> Learner<'e> {
+        let mut l = Learner::new(
+            env,
+            ppo,
+            Rng::from_state(st.rng),
+            st.done,
+            timesteps,
+            st.rollouts,
+            st.episodes,
+        );
+        l.recent = st.recent.into_iter().collect();
+        l.ep_reward = st.ep_reward;
+        l.ep_len = st.ep_len;
+        l
+    }
+
+    /// The learner's state at a rollout's end, to checkpoint (with the best mean reward so far).
+    pub fn state(&self, best: Option<f64>) -> LearnerState {
+        LearnerState {
+            rng: self.rng.state(),
+            done: self.done,
+            rollouts: self.rollouts,
+            episodes: self.episodes,
+            recent: self.recent.iter().copied().collect(),
+            ep_reward: self.ep_reward,
+            ep_len: self.ep_len,
+            best,
+            env: self.env.resume_point(),
+        }
+    }
+
+    /// The last rollout's log row.
+    pub fn row(&self) -> &LogRow {
+        &self.row
     }
 
     fn active(&self) -> bool {
@@ -550,11 +721,11 @@ mod mxcsr {
 
 /// The PPO loop for learners side by side: each collects a rollout of `n_steps` (fewer at its end),
 /// then those whose networks group and whose rollouts are equally long are updated together, and
-/// `on_rollout` gets each learner's index, new networks and log row. Runs until every learner has
-/// done its timesteps.
+/// `on_rollout` gets each learner's index and the learner, its networks updated and its log row
+/// written. Runs until every learner has done its timesteps.
 pub fn learn(
     learners: &mut [Learner],
-    on_rollout: &mut dyn FnMut(usize, &Ppo, &LogRow) -> Result<(), String>,
+    on_rollout: &mut dyn FnMut(usize, &Learner) -> Result<(), String>,
 ) -> Result<(), String> {
     // The updates run on this thread alone (libtorch's own operations; for MKL's matrix products see
     // `MKL_NUM_THREADS` in the binary's `main`).
@@ -631,8 +802,7 @@ pub fn learn(
             l.row.steps_per_s = l.roll.len() as f64 / secs;
         }
         for &i in &active {
-            let l = &learners[i];
-            on_rollout(i, &l.ppo, &l.row)?;
+            on_rollout(i, &learners[i])?;
         }
     }
 }

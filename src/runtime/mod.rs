@@ -3,6 +3,7 @@
 //! progress: it ticks the tree (asking a [`Controller`] for each action the tick reaches), steps the
 //! world, and tracks ACC violations. The evaluation and the learner drive the same `Run`.
 
+pub mod blob;
 pub mod policy;
 
 use crate::acc::acc_of;

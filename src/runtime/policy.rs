@@ -32,8 +32,12 @@ impl Mlp {
         cur
     }
 
-    fn param_count(sizes: &[usize]) -> usize {
-        sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum()
+    /// How many weights and biases layers of these sizes have; `None` past any sane size.
+    fn param_count(sizes: &[usize]) -> Option<usize> {
+        if sizes.len() < 2 || sizes.iter().any(|&n| n == 0 || n > MAX_LAYER) {
+            return None;
+        }
+        Some(sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum())
     }
 }
 
@@ -79,12 +83,10 @@ pub struct Policy {
     pub critic: Mlp,
 }
 
-/// FNV-1a, 64 bits: a stable hash (std's is not stable across releases).
-fn fnv(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
-}
+use super::blob::{self, fnv};
+
+/// The widest layer a policy file may describe (the observation included).
+const MAX_LAYER: usize = 1 << 16;
 
 /// The fingerprint of a spec trained in world version `version`, in a scenario with `contents`
 /// ([`crate::world::Scenario::contents`]): a policy trained for it fits it exactly. Editing the
@@ -98,7 +100,9 @@ pub fn fingerprint(spec: &RlSpec, version: &str, training: Option<&str>) -> Stri
     )
 }
 
-const MAGIC: &str = "btc-policy 1";
+/// The `.btp` format: see [`blob`]; the header is the [`PolicyMeta`], the floats the actor's
+/// layers then the critic's, each layer's weights (row-major `[out][in]`) then its biases.
+const MAGIC: &str = "btc-policy 2";
 
 impl Policy {
     /// Softmax of the actor's logits.
@@ -137,46 +141,48 @@ impl Policy {
     }
 
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut out = format!(
-            "{MAGIC}\n{}\n",
-            serde_json::to_string(&self.meta).expect("meta serialises")
-        )
-        .into_bytes();
-        for mlp in [&self.actor, &self.critic] {
-            for (w, b) in &mlp.layers {
-                for v in w.iter().chain(b) {
-                    out.extend_from_slice(&v.to_le_bytes());
-                }
-            }
-        }
-        out
+        let floats = [&self.actor, &self.critic]
+            .into_iter()
+            .flat_map(|mlp| mlp.layers.iter().flat_map(|(w, b)| w.iter().chain(b)));
+        blob::write(MAGIC, &self.meta, floats)
     }
 
     pub fn from_bytes(bytes: &[u8]) -> Result<Policy, String> {
-        let mut lines = bytes.splitn(3, |b| *b == b'\n');
-        if lines.next() != Some(MAGIC.as_bytes()) {
-            return Err("not a btc policy file".into());
+        let (meta, floats): (PolicyMeta, Vec<f32>) = blob::read(
+            bytes,
+            MAGIC,
+            "this btc reads `btc-policy 2` (checksummed) policies only; retrain it",
+        )?;
+        let bad_sizes = || {
+            format!(
+                "layer sizes {:?} and {:?} describe no network btc can run",
+                meta.actor_sizes, meta.critic_sizes
+            )
+        };
+        let (Some(na), Some(nc)) = (
+            Mlp::param_count(&meta.actor_sizes),
+            Mlp::param_count(&meta.critic_sizes),
+        ) else {
+            return Err(bad_sizes());
+        };
+        if meta.actor_sizes[0] != meta.critic_sizes[0] || meta.critic_sizes.last() != Some(&1) {
+            return Err(bad_sizes());
         }
-        let meta: PolicyMeta = serde_json::from_slice(lines.next().ok_or("truncated policy file")?)
-            .map_err(|e| format!("bad policy header: {e}"))?;
-        let data = lines.next().ok_or("truncated policy file")?;
-        let need = 4 * (Mlp::param_count(&meta.actor_sizes) + Mlp::param_count(&meta.critic_sizes));
-        if data.len() != need {
+        if floats.len() != na + nc {
             return Err(format!(
-                "policy file holds {} bytes of weights, expected {need}",
-                data.len()
+                "holds {} weights, its layer sizes need {}",
+                floats.len(),
+                na + nc
             ));
         }
-        let mut floats = data
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
+        let mut it = floats.into_iter();
         let mut mlp = |sizes: &[usize]| Mlp {
             sizes: sizes.to_vec(),
             layers: sizes
                 .windows(2)
                 .map(|w| {
-                    let wt: Vec<f32> = floats.by_ref().take(w[0] * w[1]).collect();
-                    let b: Vec<f32> = floats.by_ref().take(w[1]).collect();
+                    let wt: Vec<f32> = it.by_ref().take(w[0] * w[1]).collect();
+                    let b: Vec<f32> = it.by_ref().take(w[1]).collect();
                     (wt, b)
                 })
                 .collect(),
@@ -227,24 +233,41 @@ pub fn policy_path(dir: &Path, action: &str, config: &str) -> std::path::PathBuf
 }
 
 /// Loads a policy for `spec` (trained in world version `version`, in a scenario with `training`
-/// contents), refusing one trained for another spec, training scenario or world version.
+/// contents), refusing one trained for another spec, training scenario or world version, one whose
+/// header names another action or configuration, and one whose networks do not fit the spec's
+/// observation and action spaces. `retrain` is the command that would retrain it.
 pub fn load_for(
     dir: &Path,
     spec: &RlSpec,
     version: &str,
     training: Option<&str>,
+    retrain: &str,
 ) -> Result<Policy, String> {
     let path = policy_path(dir, &spec.action, &spec.config);
     let p = Policy::load(&path)?;
-    let want = fingerprint(spec, version, training);
-    if p.meta.fingerprint != want || p.meta.world_version != version {
+    let m = &p.meta;
+    let at = path.display();
+    if m.action != spec.action || m.config != spec.config {
         return Err(format!(
-            "`{}` was trained for another spec, training scenario or world (fingerprint {} in {}, this tree needs {want} in {version}); retrain it: btc train --action {} --config {}",
-            path.display(),
-            p.meta.fingerprint,
-            p.meta.world_version,
-            spec.action,
-            spec.config
+            "`{at}` holds the policy of `{}` in configuration `{}`, not of `{}` in `{}`; retrain it: {retrain}",
+            m.action, m.config, spec.action, spec.config
+        ));
+    }
+    let (obs, actions) = (spec.observation.size, spec.action_space.discrete);
+    if m.actor_sizes.first() != Some(&obs)
+        || m.actor_sizes.last() != Some(&actions)
+        || m.critic_sizes.first() != Some(&obs)
+    {
+        return Err(format!(
+            "`{at}`'s networks ({:?} and {:?}) do not fit this spec's {obs} observations and {actions} actions; retrain it: {retrain}",
+            m.actor_sizes, m.critic_sizes
+        ));
+    }
+    let want = fingerprint(spec, version, training);
+    if m.fingerprint != want || m.world_version != version {
+        return Err(format!(
+            "`{at}` was trained for another spec, training scenario or world (fingerprint {} in {}, this tree needs {want} in {version}); retrain it: {retrain}",
+            m.fingerprint, m.world_version,
         ));
     }
     Ok(p)

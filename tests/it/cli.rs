@@ -143,7 +143,7 @@ fn train_with_restarts_keeps_one_run_under_the_policys_name() {
         "--config",
         "nr_ee",
         "--timesteps",
-        "2048",
+        "6144",
         "--restarts",
         "2",
         "--jobs",
@@ -248,10 +248,166 @@ fn warehouse_trains_through_the_same_cli() {
         dir.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("drive_to_zone    standard"), "{stdout}");
+    assert!(
+        stdout.lines().any(|l| l
+            .split_whitespace()
+            .take(2)
+            .eq(["drive_to_zone", "standard"])),
+        "{stdout}"
+    );
     let policy =
         btc::runtime::policy::Policy::load(&dir.join("drive_to_zone.standard.btp")).unwrap();
     assert_eq!(policy.meta.world_version, "warehouse-1");
     assert_eq!(policy.meta.actor_sizes, [69, 64, 64, 5]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A small minecraft tree that trains `chase_cow`'s nr_ee in short rollouts (a checkpoint every 640
+/// steps), written under `dir`; its scenario is found in the working directory.
+#[cfg(feature = "torch")]
+fn short_training_tree(dir: &std::path::Path, timesteps: u64) -> std::path::PathBuf {
+    let actions = std::fs::canonicalize("actions/minecraft.bts").unwrap();
+    let tree = dir.join("trees/short.bts");
+    std::fs::create_dir_all(tree.parent().unwrap()).unwrap();
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\nuse \"{}\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n\
+             learn {{\n  action chase_cow {{ scenario = 2 }}\n  timesteps = {timesteps}\n\
+             ppo {{ n_steps = 64  batch_size = 32  n_epochs = 2 }}\n\
+             config nr_ee {{ m_acc = -1000  end_on_acc = true }}\n}}\n",
+            actions.display()
+        ),
+    )
+    .unwrap();
+    tree
+}
+
+#[cfg(feature = "torch")]
+#[test]
+fn a_run_killed_and_resumed_ends_as_the_uninterrupted_one_byte_for_byte() {
+    let dir = std::env::temp_dir().join(format!("btc-cli-kill-{}", std::process::id()));
+    let tree = short_training_tree(&dir, 12_800);
+    let (whole, parts) = (dir.join("whole"), dir.join("parts"));
+    let train = |out: &std::path::Path| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
+        c.args(["train", tree.to_str().unwrap(), "--jobs", "1", "--out"])
+            .arg(out);
+        c
+    };
+    let done = train(&whole).output().unwrap();
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    // Killed (SIGKILL: nothing to clean up) once its first checkpoint is on disk.
+    let mut child = train(&parts)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let ckpt = parts.join("chase_cow.nr_ee.checkpoint.btp");
+    while !ckpt.exists() {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(30));
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), None, "killed before it finished");
+    assert!(
+        parts.join(".btc-train.lock").exists(),
+        "a killed run leaves its lock"
+    );
+    let again = train(&parts).output().unwrap();
+    let out = String::from_utf8_lossy(&again.stdout);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert!(out.contains("resumed at"), "{out}");
+    for file in [
+        "chase_cow.nr_ee.btp",
+        "chase_cow.nr_ee.csv",
+        "chase_cow.nr_ee.checkpoint.btp",
+    ] {
+        let read = |d: &std::path::Path| std::fs::read(d.join(file)).unwrap();
+        assert!(read(&whole) == read(&parts), "{file} differs");
+    }
+    // Done already: nothing is trained again unless asked to start over.
+    let (code, out, _) = btc(&[
+        "train",
+        tree.to_str().unwrap(),
+        "--out",
+        parts.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("done already; --fresh starts over"), "{out}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(feature = "torch")]
+#[test]
+fn a_second_run_into_one_folder_is_refused_naming_the_first() {
+    let dir = std::env::temp_dir().join(format!("btc-cli-lock-{}", std::process::id()));
+    let tree = short_training_tree(&dir, 640);
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    // This test's own process holds it.
+    std::fs::write(
+        out.join(".btc-train.lock"),
+        format!("{}\n", std::process::id()),
+    )
+    .unwrap();
+    let args = [
+        "train",
+        tree.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let (code, _, err) = btc(&args);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("in use by another `btc train`")
+            && err.contains(&std::process::id().to_string()),
+        "{err}"
+    );
+    // A lock whose process is gone is taken over.
+    let gone = Command::new("true").spawn().unwrap();
+    let pid = gone.id();
+    let _ = { gone }.wait();
+    std::fs::write(out.join(".btc-train.lock"), format!("{pid}\n")).unwrap();
+    let (code, _, err) = btc(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.join(".btc-train.lock").exists(), "released at the end");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(feature = "torch")]
+#[test]
+fn a_run_in_which_no_episode_finishes_says_so_and_writes_no_policy() {
+    let dir = std::env::temp_dir().join(format!("btc-cli-noep-{}", std::process::id()));
+    let tree = short_training_tree(&dir, 128);
+    let out = dir.join("out");
+    let (code, stdout, err) = btc(&[
+        "train",
+        tree.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{stdout}");
+    assert!(
+        err.contains("no episode finished in chase_cow/nr_ee"),
+        "{err}"
+    );
+    assert!(!out.join("chase_cow.nr_ee.btp").exists());
+    // Off a terminal, training says what it does as it goes: a plan line, a line per rollout.
+    assert!(
+        stdout.starts_with("training 1 run (128 environment steps in all) in 1 lane"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("chase_cow/nr_ee 64/128 steps"), "{stdout}");
+    assert!(stdout.lines().all(|l| l.len() <= 80), "{stdout}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -171,8 +171,9 @@ fn tiny_policy(seed: u64, fingerprint: &str) -> Policy {
             })
             .collect(),
     };
-    let actor = mlp(&[4, 3, 2]);
-    let critic = mlp(&[4, 3, 1]);
+    // The spec's 137 observations and 6 actions, one small hidden layer.
+    let actor = mlp(&[137, 3, 6]);
+    let critic = mlp(&[137, 3, 1]);
     Policy {
         meta: PolicyMeta {
             action: "chase_cow".into(),
@@ -181,8 +182,8 @@ fn tiny_policy(seed: u64, fingerprint: &str) -> Policy {
             world_version: VERSION.into(),
             seed,
             timesteps: 10,
-            actor_sizes: vec![4, 3, 2],
-            critic_sizes: vec![4, 3, 1],
+            actor_sizes: vec![137, 3, 6],
+            critic_sizes: vec![137, 3, 1],
             mean_reward: 1.5,
         },
         actor,
@@ -206,12 +207,10 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
         &policy::fingerprint(spec, VERSION, Some(&arena.contents())),
     );
     good.save(&path).unwrap();
-    let back = policy::load_for(&dir, spec, VERSION, Some(&arena.contents())).unwrap();
+    let back = policy::load_for(&dir, spec, VERSION, Some(&arena.contents()), "retrain").unwrap();
     assert_eq!(back, good);
-    assert_eq!(
-        back.greedy(&[0.1, 0.2, 0.3, 0.4]),
-        good.greedy(&[0.1, 0.2, 0.3, 0.4])
-    );
+    let obs: Vec<f32> = (0..137).map(|i| i as f32 / 137.0).collect();
+    assert_eq!(back.greedy(&obs), good.greedy(&obs));
     // Another spec (here: another M_ACC) has another fingerprint: the policy is refused.
     let other = specs
         .iter()
@@ -227,16 +226,14 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
     )
     .save(&path)
     .unwrap();
-    let e = policy::load_for(&dir, spec, VERSION, Some(&arena.contents())).unwrap_err();
-    assert!(
-        e.contains("retrain") && e.contains("btc train --action chase_cow --config nr_ee"),
-        "{e}"
-    );
+    let retrain = "btc train trees/minecraft.bts --action chase_cow --config nr_ee";
+    let e = policy::load_for(&dir, spec, VERSION, Some(&arena.contents()), retrain).unwrap_err();
+    assert!(e.contains("retrain it: ") && e.ends_with(retrain), "{e}");
     // So is one trained in another version of its scenario; a renamed or redescribed one is the same.
     good.save(&path).unwrap();
     let mut edited = arena.clone();
     edited.hostiles[0].health += 10.0;
-    let e = policy::load_for(&dir, spec, VERSION, Some(&edited.contents())).unwrap_err();
+    let e = policy::load_for(&dir, spec, VERSION, Some(&edited.contents()), "retrain").unwrap_err();
     assert!(
         e.contains("training scenario") && e.contains("retrain"),
         "{e}"
@@ -245,13 +242,67 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
     renamed.name = "another name".into();
     renamed.description = "another description".into();
     assert_eq!(
-        policy::load_for(&dir, spec, VERSION, Some(&renamed.contents())).unwrap(),
+        policy::load_for(&dir, spec, VERSION, Some(&renamed.contents()), "retrain").unwrap(),
         good
     );
-    // A truncated file is an error, not a panic.
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn damaged_or_mislabelled_policies_are_refused() {
+    let (p, bt) = minecraft();
+    let specs = btc::spec::specs(&p, &bt).specs;
+    let spec = specs
+        .iter()
+        .find(|s| s.action == "chase_cow" && s.config == "nr_ee")
+        .unwrap();
+    let arena = scenario(2).contents();
+    let fp = policy::fingerprint(spec, VERSION, Some(&arena));
+    let good = tiny_policy(7, &fp);
     let bytes = good.to_bytes();
-    std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
-    assert!(Policy::load(&path).unwrap_err().contains("expected"));
+    let load = |b: &[u8]| Policy::from_bytes(b);
+    assert_eq!(load(&bytes).unwrap(), good);
+    // Any flipped bit, in the header or the weights, fails the checksum; so do a cut and an extra byte.
+    for at in [20, bytes.len() / 2, bytes.len() - 1] {
+        let mut b = bytes.clone();
+        b[at] ^= 0x40;
+        assert!(load(&b).unwrap_err().contains("damaged"), "byte {at}");
+    }
+    assert!(load(&bytes[..bytes.len() - 3]).is_err());
+    assert!(load(&[&bytes[..], &[0u8]].concat()).is_err());
+    // NaN or infinite weights are refused even with a good checksum.
+    let mut nan = good.clone();
+    nan.actor.layers[0].0[5] = f32::NAN;
+    assert!(load(&nan.to_bytes()).unwrap_err().contains("finite"));
+    // The first format, without a checksum, is refused with what to do.
+    let old = String::from_utf8_lossy(&bytes).replacen("btc-policy 2", "btc-policy 1", 1);
+    assert!(load(old.as_bytes()).unwrap_err().contains("retrain"));
+    // Layer sizes that describe no network are an error, not an allocation or a panic.
+    for sizes in [vec![], vec![137], vec![137, 0, 6], vec![137, 1 << 40, 6]] {
+        let mut odd = good.clone();
+        odd.meta.actor_sizes = sizes.clone();
+        assert!(load(&odd.to_bytes()).is_err(), "{sizes:?}");
+    }
+    // A header naming another action or configuration, or networks that do not fit the spec.
+    let dir = std::env::temp_dir().join(format!("btc-policy-bad-{}", std::process::id()));
+    let path = policy::policy_path(&dir, "chase_cow", "nr_ee");
+    let try_load = |p: &Policy| {
+        p.save(&path).unwrap();
+        policy::load_for(&dir, spec, VERSION, Some(&arena), "RETRAIN").unwrap_err()
+    };
+    let mut other = good.clone();
+    other.meta.action = "defeat_hostile".into();
+    other.meta.config = "standard".into();
+    let e = try_load(&other);
+    assert!(
+        e.contains("holds the policy of `defeat_hostile`") && e.ends_with("RETRAIN"),
+        "{e}"
+    );
+    let mut wide = tiny_policy(7, &fp);
+    wide.actor.sizes = vec![137, 3, 7];
+    wide.actor.layers[1] = (vec![0.5; 21], vec![0.0; 7]);
+    wide.meta.actor_sizes = vec![137, 3, 7];
+    assert!(try_load(&wide).contains("do not fit"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -266,6 +317,7 @@ fn shipped_policies_match_the_tree() {
             &spec,
             VERSION,
             Some(&arena.contents()),
+            "retrain",
         )
         .unwrap();
     }
@@ -367,7 +419,8 @@ mod torch {
             })
             .collect();
         let mut rows: Vec<Vec<train::LogRow>> = vec![Vec::new(); seeds.len()];
-        learn(&mut learners, &mut |i, _, row| {
+        learn(&mut learners, &mut |i, l| {
+            let row = l.row();
             rows[i].push(row.clone());
             assert_eq!(row.rollout, rows[i].len() as u64);
             Ok(())
@@ -518,6 +571,7 @@ mod torch {
                 std::slice::from_ref(&job),
                 &[steps],
                 &dir,
+                train::Start::Resume,
                 &mut |_, _, _| {},
             )
             .unwrap()
@@ -527,7 +581,7 @@ mod torch {
         let adam_steps = || {
             train::read_checkpoint(&train::checkpoint_path(&dir, "chase_cow.nr_ee"))
                 .unwrap()
-                .1
+                .model
                 .steps
         };
         let p = &job.cfg.ppo;
@@ -542,7 +596,7 @@ mod torch {
         let bytes = std::fs::read(&ckpt).unwrap();
         std::fs::write(&ckpt, &bytes[..bytes.len() - 5]).unwrap();
         let err = train::read_checkpoint(&ckpt).unwrap_err();
-        assert!(err.contains("bytes of state"), "{err}");
+        assert!(err.contains("damaged"), "{err}");
         let rows = train::read_log(&train::log_path(&dir, "chase_cow.nr_ee"));
         assert_eq!(rows.len(), 20, "one log row per rollout, across the resume");
         assert!(rows
@@ -566,6 +620,77 @@ mod torch {
     }
 
     #[test]
+    fn a_resumed_run_ends_as_the_uninterrupted_run_byte_for_byte() {
+        // Stopped at a checkpoint (here: a run asked for 10 rollouts, so its last checkpoint is
+        // at 2,560 steps) and resumed, a run's policy, log and checkpoint are the uninterrupted
+        // run's: the generators, the reward window, the episode in progress and the world all go on.
+        let (m, chase, c, spec) = short_nr_ee_chase();
+        let job = Job {
+            mission: &m,
+            action: chase,
+            cfg: c,
+            spec,
+            seed: 11,
+            restart: None,
+        };
+        let base = std::env::temp_dir().join(format!("btc-resume-bytes-{}", std::process::id()));
+        let train_to = |dir: &Path, steps: u64, start| {
+            train::train(
+                std::slice::from_ref(&job),
+                &[steps],
+                dir,
+                start,
+                &mut |_, _, _| {},
+            )
+            .unwrap()
+            .remove(0)
+        };
+        let (whole, parts) = (base.join("whole"), base.join("parts"));
+        let w = train_to(&whole, 5120, train::Start::Fresh);
+        train_to(&parts, 2560, train::Start::Fresh);
+        let p = train_to(&parts, 5120, train::Start::Resume);
+        assert_eq!(p.resumed_from, 2560);
+        assert_eq!(
+            (w.episodes, w.best_mean_reward),
+            (p.episodes, p.best_mean_reward)
+        );
+        for file in [
+            "chase_cow.nr_ee.btp",
+            "chase_cow.nr_ee.csv",
+            "chase_cow.nr_ee.checkpoint.btp",
+        ] {
+            let read = |d: &Path| std::fs::read(d.join(file)).unwrap();
+            assert!(read(&whole) == read(&parts), "{file} differs");
+        }
+        // A run resumed with the window of recent rewards lost would keep another best policy:
+        // the kept one is the uninterrupted run's, at its own step count.
+        let kept = Policy::load(&whole.join("chase_cow.nr_ee.btp")).unwrap();
+        assert!(kept.meta.mean_reward != 0.0);
+        // --fresh throws the checkpoint away and trains from 0 again, to the same bytes.
+        let f = train_to(&parts, 5120, train::Start::Fresh);
+        assert_eq!(f.resumed_from, 0);
+        let read = |d: &Path| std::fs::read(d.join("chase_cow.nr_ee.btp")).unwrap();
+        assert!(read(&whole) == read(&parts));
+        // A damaged checkpoint is reported, not silently trained over.
+        let ckpt = train::checkpoint_path(&parts, "chase_cow.nr_ee");
+        let mut bytes = std::fs::read(&ckpt).unwrap();
+        let at = bytes.len() - 9;
+        bytes[at] ^= 1;
+        std::fs::write(&ckpt, &bytes).unwrap();
+        let e = train::train(
+            std::slice::from_ref(&job),
+            &[7680],
+            &parts,
+            train::Start::Resume,
+            &mut |_, _, _| {},
+        )
+        .err()
+        .unwrap();
+        assert!(e.contains("damaged") && e.contains("--fresh"), "{e}");
+        std::fs::remove_dir_all(&base).unwrap();
+    }
+
+    #[test]
     fn restarts_train_from_fresh_seeds_and_the_best_reward_is_kept() {
         let (m, chase, c, spec) = short_nr_ee_chase();
         let dir = std::env::temp_dir().join(format!("btc-restarts-{}", std::process::id()));
@@ -579,7 +704,14 @@ mod torch {
                 restart: Some(r),
             })
             .collect();
-        let sums = train::train(&jobs, &[2560; 3], &dir, &mut |_, _, _| {}).unwrap();
+        let sums = train::train(
+            &jobs,
+            &[2560; 3],
+            &dir,
+            train::Start::Resume,
+            &mut |_, _, _| {},
+        )
+        .unwrap();
         let load = |stem: &str| Policy::load(&dir.join(format!("{stem}.btp"))).unwrap();
         let runs: Vec<Policy> = (0..3)
             .map(|r| load(&train::stem("chase_cow", "nr_ee", Some(r))))
@@ -591,7 +723,7 @@ mod torch {
         assert!(runs[1].meta.seed != 9 && runs[2].meta.seed != runs[1].meta.seed);
         assert!(runs[0].to_bytes() != runs[1].to_bytes());
         let tried: Vec<(u32, f64)> = (0..3)
-            .map(|r| (r, sums[r as usize].best_mean_reward))
+            .map(|r| (r, sums[r as usize].best_mean_reward.unwrap()))
             .collect();
         let kept = train::keep_best(&dir, "chase_cow", "nr_ee", &tried).unwrap();
         let best = tried.iter().map(|t| t.1).fold(f64::NEG_INFINITY, f64::max);

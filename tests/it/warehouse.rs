@@ -201,6 +201,7 @@ fn shipped_warehouse_policies_match_the_tree() {
             &spec,
             VOCABULARY.version,
             Some(&s.contents()),
+            "retrain",
         )
         .unwrap();
     }
