@@ -6,8 +6,8 @@
 use btc::eval::{Configs, EvalOptions, Evaluation};
 use btc::runtime::Pick;
 use btc::world::{
-    Act, Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, SkillRef, SkillSpec, Ty, Vocabulary,
-    World,
+    Act, Nouns, OutcomeSpec, Param, RewardSpec, ScenarioError, SensorSpec, SkillRef, SkillSpec, Ty,
+    Vocabulary, World,
 };
 use btc::Worlds;
 use std::path::{Path, PathBuf};
@@ -70,10 +70,14 @@ struct Scenario {
 }
 
 impl btc::world::Scenario for Scenario {
-    fn from_ron(text: &str) -> Result<Scenario, String> {
-        let s: Scenario = ron::from_str(text).map_err(|e| e.to_string())?;
+    fn from_ron(text: &str) -> Result<Scenario, ScenarioError> {
+        let s: Scenario = btc::world::parse_ron(text)?;
         if s.period == 0 || s.on > s.period || s.sprinkler.0 > s.sprinkler.1 || s.max_steps == 0 {
-            return Err("need 0 < on <= period, an ordered sprinkler and max_steps > 0".into());
+            return Err(ScenarioError::range(
+                &[],
+                "need 0 < on <= period, an ordered sprinkler and max_steps > 0",
+                "the sprinkler is on for `on` ticks of every `period`",
+            ));
         }
         Ok(s)
     }
@@ -265,11 +269,10 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
         seed: 0,
         configs: Configs::All,
         max_steps: None,
-        trace: false,
         pick: Pick::Sample,
         policies,
     };
-    let evaluation = driver.evaluate(&tree, &p, &bt, &options, None)?;
+    let evaluation = driver.evaluate(&tree, &p, &bt, &options, None, None)?;
     Ok(Demo {
         evaluation,
         trained,

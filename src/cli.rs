@@ -51,15 +51,15 @@ struct RunArgs {
     /// Scenario number (`scenarios/N.ron` beside the tree's folder) or a scenario file.
     #[arg(long)]
     scenario: String,
-    #[arg(long, default_value_t = 1000)]
-    episodes: usize,
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..=1_000_000_000))]
+    episodes: u64,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// A configuration name, or `all` (`scripted`: every action runs its skill).
     #[arg(long, default_value = "all")]
     config: String,
     /// Step limit per episode (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     max_steps: Option<u32>,
     #[arg(long, value_enum, default_value_t = TableFormat::Text)]
     format: TableFormat,
@@ -393,11 +393,10 @@ impl RunArgs {
     fn options(&self) -> EvalOptions {
         EvalOptions {
             scenario: self.scenario.clone(),
-            episodes: self.episodes,
+            episodes: self.episodes as usize,
             seed: self.seed,
             configs: configs(&self.config),
             max_steps: self.max_steps,
-            trace: self.trace.is_some(),
             pick: if self.greedy {
                 Pick::Greedy
             } else {
@@ -433,15 +432,27 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
         }
     };
     let render: Option<&mut eval::Render> = if args.render { Some(&mut show) } else { None };
-    let e = worlds
-        .of(&p)?
-        .evaluate(&args.file, &p, &bt, &args.options(), render)?;
+    let mut trace = match &args.trace {
+        Some(t) => Some(
+            btc::AtomicFile::create(t)
+                .map_err(|err| format!("cannot write `{}`: {err}", t.display()))?,
+        ),
+        None => None,
+    };
+    let e = worlds.of(&p)?.evaluate(
+        &args.file,
+        &p,
+        &bt,
+        &args.options(),
+        render,
+        trace.as_mut().map(|t| t as &mut dyn Write),
+    )?;
     shown?;
     for n in &e.notes {
         eprint(&format!("note: {n}\n"));
     }
-    if let Some(t) = &args.trace {
-        btc::atomic_write(t, e.trace.as_bytes())
+    if let (Some(file), Some(t)) = (trace, &args.trace) {
+        file.commit()
             .map_err(|err| format!("cannot write `{}`: {err}", t.display()))?;
     }
     let text = match args.format {

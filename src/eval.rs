@@ -116,8 +116,9 @@ pub struct Row {
     pub violation_episodes_pct: f64,
     pub violation_steps_mean: f64,
     pub violation_steps_sd: f64,
-    pub completion_steps_mean: f64,
-    pub completion_steps_sd: f64,
+    /// Over successful episodes; `None` (JSON `null`, `-` in tables) when none succeeded.
+    pub completion_steps_mean: Option<f64>,
+    pub completion_steps_sd: Option<f64>,
     pub success_pct: f64,
     pub death_pct: f64,
 }
@@ -130,22 +131,82 @@ impl Row {
             self.violation_episodes_pct,
             self.violation_steps_mean,
             self.violation_steps_sd,
-            self.completion_steps_mean,
-            self.completion_steps_sd,
+            self.completion_steps_mean.unwrap_or(f64::NAN),
+            self.completion_steps_sd.unwrap_or(f64::NAN),
             self.success_pct,
             self.death_pct,
         ]
     }
 }
 
-fn mean_sd(xs: &[f64]) -> (f64, f64) {
-    if xs.is_empty() {
-        return (0.0, 0.0);
+/// Exact integer moments of whole numbers (steps), so that a summary needs no list of episodes
+/// and does not depend on the order they are added in.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Moments {
+    n: u64,
+    sum: u128,
+    sum_sq: u128,
+}
+
+impl Moments {
+    fn add(&mut self, x: u32) {
+        self.n += 1;
+        self.sum += x as u128;
+        self.sum_sq += (x as u128) * (x as u128);
     }
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-    (mean, var.sqrt())
+
+    /// Mean and (population) standard deviation; `None` without values.
+    fn mean_sd(&self) -> Option<(f64, f64)> {
+        if self.n == 0 {
+            return None;
+        }
+        let n = self.n as u128;
+        let mean = self.sum as f64 / self.n as f64;
+        let var = (n * self.sum_sq - self.sum * self.sum) as f64 / (n * n) as f64;
+        Some((mean, var.sqrt()))
+    }
+}
+
+/// What a table row is computed from: counts and moments over episodes, added one at a time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tally {
+    episodes: u64,
+    violated: u64,
+    succeeded: u64,
+    died: u64,
+    violation_steps: Moments,
+    completion: Moments,
+}
+
+impl Tally {
+    pub fn add(&mut self, e: &Episode) {
+        self.episodes += 1;
+        self.violated += e.violated as u64;
+        self.succeeded += e.success as u64;
+        self.died += e.died as u64;
+        self.violation_steps.add(e.violation_steps);
+        if e.success {
+            self.completion.add(e.steps);
+        }
+    }
+
+    /// The row: violations over all episodes, completion time over successful ones.
+    pub fn row(&self, config: &str) -> Row {
+        let n = self.episodes.max(1) as f64;
+        let pct = |k: u64| r3(100.0 * k as f64 / n);
+        let (vm, vsd) = self.violation_steps.mean_sd().unwrap_or((0.0, 0.0));
+        let completion = self.completion.mean_sd();
+        Row {
+            config: config.to_string(),
+            violation_episodes_pct: pct(self.violated),
+            violation_steps_mean: r3(vm),
+            violation_steps_sd: r3(vsd),
+            completion_steps_mean: completion.map(|c| r3(c.0)),
+            completion_steps_sd: completion.map(|c| r3(c.1)),
+            success_pct: pct(self.succeeded),
+            death_pct: pct(self.died),
+        }
+    }
 }
 
 /// Rounds to 3 decimals so that printed figures do not depend on summation noise.
@@ -155,30 +216,9 @@ fn r3(x: f64) -> f64 {
 
 /// Summarises episodes. Violations are over all episodes; completion time over successful ones.
 pub fn summarise(config: &str, eps: &[Episode]) -> Row {
-    let n = eps.len().max(1) as f64;
-    let pct =
-        |f: &dyn Fn(&Episode) -> bool| r3(100.0 * eps.iter().filter(|e| f(e)).count() as f64 / n);
-    let (vm, vsd) = mean_sd(
-        &eps.iter()
-            .map(|e| e.violation_steps as f64)
-            .collect::<Vec<_>>(),
-    );
-    let (cm, csd) = mean_sd(
-        &eps.iter()
-            .filter(|e| e.success)
-            .map(|e| e.steps as f64)
-            .collect::<Vec<_>>(),
-    );
-    Row {
-        config: config.to_string(),
-        violation_episodes_pct: pct(&|e| e.violated),
-        violation_steps_mean: r3(vm),
-        violation_steps_sd: r3(vsd),
-        completion_steps_mean: r3(cm),
-        completion_steps_sd: r3(csd),
-        success_pct: pct(&|e| e.success),
-        death_pct: pct(&|e| e.died),
-    }
+    let mut t = Tally::default();
+    eps.iter().for_each(|e| t.add(e));
+    t.row(config)
 }
 
 /// Runs `episodes` episodes in parallel; results are in episode order whatever the thread count.
@@ -195,7 +235,22 @@ pub fn run_many<W: World, C: Controller<W>>(
 where
     W::Scenario: Sync,
 {
-    let results: Vec<(Episode, String)> = (0..episodes)
+    run_range(m, 0..episodes, seed, max_steps, trace, &make)
+}
+
+/// Episodes `range` of a run seeded `seed`, in parallel, in order.
+fn run_range<W: World, C: Controller<W>>(
+    m: &Mission<W>,
+    range: std::ops::Range<usize>,
+    seed: u64,
+    max_steps: u32,
+    trace: bool,
+    make: &(impl Fn(u64) -> C + Sync),
+) -> (Vec<Episode>, String)
+where
+    W::Scenario: Sync,
+{
+    let results: Vec<(Episode, String)> = range
         .into_par_iter()
         .map(|i| {
             let world = m.world(episode_seed(seed, i));
@@ -222,6 +277,35 @@ where
         })
         .collect();
     (eps, all)
+}
+
+/// Episodes are run this many at a time: memory stays bounded however many are asked for.
+const CHUNK: usize = 4096;
+
+/// Runs `episodes` episodes, a chunk at a time, and tallies them; trace lines go to `trace` as each
+/// chunk finishes, in episode order.
+fn tally_many<W: World, C: Controller<W>>(
+    m: &Mission<W>,
+    episodes: usize,
+    seed: u64,
+    max_steps: u32,
+    trace: &mut Option<&mut dyn std::io::Write>,
+    make: impl Fn(u64) -> C + Sync,
+) -> Result<Tally, String>
+where
+    W::Scenario: Sync,
+{
+    let mut t = Tally::default();
+    for start in (0..episodes).step_by(CHUNK) {
+        let range = start..(start + CHUNK).min(episodes);
+        let (eps, lines) = run_range(m, range, seed, max_steps, trace.is_some(), &make);
+        eps.iter().for_each(|e| t.add(e));
+        if let Some(w) = trace.as_mut() {
+            w.write_all(lines.as_bytes())
+                .map_err(|e| format!("cannot write the trace: {e}"))?;
+        }
+    }
+    Ok(t)
 }
 
 #[derive(Serialize)]
@@ -253,9 +337,14 @@ pub fn report_text(r: &Report) -> String {
     );
     for row in &r.rows {
         let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
+        let completion = if row.completion_steps_mean.is_some() {
+            format!("{cm:>10.1} ({csd:>6.1})")
+        } else {
+            format!("{:>10} {:>8}", "-", "")
+        };
         let _ = writeln!(
             s,
-            "{:<12} {vp:>12.1}% {vm:>9.1} ({vsd:>6.1}) {cm:>10.1} ({csd:>6.1}) {ok:>7.1}% {dead:>6.1}%",
+            "{:<12} {vp:>12.1}% {vm:>9.1} ({vsd:>6.1}) {completion} {ok:>7.1}% {dead:>6.1}%",
             row.config
         );
     }
@@ -275,9 +364,14 @@ pub fn report_md(r: &Report) -> String {
     s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for row in &r.rows {
         let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
+        let completion = if row.completion_steps_mean.is_some() {
+            format!("{cm:.1} | {csd:.1}")
+        } else {
+            "- | -".to_string()
+        };
         let _ = writeln!(
             s,
-            "| {} | {vp:.1}% | {vm:.1} | {vsd:.1} | {cm:.1} | {csd:.1} | {ok:.1}% | {dead:.1}% |",
+            "| {} | {vp:.1}% | {vm:.1} | {vsd:.1} | {completion} | {ok:.1}% | {dead:.1}% |",
             row.config
         );
     }
@@ -303,8 +397,6 @@ pub struct EvalOptions {
     pub configs: Configs,
     /// Step limit per episode (default: the scenario's).
     pub max_steps: Option<u32>,
-    /// Keep one JSON line per tick of every episode.
-    pub trace: bool,
     pub pick: Pick,
     /// The folder of trained policies.
     pub policies: PathBuf,
@@ -312,8 +404,6 @@ pub struct EvalOptions {
 
 pub struct Evaluation {
     pub report: Report,
-    /// With `trace`: the trace lines of every configuration's episodes, in order.
-    pub trace: String,
     /// What the user should know: configurations left out for want of policies.
     pub notes: Vec<String>,
 }
@@ -322,14 +412,16 @@ pub struct Evaluation {
 pub type Render<'a> = dyn FnMut(&str) + 'a;
 
 /// Evaluates a compiled tree in world `W`: each configuration asked for, with its trained policies,
-/// over the same episodes. With `render`, the first configuration's first episode is shown frame by
-/// frame first.
+/// over the same episodes, run a chunk at a time (memory stays bounded however many). With
+/// `render`, the first configuration's first episode is shown frame by frame first; with `trace`,
+/// one JSON line per tick of every episode is written there, configuration by configuration.
 pub fn evaluate<W: World>(
     tree: &Path,
     p: &Program,
     bt: &Bt,
     o: &EvalOptions,
     render: Option<&mut Render>,
+    mut trace: Option<&mut dyn std::io::Write>,
 ) -> Result<Evaluation, String> {
     let world = W::vocabulary().name;
     let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
@@ -379,18 +471,15 @@ pub fn evaluate<W: World>(
         };
     }
     let mut rows = Vec::new();
-    let mut trace = String::new();
     for (c, pols) in configs.iter().zip(&policies) {
-        let (eps, t) = match pols {
-            None => run_many(&mission, o.episodes, o.seed, max_steps, o.trace, |_| {
-                Scripted
-            }),
-            Some(ps) => run_many(&mission, o.episodes, o.seed, max_steps, o.trace, |seed| {
+        let sink = &mut trace;
+        let tally = match pols {
+            None => tally_many(&mission, o.episodes, o.seed, max_steps, sink, |_| Scripted)?,
+            Some(ps) => tally_many(&mission, o.episodes, o.seed, max_steps, sink, |seed| {
                 learned(ps, o.pick, seed)
-            }),
+            })?,
         };
-        rows.push(summarise(c, &eps));
-        trace.push_str(&t);
+        rows.push(tally.row(c));
     }
     let report = Report {
         scenario: match o.scenario.parse::<u64>() {
@@ -402,11 +491,7 @@ pub fn evaluate<W: World>(
         rows,
         outcome_heading: W::vocabulary().outcome_heading,
     };
-    Ok(Evaluation {
-        report,
-        trace,
-        notes,
-    })
+    Ok(Evaluation { report, notes })
 }
 
 /// One configuration's policies, by action id; `None` for `scripted`.

@@ -21,6 +21,7 @@ pub trait Driver: Send + Sync {
         bt: &Bt,
         o: &EvalOptions,
         render: Option<&mut Render>,
+        trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String>;
     /// `btc train`: see [`crate::rl::sweep::train`].
     #[cfg(feature = "torch")]
@@ -51,8 +52,9 @@ where
         bt: &Bt,
         o: &EvalOptions,
         render: Option<&mut Render>,
+        trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String> {
-        eval::evaluate::<W>(tree, p, bt, o, render)
+        eval::evaluate::<W>(tree, p, bt, o, render, trace)
     }
     #[cfg(feature = "torch")]
     fn train(

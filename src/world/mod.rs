@@ -27,8 +27,8 @@ pub enum Act<C> {
 
 /// What a world's scenario files parse into.
 pub trait Scenario: Clone + Send + Sync + Sized + 'static {
-    /// Parses and validates a scenario file's text.
-    fn from_ron(text: &str) -> Result<Self, String>;
+    /// Parses and validates a scenario file's text (see [`parse_ron`]).
+    fn from_ron(text: &str) -> Result<Self, ScenarioError>;
     fn name(&self) -> &str;
     /// The step limit of an evaluation episode.
     fn max_steps(&self) -> u32;
@@ -36,17 +36,272 @@ pub trait Scenario: Clone + Send + Sync + Sized + 'static {
     /// description left out): part of a policy's fingerprint.
     fn contents(&self) -> String;
 
-    /// Reads and validates a scenario file.
+    /// Reads and validates a scenario file: a regular file of at most [`MAX_SCENARIO_BYTES`].
     fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read scenario `{}`: {e}", path.display()))?;
-        Self::from_ron(&text).map_err(|e| format!("{}: {e}", path.display()))
+        let text = read_scenario_file(path)?;
+        Self::from_ron(&text).map_err(|e| e.render(path, &text))
     }
+}
+
+/// The largest scenario file read: scenarios are a few hundred bytes of RON.
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+fn read_scenario_file(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let at = path.display();
+    let cannot = |e: std::io::Error| format!("cannot read scenario `{at}`: {e} [S0004]");
+    let meta = std::fs::metadata(path).map_err(cannot)?;
+    if !meta.is_file() {
+        return Err(format!(
+            "scenario `{at}` is not a regular file [S0004]; name a `.ron` scenario file"
+        ));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_SCENARIO_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(cannot)?;
+    if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(format!(
+            "scenario `{at}` is larger than {MAX_SCENARIO_BYTES} bytes [S0004]; a scenario is a short RON file"
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| format!("scenario `{at}` is not UTF-8 text [S0004]: {e}"))
 }
 
 /// Reads a scenario file of any world.
 pub fn load_scenario<S: Scenario>(path: &Path) -> Result<S, String> {
     S::load(path)
+}
+
+/// A step of the way from a scenario's top to one of its values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Key {
+    Field(&'static str),
+    Index(usize),
+}
+
+/// Where in a scenario file an error is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Where {
+    /// As the RON parser gives it, 1-based.
+    LineCol(usize, usize),
+    /// The value at this path (found in the text when the error is shown).
+    Path(Vec<Key>),
+}
+
+/// A scenario file that cannot be used, with a stable code (`S0001` syntax, `S0002` unknown field,
+/// `S0003` missing field, `S0010` value out of range, `S0011` over a size limit), where, and a hint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioError {
+    pub code: &'static str,
+    pub message: String,
+    pub at: Where,
+    pub hint: String,
+}
+
+impl std::fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "[{}] {}", self.code, self.message)
+    }
+}
+
+impl ScenarioError {
+    /// A value out of range (`S0010`) at `path`.
+    pub fn range(
+        path: &[Key],
+        message: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> ScenarioError {
+        ScenarioError {
+            code: "S0010",
+            message: message.into(),
+            at: Where::Path(path.to_vec()),
+            hint: hint.into(),
+        }
+    }
+
+    /// Over a size limit (`S0011`) at `path`.
+    pub fn limit(
+        path: &[Key],
+        message: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> ScenarioError {
+        ScenarioError {
+            code: "S0011",
+            ..ScenarioError::range(path, message, hint)
+        }
+    }
+
+    /// The error as shown: `FILE:LINE:COLUMN: [CODE] message`, the line with a caret under the
+    /// place, and the hint.
+    pub fn render(&self, path: &Path, text: &str) -> String {
+        let offset = match &self.at {
+            Where::LineCol(line, col) => {
+                text.split_inclusive('\n')
+                    .take(line.saturating_sub(1))
+                    .map(str::len)
+                    .sum::<usize>()
+                    + col.saturating_sub(1)
+            }
+            Where::Path(keys) => locate(text, keys),
+        }
+        .min(text.len());
+        let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+        let line_no = text[..line_start].matches('\n').count() + 1;
+        let line_text = text[line_start..].lines().next().unwrap_or("");
+        let col = text[line_start..offset].chars().count() + 1;
+        let gutter = " ".repeat(line_no.to_string().len());
+        let caret = " ".repeat(col - 1);
+        format!(
+            "{}:{line_no}:{col}: [{}] {}\n{gutter} |\n{line_no} | {line_text}\n{gutter} | {caret}^\n{gutter} = hint: {}",
+            path.display(),
+            self.code,
+            self.message,
+            self.hint
+        )
+    }
+}
+
+/// Parses RON into a scenario type, with the parser's errors as [`ScenarioError`]s.
+pub fn parse_ron<S: serde::de::DeserializeOwned>(text: &str) -> Result<S, ScenarioError> {
+    ron::from_str(text).map_err(|e| {
+        use ron::error::Error as R;
+        let (code, hint) = match &e.code {
+            R::NoSuchStructField { .. } | R::NoSuchEnumVariant { .. } => (
+                "S0002",
+                "check the spelling against the world's documentation",
+            ),
+            R::MissingStructField { .. } => ("S0003", "add the field: it has no default"),
+            _ => (
+                "S0001",
+                "scenario files are RON; see the world's documentation and its shipped scenarios",
+            ),
+        };
+        ScenarioError {
+            code,
+            message: e.code.to_string(),
+            at: Where::LineCol(e.position.line, e.position.col),
+            hint: hint.to_string(),
+        }
+    })
+}
+
+/// The byte offset of the value at `keys` in RON text, or of the nearest enclosing value found:
+/// a small scan of the text's nesting that skips strings and comments.
+fn locate(text: &str, keys: &[Key]) -> usize {
+    /// One open bracket: which, the element index within it, and the field being read.
+    struct Frame<'t> {
+        bracket: u8,
+        index: usize,
+        field: Option<&'t str>,
+    }
+    let matches = |frames: &[Frame]| -> Option<usize> {
+        let mut n = 0;
+        for f in frames {
+            let step = match (f.bracket, f.field) {
+                (b'(', Some(name)) => Some(
+                    keys.get(n)
+                        .is_some_and(|k| matches!(k, Key::Field(f) if *f == name))
+                        .then_some(()),
+                ),
+                (b'(', None) => None,
+                (b'[', _) => Some((keys.get(n) == Some(&Key::Index(f.index))).then_some(())),
+                _ => None,
+            };
+            match step {
+                None => continue,
+                Some(Some(())) => n += 1,
+                Some(None) => return None,
+            }
+        }
+        Some(n)
+    };
+    let b = text.as_bytes();
+    let mut frames: Vec<Frame> = Vec::new();
+    let (mut best_n, mut best_at) = (0, 0);
+    let mut element_pending = false;
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        if c == b'/' && b.get(i + 1) == Some(&b'/') {
+            while i < b.len() && b[i] != b'\n' {
+                i += 1;
+            }
+            continue;
+        }
+        if c == b'/' && b.get(i + 1) == Some(&b'*') {
+            i += 2;
+            while i + 1 < b.len() && !(b[i] == b'*' && b[i + 1] == b'/') {
+                i += 1;
+            }
+            i += 2;
+            continue;
+        }
+        if c.is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        if element_pending && c != b']' {
+            element_pending = false;
+            if let Some(n) = matches(&frames) {
+                if n > best_n {
+                    (best_n, best_at) = (n, i);
+                }
+            }
+        }
+        match c {
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+            }
+            b'(' | b'[' | b'{' => {
+                frames.push(Frame {
+                    bracket: c,
+                    index: 0,
+                    field: None,
+                });
+                element_pending = c == b'[';
+            }
+            b')' | b']' | b'}' => {
+                frames.pop();
+                element_pending = false;
+            }
+            b',' => {
+                if let Some(f) = frames.last_mut() {
+                    f.index += 1;
+                    f.field = None;
+                    element_pending = f.bracket == b'[';
+                }
+            }
+            c if c.is_ascii_alphabetic() || c == b'_' => {
+                let start = i;
+                while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                    i += 1;
+                }
+                let mut j = i;
+                while j < b.len() && b[j].is_ascii_whitespace() {
+                    j += 1;
+                }
+                if b.get(j) == Some(&b':') {
+                    if let Some(f) = frames.last_mut().filter(|f| f.bracket == b'(') {
+                        f.field = Some(&text[start..i]);
+                        if let Some(n) = matches(&frames) {
+                            if n > best_n {
+                                (best_n, best_at) = (n, start);
+                            }
+                        }
+                    }
+                    i = j + 1;
+                }
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    best_at
 }
 
 /// A simulated world. One value is one episode's state; everything random in it flows from the

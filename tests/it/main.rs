@@ -3,6 +3,7 @@
 mod cli;
 mod compiler;
 mod learn;
+mod robust;
 mod tick;
 mod warehouse;
 mod world;

@@ -119,7 +119,7 @@ fn warehouse_scenarios_are_validated() {
         (OPEN.replace("width: 12", "width: 100000"), "width"),
     ];
     for (text, want) in bad {
-        let e = Scenario::from_ron(&text).unwrap_err();
+        let e = Scenario::from_ron(&text).unwrap_err().to_string();
         assert!(e.contains(want), "{want}: {e}");
     }
     for n in [1, 2] {

@@ -194,14 +194,14 @@ fn a_scenario_sets_its_hostiles_health_and_policies_see_the_fraction_left() {
     let bad =
         "Scenario(name: \"t\", half: 10, agent: (x: Range(0, 0), z: Range(0, 0), facing: East),
         hostiles: [(x: Range(3, 3), z: Range(0, 0), health: 0)], max_steps: 10)";
-    let e = Scenario::from_ron(bad).unwrap_err();
+    let e = Scenario::from_ron(bad).unwrap_err().to_string();
     assert!(e.contains("health"), "{e}");
 }
 
 #[test]
 fn scenario_files_are_validated() {
     let bad = "Scenario(name: \"t\", half: 10, agent: (x: Range(5, 50), z: Range(0, 0), facing: East), max_steps: 10)";
-    let e = Scenario::from_ron(bad).unwrap_err();
+    let e = Scenario::from_ron(bad).unwrap_err().to_string();
     assert!(e.contains("agent x"), "{e}");
     assert!(Scenario::from_ron("Scenario(").is_err());
 }

@@ -66,16 +66,7 @@ impl Arena {
                 FireShape::Tile { x, z } => set(x, z),
             }
         }
-        let fires: Vec<Pos> = a.cells().filter(|p| a.tile(*p) == Tile::Fire).collect();
-        a.fire_dist = a
-            .cells_all()
-            .map(|p| {
-                fires
-                    .iter()
-                    .map(|f| p.dist(*f))
-                    .fold(f32::INFINITY, f32::min)
-            })
-            .collect();
+        a.fire_dist = a.fire_distances();
         // Breadth-first from every safe cell at once, through anything but walls.
         let safe: Vec<Pos> = a.cells().filter(|&p| a.fire_dist[a.idx(p)] > 1.5).collect();
         let mut search = Search::default();
@@ -88,6 +79,55 @@ impl Arena {
         );
         a.to_safety = search.dist;
         a
+    }
+
+    /// The Euclidean distance from every cell (walls included, in `idx` order) to the nearest fire
+    /// tile, exactly as `Pos::dist` gives it: per column the steps to the nearest fire in it, then
+    /// per cell the least squared distance over columns. O(side^3), where a pass over every pair of
+    /// cell and fire tile was O(side^4) (minutes for a 403-cell side ringed with fire).
+    fn fire_distances(&self) -> Vec<f32> {
+        let n = self.side as usize;
+        const NONE: i32 = i32::MAX;
+        // column[x * n + z]: |z - z_fire| to the nearest fire in column x.
+        let mut column = vec![NONE; n * n];
+        for x in 0..n {
+            let fire = |z: usize| self.tiles[z * n + x] == Tile::Fire;
+            let mut last = None;
+            for z in 0..n {
+                if fire(z) {
+                    last = Some(z);
+                }
+                if let Some(f) = last {
+                    column[x * n + z] = (z - f) as i32;
+                }
+            }
+            let mut next = None;
+            for z in (0..n).rev() {
+                if fire(z) {
+                    next = Some(z);
+                }
+                if let Some(f) = next {
+                    let d = (f - z) as i32;
+                    column[x * n + z] = column[x * n + z].min(d);
+                }
+            }
+        }
+        let mut out = vec![f32::INFINITY; n * n];
+        for z in 0..n {
+            for x in 0..n {
+                let best = (0..n)
+                    .filter(|&fx| column[fx * n + z] != NONE)
+                    .map(|fx| {
+                        let (dx, dz) = (x as i32 - fx as i32, column[fx * n + z]);
+                        dx * dx + dz * dz
+                    })
+                    .min();
+                if let Some(d2) = best {
+                    out[z * n + x] = (d2 as f32).sqrt();
+                }
+            }
+        }
+        out
     }
 
     #[inline]
@@ -106,11 +146,6 @@ impl Arena {
     /// Interior cells.
     pub fn cells(&self) -> impl Iterator<Item = Pos> + '_ {
         let h = self.half;
-        (-h..=h).flat_map(move |z| (-h..=h).map(move |x| Pos::new(x, z)))
-    }
-
-    fn cells_all(&self) -> impl Iterator<Item = Pos> + '_ {
-        let h = self.half + 1;
         (-h..=h).flat_map(move |z| (-h..=h).map(move |x| Pos::new(x, z)))
     }
 

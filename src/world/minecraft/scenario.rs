@@ -1,6 +1,8 @@
 //! Scenarios as data: an arena layout plus randomised start ranges, read from RON files in
 //! `scenarios/`, so users can add their own without touching code.
 
+use super::rules::{MAX_HEALTH, MAX_HUNGER};
+use crate::world::{Key, ScenarioError};
 use serde::{Deserialize, Serialize};
 
 /// An inclusive integer range a start coordinate is drawn from (uniformly).
@@ -18,6 +20,7 @@ pub enum Facing {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub enum FireShape {
     /// Fire along the inside of the walls, `width` cells deep.
     Ring { width: i32 },
@@ -28,12 +31,14 @@ pub enum FireShape {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Place {
     pub x: Range,
     pub z: Range,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct AgentStart {
     pub x: Range,
     pub z: Range,
@@ -57,6 +62,7 @@ fn full_health() -> f32 {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct HostileStart {
     pub x: Range,
     pub z: Range,
@@ -73,6 +79,7 @@ fn hostile_health() -> f32 {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct TreeStart {
     pub x: Range,
     pub z: Range,
@@ -81,6 +88,7 @@ pub struct TreeStart {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Scenario {
     pub name: String,
     #[serde(default)]
@@ -101,8 +109,8 @@ pub struct Scenario {
 }
 
 impl crate::world::Scenario for Scenario {
-    fn from_ron(text: &str) -> Result<Scenario, String> {
-        let s: Scenario = ron::from_str(text).map_err(|e| e.to_string())?;
+    fn from_ron(text: &str) -> Result<Scenario, ScenarioError> {
+        let s: Scenario = crate::world::parse_ron(text)?;
         s.validate()?;
         Ok(s)
     }
@@ -124,47 +132,136 @@ impl crate::world::Scenario for Scenario {
 }
 
 impl Scenario {
-    fn validate(&self) -> Result<(), String> {
-        if !(3..=200).contains(&self.half) {
-            return Err(format!(
-                "`half` must be between 3 and 200, got {}",
-                self.half
+    /// Every number in range, every count within its limit.
+    fn validate(&self) -> Result<(), ScenarioError> {
+        use Key::{Field as F, Index as I};
+        if !(3..=MAX_HALF).contains(&self.half) {
+            return Err(ScenarioError::limit(
+                &[F("half")],
+                format!("`half` must be between 3 and {MAX_HALF}, got {}", self.half),
+                "the arena's side is 2 * half + 3 cells, walls included",
             ));
         }
         let h = self.half;
-        let check = |what: &str, r: Range| {
-            if r.0 > r.1 || r.0 < -h || r.1 > h {
-                Err(format!(
-                    "{what} range ({}, {}) must be ordered and lie within -{h}..={h}",
-                    r.0, r.1
+        let inside = |v: i32| (-h..=h).contains(&v);
+        let range = |path: &[Key], what: &str, r: Range| {
+            if r.0 > r.1 || !inside(r.0) || !inside(r.1) {
+                Err(ScenarioError::range(
+                    path,
+                    format!(
+                        "{what} range ({}, {}) must be ordered and lie within -{h}..={h}",
+                        r.0, r.1
+                    ),
+                    "start ranges are inclusive and lie inside the walls",
                 ))
             } else {
                 Ok(())
             }
         };
-        check("agent x", self.agent.x)?;
-        check("agent z", self.agent.z)?;
-        for m in &self.hostiles {
-            check("hostile x", m.x)?;
-            check("hostile z", m.z)?;
-            if !(m.health > 0.0 && m.health <= 10_000.0) {
-                return Err(format!(
-                    "hostile `health` must be in (0, 10000], got {}",
-                    m.health
+        for (i, f) in self.fire.iter().enumerate() {
+            let at = [F("fire"), I(i)];
+            let ok = match *f {
+                FireShape::Ring { width } => (0..=h + 1).contains(&width),
+                FireShape::Plus { x, z, arm } => {
+                    inside(x) && inside(z) && (0..=2 * h).contains(&arm)
+                }
+                FireShape::Tile { x, z } => inside(x) && inside(z),
+            };
+            if !ok {
+                return Err(ScenarioError::range(
+                    &at,
+                    format!("fire shape {f:?} does not fit the arena (half {h})"),
+                    format!(
+                        "centres lie within -{h}..={h}; a ring is 0..={} deep, an arm 0..={} long",
+                        h + 1,
+                        2 * h
+                    ),
                 ));
             }
         }
-        for m in &self.cows {
-            check("cow x", m.x)?;
-            check("cow z", m.z)?;
+        let a = &self.agent;
+        range(&[F("agent"), F("x")], "agent x", a.x)?;
+        range(&[F("agent"), F("z")], "agent z", a.z)?;
+        if !(a.health > 0.0 && a.health <= MAX_HEALTH) {
+            return Err(ScenarioError::range(
+                &[F("agent"), F("health")],
+                format!(
+                    "agent `health` must be in (0, {MAX_HEALTH}], got {}",
+                    a.health
+                ),
+                "health is 0 to 20; at 0 the agent is dead",
+            ));
         }
-        for t in &self.trees {
-            check("tree x", t.x)?;
-            check("tree z", t.z)?;
+        if !(0.0..=MAX_HUNGER).contains(&a.hunger) {
+            return Err(ScenarioError::range(
+                &[F("agent"), F("hunger")],
+                format!(
+                    "agent `hunger` must be in [0, {MAX_HUNGER}], got {}",
+                    a.hunger
+                ),
+                "hunger is 0 (full) to 20 (starving)",
+            ));
         }
-        if self.max_steps == 0 {
-            return Err("`max_steps` must be > 0".into());
+        for (field, v) in [("food", a.food), ("materials", a.materials)] {
+            if v > MAX_ITEMS {
+                return Err(ScenarioError::limit(
+                    &[F("agent"), F(field)],
+                    format!("agent `{field}` must be at most {MAX_ITEMS}, got {v}"),
+                    "an inventory holds a few of each item",
+                ));
+            }
+        }
+        for (field, n) in [
+            ("hostiles", self.hostiles.len()),
+            ("cows", self.cows.len()),
+            ("trees", self.trees.len()),
+        ] {
+            if n > MAX_ENTITIES {
+                return Err(ScenarioError::limit(
+                    &[F(field)],
+                    format!("at most {MAX_ENTITIES} {field}, got {n}"),
+                    "every entity is simulated each tick",
+                ));
+            }
+        }
+        for (i, m) in self.hostiles.iter().enumerate() {
+            range(&[F("hostiles"), I(i), F("x")], "hostile x", m.x)?;
+            range(&[F("hostiles"), I(i), F("z")], "hostile z", m.z)?;
+            if !(m.health > 0.0 && m.health <= 10_000.0) {
+                return Err(ScenarioError::range(
+                    &[F("hostiles"), I(i), F("health")],
+                    format!("hostile `health` must be in (0, 10000], got {}", m.health),
+                    "sword hits take 5, fists 1",
+                ));
+            }
+        }
+        for (i, m) in self.cows.iter().enumerate() {
+            range(&[F("cows"), I(i), F("x")], "cow x", m.x)?;
+            range(&[F("cows"), I(i), F("z")], "cow z", m.z)?;
+        }
+        for (i, t) in self.trees.iter().enumerate() {
+            range(&[F("trees"), I(i), F("x")], "tree x", t.x)?;
+            range(&[F("trees"), I(i), F("z")], "tree z", t.z)?;
+        }
+        if !(1..=MAX_STEPS).contains(&self.max_steps) {
+            return Err(ScenarioError::range(
+                &[F("max_steps")],
+                format!(
+                    "`max_steps` must be between 1 and {MAX_STEPS}, got {}",
+                    self.max_steps
+                ),
+                "an evaluation episode's step limit",
+            ));
         }
         Ok(())
     }
 }
+
+/// The largest arena: `half` at most this (403 x 403 cells, walls included).
+pub const MAX_HALF: i32 = 200;
+/// At most this many hostiles, cows and trees each.
+pub const MAX_ENTITIES: usize = 100;
+/// At most this much food or materials at the start.
+pub const MAX_ITEMS: u16 = 1000;
+/// The longest episode a scenario may ask for.
+pub const MAX_STEPS: u32 = 1_000_000;

@@ -1,6 +1,7 @@
 //! Warehouse scenarios as data: the floor plan (shelves, the delivery zone, the dock), where the
 //! robot and the packages start, and the people's routes, read from RON files.
 
+use crate::world::{Key, ScenarioError};
 use serde::{Deserialize, Serialize};
 
 /// An inclusive integer range a start coordinate is drawn from (uniformly).
@@ -86,8 +87,8 @@ pub const MAX_SIDE: i32 = 200;
 pub const MAX_PEOPLE: usize = 100;
 
 impl crate::world::Scenario for Scenario {
-    fn from_ron(text: &str) -> Result<Scenario, String> {
-        let s: Scenario = ron::from_str(text).map_err(|e| e.to_string())?;
+    fn from_ron(text: &str) -> Result<Scenario, ScenarioError> {
+        let s: Scenario = crate::world::parse_ron(text)?;
         s.validate()?;
         Ok(s)
     }
@@ -122,29 +123,42 @@ impl Scenario {
         (z.0..=z.1).flat_map(move |zz| (x.0..=x.1).map(move |xx| (xx, zz)))
     }
 
-    fn validate(&self) -> Result<(), String> {
+    /// Every number in range, every count within its limit.
+    fn validate(&self) -> Result<(), ScenarioError> {
+        use Key::{Field as F, Index as I};
+        let err =
+            |path: &[Key], msg: String, hint: &str| Err(ScenarioError::range(path, msg, hint));
         for (what, v) in [("width", self.width), ("height", self.height)] {
             if !(5..=MAX_SIDE).contains(&v) {
-                return Err(format!(
-                    "`{what}` must be between 5 and {MAX_SIDE}, got {v}"
+                return Err(ScenarioError::limit(
+                    &[F(what)],
+                    format!("`{what}` must be between 5 and {MAX_SIDE}, got {v}"),
+                    "the floor's size in cells, walls not counted",
                 ));
             }
         }
-        let rect_inside = |what: &str, r: &Rect| {
+        let rect_inside = |path: &[Key], what: &str, r: &Rect| {
             if r.w < 1
                 || r.h < 1
                 || !self.inside(r.x, r.z)
                 || !self.inside(r.x + r.w - 1, r.z + r.h - 1)
             {
-                Err(format!("{what} ({}, {}, {}x{}) must be at least 1x1 and lie on the floor (0..{}, 0..{})", r.x, r.z, r.w, r.h, self.width, self.height))
+                err(path, format!("{what} ({}, {}, {}x{}) must be at least 1x1 and lie on the floor (0..{}, 0..{})", r.x, r.z, r.w, r.h, self.width, self.height), "x, z is the rectangle's corner, w and h its size")
             } else {
                 Ok(())
             }
         };
-        for r in &self.shelves {
-            rect_inside("shelf", r)?;
+        if self.shelves.len() > MAX_SHELVES {
+            return Err(ScenarioError::limit(
+                &[F("shelves")],
+                format!("at most {MAX_SHELVES} shelves, got {}", self.shelves.len()),
+                "one rectangle may cover a whole rack",
+            ));
         }
-        rect_inside("zone", &self.zone)?;
+        for (i, r) in self.shelves.iter().enumerate() {
+            rect_inside(&[F("shelves"), I(i)], "shelf", r)?;
+        }
+        rect_inside(&[F("zone")], "zone", &self.zone)?;
         let zone = self.zone;
         if Self::cells(
             Range(zone.x, zone.x + zone.w - 1),
@@ -152,72 +166,138 @@ impl Scenario {
         )
         .any(|(x, z)| self.shelf_at(x, z))
         {
-            return Err("the delivery zone overlaps a shelf".into());
+            return err(
+                &[F("zone")],
+                "the delivery zone overlaps a shelf".into(),
+                "the zone is floor the robot drives onto",
+            );
         }
         let d = self.dock;
         if !self.inside(d.x, d.z) || self.shelf_at(d.x, d.z) {
-            return Err(format!("the dock ({}, {}) must be a floor cell", d.x, d.z));
+            return err(
+                &[F("dock")],
+                format!("the dock ({}, {}) must be a floor cell", d.x, d.z),
+                "the robot charges standing on it",
+            );
         }
-        let range = |what: &str, x: Range, z: Range| {
+        let range = |path: &[Key], what: &str, x: Range, z: Range| {
             if x.0 > x.1 || z.0 > z.1 || !self.inside(x.0, z.0) || !self.inside(x.1, z.1) {
-                Err(format!(
-                    "{what} ranges ({}, {}) x ({}, {}) must be ordered and lie on the floor",
-                    x.0, x.1, z.0, z.1
-                ))
+                err(
+                    path,
+                    format!(
+                        "{what} ranges ({}, {}) x ({}, {}) must be ordered and lie on the floor",
+                        x.0, x.1, z.0, z.1
+                    ),
+                    "start ranges are inclusive",
+                )
             } else {
                 Ok(())
             }
         };
         let r = &self.robot;
-        range("robot", r.x, r.z)?;
+        range(&[F("robot")], "robot", r.x, r.z)?;
         if Self::cells(r.x, r.z).any(|(x, z)| self.shelf_at(x, z)) {
-            return Err("the robot's start ranges cover a shelf".into());
+            return err(
+                &[F("robot")],
+                "the robot's start ranges cover a shelf".into(),
+                "the robot starts on the floor",
+            );
         }
         if r.battery.0 > r.battery.1 || r.battery.0 < 1 || r.battery.1 > 100 {
-            return Err(format!(
-                "robot battery range ({}, {}) must be ordered and lie in 1..=100",
-                r.battery.0, r.battery.1
+            return err(
+                &[F("robot"), F("battery")],
+                format!(
+                    "robot battery range ({}, {}) must be ordered and lie in 1..=100",
+                    r.battery.0, r.battery.1
+                ),
+                "the battery's charge in percent",
+            );
+        }
+        if self.packages.len() > MAX_PACKAGES {
+            return Err(ScenarioError::limit(
+                &[F("packages")],
+                format!(
+                    "at most {MAX_PACKAGES} packages, got {}",
+                    self.packages.len()
+                ),
+                "each package is a shelf cell",
             ));
         }
-        for p in &self.packages {
-            range("package", p.x, p.z)?;
+        for (i, p) in self.packages.iter().enumerate() {
+            range(&[F("packages"), I(i)], "package", p.x, p.z)?;
             if !Self::cells(p.x, p.z).all(|(x, z)| self.shelf_at(x, z)) {
-                return Err("a package's ranges must cover shelf cells only".into());
+                return err(
+                    &[F("packages"), I(i)],
+                    "a package's ranges must cover shelf cells only".into(),
+                    "packages wait on shelves",
+                );
             }
         }
         if self.people.len() > MAX_PEOPLE {
-            return Err(format!(
-                "at most {MAX_PEOPLE} people, got {}",
-                self.people.len()
+            return Err(ScenarioError::limit(
+                &[F("people")],
+                format!("at most {MAX_PEOPLE} people, got {}", self.people.len()),
+                "every person walks each tick",
             ));
         }
-        for route in &self.people {
+        for (i, route) in self.people.iter().enumerate() {
             let pts = &route.points;
-            if pts.len() < 2 {
-                return Err("a route needs at least two points".into());
+            let at = [F("people"), I(i), F("points")];
+            if !(2..=MAX_ROUTE_POINTS).contains(&pts.len()) {
+                return err(
+                    &at,
+                    format!(
+                        "a route needs 2 to {MAX_ROUTE_POINTS} points, got {}",
+                        pts.len()
+                    ),
+                    "a person walks back and forth between the first and the last",
+                );
             }
-            for leg in pts.windows(2) {
+            for (k, leg) in pts.windows(2).enumerate() {
                 let (a, b) = (leg[0], leg[1]);
+                let at = [F("people"), I(i), F("points"), I(k + 1)];
                 if (a.x != b.x && a.z != b.z) || (a.x == b.x && a.z == b.z) {
-                    return Err(format!(
-                        "route leg ({}, {}) -> ({}, {}) must run along one axis",
-                        a.x, a.z, b.x, b.z
-                    ));
+                    return err(
+                        &at,
+                        format!(
+                            "route leg ({}, {}) -> ({}, {}) must run along one axis",
+                            a.x, a.z, b.x, b.z
+                        ),
+                        "consecutive points share x or z",
+                    );
                 }
                 let xs = Range(a.x.min(b.x), a.x.max(b.x));
                 let zs = Range(a.z.min(b.z), a.z.max(b.z));
-                range("route", xs, zs)?;
+                range(&at, "route", xs, zs)?;
                 if Self::cells(xs, zs).any(|(x, z)| self.shelf_at(x, z)) {
-                    return Err(format!(
-                        "route leg ({}, {}) -> ({}, {}) crosses a shelf",
-                        a.x, a.z, b.x, b.z
-                    ));
+                    return err(
+                        &at,
+                        format!(
+                            "route leg ({}, {}) -> ({}, {}) crosses a shelf",
+                            a.x, a.z, b.x, b.z
+                        ),
+                        "people walk the aisles",
+                    );
                 }
             }
         }
-        if self.max_steps == 0 {
-            return Err("`max_steps` must be > 0".into());
+        if !(1..=MAX_STEPS).contains(&self.max_steps) {
+            return err(
+                &[F("max_steps")],
+                format!(
+                    "`max_steps` must be between 1 and {MAX_STEPS}, got {}",
+                    self.max_steps
+                ),
+                "an evaluation episode's step limit",
+            );
         }
         Ok(())
     }
 }
+
+/// At most this many shelf rectangles, packages and points on a route.
+pub const MAX_SHELVES: usize = 1000;
+pub const MAX_PACKAGES: usize = 100;
+pub const MAX_ROUTE_POINTS: usize = 100;
+/// The longest episode a scenario may ask for.
+pub const MAX_STEPS: u32 = 1_000_000;

@@ -1,0 +1,367 @@
+//! Nothing lost, nothing silently wrong: scenario files that refuse bad input with a code and
+//! line:column, bounded episodes, and output streams and files that fail loudly (or, on a closed
+//! pipe, quietly) instead of panicking or overwriting what they should not.
+
+use btc::world::minecraft::Scenario;
+use btc::world::Scenario as _;
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+fn btc() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_btc"))
+}
+
+fn run(c: &mut Command) -> (i32, String, String) {
+    let out = c.output().expect("btc runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("btc-robust-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Scenario 2 with `from` replaced by `to`, loaded from a file: the error as the user sees it.
+fn mutated(file: &str, from: &str, to: &str) -> Result<Scenario, String> {
+    let text = std::fs::read_to_string(file).unwrap();
+    assert!(text.contains(from), "{from}");
+    let dir = temp("scenario");
+    let path = dir.join(format!("{}.ron", to.len()));
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    let r = Scenario::load(&path);
+    std::fs::remove_file(&path).unwrap();
+    r
+}
+
+#[test]
+fn bad_scenario_files_are_refused_with_a_code_and_a_place() {
+    let cases = [
+        ("scenarios/2.ron", "cows:", "cowz:", "S0002", 14),
+        (
+            "scenarios/2.ron",
+            "hunger: 15",
+            "hunger: 15, apple: 2",
+            "S0002",
+            12,
+        ),
+        (
+            "scenarios/2.ron",
+            "max_steps: 2500",
+            "colour: 1, max_steps: 2500",
+            "S0002",
+            15,
+        ),
+        ("scenarios/2.ron", "health: 120", "health: -1", "S0010", 13),
+        (
+            "scenarios/2.ron",
+            "sword: true)",
+            "sword: true, health: 0)",
+            "S0010",
+            12,
+        ),
+        (
+            "scenarios/2.ron",
+            "sword: true)",
+            "sword: true, health: NaN)",
+            "S0010",
+            12,
+        ),
+        (
+            "scenarios/2.ron",
+            "sword: true)",
+            "sword: true, health: inf)",
+            "S0010",
+            12,
+        ),
+        ("scenarios/2.ron", "hunger: 15", "hunger: NaN", "S0010", 12),
+        ("scenarios/2.ron", "hunger: 15", "hunger: inf", "S0010", 12),
+        (
+            "scenarios/2.ron",
+            "max_steps: 2500",
+            "max_steps: 0",
+            "S0010",
+            15,
+        ),
+        (
+            "scenarios/2.ron",
+            "half: 23",
+            "half: 2147483647",
+            "S0011",
+            11,
+        ),
+        (
+            "scenarios/1.ron",
+            "Ring(width: 1)",
+            "Ring(width: -2147483648)",
+            "S0010",
+            9,
+        ),
+        (
+            "scenarios/1.ron",
+            "Ring(width: 1)",
+            "Ring(width: -5)",
+            "S0010",
+            9,
+        ),
+        (
+            "scenarios/1.ron",
+            "Plus(x: 0, z: 0, arm: 2)",
+            "Plus(x: 2147483647, z: 0, arm: 2)",
+            "S0010",
+            10,
+        ),
+        (
+            "scenarios/1.ron",
+            "Plus(x: 0, z: 0, arm: 2)",
+            "Plus(x: 0, z: 0, arm: 2147483647)",
+            "S0010",
+            10,
+        ),
+        (
+            "scenarios/2.ron",
+            "facing: East",
+            "facing: Eest",
+            "S0002",
+            12,
+        ),
+        ("scenarios/2.ron", "max_steps: 2500,", "", "S0003", 16),
+        ("scenarios/2.ron", "half: 23,", "half: 23,,", "S0001", 11),
+    ];
+    for (file, from, to, code, line) in cases {
+        let e = mutated(file, from, to).expect_err(to);
+        assert!(e.contains(&format!("[{code}]")), "{to}: {e}");
+        let place = format!(".ron:{line}:");
+        assert!(e.contains(&place), "{to}: want {place} in\n{e}");
+        assert!(e.contains("= hint: "), "{e}");
+    }
+    // 1,000 hostiles are over the limit, not a minute an episode.
+    let many = format!(
+        "hostiles: [{}],",
+        vec!["(x: Range(0, 0), z: Range(-4, 4))"; 1000].join(", ")
+    );
+    let e = mutated(
+        "scenarios/2.ron",
+        "hostiles: [(x: Range(0, 0), z: Range(-4, 4), health: 120)],",
+        &many,
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("[S0011]") && e.contains("at most 100 hostiles"),
+        "{e}"
+    );
+    // The largest arena, ringed deep in fire, builds in well under a second (it took minutes).
+    let s = mutated("scenarios/1.ron", "half: 17", "half: 200").unwrap();
+    let mut big = s.clone();
+    big.fire = vec![btc::world::minecraft::scenario::FireShape::Ring { width: 190 }];
+    let t = std::time::Instant::now();
+    let a = btc::world::minecraft::Arena::build(&big);
+    assert_eq!(a.fire_dist.len(), 403 * 403);
+    assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
+}
+
+#[test]
+fn what_is_not_a_scenario_file_is_refused_without_reading_it() {
+    for path in ["/dev/zero", "/tmp", "no/such/scenario.ron"] {
+        let e = Scenario::load(Path::new(path)).unwrap_err();
+        assert!(e.contains("[S0004]"), "{path}: {e}");
+    }
+    let dir = temp("fifo");
+    let fifo = dir.join("pipe.ron");
+    if Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        // Reading a FIFO would block for ever; it is refused at once.
+        let e = Scenario::load(&fifo).unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+    let big = dir.join("big.ron");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(1 << 30).unwrap(); // a sparse gigabyte
+    let t = std::time::Instant::now();
+    let e = Scenario::load(&big).unwrap_err();
+    assert!(
+        e.contains("larger than") && t.elapsed().as_secs() < 5,
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn run_validates_episodes_and_steps_and_shows_no_completion_without_success() {
+    for args in [
+        &["--episodes", "18446744073709551615"][..],
+        &["--episodes", "0"],
+        &["--max-steps", "0"],
+    ] {
+        let (code, _, err) = run(btc().args(["run", "--scenario", "2"]).args(args));
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains("invalid value"), "{err}");
+    }
+    // Two steps are too few to finish: no completion time, not "0.0 (0.0)".
+    let (code, out, err) = run(btc().args([
+        "run",
+        "--scenario",
+        "2",
+        "--config",
+        "scripted",
+        "--episodes",
+        "3",
+        "--max-steps",
+        "2",
+    ]));
+    assert_eq!(code, 0, "{err}");
+    let row = out.lines().find(|l| l.starts_with("scripted")).unwrap();
+    let fields: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(fields[5], "-", "{row}");
+    let (_, json, _) = run(btc().args([
+        "run",
+        "--scenario",
+        "2",
+        "--config",
+        "scripted",
+        "--episodes",
+        "3",
+        "--max-steps",
+        "2",
+        "--format",
+        "json",
+    ]));
+    assert!(json.contains("\"completion_steps_mean\":null"), "{json}");
+}
+
+#[test]
+fn write_errors_are_errors() {
+    let full = || Stdio::from(std::fs::File::create("/dev/full").unwrap());
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    for args in [
+        &["compile", "trees/minecraft.bts", "--emit", "acc"][..],
+        &[
+            "run",
+            "--scenario",
+            "1",
+            "--episodes",
+            "5",
+            "--config",
+            "scripted",
+        ],
+    ] {
+        let (code, _, err) = run(btc().args(args).stdout(full()));
+        assert_eq!(code, 1, "{args:?}");
+        assert!(err.contains("cannot write to standard output"), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::io::{BufRead, BufReader};
+    // `btc run --render | head -1`: the frames stop at the first failed write.
+    let mut child = btc()
+        .args([
+            "run",
+            "--scenario",
+            "1",
+            "--config",
+            "scripted",
+            "--episodes",
+            "2",
+            "--render",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // `btc check … 2>&1 | head -1`: diagnostics to a closed pipe.
+    let mut child = btc()
+        .args(["check", "tests/data/invalid/unknown_names.bts"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(1), "errors in the file, and no panic");
+}
+
+#[test]
+fn output_files_never_overwrite_sources_links_or_devices() {
+    let dir = temp("output");
+    let src = dir.join("tree.bts");
+    std::fs::copy("tests/data/valid/minimal.bts", &src).unwrap();
+    let before = std::fs::read(&src).unwrap();
+    let compile_to = |out: &Path| {
+        run(btc()
+            .args(["compile", src.to_str().unwrap(), "-o"])
+            .arg(out))
+    };
+    let (code, _, err) = compile_to(&src);
+    assert_eq!(code, 1);
+    assert!(err.contains("is the source file"), "{err}");
+    assert_eq!(
+        std::fs::read(&src).unwrap(),
+        before,
+        "the source is untouched"
+    );
+    let link = dir.join("link.txt");
+    std::os::unix::fs::symlink(dir.join("target.txt"), &link).unwrap();
+    let (code, _, err) = compile_to(&link);
+    assert_eq!(code, 1);
+    assert!(err.contains("symbolic link"), "{err}");
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let (code, _, err) = compile_to(Path::new("/dev/null"));
+    assert_eq!(code, 1);
+    assert!(err.contains("not a regular file"), "{err}");
+    let (code, _, err) = compile_to(&dir.join("new.txt"));
+    assert_eq!(code, 0, "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(feature = "torch")]
+#[test]
+fn train_to_a_full_disk_is_an_error_not_a_panic() {
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    let dir = temp("train-full");
+    let (code, _, err) = run(btc()
+        .args([
+            "train",
+            "--action",
+            "chase_cow",
+            "--config",
+            "nr_ee",
+            "--timesteps",
+            "2048",
+            "--out",
+        ])
+        .arg(&dir)
+        .stdout(Stdio::from(std::fs::File::create("/dev/full").unwrap())));
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("cannot write to standard output") && !err.contains("panicked"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
