@@ -411,3 +411,28 @@ fn a_run_in_which_no_episode_finishes_says_so_and_writes_no_policy() {
     assert!(stdout.lines().all(|l| l.len() <= 80), "{stdout}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn hints_to_train_name_the_tree_and_the_policy_folder() {
+    let dir = std::env::temp_dir().join(format!("btc-cli-hint-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (code, _, err) = btc(&[
+        "run",
+        "trees/warehouse.bts",
+        "--scenario",
+        "2",
+        "--config",
+        "nr_ee",
+        "--episodes",
+        "1",
+        "--policies",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    let want = format!(
+        "btc train trees/warehouse.bts --config nr_ee --out {}",
+        dir.display()
+    );
+    assert!(err.contains(&want), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

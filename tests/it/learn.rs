@@ -691,6 +691,88 @@ mod torch {
     }
 
     #[test]
+    fn a_diverging_run_stops_with_an_error_and_keeps_its_last_good_policy() {
+        let (m, chase, mut c, spec) = short_nr_ee_chase();
+        // A learning rate no network survives: its losses or weights stop being numbers.
+        c.ppo.learning_rate = 1e30;
+        let job = Job {
+            mission: &m,
+            action: chase,
+            cfg: c,
+            spec,
+            seed: 5,
+            restart: None,
+        };
+        let dir = std::env::temp_dir().join(format!("btc-diverge-{}", std::process::id()));
+        let e = train::train(
+            std::slice::from_ref(&job),
+            &[25_600],
+            &dir,
+            train::Start::Fresh,
+            &mut |_, _, _| {},
+        )
+        .err()
+        .expect("the run stops");
+        assert!(
+            e.contains("diverged") && e.contains("last good policy"),
+            "{e}"
+        );
+        // Whatever policy was written before is whole and finite (loading checks both).
+        let best = btc::runtime::policy::policy_path(&dir, "chase_cow", "nr_ee");
+        if best.exists() {
+            Policy::load(&best).unwrap();
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_checkpoint_header_with_an_absurd_size_is_an_error_not_a_panic() {
+        let (m, chase, c, spec) = short_nr_ee_chase();
+        let job = Job {
+            mission: &m,
+            action: chase,
+            cfg: c,
+            spec,
+            seed: 6,
+            restart: None,
+        };
+        let dir = std::env::temp_dir().join(format!("btc-ckpt-size-{}", std::process::id()));
+        train::train(
+            std::slice::from_ref(&job),
+            &[2560],
+            &dir,
+            train::Start::Fresh,
+            &mut |_, _, _| {},
+        )
+        .unwrap();
+        let ckpt = train::checkpoint_path(&dir, "chase_cow.nr_ee");
+        let bytes = std::fs::read(&ckpt).unwrap();
+        // Rewrite the header's size with a consistent checksum, as a buggy or hostile writer might.
+        let mut parts = bytes.splitn(4, |b| *b == b'\n');
+        let (_, head, _, payload) = (
+            parts.next().unwrap(),
+            parts.next().unwrap(),
+            parts.next().unwrap(),
+            parts.next().unwrap(),
+        );
+        let head = String::from_utf8_lossy(head)
+            .replace("\"params\":26764", &format!("\"params\":{}", 1u64 << 62));
+        let floats: Vec<f32> = payload
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        let header: serde_json::Value = serde_json::from_str(&head).unwrap();
+        std::fs::write(
+            &ckpt,
+            btc::runtime::blob::write("btc-checkpoint 2", &header, &floats),
+        )
+        .unwrap();
+        let e = train::read_checkpoint(&ckpt).unwrap_err();
+        assert!(e.contains("its header says"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn restarts_train_from_fresh_seeds_and_the_best_reward_is_kept() {
         let (m, chase, c, spec) = short_nr_ee_chase();
         let dir = std::env::temp_dir().join(format!("btc-restarts-{}", std::process::id()));

@@ -54,3 +54,23 @@ fn the_example_world_compiles_runs_and_trains() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_trees_files_live_in_its_project_folder() {
+    use btc::project::default_policy_dir;
+    use std::path::Path;
+    // This repository's layout: trees/, scenarios/ and policies/ side by side.
+    assert_eq!(
+        default_policy_dir(Path::new("trees/minecraft.bts")),
+        Path::new("policies/minecraft")
+    );
+    // A tree elsewhere keeps its policies beside it, inside its own folder.
+    assert_eq!(
+        default_policy_dir(Path::new("work/mine.bts")),
+        Path::new("work/policies/mine")
+    );
+    assert_eq!(
+        default_policy_dir(Path::new("mine.bts")),
+        Path::new("policies/mine")
+    );
+}
