@@ -711,8 +711,7 @@ mod torch {
             train::Start::Fresh,
             &mut |_, _, _| {},
         )
-        .err()
-        .expect("the run stops");
+        .expect_err("the run stops");
         assert!(
             e.contains("diverged") && e.contains("last good policy"),
             "{e}"
