@@ -8,7 +8,11 @@ use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {
     // Imports are resolved relative to a folder with no `.bts` files in it.
-    let c = btc::compile_bytes(Path::new("/nonexistent/fuzz.bts"), "fuzz.bts".into(), data.to_vec());
+    let c = btc::compile_bytes(
+        Path::new("/nonexistent/fuzz.bts"),
+        "fuzz.bts".into(),
+        data.to_vec(),
+    );
     let _ = c.render_diags(false);
     if let Some((p, bt)) = &c.output {
         let _ = btc::acc::occurrences(bt, p);

@@ -43,6 +43,21 @@ pub trait Scenario: Clone + Send + Sync + Sized + 'static {
     }
 }
 
+/// The longest evaluation episode a scenario may ask for, in any world.
+pub const MAX_EPISODE_STEPS: u32 = 1_000_000;
+
+/// A scenario's `max_steps` field, checked: 1 to [`MAX_EPISODE_STEPS`].
+pub fn check_max_steps(max_steps: u32) -> Result<(), ScenarioError> {
+    if (1..=MAX_EPISODE_STEPS).contains(&max_steps) {
+        return Ok(());
+    }
+    Err(ScenarioError::range(
+        &[Key::Field("max_steps")],
+        format!("`max_steps` must be between 1 and {MAX_EPISODE_STEPS}, got {max_steps}"),
+        "an evaluation episode's step limit",
+    ))
+}
+
 /// The largest scenario file read: scenarios are a few hundred bytes of RON.
 pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 

@@ -539,6 +539,24 @@ mod torch {
         }
     }
 
+    /// A job of `short_nr_ee_chase`'s problem from `seed`.
+    fn job<'m>(
+        m: &'m Mission<Minecraft>,
+        action: ActionId,
+        cfg: &RlConfig,
+        spec: &btc::spec::RlSpec,
+        seed: u64,
+    ) -> Job<'m, Minecraft> {
+        Job {
+            mission: m,
+            action,
+            cfg: cfg.clone(),
+            spec: spec.clone(),
+            seed,
+            restart: None,
+        }
+    }
+
     /// chase_cow's nr_ee problem with 256-step rollouts, on one libtorch thread.
     fn short_nr_ee_chase() -> (Mission<Minecraft>, ActionId, RlConfig, btc::spec::RlSpec) {
         tch::set_num_threads(1);
@@ -558,14 +576,7 @@ mod torch {
     fn training_resumes_from_its_checkpoint() {
         let (m, chase, c, spec) = short_nr_ee_chase();
         let dir = std::env::temp_dir().join(format!("btc-resume-{}", std::process::id()));
-        let job = Job {
-            mission: &m,
-            action: chase,
-            cfg: c,
-            spec,
-            seed: 9,
-            restart: None,
-        };
+        let job = job(&m, chase, &c, &spec, 9);
         let train_to = |steps: u64| {
             train::train(
                 std::slice::from_ref(&job),
@@ -625,14 +636,7 @@ mod torch {
         // at 2,560 steps) and resumed, a run's policy, log and checkpoint are the uninterrupted
         // run's: the generators, the reward window, the episode in progress and the world all go on.
         let (m, chase, c, spec) = short_nr_ee_chase();
-        let job = Job {
-            mission: &m,
-            action: chase,
-            cfg: c,
-            spec,
-            seed: 11,
-            restart: None,
-        };
+        let job = job(&m, chase, &c, &spec, 11);
         let base = std::env::temp_dir().join(format!("btc-resume-bytes-{}", std::process::id()));
         let train_to = |dir: &Path, steps: u64, start| {
             train::train(
@@ -695,14 +699,7 @@ mod torch {
         let (m, chase, mut c, spec) = short_nr_ee_chase();
         // A learning rate no network survives: its losses or weights stop being numbers.
         c.ppo.learning_rate = 1e30;
-        let job = Job {
-            mission: &m,
-            action: chase,
-            cfg: c,
-            spec,
-            seed: 5,
-            restart: None,
-        };
+        let job = job(&m, chase, &c, &spec, 5);
         let dir = std::env::temp_dir().join(format!("btc-diverge-{}", std::process::id()));
         let e = train::train(
             std::slice::from_ref(&job),
@@ -727,14 +724,7 @@ mod torch {
     #[test]
     fn a_checkpoint_header_with_an_absurd_size_is_an_error_not_a_panic() {
         let (m, chase, c, spec) = short_nr_ee_chase();
-        let job = Job {
-            mission: &m,
-            action: chase,
-            cfg: c,
-            spec,
-            seed: 6,
-            restart: None,
-        };
+        let job = job(&m, chase, &c, &spec, 6);
         let dir = std::env::temp_dir().join(format!("btc-ckpt-size-{}", std::process::id()));
         train::train(
             std::slice::from_ref(&job),

@@ -243,17 +243,7 @@ impl Scenario {
             range(&[F("trees"), I(i), F("x")], "tree x", t.x)?;
             range(&[F("trees"), I(i), F("z")], "tree z", t.z)?;
         }
-        if !(1..=MAX_STEPS).contains(&self.max_steps) {
-            return Err(ScenarioError::range(
-                &[F("max_steps")],
-                format!(
-                    "`max_steps` must be between 1 and {MAX_STEPS}, got {}",
-                    self.max_steps
-                ),
-                "an evaluation episode's step limit",
-            ));
-        }
-        Ok(())
+        crate::world::check_max_steps(self.max_steps)
     }
 }
 
@@ -263,5 +253,3 @@ pub const MAX_HALF: i32 = 200;
 pub const MAX_ENTITIES: usize = 100;
 /// At most this much food or materials at the start.
 pub const MAX_ITEMS: u16 = 1000;
-/// The longest episode a scenario may ask for.
-pub const MAX_STEPS: u32 = 1_000_000;

@@ -281,17 +281,7 @@ impl Scenario {
                 }
             }
         }
-        if !(1..=MAX_STEPS).contains(&self.max_steps) {
-            return err(
-                &[F("max_steps")],
-                format!(
-                    "`max_steps` must be between 1 and {MAX_STEPS}, got {}",
-                    self.max_steps
-                ),
-                "an evaluation episode's step limit",
-            );
-        }
-        Ok(())
+        crate::world::check_max_steps(self.max_steps)
     }
 }
 
@@ -299,5 +289,3 @@ impl Scenario {
 pub const MAX_SHELVES: usize = 1000;
 pub const MAX_PACKAGES: usize = 100;
 pub const MAX_ROUTE_POINTS: usize = 100;
-/// The longest episode a scenario may ask for.
-pub const MAX_STEPS: u32 = 1_000_000;
