@@ -18,8 +18,10 @@ pub fn check(
 ) -> Option<Program> {
     let root_ast = &loaded.files.iter().find(|(id, _)| *id == loaded.root)?.1;
     let vocab = world_of(loaded, worlds, diags)?;
+    let imports_failed = diags.iter().any(|d| d.code == "E0020" || d.code == "E0021");
     let mut cx = Cx {
         vocab,
+        imports_failed,
         loaded,
         diags,
         conds: HashMap::new(),
@@ -121,6 +123,8 @@ fn world_of(
 
 struct Cx<'a> {
     vocab: &'static Vocabulary,
+    /// An import could not be read (E0020, E0021): names it would have declared are not reported.
+    imports_failed: bool,
     loaded: &'a Loaded,
     diags: &'a mut Vec<Diag>,
     conds: HashMap<&'a str, (CondId, Span)>,
@@ -443,6 +447,10 @@ impl<'a> Cx<'a> {
         if let Some(&(id, _)) = self.conds.get(name.name.as_str()) {
             return Some(id);
         }
+        if self.imports_failed {
+            // Most likely declared in the file that could not be imported: that error says so.
+            return None;
+        }
         let mut d = Diag::error(
             "E0040",
             name.span,
@@ -600,7 +608,10 @@ impl<'a> Cx<'a> {
                 }
             }
         }
-        if goals.is_empty() && ok && self.loaded.sources.get(self.loaded.root).text.trim() != "" {
+        // A file with neither goals nor `learn` blocks is an action table: it checks alone. A tree
+        // that learns needs goals to chain the learned actions into.
+        let learns = root.items.iter().any(|i| matches!(i, Item::Learn(_)));
+        if goals.is_empty() && ok && learns {
             let at = Span::new(self.loaded.root, 0, 0);
             self.diags.push(
                 Diag::error("E0083", at, "no goals")
@@ -680,6 +691,9 @@ impl<'a> Cx<'a> {
                 seen.insert(&la.name.name, la.name.span);
                 let Some(&(id, _)) = self.actions.get(la.name.name.as_str()) else {
                     ok = false;
+                    if self.imports_failed {
+                        continue;
+                    }
                     let names: Vec<&str> = self.actions.keys().copied().collect();
                     let mut d = Diag::error(
                         "E0041",
@@ -710,6 +724,28 @@ impl<'a> Cx<'a> {
                         // Reported once, below, not once per action.
                         self.apply(&c.settings, &mut cfg, false);
                         out.push(cfg);
+                    }
+                }
+                // Checked on the effective settings, whatever order and scope set them.
+                for cfg in &out {
+                    let p = &cfg.ppo;
+                    if p.batch_size > p.n_steps {
+                        ok = false;
+                        self.diags.push(
+                            Diag::error(
+                                "E0081",
+                                la.name.span,
+                                format!(
+                                    "invalid PPO settings for `{}` in configuration `{}`",
+                                    la.name.name, cfg.name
+                                ),
+                            )
+                            .label(format!(
+                                "batch_size {} exceeds n_steps {}",
+                                p.batch_size, p.n_steps
+                            ))
+                            .hint("a minibatch is drawn from one rollout of n_steps: batch_size must be at most n_steps"),
+                        );
                     }
                 }
                 learned.push(Learned {
@@ -791,7 +827,11 @@ fn set(cfg: &mut RlConfig, world: &Vocabulary, s: &Setting, ppo: bool) -> Result
         )
     };
     let num = || match s.value {
-        Value::Number(v) => Ok(v),
+        Value::Number(v) if v.is_finite() => Ok(v),
+        Value::Number(_) => Err(bad(
+            "expected a finite number".into(),
+            "this number is too large to be a float (it reads as infinity)",
+        )),
         _ => Err(bad(
             "expected a number".into(),
             "write a number, e.g. `-0.1`",
@@ -944,15 +984,6 @@ fn set(cfg: &mut RlConfig, world: &Vocabulary, s: &Setting, ppo: bool) -> Result
             };
             return Err(Box::new(d));
         }
-    }
-    if cfg.ppo.batch_size > cfg.ppo.n_steps {
-        return Err(bad(
-            format!(
-                "batch_size {} exceeds n_steps {}",
-                cfg.ppo.batch_size, cfg.ppo.n_steps
-            ),
-            "a minibatch is drawn from one rollout of n_steps",
-        ));
     }
     Ok(())
 }

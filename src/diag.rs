@@ -84,13 +84,21 @@ pub fn has_errors(diags: &[Diag]) -> bool {
     diags.iter().any(Diag::is_error)
 }
 
+/// Names longer than this get no suggestion: similarity is quadratic in length, and no one
+/// misspells a name that long.
+const MAX_SUGGESTED_LEN: usize = 64;
+
 /// "did you mean" helper: the closest candidate by Jaro-Winkler similarity, if close enough.
 pub fn did_you_mean<'a>(
     name: &str,
     candidates: impl IntoIterator<Item = &'a str>,
 ) -> Option<&'a str> {
+    if name.len() > MAX_SUGGESTED_LEN {
+        return None;
+    }
     candidates
         .into_iter()
+        .filter(|c| c.len() <= MAX_SUGGESTED_LEN)
         .map(|c| (strsim::jaro_winkler(name, c), c))
         .filter(|(score, _)| *score > 0.8)
         .max_by(|a, b| a.0.total_cmp(&b.0))
@@ -98,15 +106,20 @@ pub fn did_you_mean<'a>(
 }
 
 /// Renders diagnostics rustc-style. `color: false` gives plain text for snapshots and pipes.
+/// At most this many diagnostics are shown: each one prints its source lines, so thousands of them
+/// would print without end; the rest are counted.
+pub const MAX_SHOWN: usize = 100;
+
 pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
     let mut out = Vec::new();
+    let (shown, hidden) = diags.split_at(diags.len().min(MAX_SHOWN));
     let cache = ariadne::sources(
         sources
             .iter()
             .map(|(_, f)| (f.name.clone(), f.text.clone())),
     );
     let mut cache = cache;
-    for d in diags {
+    for d in shown {
         let name = |s: Span| sources.get(s.file).name.clone();
         let kind = match d.severity {
             Severity::Error => ReportKind::Error,
@@ -139,5 +152,14 @@ pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
         // Writing into a Vec cannot fail; a cache miss cannot happen (every span's file is in `sources`).
         let _ = report.finish().write(&mut cache, &mut out);
     }
-    String::from_utf8_lossy(&out).into_owned()
+    let mut text = String::from_utf8_lossy(&out).into_owned();
+    if !hidden.is_empty() {
+        let errors = hidden.iter().filter(|d| d.is_error()).count();
+        text.push_str(&format!(
+            "note: {} more diagnostic{} not shown ({errors} of them errors): fix the ones above first\n",
+            hidden.len(),
+            if hidden.len() == 1 { "" } else { "s" }
+        ));
+    }
+    text
 }

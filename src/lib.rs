@@ -58,7 +58,7 @@ pub fn compile_file(path: &Path) -> Result<Compilation, String> {
 /// As [`compile_file`], for the worlds registered in `worlds`.
 pub fn compile_file_in(worlds: &Worlds, path: &Path) -> Result<Compilation, String> {
     let bytes =
-        std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+        load::read_source(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
     Ok(compile_bytes_in(
         worlds,
         path,

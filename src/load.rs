@@ -41,6 +41,30 @@ struct Loader {
     diags: Vec<Diag>,
 }
 
+/// The largest source file read: a `.bts` file is text a person writes.
+pub const MAX_SOURCE_BYTES: u64 = 16 << 20;
+
+/// Imports nest at most this deep (each level is a file importing the next).
+pub const MAX_IMPORT_DEPTH: usize = 256;
+
+/// Reads a source file: a regular file of at most [`MAX_SOURCE_BYTES`] (not a device, a FIFO or a
+/// folder, which could block or never end).
+pub fn read_source(path: &Path) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_SOURCE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_SOURCE_BYTES {
+        return Err(format!("larger than {MAX_SOURCE_BYTES} bytes"));
+    }
+    Ok(bytes)
+}
+
 fn canonical(p: &Path) -> PathBuf {
     p.canonicalize().unwrap_or_else(|_| p.to_path_buf())
 }
@@ -109,8 +133,16 @@ impl Loader {
                 );
             } else if self.seen.iter().any(|(p, _)| *p == canon) {
                 // Already loaded through another path: one copy is enough.
+            } else if stack.len() > MAX_IMPORT_DEPTH {
+                self.diags.push(
+                    Diag::error("E0020", *span, format!("cannot import `{rel}`"))
+                        .label(format!(
+                            "imports nest more than {MAX_IMPORT_DEPTH} files deep here"
+                        ))
+                        .hint("import the action tables from the tree file directly"),
+                );
             } else {
-                match std::fs::read(&target) {
+                match read_source(&target) {
                     Ok(bytes) => {
                         self.file(&target, target.display().to_string(), bytes, stack);
                     }

@@ -53,15 +53,33 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diag>) {
                         InputLocation::Pos(p) => p,
                         InputLocation::Span((s, _)) => s,
                     };
-                diags.push(syntax_error(file, text, at, &e.variant));
-                pos = next_item_start(text, at.max(pos + 1));
+                diags.push(syntax_error(file, text, pos, at, &e.variant));
+                pos = next_item_start(text, pos, at.max(pos + 1));
             }
         }
     }
     (Ast { items }, diags)
 }
 
-fn syntax_error(file: FileId, text: &str, at: usize, variant: &ErrorVariant<Rule>) -> Diag {
+/// The diagnostic for pest's failure at `at` in the item starting at `item`.
+fn syntax_error(
+    file: FileId,
+    text: &str,
+    item: usize,
+    at: usize,
+    variant: &ErrorVariant<Rule>,
+) -> Diag {
+    let line_end = text[item..].find('\n').map_or(text.len(), |i| item + i);
+    // Names are ASCII; pest then fails at the item's start, so point at the character itself.
+    if let Some((k, c)) = text[item..line_end]
+        .char_indices()
+        .find(|(_, c)| !c.is_ascii())
+    {
+        let at = item + k;
+        return Diag::error("E0001", Span::new(file, at, at + c.len_utf8()), "syntax error: a character btc does not read")
+            .label(format!("`{c}` is not ASCII"))
+            .hint("names are ASCII letters, digits and `_`, starting with a letter or `_`; comments may hold any text");
+    }
     let expected = match variant {
         ErrorVariant::ParsingError { positives, .. } => {
             let mut names: Vec<&str> = positives.iter().map(|r| rule_name(*r)).collect();
@@ -94,16 +112,63 @@ fn syntax_error(file: FileId, text: &str, at: usize, variant: &ErrorVariant<Rule
     };
     let hint = if at == text.len() {
         "the file ends early: is a `}` or an operand missing?".to_string()
+    } else if rest.starts_with('=') && !rest.starts_with("==") {
+        "did you mean `==`? A single `=` gives a setting its value; conditions compare with `==`"
+            .to_string()
     } else {
         "items are `world`, `use`, `condition`, `action`, `goal` and `learn`; see the README's language reference".to_string()
     };
-    Diag::error(
+    let d = Diag::error(
         "E0001",
         Span::new(file, at, end),
         format!("syntax error: expected {expected_text}"),
     )
     .label(format!("found {found}"))
-    .hint(hint)
+    .hint(hint);
+    // At the end of the file, or at the next item's keyword, an open `{` is the likely cause.
+    let next_item = TOP_LEVEL.contains(&&rest[..word]);
+    match unclosed_brace(text, item, at).filter(|_| at == text.len() || next_item) {
+        Some(b) => d
+            .secondary(Span::new(file, b, b + 1), "this `{` is never closed")
+            .hint("close the block with `}` before the next item"),
+        None => d,
+    }
+}
+
+/// The last `{` between `from` and `to` left open (comments and strings skipped).
+fn unclosed_brace(text: &str, from: usize, to: usize) -> Option<usize> {
+    let b = text.as_bytes();
+    let mut open = Vec::new();
+    let mut i = from;
+    while i < to.min(b.len()) {
+        match b[i] {
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i < b.len() && !(b[i] == b'*' && b.get(i + 1) == Some(&b'/')) {
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'{' => open.push(i),
+            b'}' => {
+                open.pop();
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    open.pop()
 }
 
 fn rule_name(rule: Rule) -> &'static str {
@@ -195,20 +260,51 @@ fn skip_trivia(text: &str, mut pos: usize) -> usize {
     }
 }
 
-/// Start of the next line (after `from`) whose first word begins a top-level item.
-fn next_item_start(text: &str, from: usize) -> usize {
-    let mut line_start = text[from..].find('\n').map_or(text.len(), |i| from + i + 1);
-    while line_start < text.len() {
-        let line = &text[line_start..];
-        let trimmed = line.trim_start();
-        let word_end = trimmed
-            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-            .unwrap_or(trimmed.len());
-        // Indented `action` lines are learn-block entries, not items, so only column 0 counts.
-        if trimmed.len() == line.len() && TOP_LEVEL.contains(&&trimmed[..word_end]) {
-            return line_start;
+/// Start of the next line after `from` whose first word begins a top-level item, scanning from
+/// `item` (the failed item's start, outside any comment) so that a line inside a comment or a
+/// string is never taken for one: the nesting scan skipped those, so pest must not see them as code.
+fn next_item_start(text: &str, item: usize, from: usize) -> usize {
+    let b = text.as_bytes();
+    let mut i = item;
+    let mut line_start = true;
+    while i < b.len() {
+        if line_start && i >= from {
+            let line = &text[i..];
+            let word_end = line
+                .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                .unwrap_or(line.len());
+            // Indented `action` lines are learn-block entries, not items, so only column 0 counts.
+            if TOP_LEVEL.contains(&&line[..word_end]) {
+                return i;
+            }
         }
-        line_start = line.find('\n').map_or(text.len(), |i| line_start + i + 1);
+        line_start = false;
+        match b[i] {
+            b'\n' => line_start = true,
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                while i + 1 < b.len() && b[i + 1] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i < b.len() && !(b[i] == b'*' && b.get(i + 1) == Some(&b'/')) {
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' && b[i] != b'\n' {
+                    i += 1;
+                }
+                if b.get(i) == Some(&b'\n') {
+                    line_start = true;
+                }
+            }
+            _ => {}
+        }
+        i += 1;
     }
     text.len()
 }

@@ -365,3 +365,64 @@ fn train_to_a_full_disk_is_an_error_not_a_panic() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn action_tables_check_alone() {
+    for table in ["actions/minecraft.bts", "actions/warehouse.bts"] {
+        let (code, _, err) = run(btc().args(["check", table]));
+        assert_eq!(code, 0, "{table}: {err}");
+        assert!(err.is_empty(), "{err}");
+    }
+}
+
+#[test]
+fn thousands_of_errors_print_a_bounded_report_quickly() {
+    let dir = temp("many-errors");
+    let goals: Vec<String> = (0..5000).map(|i| format!("g{i}")).collect();
+    let path = dir.join("goals.bts");
+    std::fs::write(
+        &path,
+        format!("world minecraft\ngoal {}\n", goals.join(", ")),
+    )
+    .unwrap();
+    let t = std::time::Instant::now();
+    let (code, _, err) = run(btc().arg("check").arg(&path));
+    assert_eq!(code, 1);
+    assert!(err.len() < 8 << 20, "{} bytes", err.len());
+    assert!(err.contains("4900 more diagnostics not shown") && err.contains("(5000 errors)"));
+    // A name no one misspells gets no suggestion, rather than a quadratic search for one.
+    let long = dir.join("long.bts");
+    std::fs::write(
+        &long,
+        format!(
+            "world minecraft\ncondition c = hunger < 1\ngoal {}\n",
+            "x".repeat(80_000)
+        ),
+    )
+    .unwrap();
+    let (code, _, _) = run(btc().arg("check").arg(&long));
+    assert_eq!(code, 1);
+    assert!(t.elapsed().as_secs() < 20, "{:?}", t.elapsed());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn imports_that_are_not_regular_files_are_refused() {
+    let dir = temp("imports");
+    let tree = dir.join("t.bts");
+    std::fs::write(&tree, "world minecraft\nuse \"/dev/zero\"\ngoal c\n").unwrap();
+    let (code, _, err) = run(btc().arg("check").arg(&tree));
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("E0020") && err.contains("not a regular file"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("E0040"),
+        "the import's names are not reported again: {err}"
+    );
+    let (code, _, err) = run(btc().args(["check", "/dev/zero"]));
+    assert_eq!(code, 1);
+    assert!(err.contains("not a regular file"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
