@@ -3,8 +3,11 @@
 //!
 //! The result is held in petgraph with explicit child order (edge weights). A condition's expansion
 //! is built once and shared by every parent that needs it, so shared preconditions cost one subtree,
-//! not one per use: the graph is a DAG whose unfolding is the paper's tree. Expansions that met a
-//! chaining cycle depend on the path above them and are not shared.
+//! not one per use: the graph is a DAG whose unfolding is the paper's tree. An expansion that meets
+//! a chaining cycle depends on the path above it, but only on which conditions of its own strongly
+//! connected component are on it: it is built once per such set, which keeps cyclic tables
+//! polynomial where rebuilding per use was exponential. Expansion runs on an explicit stack, so a
+//! long chain costs no call depth.
 
 use crate::diag::Diag;
 use crate::ir::{ActionId, CondId, Program};
@@ -12,7 +15,7 @@ use crate::source::Span;
 use petgraph::graph::{DiGraph, NodeIndex};
 use petgraph::visit::EdgeRef;
 use petgraph::Direction;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 pub type NodeId = NodeIndex<u32>;
 
@@ -63,7 +66,19 @@ impl Bt {
     }
 }
 
-/// Builds the backward-chained tree of `p`'s goals. Warns about goals no action achieves and cycles.
+/// The most nodes backward chaining builds: past this, a table is refused with E0086 rather than
+/// run out of memory (a node is a few dozen bytes; the shipped trees have about 40).
+pub const MAX_NODES: usize = 500_000;
+
+/// The most work chaining does, counted in conditions of the path looked at to key expansions:
+/// densely cyclic tables key their expansions by long paths, and are refused (E0086) past this.
+pub const MAX_WORK: usize = 100_000_000;
+
+/// At most this many chaining cycles are reported one by one (W0071); further cuts are counted.
+pub const MAX_CYCLE_REPORTS: usize = 100;
+
+/// Builds the backward-chained tree of `p`'s goals. Warns about goals no action achieves and cycles;
+/// a tree past [`MAX_NODES`] is an error (E0086), and the tree returned is then incomplete.
 pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
     let mut achievers = vec![Vec::new(); p.conditions.len()];
     for (i, a) in p.actions.iter().enumerate() {
@@ -71,14 +86,25 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
             achievers[c.0 as usize].push(ActionId(i as u32));
         }
     }
+    let scc = components(p, &achievers);
+    let mut scc_size = vec![0usize; scc.iter().map(|&c| c as usize + 1).max().unwrap_or(0)];
+    for &c in &scc {
+        scc_size[c as usize] += 1;
+    }
     let mut ch = Chainer {
         p,
         graph: DiGraph::new(),
         achievers,
+        scc,
+        scc_size,
         leaf: vec![None; p.conditions.len()],
-        memo: vec![None; p.conditions.len()],
+        memo: HashMap::new(),
         path: Vec::new(),
+        frames: Vec::new(),
         cycles: HashSet::new(),
+        unreported_cuts: 0,
+        work: 0,
+        too_big: false,
         diags,
     };
     let root = ch.graph.add_node(Node::Sequence);
@@ -99,8 +125,38 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
                 )),
             );
         }
-        let (n, _) = ch.expand(g, span);
+        let n = ch.expand(g, span);
         ch.graph.add_edge(root, n, i as u32);
+        if ch.too_big {
+            ch.diags.push(
+                Diag::error(
+                    "E0086",
+                    span,
+                    format!("backward chaining builds more than {MAX_NODES} nodes or {MAX_WORK} steps"),
+                )
+                .label("chaining this goal went past the limit")
+                .hint("the table's chaining cycles or shared preconditions unfold into too large a tree; split the table or break its cycles"),
+            );
+            break;
+        }
+    }
+    if ch.unreported_cuts > 0 {
+        let span = p
+            .goals
+            .first()
+            .map_or(Span::new(p.conditions[0].span.file, 0, 0), |g| g.1);
+        ch.diags.push(
+            Diag::warning(
+                "W0071",
+                span,
+                format!(
+                    "{} more chaining cuts, past the first {MAX_CYCLE_REPORTS} cycles reported",
+                    ch.unreported_cuts
+                ),
+            )
+            .label("chaining these goals cut more cycles")
+            .hint("the table is densely cyclic; the cycles above show its shape"),
+        );
     }
     Bt {
         graph: ch.graph,
@@ -108,18 +164,112 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
     }
 }
 
+/// The strongly connected components of the conditions' graph (an edge from a condition to each
+/// precondition of each action achieving it), as a component id per condition: iterative Tarjan.
+fn components(p: &Program, achievers: &[Vec<ActionId>]) -> Vec<u32> {
+    let n = p.conditions.len();
+    let succ = |c: usize| -> Vec<usize> {
+        achievers[c]
+            .iter()
+            .flat_map(|&a| p.action(a).pre.iter().map(|(q, _)| q.0 as usize))
+            .collect()
+    };
+    const NONE: usize = usize::MAX;
+    let (mut index, mut low) = (vec![NONE; n], vec![0; n]);
+    let mut on_stack = vec![false; n];
+    let mut comp = vec![u32::MAX; n];
+    let (mut next_index, mut next_comp) = (0, 0u32);
+    let mut stack = Vec::new();
+    for start in 0..n {
+        if index[start] != NONE {
+            continue;
+        }
+        // (node, its successors, the next successor to visit)
+        let mut work: Vec<(usize, Vec<usize>, usize)> = vec![(start, succ(start), 0)];
+        index[start] = next_index;
+        low[start] = next_index;
+        next_index += 1;
+        stack.push(start);
+        on_stack[start] = true;
+        while let Some((v, ws, i)) = work.last_mut() {
+            let v = *v;
+            if *i < ws.len() {
+                let w = ws[*i];
+                *i += 1;
+                if index[w] == NONE {
+                    index[w] = next_index;
+                    low[w] = next_index;
+                    next_index += 1;
+                    stack.push(w);
+                    on_stack[w] = true;
+                    work.push((w, succ(w), 0));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+                continue;
+            }
+            work.pop();
+            if let Some((u, _, _)) = work.last() {
+                low[*u] = low[*u].min(low[v]);
+            }
+            if low[v] == index[v] {
+                while let Some(w) = stack.pop() {
+                    on_stack[w] = false;
+                    comp[w] = next_comp;
+                    if w == v {
+                        break;
+                    }
+                }
+                next_comp += 1;
+            }
+        }
+    }
+    comp
+}
+
+/// A condition's expansion in progress: its Fallback, and where among its achievers and their
+/// preconditions it is.
+struct Frame {
+    c: CondId,
+    key: (CondId, Vec<CondId>),
+    fb: NodeId,
+    /// The achiever being added, and with preconditions its Sequence, action and next precondition.
+    k: usize,
+    seq: Option<(NodeId, NodeId, usize)>,
+}
+
 struct Chainer<'a> {
     p: &'a Program,
     graph: DiGraph<Node, u32>,
     achievers: Vec<Vec<ActionId>>,
+    /// Each condition's strongly connected component, and each component's size.
+    scc: Vec<u32>,
+    scc_size: Vec<usize>,
     /// The one check node per condition, shared.
     leaf: Vec<Option<NodeId>>,
-    /// The shared expansion of a condition, once built without meeting a cycle.
-    memo: Vec<Option<NodeId>>,
+    /// Built expansions, by condition and the conditions of its component on the path above: an
+    /// expansion cuts a cycle only at a condition above it that it can reach, and such a condition
+    /// reaches it too (it is above), so it is in its component. The key is exactly what the
+    /// expansion depends on, and an expansion is built once per key.
+    memo: HashMap<(CondId, Vec<CondId>), NodeId>,
     /// Conditions being expanded, outermost first, with the action whose precondition led on.
     path: Vec<(CondId, Option<ActionId>)>,
+    /// The expansions in progress, innermost last (explicit, so depth costs no stack).
+    frames: Vec<Frame>,
     cycles: HashSet<Vec<CondId>>,
+    /// Cuts past `MAX_CYCLE_REPORTS` cycles, not reported one by one.
+    unreported_cuts: usize,
+    /// Path conditions looked at so far (see `MAX_WORK`).
+    work: usize,
+    /// Past `MAX_NODES`: chaining stops.
+    too_big: bool,
     diags: &'a mut Vec<Diag>,
+}
+
+/// What starting an expansion gave: a node at once, or a frame pushed to build it.
+enum Started {
+    Done(NodeId),
+    Pushed,
 }
 
 impl Chainer<'_> {
@@ -127,54 +277,137 @@ impl Chainer<'_> {
         if let Some(n) = self.leaf[c.0 as usize] {
             return n;
         }
-        let n = self.graph.add_node(Node::Condition(c));
+        let n = self.add(Node::Condition(c));
         self.leaf[c.0 as usize] = Some(n);
         n
     }
 
-    /// The subtree for condition `c` under a Sequence; `true` when a cycle was cut inside it.
-    fn expand(&mut self, c: CondId, used_at: Span) -> (NodeId, bool) {
-        if self.achievers[c.0 as usize].is_empty() {
-            return (self.leaf(c), false);
+    fn add(&mut self, n: Node) -> NodeId {
+        if self.graph.node_count() >= MAX_NODES {
+            self.too_big = true;
+        }
+        self.graph.add_node(n)
+    }
+
+    /// The subtree for condition `c` under a Sequence.
+    fn expand(&mut self, c: CondId, used_at: Span) -> NodeId {
+        let mut result = match self.start(c, used_at) {
+            Started::Done(n) => return n,
+            Started::Pushed => None,
+        };
+        while result.is_none() {
+            if let Some(done) = self.advance() {
+                result = self.finish(done);
+            }
+        }
+        result.expect("the loop ends with the root expansion built")
+    }
+
+    /// Starts expanding `c`: a check, a cut cycle or a built expansion at once, else a new frame.
+    fn start(&mut self, c: CondId, used_at: Span) -> Started {
+        if self.achievers[c.0 as usize].is_empty() || self.too_big {
+            return Started::Done(self.leaf(c));
         }
         if let Some(pos) = self.path.iter().position(|(x, _)| *x == c) {
             self.report_cycle(pos, c, used_at);
-            return (self.leaf(c), true);
+            return Started::Done(self.leaf(c));
         }
-        if let Some(n) = self.memo[c.0 as usize] {
-            return (n, false);
+        let comp = self.scc[c.0 as usize];
+        // Alone in its component, nothing above can be cut inside: the expansion is the same everywhere.
+        let mut above: Vec<CondId> = Vec::new();
+        if self.scc_size[comp as usize] > 1 {
+            self.work += self.path.len();
+            if self.work > MAX_WORK {
+                self.too_big = true;
+                return Started::Done(self.leaf(c));
+            }
+            above = self
+                .path
+                .iter()
+                .map(|(x, _)| *x)
+                .filter(|x| self.scc[x.0 as usize] == comp)
+                .collect();
+            above.sort_unstable();
         }
-        let fb = self.graph.add_node(Node::Fallback);
+        let key = (c, above);
+        if let Some(&n) = self.memo.get(&key) {
+            return Started::Done(n);
+        }
+        let fb = self.add(Node::Fallback);
         let check = self.leaf(c);
         self.graph.add_edge(fb, check, 0);
-        let mut cut = false;
-        let achievers = self.achievers[c.0 as usize].clone();
-        for (k, a) in achievers.into_iter().enumerate() {
-            let action = self.p.action(a);
-            let act = self.graph.add_node(Node::Action(a));
-            let option = if action.pre.is_empty() {
-                act
-            } else {
-                let seq = self.graph.add_node(Node::Sequence);
-                self.path.push((c, Some(a)));
-                for (i, &(pre, span)) in action.pre.iter().enumerate() {
-                    let (n, cut_here) = self.expand(pre, span);
-                    cut |= cut_here;
-                    self.graph.add_edge(seq, n, i as u32);
+        self.frames.push(Frame {
+            c,
+            key,
+            fb,
+            k: 0,
+            seq: None,
+        });
+        Started::Pushed
+    }
+
+    /// One step of the innermost expansion; its finished frame when it is complete.
+    fn advance(&mut self) -> Option<Frame> {
+        let p = self.p;
+        let top = self.frames.len() - 1;
+        let (c, k) = (self.frames[top].c, self.frames[top].k);
+        match self.frames[top].seq {
+            Some((seq, act, i)) => {
+                let a = self.achievers[c.0 as usize][k];
+                let pre = &p.action(a).pre;
+                if i < pre.len() && !self.too_big {
+                    let (q, span) = pre[i];
+                    if let Started::Done(n) = self.start(q, span) {
+                        self.graph.add_edge(seq, n, i as u32);
+                        self.frames[top].seq = Some((seq, act, i + 1));
+                    }
+                    return None;
                 }
                 self.path.pop();
-                self.graph.add_edge(seq, act, action.pre.len() as u32);
-                seq
-            };
-            self.graph.add_edge(fb, option, k as u32 + 1);
+                self.graph.add_edge(seq, act, pre.len() as u32);
+                let fb = self.frames[top].fb;
+                self.graph.add_edge(fb, seq, k as u32 + 1);
+                self.frames[top].seq = None;
+                self.frames[top].k += 1;
+                None
+            }
+            None if k < self.achievers[c.0 as usize].len() && !self.too_big => {
+                let a = self.achievers[c.0 as usize][k];
+                let act = self.add(Node::Action(a));
+                if p.action(a).pre.is_empty() {
+                    let fb = self.frames[top].fb;
+                    self.graph.add_edge(fb, act, k as u32 + 1);
+                    self.frames[top].k += 1;
+                } else {
+                    let seq = self.add(Node::Sequence);
+                    self.path.push((c, Some(a)));
+                    self.frames[top].seq = Some((seq, act, 0));
+                }
+                None
+            }
+            None => self.frames.pop(),
         }
-        if !cut {
-            self.memo[c.0 as usize] = Some(fb);
+    }
+
+    /// Records a finished expansion and hands it to the one waiting for it; the outermost's node.
+    fn finish(&mut self, done: Frame) -> Option<NodeId> {
+        if !self.too_big {
+            self.memo.insert(done.key, done.fb);
         }
-        (fb, cut)
+        let Some(parent) = self.frames.last_mut() else {
+            return Some(done.fb);
+        };
+        let (seq, act, i) = parent.seq.expect("a parent waits on a precondition");
+        self.graph.add_edge(seq, done.fb, i as u32);
+        parent.seq = Some((seq, act, i + 1));
+        None
     }
 
     fn report_cycle(&mut self, from: usize, c: CondId, used_at: Span) {
+        if self.cycles.len() >= MAX_CYCLE_REPORTS {
+            self.unreported_cuts += 1;
+            return;
+        }
         let mut key: Vec<CondId> = self.path[from..].iter().map(|(x, _)| *x).collect();
         let min = key
             .iter()
@@ -187,7 +420,16 @@ impl Chainer<'_> {
         }
         let p = self.p;
         let mut text = String::new();
-        for (x, via) in &self.path[from..] {
+        let cycle = &self.path[from..];
+        // A long cycle shows its first and last steps.
+        const SHOWN: usize = 8;
+        for (i, (x, via)) in cycle.iter().enumerate() {
+            if cycle.len() > 2 * SHOWN && i == SHOWN {
+                text.push_str(&format!("... ({} more) -> ", cycle.len() - 2 * SHOWN));
+            }
+            if cycle.len() > 2 * SHOWN && (SHOWN..cycle.len() - SHOWN).contains(&i) {
+                continue;
+            }
             text.push_str(&p.cond(*x).name);
             if let Some(a) = via {
                 text.push_str(&format!(" -> [{}] -> ", p.action(*a).name));

@@ -112,14 +112,30 @@ pub const MAX_SHOWN: usize = 100;
 
 pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
     let mut out = Vec::new();
-    let (shown, hidden) = diags.split_at(diags.len().min(MAX_SHOWN));
+    // Errors first when some must go unshown: they are what stops the compilation.
+    let (errors, warnings): (Vec<&Diag>, Vec<&Diag>) = diags.iter().partition(|d| d.is_error());
+    let mut shown: Vec<&Diag> = errors
+        .iter()
+        .chain(&warnings)
+        .take(MAX_SHOWN)
+        .copied()
+        .collect();
+    let hidden: Vec<&Diag> = errors
+        .iter()
+        .chain(&warnings)
+        .skip(MAX_SHOWN)
+        .copied()
+        .collect();
+    shown.sort_by(|a, b| {
+        (a.primary.span, a.severity, a.code).cmp(&(b.primary.span, b.severity, b.code))
+    });
     let cache = ariadne::sources(
         sources
             .iter()
             .map(|(_, f)| (f.name.clone(), f.text.clone())),
     );
     let mut cache = cache;
-    for d in shown {
+    for d in shown.iter() {
         let name = |s: Span| sources.get(s.file).name.clone();
         let kind = match d.severity {
             Severity::Error => ReportKind::Error,

@@ -65,13 +65,21 @@ pub fn dot(bt: &Bt, p: &Program, acc_for: Option<ActionId>) -> String {
 }
 
 /// An indented tree; a shared subtree is printed at its first use and referred to afterwards.
+/// The deepest level the text tree indents.
+const MAX_INDENT: usize = 32;
+
 pub fn text_tree(bt: &Bt, p: &Program) -> String {
     let mut out = String::new();
     let mut seen = vec![false; bt.graph.node_count()];
     // Iterative so that deep trees cannot overflow the stack.
     let mut stack: Vec<(NodeId, usize)> = vec![(bt.root, 0)];
     while let Some((n, depth)) = stack.pop() {
-        let pad = "  ".repeat(depth);
+        // Past 32 levels the depth is written as a number: indentation would grow quadratically.
+        let pad = if depth <= MAX_INDENT {
+            "  ".repeat(depth)
+        } else {
+            format!("{}[{depth}] ", "  ".repeat(MAX_INDENT))
+        };
         let label = match bt.node(n) {
             Node::Sequence => "-> Sequence".to_string(),
             Node::Fallback => "?  Fallback".to_string(),

@@ -79,7 +79,8 @@ pub fn compile_bytes_in(worlds: &Worlds, path: &Path, name: String, bytes: Vec<u
     let output = match program {
         Some(p) if !diag::has_errors(&diags) => {
             let bt = chain::backchain(&p, &mut diags);
-            Some((p, bt))
+            // A tree chaining stopped building (E0086) is not an output.
+            (!diag::has_errors(&diags)).then_some((p, bt))
         }
         _ => None,
     };

@@ -143,3 +143,83 @@ fn shared_preconditions_do_not_blow_up() {
     let occ = btc::acc::occurrences(&bt, &p);
     assert_eq!(occ.len(), p.actions.len());
 }
+
+/// `x_i` achieved by two actions that both need `x_{i+1}`, and the last needing `x_0`: Algorithm 1
+/// cuts the cycle at `x_0` whichever way it came, so the expansion of each `x_i` is the same under
+/// both of its parents. Built once per (condition, cycle conditions above it), the graph stays
+/// linear in k (it was 3 * 2^k - 2 action occurrences: 214 MB of `--emit acc` at k = 20).
+#[test]
+fn cyclic_chains_stay_polynomial_and_long_chains_cost_no_stack() {
+    let cyclic = |k: usize| {
+        let mut s = String::from("world minecraft\n");
+        for i in 0..=k {
+            s += &format!("condition x{i} = count(materials) > {i}\n");
+        }
+        for i in 0..k {
+            for name in ["a", "b"] {
+                s += &format!(
+                    "action {name}{i} {{ pre: x{} post: x{i} run: gather(tree) }}\n",
+                    i + 1
+                );
+            }
+        }
+        s += &format!("action c{k} {{ pre: x0 post: x{k} run: gather(tree) }}\ngoal x0\n");
+        s
+    };
+    for k in [5, 20, 60] {
+        let c = compile_bytes(Path::new("c.bts"), "c.bts".into(), cyclic(k).into_bytes());
+        assert!(!c.has_errors(), "{}", c.render_diags(false));
+        let (p, bt) = c.output.unwrap();
+        let occ = btc::acc::occurrences(&bt, &p);
+        assert_eq!(occ.len(), 2 * k + 1, "k = {k}: one node per action");
+        assert!(
+            c.diags.iter().any(|d| d.code == "W0071"),
+            "the cycle is reported"
+        );
+    }
+    // A chain 15,000 actions long: chaining runs on an explicit stack (it overflowed the call stack).
+    let n = 15_000;
+    let mut s = String::from("world minecraft\n");
+    for i in 0..=n {
+        s += &format!("condition y{i} = count(materials) > {i}\n");
+    }
+    for i in 0..n {
+        s += &format!(
+            "action a{i} {{ pre: y{} post: y{i} run: gather(tree) }}\n",
+            i + 1
+        );
+    }
+    s += "goal y0\n";
+    let c = compile_bytes(Path::new("l.bts"), "l.bts".into(), s.into_bytes());
+    assert!(!c.has_errors(), "{}", c.render_diags(false));
+    let (p, bt) = c.output.unwrap();
+    assert_eq!(btc::acc::occurrences(&bt, &p).len(), n);
+    // The text tree writes deep levels' depth as a number: its size stays linear.
+    assert!(btc::emit::text_tree(&bt, &p).len() < 400 * n);
+}
+
+/// A densely cyclic table, whose Algorithm-1 tree really is exponential, is refused with E0086
+/// within the stated bound rather than run out of memory.
+#[test]
+fn a_densely_cyclic_table_is_refused_with_e0086() {
+    // bench_table's layers, and the bottom layer needing the top one's conditions: one big cycle.
+    let mut src = btc::bench_table(400, 3);
+    let width = 20;
+    for col in 0..width {
+        let top = 380 + col;
+        src = src.replacen(
+            &format!("action a{col} {{ post: c{col}  run: gather(tree)"),
+            &format!("action a{col} {{ post: c{col}  run: gather(tree)  pre: c{top}"),
+            1,
+        );
+    }
+    let c = compile_bytes(Path::new("d.bts"), "d.bts".into(), src.into_bytes());
+    assert!(c.has_errors());
+    assert!(c.output.is_none());
+    let text = c.render_diags(false);
+    assert!(
+        text.contains("[E0086]") && text.contains("500000 nodes"),
+        "{}",
+        &text[..2000.min(text.len())]
+    );
+}
