@@ -223,3 +223,155 @@ fn a_densely_cyclic_table_is_refused_with_e0086() {
         &text[..2000.min(text.len())]
     );
 }
+
+/// Algorithm 1 written down directly: recursive, every condition's expansion built afresh on each
+/// path, a condition already being expanded above left a check.
+#[derive(Debug, PartialEq)]
+enum Plain {
+    Seq(Vec<Plain>),
+    Fallback(Vec<Plain>),
+    Cond(u32),
+    Act(u32),
+}
+
+struct Table {
+    conditions: u32,
+    /// (pre, post) per action.
+    actions: Vec<(Vec<u32>, Vec<u32>)>,
+    goals: Vec<u32>,
+}
+
+impl Table {
+    fn source(&self) -> String {
+        let mut s = String::from("world minecraft\n");
+        for i in 0..self.conditions {
+            s += &format!("condition c{i} = count(materials) > {i}\n");
+        }
+        let names = |cs: &[u32]| {
+            cs.iter()
+                .map(|c| format!("c{c}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        for (i, (pre, post)) in self.actions.iter().enumerate() {
+            let pre = if pre.is_empty() {
+                String::new()
+            } else {
+                format!("pre: {}  ", names(pre))
+            };
+            s += &format!(
+                "action a{i} {{ {pre}post: {}  run: gather(tree) }}\n",
+                names(post)
+            );
+        }
+        s + &format!("goal {}\n", names(&self.goals))
+    }
+
+    fn expand(&self, c: u32, path: &mut Vec<u32>) -> Plain {
+        let achievers: Vec<usize> = (0..self.actions.len())
+            .filter(|&a| self.actions[a].1.contains(&c))
+            .collect();
+        if achievers.is_empty() || path.contains(&c) {
+            return Plain::Cond(c);
+        }
+        let mut options = vec![Plain::Cond(c)];
+        for a in achievers {
+            let pre = &self.actions[a].0;
+            if pre.is_empty() {
+                options.push(Plain::Act(a as u32));
+            } else {
+                path.push(c);
+                let mut seq: Vec<Plain> = pre.iter().map(|&q| self.expand(q, path)).collect();
+                path.pop();
+                seq.push(Plain::Act(a as u32));
+                options.push(Plain::Seq(seq));
+            }
+        }
+        Plain::Fallback(options)
+    }
+
+    fn tree(&self) -> Plain {
+        Plain::Seq(
+            self.goals
+                .iter()
+                .map(|&g| self.expand(g, &mut Vec::new()))
+                .collect(),
+        )
+    }
+}
+
+/// btc's graph unfolded into the tree it stands for; `None` past `budget` nodes.
+fn unfold(bt: &btc::chain::Bt, n: btc::chain::NodeId, budget: &mut usize) -> Option<Plain> {
+    use btc::chain::Node;
+    *budget = budget.checked_sub(1)?;
+    let kids = |budget: &mut usize| -> Option<Vec<Plain>> {
+        bt.children(n)
+            .into_iter()
+            .map(|k| unfold(bt, k, budget))
+            .collect()
+    };
+    Some(match bt.node(n) {
+        Node::Sequence => Plain::Seq(kids(budget)?),
+        Node::Fallback => Plain::Fallback(kids(budget)?),
+        Node::Condition(c) => Plain::Cond(c.0),
+        Node::Action(a) => Plain::Act(a.0),
+    })
+}
+
+/// On thousands of generated tables, acyclic and cyclic, the tree btc builds (shared, keyed by the
+/// cycle conditions above) unfolds into exactly Algorithm 1's tree.
+#[test]
+fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = |n: u32| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 33) % n as u64) as u32
+    };
+    let (mut compared, mut cyclic) = (0, 0);
+    for _ in 0..3000 {
+        let conditions = 2 + next(6);
+        let actions = (0..1 + next(7))
+            .map(|_| {
+                let pre: Vec<u32> = (0..next(4)).map(|_| next(conditions)).collect();
+                let mut post = vec![next(conditions)];
+                if next(4) == 0 {
+                    let extra = next(conditions);
+                    if !post.contains(&extra) {
+                        post.push(extra);
+                    }
+                }
+                (pre, post)
+            })
+            .collect();
+        // A goal listed twice is a warning and counts once.
+        let mut goals: Vec<u32> = Vec::new();
+        for _ in 0..1 + next(3) {
+            let g = next(conditions);
+            if !goals.contains(&g) {
+                goals.push(g);
+            }
+        }
+        let t = Table {
+            conditions,
+            actions,
+            goals,
+        };
+        let src = t.source();
+        let c = compile_bytes(Path::new("g.bts"), "g.bts".into(), src.clone().into_bytes());
+        assert!(!c.has_errors(), "{src}\n{}", c.render_diags(false));
+        let (_, bt) = c.output.unwrap();
+        let mut budget = 20_000;
+        let Some(got) = unfold(&bt, bt.root, &mut budget) else {
+            continue;
+        };
+        assert_eq!(got, t.tree(), "{src}");
+        compared += 1;
+        cyclic += c.diags.iter().any(|d| d.code == "W0071") as u32;
+    }
+    assert!(
+        compared > 2500 && cyclic > 300,
+        "{compared} compared, {cyclic} cyclic"
+    );
+}
