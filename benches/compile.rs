@@ -1,5 +1,6 @@
-//! Compile-time scaling: parse, check, chain and derive ACCs for generated action tables whose
-//! actions share preconditions (see `btc::bench_table`).
+//! Compile-time scaling: parse, check, chain and derive each action's ACCs (on the graph, without
+//! unfolding it) for generated action tables whose actions share preconditions (see
+//! `btc::bench_table`).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::path::Path;
@@ -21,9 +22,9 @@ fn compile(c: &mut Criterion) {
                         src.clone().into_bytes(),
                     );
                     let (p, bt) = c.output.expect("generated tables compile");
-                    let occ = btc::acc::occurrences(&bt, &p);
-                    assert_eq!(occ.len(), n);
-                    occ.len()
+                    let accs = btc::acc::acc_by_action(&bt, &p);
+                    assert_eq!(accs.len(), n);
+                    accs.len()
                 })
             },
         );

@@ -4,8 +4,8 @@
 //! An action runs only if, at every Sequence above it, every child to its left returned Success.
 //! A condition child succeeds when its condition holds; a PPA `Fallback(C, …)` child, once done,
 //! succeeds because C holds, so C is what must stay true. Children of Fallbacks to the action's left
-//! must *fail*, which constrains nothing. Where a shared subtree is reached along several paths, its
-//! ACCs are those that hold on every path: what must be true for it to execute at all.
+//! must *fail*, which constrains nothing. The graph shares subtrees, but ACCs belong to the
+//! occurrences of Algorithm 1's tree, its unfolding: a shared action has one entry per path to it.
 
 use crate::chain::{Bt, Node, NodeId};
 use crate::ir::{ActionId, CondId, Program};
@@ -14,123 +14,148 @@ use crate::ir::{ActionId, CondId, Program};
 pub struct Occurrence {
     pub node: NodeId,
     pub action: ActionId,
-    /// Root first, left to right.
+    /// In path order: root first, left to right.
     pub acc: Vec<CondId>,
 }
 
-/// Every action occurrence in tick order (depth-first, left to right), with its ACCs.
-pub fn occurrences(bt: &Bt, p: &Program) -> Vec<Occurrence> {
-    let order = bt.preorder();
-    // Conditions are ordered by where the tick first meets them: root first, left to right.
+/// The most entries (occurrences plus their ACCs) an ACC table may have: a tree whose unfolding is
+/// larger is refused rather than listed.
+pub const MAX_ACC_ENTRIES: usize = 10_000_000;
+
+/// The conditions whose truth a Success of each node stands for (by node index): a condition
+/// itself, a Fallback its first child's, a Sequence all its children's.
+pub fn succeeds_if(bt: &Bt) -> Vec<Vec<CondId>> {
+    let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
+    let mut out: Vec<Vec<CondId>> = vec![Vec::new(); bt.graph.node_count()];
+    for &n in order.iter().rev() {
+        out[n.index()] = match bt.node(n) {
+            Node::Condition(c) => vec![c],
+            Node::Fallback => bt
+                .children(n)
+                .first()
+                .map_or(Vec::new(), |f| out[f.index()].clone()),
+            Node::Sequence => bt
+                .children(n)
+                .iter()
+                .flat_map(|k| out[k.index()].iter().copied())
+                .collect(),
+            Node::Action(_) => Vec::new(),
+        };
+    }
+    out
+}
+
+/// Every action occurrence of the unfolded tree in tick order (depth-first, left to right), with
+/// its ACCs in path order; an error past [`MAX_ACC_ENTRIES`].
+pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
+    let succ = succeeds_if(bt);
+    let mut out = Vec::new();
+    let mut entries = 0usize;
+    // The conditions to the left on the path, and per open node its children and the path's length
+    // when it was entered.
+    let mut path: Vec<CondId> = Vec::new();
+    let mut stack: Vec<(NodeId, Vec<NodeId>, usize, usize)> =
+        vec![(bt.root, bt.children(bt.root), 0, 0)];
+    let mut seen = vec![u32::MAX; p.conditions.len()];
+    while let Some((n, kids, next, base)) = stack.last_mut() {
+        if *next == kids.len() {
+            path.truncate(*base);
+            stack.pop();
+            continue;
+        }
+        if bt.node(*n) == Node::Sequence && *next > 0 {
+            path.extend(succ[kids[*next - 1].index()].iter().copied());
+        }
+        let k = kids[*next];
+        *next += 1;
+        match bt.node(k) {
+            Node::Action(a) => {
+                let stamp = out.len() as u32;
+                let pre = &p.action(a).pre;
+                let mut acc = Vec::new();
+                for &c in &path {
+                    if seen[c.0 as usize] != stamp && !pre.iter().any(|(q, _)| *q == c) {
+                        seen[c.0 as usize] = stamp;
+                        acc.push(c);
+                    }
+                }
+                entries += 1 + acc.len();
+                if entries > MAX_ACC_ENTRIES {
+                    return Err(format!(
+                        "the tree unfolds into more than {MAX_ACC_ENTRIES} action occurrences and ACCs (Algorithm 1's tree lists each shared subtree once per use); the ACC table is not listed"
+                    ));
+                }
+                out.push(Occurrence {
+                    node: k,
+                    action: a,
+                    acc,
+                });
+            }
+            Node::Condition(_) => {}
+            _ => {
+                let len = path.len();
+                stack.push((k, bt.children(k), 0, len));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The ACCs of each action, by action id: the union over its occurrences (one policy serves every
+/// occurrence, so it must respect each one's constraints), ordered by where the tick first meets
+/// each condition. Computed on the graph, without unfolding it: a node's path conditions are the
+/// union over its parents of theirs and, under a Sequence, its left siblings'.
+pub fn acc_by_action(bt: &Bt, p: &Program) -> Vec<Vec<CondId>> {
+    let succ = succeeds_if(bt);
+    let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
+    let words = p.conditions.len().div_ceil(64);
+    let mut above: Vec<Vec<u64>> = vec![vec![0; words]; bt.graph.node_count()];
+    let mut by_action: Vec<Vec<u64>> = vec![vec![0; words]; p.actions.len()];
+    let set = |bits: &mut [u64], c: CondId| bits[c.0 as usize / 64] |= 1 << (c.0 % 64);
+    for n in order {
+        let kids = bt.children(n);
+        let mut running = above[n.index()].clone();
+        for (i, k) in kids.iter().enumerate() {
+            if bt.node(n) == Node::Sequence && i > 0 {
+                for &c in &succ[kids[i - 1].index()] {
+                    set(&mut running, c);
+                }
+            }
+            for (w, r) in above[k.index()].iter_mut().zip(&running) {
+                *w |= r;
+            }
+        }
+        if let Node::Action(a) = bt.node(n) {
+            for (w, r) in by_action[a.0 as usize].iter_mut().zip(&above[n.index()]) {
+                *w |= r;
+            }
+        }
+    }
+    let preorder = bt.preorder();
     let mut first_seen = vec![usize::MAX; p.conditions.len()];
-    for (i, &n) in order.iter().enumerate() {
+    for (i, &n) in preorder.iter().enumerate() {
         if let Node::Condition(c) = bt.node(n) {
             let f = &mut first_seen[c.0 as usize];
             *f = (*f).min(i);
         }
     }
-    let mut required = required_success(bt);
-    order
+    by_action
         .into_iter()
-        .filter_map(|n| match bt.node(n) {
-            Node::Action(a) => {
-                let pre = &p.action(a).pre;
-                let mut acc: Vec<CondId> = required[n.index()]
-                    .take()
-                    .unwrap_or_default()
-                    .into_iter()
-                    .filter(|c| !pre.iter().any(|(q, _)| q == c))
-                    .collect();
-                acc.sort_by_key(|c| first_seen[c.0 as usize]);
-                Some(Occurrence {
-                    node: n,
-                    action: a,
-                    acc,
-                })
-            }
-            _ => None,
+        .enumerate()
+        .map(|(a, bits)| {
+            let pre = &p.actions[a].pre;
+            let mut acc: Vec<CondId> = (0..p.conditions.len() as u32)
+                .map(CondId)
+                .filter(|c| bits[c.0 as usize / 64] & (1 << (c.0 % 64)) != 0)
+                .filter(|c| !pre.iter().any(|(q, _)| q == c))
+                .collect();
+            acc.sort_by_key(|c| first_seen[c.0 as usize]);
+            acc
         })
         .collect()
 }
 
-/// The ACCs of an action over all its occurrences (their union, in order of first appearance):
-/// one policy serves every occurrence, so it must respect each one's constraints.
+/// The ACCs of one action over all its occurrences (see [`acc_by_action`]).
 pub fn acc_of(bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
-    let mut out = Vec::new();
-    for o in occurrences(bt, p)
-        .into_iter()
-        .filter(|o| o.action == action)
-    {
-        for c in o.acc {
-            if !out.contains(&c) {
-                out.push(c);
-            }
-        }
-    }
-    out
-}
-
-/// For action nodes, the conditions (sorted by id) that must hold for the tick to reach them;
-/// `None` for other nodes, whose sets are dropped once passed on to their children.
-fn required_success(bt: &Bt) -> Vec<Option<Vec<CondId>>> {
-    let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
-    let mut req: Vec<Option<Vec<CondId>>> = vec![None; bt.graph.node_count()];
-    req[bt.root.index()] = Some(Vec::new());
-    for n in order {
-        let node = bt.node(n);
-        if matches!(node, Node::Action(_) | Node::Condition(_)) {
-            continue;
-        }
-        let Some(mut running) = req[n.index()].take() else {
-            continue;
-        };
-        for k in bt.children(n) {
-            let slot = &mut req[k.index()];
-            *slot = Some(match slot.take() {
-                None => running.clone(),
-                Some(v) => intersect(&v, &running),
-            });
-            if node == Node::Sequence {
-                for c in succeeds_if(bt, k) {
-                    if let Err(i) = running.binary_search(&c) {
-                        running.insert(i, c);
-                    }
-                }
-            }
-        }
-    }
-    req
-}
-
-fn intersect(a: &[CondId], b: &[CondId]) -> Vec<CondId> {
-    let (mut i, mut j, mut out) = (0, 0, Vec::new());
-    while i < a.len() && j < b.len() {
-        match a[i].cmp(&b[j]) {
-            std::cmp::Ordering::Less => i += 1,
-            std::cmp::Ordering::Greater => j += 1,
-            std::cmp::Ordering::Equal => {
-                out.push(a[i]);
-                i += 1;
-                j += 1;
-            }
-        }
-    }
-    out
-}
-
-/// The conditions whose truth a Success of this subtree stands for.
-fn succeeds_if(bt: &Bt, n: NodeId) -> Vec<CondId> {
-    match bt.node(n) {
-        Node::Condition(c) => vec![c],
-        Node::Fallback => bt
-            .children(n)
-            .first()
-            .map_or(Vec::new(), |&f| succeeds_if(bt, f)),
-        Node::Sequence => bt
-            .children(n)
-            .into_iter()
-            .flat_map(|k| succeeds_if(bt, k))
-            .collect(),
-        Node::Action(_) => Vec::new(),
-    }
+    acc_by_action(bt, p).swap_remove(action.0 as usize)
 }

@@ -313,7 +313,7 @@ fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, Stop> {
         }
         Emit::Tree => emit::text_tree(&bt, &p),
         Emit::Acc => {
-            let t = emit::acc_table(&bt, &p);
+            let t = emit::acc_table(&bt, &p)?;
             match cfg.format {
                 Format::Json => serde_json::to_string(&t).map_err(|e| e.to_string())? + "\n",
                 _ => emit::acc_text(&t),

@@ -124,12 +124,14 @@ pub struct AccEntry {
     pub learn: bool,
 }
 
-pub fn acc_table(bt: &Bt, p: &Program) -> AccTable {
+/// One entry per action occurrence of the unfolded tree, in tick order; an error where the
+/// unfolding is past [`crate::acc::MAX_ACC_ENTRIES`].
+pub fn acc_table(bt: &Bt, p: &Program) -> Result<AccTable, String> {
     let names = |cs: &mut dyn Iterator<Item = crate::ir::CondId>| -> Vec<String> {
         cs.map(|c| p.cond(c).name.clone()).collect()
     };
-    AccTable {
-        actions: occurrences(bt, p)
+    Ok(AccTable {
+        actions: occurrences(bt, p)?
             .into_iter()
             .map(|o| {
                 let a = p.action(o.action);
@@ -142,7 +144,7 @@ pub fn acc_table(bt: &Bt, p: &Program) -> AccTable {
                 }
             })
             .collect(),
-    }
+    })
 }
 
 /// The ACC table as aligned text columns.

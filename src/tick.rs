@@ -30,6 +30,9 @@ pub struct FlatTree {
     /// `children[first[n]..first[n + 1]]` are node n's children.
     first: Vec<u32>,
     children: Vec<u32>,
+    /// `succeeds[succ_first[n]..succ_first[n + 1]]`: the conditions a Success of node n stands for.
+    succ_first: Vec<u32>,
+    succeeds: Vec<CondId>,
 }
 
 impl FlatTree {
@@ -39,10 +42,13 @@ impl FlatTree {
         for (i, n) in order.iter().enumerate() {
             index[n.index()] = i as u32;
         }
+        let succ = crate::acc::succeeds_if(bt);
         let mut t = FlatTree {
             nodes: Vec::with_capacity(order.len()),
             first: Vec::with_capacity(order.len() + 1),
             children: Vec::new(),
+            succ_first: Vec::with_capacity(order.len() + 1),
+            succeeds: Vec::new(),
         };
         for &n in &order {
             t.nodes.push(match bt.node(n) {
@@ -54,8 +60,11 @@ impl FlatTree {
             t.first.push(t.children.len() as u32);
             t.children
                 .extend(bt.children(n).into_iter().map(|k| index[k.index()]));
+            t.succ_first.push(t.succeeds.len() as u32);
+            t.succeeds.extend_from_slice(&succ[n.index()]);
         }
         t.first.push(t.children.len() as u32);
+        t.succ_first.push(t.succeeds.len() as u32);
         t
     }
 
@@ -74,6 +83,9 @@ pub struct Ticker {
     stack: Vec<(u32, u32)>,
     /// Condition values this tick: 0 unknown, 1 false, 2 true.
     cache: Vec<u8>,
+    /// The running action's path conditions (Definition 5, before its own preconditions are taken
+    /// out): what every child to its left under each Sequence above it stands for, root first.
+    path_acc: Vec<CondId>,
 }
 
 impl Ticker {
@@ -110,7 +122,25 @@ impl Ticker {
                     self.stack.pop();
                 }
                 Flat::Action(a) => {
-                    ret = Some(leaf(a));
+                    let status = leaf(a);
+                    if status == Status::Running {
+                        // Only for the one leaf a tick runs: its occurrence's path, from the stack.
+                        self.path_acc.clear();
+                        let ancestors = &self.stack[..self.stack.len() - 1];
+                        for &(p, next) in ancestors {
+                            if tree.nodes[p as usize] != Flat::Sequence {
+                                continue;
+                            }
+                            let lo = tree.first[p as usize];
+                            for j in lo..lo + next - 1 {
+                                let k = tree.children[j as usize] as usize;
+                                let (s0, s1) = (tree.succ_first[k], tree.succ_first[k + 1]);
+                                self.path_acc
+                                    .extend_from_slice(&tree.succeeds[s0 as usize..s1 as usize]);
+                            }
+                        }
+                    }
+                    ret = Some(status);
                     self.stack.pop();
                 }
                 kind => {
@@ -139,6 +169,12 @@ impl Ticker {
             }
         }
         ret.unwrap_or(Status::Success)
+    }
+
+    /// The path conditions of the action the last tick ran (see the field), root first; they may
+    /// repeat, and include the action's own preconditions.
+    pub fn path_acc(&self) -> &[CondId] {
+        &self.path_acc
     }
 
     /// The value a condition had in the last tick, if the tick evaluated it.

@@ -6,7 +6,7 @@
 pub mod blob;
 pub mod policy;
 
-use crate::acc::acc_of;
+use crate::acc::acc_by_action;
 use crate::chain::Bt;
 use crate::ir::{ActionId, CondId, Expr, Program};
 use crate::rng::Rng;
@@ -27,6 +27,8 @@ pub struct Mission<W: World> {
     pub accs: Vec<Vec<CondId>>,
     /// Postconditions of each action, by action id.
     pub post: Vec<Vec<CondId>>,
+    /// Preconditions of each action, by action id.
+    pub pre: Vec<Vec<CondId>>,
     pub scenario: W::Scenario,
     pub layout: Arc<W::Layout>,
 }
@@ -47,10 +49,13 @@ impl<W: World> Mission<W> {
             condition_names: p.conditions.iter().map(|c| c.name.clone()).collect(),
             action_names: p.actions.iter().map(|a| a.name.clone()).collect(),
             skills: p.actions.iter().map(|a| W::skill(a.skill)).collect(),
-            accs: (0..p.actions.len())
-                .map(|i| acc_of(bt, p, ActionId(i as u32)))
-                .collect(),
+            accs: acc_by_action(bt, p),
             post: p.actions.iter().map(|a| a.post.clone()).collect(),
+            pre: p
+                .actions
+                .iter()
+                .map(|a| a.pre.iter().map(|(c, _)| *c).collect())
+                .collect(),
             scenario,
             layout,
         })
@@ -183,6 +188,8 @@ pub struct Run<'m, W: World> {
     /// ACCs now violated: each turned false right after an action whose ACC it is ran, and stays
     /// open until it holds again.
     open: Vec<CondId>,
+    /// The ACCs of the occurrence the last tick ran (Definition 5 on its own path).
+    ran_acc: Vec<CondId>,
 }
 
 impl<'m, W: World> Run<'m, W> {
@@ -193,6 +200,7 @@ impl<'m, W: World> Run<'m, W> {
             ticker: Ticker::new(),
             frame: Vec::new(),
             open: Vec::new(),
+            ran_acc: Vec::new(),
         }
     }
 
@@ -221,20 +229,29 @@ impl<'m, W: World> Run<'m, W> {
                 Choice::Fail => Status::Failure,
             }
         });
+        if let Some((a, _)) = chosen {
+            let pre = &m.pre[a.0 as usize];
+            self.ran_acc.clear();
+            for &c in self.ticker.path_acc() {
+                if !pre.contains(&c) && !self.ran_acc.contains(&c) {
+                    self.ran_acc.push(c);
+                }
+            }
+        }
         Decision { root, chosen }
     }
 
     /// Steps the world under `action`'s control (the idle control when no action ran) and updates
-    /// the open ACC violations: an ACC of the action that ran that is false after the step opens
-    /// one; an open one closes when its condition holds again.
+    /// the open ACC violations: an ACC of the occurrence that ran (the last `decide`'s) that is
+    /// false after the step opens one; an open one closes when its condition holds again.
     pub fn step(&mut self, ran: Option<(ActionId, W::Control)>) -> Stepped {
         self.world.step(ran.map_or_else(W::idle, |(_, c)| c));
         let m = self.mission;
         let s = self.world.sensors();
         self.open.retain(|c| !m.conditions[c.0 as usize].holds(s));
         let mut began = false;
-        if let Some((a, _)) = ran {
-            for &c in &m.accs[a.0 as usize] {
+        if ran.is_some() {
+            for &c in &self.ran_acc {
                 if !self.open.contains(&c) && !m.conditions[c.0 as usize].holds(s) {
                     self.open.push(c);
                     began = true;

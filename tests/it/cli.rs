@@ -33,7 +33,12 @@ fn acc_json_has_the_documented_shape() {
         r#"{"action":"chase_cow","pre":["can_see_cow"],"post":["close_to_cow"],"acc":["safe_from_fire","safe_from_hostiles","has_sword"],"learn":true}"#
     ));
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(v["actions"].as_array().unwrap().len(), 10);
+    // One entry per occurrence: gather_materials is shared, under craft_sword and under
+    // craft_crafting_table, and the second occurrence has has_materials to its left.
+    assert_eq!(v["actions"].as_array().unwrap().len(), 11);
+    assert!(out.contains(
+        r#"{"action":"gather_materials","pre":[],"post":["has_materials"],"acc":["safe_from_fire","safe_from_hostiles","has_materials"],"learn":false}"#
+    ));
 }
 
 #[test]

@@ -23,7 +23,7 @@ fn valid_files() {
                 "--- diagnostics\n{}--- tree\n{}--- acc\n{}\n--- spec\n{}\n--- dot\n{}",
                 c.render_diags(false),
                 emit::text_tree(bt, p),
-                serde_json::to_string_pretty(&emit::acc_table(bt, p)).unwrap(),
+                serde_json::to_string_pretty(&emit::acc_table(bt, p).unwrap()).unwrap(),
                 ron::ser::to_string_pretty(&specs, ron::ser::PrettyConfig::default()).unwrap(),
                 emit::dot(bt, p, None),
             );
@@ -51,7 +51,7 @@ fn minecraft_accs_are_the_papers_table_3() {
     let c = compile_file(Path::new("trees/minecraft.bts")).unwrap();
     assert!(c.diags.is_empty(), "{}", c.render_diags(false));
     let (p, bt) = c.output.unwrap();
-    let table = emit::acc_table(&bt, &p);
+    let table = emit::acc_table(&bt, &p).unwrap();
     let acc = |name: &str| -> Vec<&str> {
         let e = table.actions.iter().find(|e| e.action == name).unwrap();
         e.acc.iter().map(String::as_str).collect()
@@ -140,8 +140,11 @@ fn shared_preconditions_do_not_blow_up() {
     // Every node is a condition check (<= one per condition), an action, or one of at most two
     // composites per action: linear in the table.
     assert!(bt.graph.node_count() <= p.conditions.len() + 3 * p.actions.len() + 1);
-    let occ = btc::acc::occurrences(&bt, &p);
-    assert_eq!(occ.len(), p.actions.len());
+    // Every action's ACCs come from the graph without unfolding it; listing every occurrence of
+    // the exponential unfolding is refused, with the bound.
+    assert_eq!(btc::acc::acc_by_action(&bt, &p).len(), p.actions.len());
+    let e = btc::acc::occurrences(&bt, &p).unwrap_err();
+    assert!(e.contains("10000000"), "{e}");
 }
 
 /// `x_i` achieved by two actions that both need `x_{i+1}`, and the last needing `x_0`: Algorithm 1
@@ -170,12 +173,20 @@ fn cyclic_chains_stay_polynomial_and_long_chains_cost_no_stack() {
         let c = compile_bytes(Path::new("c.bts"), "c.bts".into(), cyclic(k).into_bytes());
         assert!(!c.has_errors(), "{}", c.render_diags(false));
         let (p, bt) = c.output.unwrap();
-        let occ = btc::acc::occurrences(&bt, &p);
-        assert_eq!(occ.len(), 2 * k + 1, "k = {k}: one node per action");
+        let actions = bt
+            .graph
+            .node_weights()
+            .filter(|n| matches!(n, btc::chain::Node::Action(_)))
+            .count();
+        assert_eq!(actions, 2 * k + 1, "k = {k}: one node per action");
         assert!(
             c.diags.iter().any(|d| d.code == "W0071"),
             "the cycle is reported"
         );
+        if k == 5 {
+            // The unfolding is Algorithm 1's tree: 3 * 2^k - 2 occurrences, listed one by one.
+            assert_eq!(btc::acc::occurrences(&bt, &p).unwrap().len(), 3 * 32 - 2);
+        }
     }
     // A chain 15,000 actions long: chaining runs on an explicit stack (it overflowed the call stack).
     let n = 15_000;
@@ -193,7 +204,7 @@ fn cyclic_chains_stay_polynomial_and_long_chains_cost_no_stack() {
     let c = compile_bytes(Path::new("l.bts"), "l.bts".into(), s.into_bytes());
     assert!(!c.has_errors(), "{}", c.render_diags(false));
     let (p, bt) = c.output.unwrap();
-    assert_eq!(btc::acc::occurrences(&bt, &p).len(), n);
+    assert_eq!(btc::acc::occurrences(&bt, &p).unwrap().len(), n);
     // The text tree writes deep levels' depth as a number: its size stays linear.
     assert!(btc::emit::text_tree(&bt, &p).len() < 400 * n);
 }

@@ -117,3 +117,31 @@ fn a_goal_no_action_achieves_is_a_bare_check() {
         Status::Success
     );
 }
+
+/// The ACCs that count when an action runs are those of the occurrence that ran (Definition 5 on
+/// its own path), though the graph shares the action's node between occurrences.
+#[test]
+fn the_running_occurrence_has_its_own_path_accs() {
+    let c = btc::compile_file(Path::new("tests/data/valid/shared_occurrences.bts")).unwrap();
+    let (p, bt) = c.output.unwrap();
+    let tree = FlatTree::new(&bt);
+    let conds: Vec<btc::ir::Expr> = p.conditions.iter().map(|c| c.expr.clone()).collect();
+    let mut t = Ticker::new();
+    let a2 = p.action_by_name("a2").unwrap();
+    let count = V.slot(V.sensor("count").unwrap().0, 2); // count(materials)
+    let mut frame = vec![0.0; V.slot_count()];
+    // count 0: c0, c1, c2 all false; a2 runs under the first goal, with nothing to its left.
+    t.tick(&tree, &conds, &frame, |a| {
+        assert_eq!(a, a2);
+        Status::Running
+    });
+    assert!(t.path_acc().is_empty());
+    // count 0.5: c0 holds, c1 and c2 do not; a2 runs under the second goal, with c0 to its left.
+    frame[count.0 as usize] = 0.5;
+    t.tick(&tree, &conds, &frame, |a| {
+        assert_eq!(a, a2);
+        Status::Running
+    });
+    let c0 = p.conditions.iter().position(|c| c.name == "c0").unwrap() as u32;
+    assert_eq!(t.path_acc(), [btc::ir::CondId(c0)], "the goal to its left");
+}
