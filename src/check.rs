@@ -490,8 +490,12 @@ impl<'a> Cx<'a> {
                 .map(|p| self.cond_ref(p).map(|c| (c, p.span)))
                 .collect();
             let post: Vec<Option<CondId>> = a.post.iter().map(|p| self.cond_ref(p)).collect();
-            for (i, p) in a.pre.iter().enumerate() {
-                if let Some(q) = a.pre[..i].iter().find(|q| q.name == p.name) {
+            // First listing of each name: a map, so that long lists cost linear time.
+            let mut listed: HashMap<&str, &ast::Ident> = HashMap::new();
+            for p in &a.pre {
+                let first = *listed.entry(p.name.as_str()).or_insert(p);
+                if !std::ptr::eq(first, p) {
+                    let q = first;
                     self.diags.push(
                         Diag::warning(
                             "W0031",
@@ -583,13 +587,15 @@ impl<'a> Cx<'a> {
 
     fn goals(&mut self, root: &ast::Ast) -> Option<Vec<(CondId, Span)>> {
         let mut goals = Vec::new();
+        // Where each goal was first listed: a map, so that long goal lists cost linear time.
+        let mut first_listed: HashMap<CondId, Span> = HashMap::new();
         let mut ok = true;
         for item in &root.items {
             let Item::Goal(gs) = item else { continue };
             for g in gs {
                 match self.cond_ref(g) {
                     Some(c) => {
-                        if let Some(&(_, first)) = goals.iter().find(|(x, _)| *x == c) {
+                        if let Some(&first) = first_listed.get(&c) {
                             self.diags.push(
                                 Diag::warning(
                                     "W0031",
@@ -601,6 +607,7 @@ impl<'a> Cx<'a> {
                                 .hint("goals are checked in order; the repetition adds nothing"),
                             );
                         } else {
+                            first_listed.insert(c, g.span);
                             goals.push((c, g.span));
                         }
                     }
