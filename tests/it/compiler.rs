@@ -309,6 +309,46 @@ impl Table {
                 .collect(),
         )
     }
+    /// Definition 5 on the plain tree, per occurrence in tick order: the conditions every child to
+    /// the action's left under each Sequence above it stands for, root first, without repeats and
+    /// without the action's own preconditions.
+    fn accs(&self, tree: &Plain) -> Vec<(u32, Vec<u32>)> {
+        fn stands_for(t: &Plain) -> Vec<u32> {
+            match t {
+                Plain::Cond(c) => vec![*c],
+                Plain::Fallback(k) => stands_for(&k[0]),
+                Plain::Seq(k) => k.iter().flat_map(stands_for).collect(),
+                Plain::Act(_) => Vec::new(),
+            }
+        }
+        fn walk(t: &Plain, left: &mut Vec<u32>, table: &Table, out: &mut Vec<(u32, Vec<u32>)>) {
+            match t {
+                Plain::Act(a) => {
+                    let pre = &table.actions[*a as usize].0;
+                    let mut acc = Vec::new();
+                    for &c in left.iter() {
+                        if !pre.contains(&c) && !acc.contains(&c) {
+                            acc.push(c);
+                        }
+                    }
+                    out.push((*a, acc));
+                }
+                Plain::Cond(_) => {}
+                Plain::Fallback(k) => k.iter().for_each(|k| walk(k, left, table, out)),
+                Plain::Seq(k) => {
+                    let len = left.len();
+                    for child in k {
+                        walk(child, left, table, out);
+                        left.extend(stands_for(child));
+                    }
+                    left.truncate(len);
+                }
+            }
+        }
+        let mut out = Vec::new();
+        walk(tree, &mut Vec::new(), self, &mut out);
+        out
+    }
 }
 
 /// btc's graph unfolded into the tree it stands for; `None` past `budget` nodes.
@@ -330,7 +370,8 @@ fn unfold(bt: &btc::chain::Bt, n: btc::chain::NodeId, budget: &mut usize) -> Opt
 }
 
 /// On thousands of generated tables, acyclic and cyclic, the tree btc builds (shared, keyed by the
-/// cycle conditions above) unfolds into exactly Algorithm 1's tree.
+/// cycle conditions above) unfolds into exactly Algorithm 1's tree, its ACCs are Definition 5's per
+/// occurrence (in tick order, each in path order), and goals no action achieves are warned about.
 #[test]
 fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
     let mut state = 0x2545_F491_4F6C_DD1Du64;
@@ -372,12 +413,28 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
         let src = t.source();
         let c = compile_bytes(Path::new("g.bts"), "g.bts".into(), src.clone().into_bytes());
         assert!(!c.has_errors(), "{src}\n{}", c.render_diags(false));
-        let (_, bt) = c.output.unwrap();
+        let (p, bt) = c.output.unwrap();
         let mut budget = 20_000;
         let Some(got) = unfold(&bt, bt.root, &mut budget) else {
             continue;
         };
-        assert_eq!(got, t.tree(), "{src}");
+        let want = t.tree();
+        assert_eq!(got, want, "{src}");
+        // ACCs per occurrence, in tick order, each in path order.
+        let occ: Vec<(u32, Vec<u32>)> = btc::acc::occurrences(&bt, &p)
+            .unwrap()
+            .into_iter()
+            .map(|o| (o.action.0, o.acc.into_iter().map(|c| c.0).collect()))
+            .collect();
+        assert_eq!(occ, t.accs(&want), "{src}");
+        // The goals no action achieves are warned about, each once.
+        let bare = t
+            .goals
+            .iter()
+            .filter(|&&g| !t.actions.iter().any(|a| a.1.contains(&g)))
+            .count();
+        let w0070 = c.diags.iter().filter(|d| d.code == "W0070").count();
+        assert_eq!(w0070, bare, "{src}");
         compared += 1;
         cyclic += c.diags.iter().any(|d| d.code == "W0071") as u32;
     }
