@@ -171,7 +171,10 @@ impl<'a> Cx<'a> {
             let id = CondId(self.conds.len() as u32);
             self.conds.insert(&c.name.name, (id, c.name.span));
             let span = c.expr.span();
-            let source = self.loaded.sources.get(span.file).text[span.range()].to_string();
+            // A unary expression's span takes in the whitespace after it; specs show the expression.
+            let source = self.loaded.sources.get(span.file).text[span.range()]
+                .trim_end()
+                .to_string();
             match self.expr(&c.expr) {
                 Some((expr, Ty::Bool)) => out.push(ir::Condition {
                     name: c.name.name.clone(),
