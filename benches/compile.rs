@@ -22,9 +22,9 @@ fn compile(c: &mut Criterion) {
                         src.clone().into_bytes(),
                     );
                     let (p, bt) = c.output.expect("generated tables compile");
-                    let accs = btc::acc::acc_by_action(&bt, &p);
-                    assert_eq!(accs.len(), n);
-                    accs.len()
+                    // The last action's ACCs, from the graph (the unfolding is exponential).
+                    let last = btc::ir::ActionId(n as u32 - 1);
+                    btc::acc::acc_of(&bt, &p, last).len()
                 })
             },
         );

@@ -101,61 +101,58 @@ pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
     Ok(out)
 }
 
-/// The ACCs of each action, by action id: the union over its occurrences (one policy serves every
-/// occurrence, so it must respect each one's constraints), ordered by where the tick first meets
-/// each condition. Computed on the graph, without unfolding it: a node's path conditions are the
-/// union over its parents of theirs and, under a Sequence, its left siblings'.
-pub fn acc_by_action(bt: &Bt, p: &Program) -> Vec<Vec<CondId>> {
+/// The ACCs of an action over all its occurrences: their union (one policy serves every occurrence,
+/// so it must respect each one's constraints), ordered by where the tick first meets each condition.
+/// Computed on the graph, without unfolding it, by walking up from the action's nodes: under a
+/// Sequence, the children left of the highest child reached from below are the union's.
+pub fn acc_of(bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
+    use petgraph::visit::EdgeRef;
+    use petgraph::Direction;
     let succ = succeeds_if(bt);
-    let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
-    let words = p.conditions.len().div_ceil(64);
-    let mut above: Vec<Vec<u64>> = vec![vec![0; words]; bt.graph.node_count()];
-    let mut by_action: Vec<Vec<u64>> = vec![vec![0; words]; p.actions.len()];
-    let set = |bits: &mut [u64], c: CondId| bits[c.0 as usize / 64] |= 1 << (c.0 % 64);
-    for n in order {
-        let kids = bt.children(n);
-        let mut running = above[n.index()].clone();
-        for (i, k) in kids.iter().enumerate() {
-            if bt.node(n) == Node::Sequence && i > 0 {
-                for &c in &succ[kids[i - 1].index()] {
-                    set(&mut running, c);
-                }
-            }
-            for (w, r) in above[k.index()].iter_mut().zip(&running) {
-                *w |= r;
-            }
-        }
-        if let Node::Action(a) = bt.node(n) {
-            for (w, r) in by_action[a.0 as usize].iter_mut().zip(&above[n.index()]) {
-                *w |= r;
+    let nodes = bt.graph.node_count();
+    // Per node: the highest child index reached from below, +1 (0: not reached).
+    let mut reached = vec![0u32; nodes];
+    let mut visited = vec![false; nodes];
+    let mut stack: Vec<NodeId> = bt
+        .graph
+        .node_indices()
+        .filter(|&n| bt.node(n) == Node::Action(action))
+        .collect();
+    stack.iter().for_each(|n| visited[n.index()] = true);
+    while let Some(n) = stack.pop() {
+        for e in bt.graph.edges_directed(n, Direction::Incoming) {
+            let parent = e.source();
+            let r = &mut reached[parent.index()];
+            *r = (*r).max(*e.weight() + 1);
+            if !std::mem::replace(&mut visited[parent.index()], true) {
+                stack.push(parent);
             }
         }
     }
-    let preorder = bt.preorder();
+    let mut in_union = vec![false; p.conditions.len()];
+    for n in bt.graph.node_indices() {
+        if bt.node(n) != Node::Sequence || reached[n.index()] < 2 {
+            continue;
+        }
+        let kids = bt.children(n);
+        for k in &kids[..reached[n.index()] as usize - 1] {
+            for &c in &succ[k.index()] {
+                in_union[c.0 as usize] = true;
+            }
+        }
+    }
+    let pre = &p.action(action).pre;
     let mut first_seen = vec![usize::MAX; p.conditions.len()];
-    for (i, &n) in preorder.iter().enumerate() {
+    for (i, n) in bt.preorder().into_iter().enumerate() {
         if let Node::Condition(c) = bt.node(n) {
             let f = &mut first_seen[c.0 as usize];
             *f = (*f).min(i);
         }
     }
-    by_action
-        .into_iter()
-        .enumerate()
-        .map(|(a, bits)| {
-            let pre = &p.actions[a].pre;
-            let mut acc: Vec<CondId> = (0..p.conditions.len() as u32)
-                .map(CondId)
-                .filter(|c| bits[c.0 as usize / 64] & (1 << (c.0 % 64)) != 0)
-                .filter(|c| !pre.iter().any(|(q, _)| q == c))
-                .collect();
-            acc.sort_by_key(|c| first_seen[c.0 as usize]);
-            acc
-        })
-        .collect()
-}
-
-/// The ACCs of one action over all its occurrences (see [`acc_by_action`]).
-pub fn acc_of(bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
-    acc_by_action(bt, p).swap_remove(action.0 as usize)
+    let mut acc: Vec<CondId> = (0..p.conditions.len() as u32)
+        .map(CondId)
+        .filter(|c| in_union[c.0 as usize] && !pre.iter().any(|(q, _)| q == c))
+        .collect();
+    acc.sort_by_key(|c| first_seen[c.0 as usize]);
+    acc
 }

@@ -6,7 +6,7 @@
 pub mod blob;
 pub mod policy;
 
-use crate::acc::acc_by_action;
+use crate::acc::acc_of;
 use crate::chain::Bt;
 use crate::ir::{ActionId, CondId, Expr, Program};
 use crate::rng::Rng;
@@ -23,7 +23,8 @@ pub struct Mission<W: World> {
     pub condition_names: Vec<String>,
     pub action_names: Vec<String>,
     pub skills: Vec<W::Skill>,
-    /// ACCs of each action (over all its occurrences), by action id.
+    /// ACCs of each learned action (the union over its occurrences), by action id; empty for the
+    /// others, whose violations the runtime reads off the running occurrence's path.
     pub accs: Vec<Vec<CondId>>,
     /// Postconditions of each action, by action id.
     pub post: Vec<Vec<CondId>>,
@@ -49,7 +50,13 @@ impl<W: World> Mission<W> {
             condition_names: p.conditions.iter().map(|c| c.name.clone()).collect(),
             action_names: p.actions.iter().map(|a| a.name.clone()).collect(),
             skills: p.actions.iter().map(|a| W::skill(a.skill)).collect(),
-            accs: acc_by_action(bt, p),
+            accs: (0..p.actions.len() as u32)
+                .map(ActionId)
+                .map(|a| match p.learned(a) {
+                    Some(_) => acc_of(bt, p, a),
+                    None => Vec::new(),
+                })
+                .collect(),
             post: p.actions.iter().map(|a| a.post.clone()).collect(),
             pre: p
                 .actions

@@ -142,7 +142,9 @@ fn shared_preconditions_do_not_blow_up() {
     assert!(bt.graph.node_count() <= p.conditions.len() + 3 * p.actions.len() + 1);
     // Every action's ACCs come from the graph without unfolding it; listing every occurrence of
     // the exponential unfolding is refused, with the bound.
-    assert_eq!(btc::acc::acc_by_action(&bt, &p).len(), p.actions.len());
+    for a in 0..p.actions.len() as u32 {
+        btc::acc::acc_of(&bt, &p, btc::ir::ActionId(a));
+    }
     let e = btc::acc::occurrences(&bt, &p).unwrap_err();
     assert!(e.contains("10000000"), "{e}");
 }
