@@ -141,25 +141,11 @@ fn unclosed_brace(text: &str, from: usize, to: usize) -> Option<usize> {
     let mut open = Vec::new();
     let mut i = from;
     while i < to.min(b.len()) {
+        if let Some(j) = opaque_end(b, i) {
+            i = j;
+            continue;
+        }
         match b[i] {
-            b'/' if b.get(i + 1) == Some(&b'/') => {
-                while i < b.len() && b[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'/' if b.get(i + 1) == Some(&b'*') => {
-                i += 2;
-                while i < b.len() && !(b[i] == b'*' && b.get(i + 1) == Some(&b'/')) {
-                    i += 1;
-                }
-                i += 1;
-            }
-            b'"' => {
-                i += 1;
-                while i < b.len() && b[i] != b'"' && b[i] != b'\n' {
-                    i += 1;
-                }
-            }
             b'{' => open.push(i),
             b'}' => {
                 open.pop();
@@ -209,25 +195,11 @@ fn too_deep(text: &str) -> Option<usize> {
     let bytes = text.as_bytes();
     let (mut i, mut depth) = (0, 0usize);
     while i < bytes.len() {
+        if let Some(j) = opaque_end(bytes, i) {
+            i = j;
+            continue;
+        }
         match bytes[i] {
-            b'/' if bytes.get(i + 1) == Some(&b'/') => {
-                while i < bytes.len() && bytes[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'/' if bytes.get(i + 1) == Some(&b'*') => {
-                i += 2;
-                while i < bytes.len() && !(bytes[i] == b'*' && bytes.get(i + 1) == Some(&b'/')) {
-                    i += 1;
-                }
-                i += 1;
-            }
-            b'"' => {
-                i += 1;
-                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
-                    i += 1;
-                }
-            }
             b'(' => {
                 depth += 1;
                 if depth > MAX_NESTING {
@@ -240,6 +212,40 @@ fn too_deep(text: &str) -> Option<usize> {
         i += 1;
     }
     None
+}
+
+/// Where a comment or a string starting at `i` ends: the index just past it, or that of the newline
+/// ending a line comment or an unclosed string. `None` when neither starts at `i`. Every scan that
+/// must not read into comments and strings (the nesting limit, recovery, brace matching) skips them
+/// with this.
+fn opaque_end(b: &[u8], i: usize) -> Option<usize> {
+    let newline_or_end = |from: usize| {
+        b[from..]
+            .iter()
+            .position(|&c| c == b'\n')
+            .map_or(b.len(), |k| from + k)
+    };
+    match (b[i], b.get(i + 1)) {
+        (b'/', Some(b'/')) => Some(newline_or_end(i)),
+        (b'/', Some(b'*')) => Some(
+            b[i + 2..]
+                .windows(2)
+                .position(|w| w == b"*/")
+                .map_or(b.len(), |k| i + 2 + k + 2),
+        ),
+        (b'"', _) => {
+            let end = b[i + 1..]
+                .iter()
+                .position(|&c| c == b'"' || c == b'\n')
+                .map_or(b.len(), |k| i + 1 + k);
+            Some(if b.get(end) == Some(&b'"') {
+                end + 1
+            } else {
+                end
+            })
+        }
+        _ => None,
+    }
 }
 
 fn skip_trivia(text: &str, mut pos: usize) -> usize {
@@ -279,31 +285,11 @@ fn next_item_start(text: &str, item: usize, from: usize) -> usize {
             }
         }
         line_start = false;
-        match b[i] {
-            b'\n' => line_start = true,
-            b'/' if b.get(i + 1) == Some(&b'/') => {
-                while i + 1 < b.len() && b[i + 1] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'/' if b.get(i + 1) == Some(&b'*') => {
-                i += 2;
-                while i < b.len() && !(b[i] == b'*' && b.get(i + 1) == Some(&b'/')) {
-                    i += 1;
-                }
-                i += 1;
-            }
-            b'"' => {
-                i += 1;
-                while i < b.len() && b[i] != b'"' && b[i] != b'\n' {
-                    i += 1;
-                }
-                if b.get(i) == Some(&b'\n') {
-                    line_start = true;
-                }
-            }
-            _ => {}
+        if let Some(j) = opaque_end(b, i) {
+            i = j;
+            continue;
         }
+        line_start = b[i] == b'\n';
         i += 1;
     }
     text.len()
