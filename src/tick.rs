@@ -30,9 +30,12 @@ pub struct FlatTree {
     /// `children[first[n]..first[n + 1]]` are node n's children.
     first: Vec<u32>,
     children: Vec<u32>,
-    /// `succeeds[succ_first[n]..succ_first[n + 1]]`: the conditions a Success of node n stands for.
-    succ_first: Vec<u32>,
-    succeeds: Vec<CondId>,
+    /// Per node, what a Success of each of its children stands for, the children's lists one after
+    /// the other from `row_first[n]`; `left[s]`, for child slot `s` (an index into `children`), is
+    /// how much of the row its left siblings take: the ACC contribution of the Sequence at that point.
+    row_first: Vec<u32>,
+    left: Vec<u32>,
+    rows: Vec<CondId>,
 }
 
 impl FlatTree {
@@ -47,8 +50,9 @@ impl FlatTree {
             nodes: Vec::with_capacity(order.len()),
             first: Vec::with_capacity(order.len() + 1),
             children: Vec::new(),
-            succ_first: Vec::with_capacity(order.len() + 1),
-            succeeds: Vec::new(),
+            row_first: Vec::with_capacity(order.len()),
+            left: Vec::new(),
+            rows: Vec::new(),
         };
         for &n in &order {
             t.nodes.push(match bt.node(n) {
@@ -60,11 +64,15 @@ impl FlatTree {
             t.first.push(t.children.len() as u32);
             t.children
                 .extend(bt.children(n).into_iter().map(|k| index[k.index()]));
-            t.succ_first.push(t.succeeds.len() as u32);
-            t.succeeds.extend_from_slice(&succ[n.index()]);
+            t.row_first.push(t.rows.len() as u32);
+            let mut taken = 0;
+            for k in bt.children(n) {
+                t.left.push(taken);
+                t.rows.extend_from_slice(&succ[k.index()]);
+                taken += succ[k.index()].len() as u32;
+            }
         }
         t.first.push(t.children.len() as u32);
-        t.succ_first.push(t.succeeds.len() as u32);
         t
     }
 
@@ -128,15 +136,11 @@ impl Ticker {
                         self.path_acc.clear();
                         let ancestors = &self.stack[..self.stack.len() - 1];
                         for &(p, next) in ancestors {
-                            if tree.nodes[p as usize] != Flat::Sequence {
-                                continue;
-                            }
-                            let lo = tree.first[p as usize];
-                            for j in lo..lo + next - 1 {
-                                let k = tree.children[j as usize] as usize;
-                                let (s0, s1) = (tree.succ_first[k], tree.succ_first[k + 1]);
-                                self.path_acc
-                                    .extend_from_slice(&tree.succeeds[s0 as usize..s1 as usize]);
+                            if tree.nodes[p as usize] == Flat::Sequence {
+                                let slot = (tree.first[p as usize] + next - 1) as usize;
+                                let row = tree.row_first[p as usize] as usize;
+                                let end = row + tree.left[slot] as usize;
+                                self.path_acc.extend_from_slice(&tree.rows[row..end]);
                             }
                         }
                     }
