@@ -1,5 +1,6 @@
 //! With the `torch` feature, lets binaries and tests find libtorch's shared libraries at run time
-//! (an rpath to ./libtorch/lib), so nobody has to export LD_LIBRARY_PATH.
+//! (an rpath to ./libtorch/lib, and to libtorch/lib beside the binary), so nobody has to export
+//! LD_LIBRARY_PATH.
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
@@ -7,6 +8,12 @@ fn main() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("libtorch")
             .join("lib");
-        println!("cargo:rustc-link-arg=-Wl,-rpath,{}", dir.display());
+        // Beside the checkout's copy, a `libtorch` folder beside the binary, for installs that
+        // take it along.
+        println!(
+            "cargo:rustc-link-arg=-Wl,-rpath,{}:$ORIGIN/libtorch/lib",
+            dir.display()
+        );
+        println!("cargo:rustc-env=BTC_LIBTORCH_LIB={}", dir.display());
     }
 }

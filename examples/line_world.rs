@@ -259,8 +259,10 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
             jobs: 1,
             restarts: None,
             start: btc::rl::train::Start::Fresh,
+            select: btc::rl::sweep::Select::All,
         };
-        let report = driver.train(&tree, &p, &bt, &options, &btc::rl::sweep::Quiet)?;
+        let report =
+            btc::rl::sweep::train::<Line>(&tree, &p, &bt, &options, &btc::rl::sweep::Quiet)?;
         report.text().lines().map(str::to_string).collect()
     };
     let options = EvalOptions {

@@ -77,37 +77,56 @@ struct RunArgs {
     greedy: bool,
 }
 
+/// `btc train`'s flags, read by the `btc-train` helper (in `btc` itself they are parsed only to
+/// check them and to show them in `--help`).
 #[derive(clap::Args)]
-struct TrainArgs {
+#[allow(dead_code)]
+pub(crate) struct TrainArgs {
     /// The tree whose `learn` blocks to train.
     #[arg(default_value = "trees/minecraft.bts")]
-    file: PathBuf,
+    pub(crate) file: PathBuf,
     /// Train only this action (repeatable; default: every learned action).
     #[arg(long)]
-    action: Vec<String>,
+    pub(crate) action: Vec<String>,
     /// A configuration name, or `all`.
     #[arg(long, default_value = "all")]
-    config: String,
+    pub(crate) config: String,
     /// Environment steps per policy (default: the learn block's `timesteps`).
     #[arg(long)]
-    timesteps: Option<u64>,
+    pub(crate) timesteps: Option<u64>,
     #[arg(long, default_value_t = 0)]
-    seed: u64,
+    pub(crate) seed: u64,
     /// Where policies, checkpoints, logs and plots go (default: as `btc run --policies`).
     #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Threads to train on (default: the number of cores). The policies are split into this many
     /// lanes; a lane trains its policies side by side, updating them together.
     #[arg(long)]
-    jobs: Option<usize>,
+    pub(crate) jobs: Option<usize>,
     /// Training runs per policy, from different seeds (default: the learn block's `restarts`);
     /// the run with the best mean training reward is kept.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
-    restarts: Option<u32>,
+    pub(crate) restarts: Option<u32>,
     /// Start every run over, deleting its checkpoint, policy and log (default: go on from
     /// checkpoints found in the output folder).
     #[arg(long)]
-    fresh: bool,
+    pub(crate) fresh: bool,
+    /// Print every job of the sweep (action, configuration, restart, seed, the files it writes) as
+    /// JSON lines, in the order `--job` and `--shard` count in, and train nothing.
+    #[arg(long, conflicts_with_all = ["job", "shard", "merge"])]
+    pub(crate) plan: bool,
+    /// Train job K of `--plan` alone, writing only its own files (no keeping, no plots: `--merge`).
+    #[arg(long, value_name = "K", conflicts_with_all = ["shard", "merge"])]
+    pub(crate) job: Option<usize>,
+    /// Train the jobs whose index is I modulo N (`I/N`), or `auto`: I and N from Slurm's
+    /// SLURM_ARRAY_TASK_ID, _MIN and _COUNT, or one job per index from Kubernetes'
+    /// JOB_COMPLETION_INDEX.
+    #[arg(long, value_name = "I/N|auto", conflicts_with = "merge")]
+    pub(crate) shard: Option<String>,
+    /// Gather the finished jobs' files from these folders into `--out`, keep the best restarts and
+    /// draw the curves, as one `btc train` of the whole sweep would.
+    #[arg(long, value_name = "DIR", num_args = 1..)]
+    pub(crate) merge: Vec<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -154,7 +173,7 @@ enum Format {
 
 /// How a command stops early: with an error to report, or on a closed pipe, which ends it quietly
 /// (as `head` users expect of Unix tools).
-enum Stop {
+pub(crate) enum Stop {
     Error(String),
     ClosedPipe,
 }
@@ -166,7 +185,7 @@ impl From<String> for Stop {
 }
 
 /// Writes to standard output; a write error is an error, a closed pipe a quiet stop.
-fn print(text: &str) -> Result<(), Stop> {
+pub(crate) fn print(text: &str) -> Result<(), Stop> {
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
         Ok(()) => Ok(()),
@@ -176,11 +195,15 @@ fn print(text: &str) -> Result<(), Stop> {
 }
 
 /// Writes diagnostics to standard error. Where that fails there is nowhere left to say so.
-fn eprint(text: &str) {
+pub(crate) fn eprint(text: &str) {
     let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
-pub fn run() -> ExitCode {
+/// What `btc train` does: in `btc`, hand the command line to the `btc-train` helper; in the
+/// helper, train.
+pub(crate) type Train = fn(TrainArgs, bool) -> Result<ExitCode, Stop>;
+
+pub(crate) fn run(train: Train) -> ExitCode {
     let cli = Cli::parse();
     let color = match cli.color {
         Color::Always => true,
@@ -204,14 +227,14 @@ pub fn run() -> ExitCode {
 }
 
 /// A compiled tree and the files it was read from.
-struct Compiled {
-    program: Program,
-    bt: Bt,
-    sources: Vec<PathBuf>,
+pub(crate) struct Compiled {
+    pub(crate) program: Program,
+    pub(crate) bt: Bt,
+    pub(crate) sources: Vec<PathBuf>,
 }
 
 /// Compiles and prints diagnostics; `None` when errors stopped compilation.
-fn compiled(file: &Path, color: bool) -> Result<Option<Compiled>, String> {
+pub(crate) fn compiled(file: &Path, color: bool) -> Result<Option<Compiled>, String> {
     let c: Compilation = btc::compile_file(file)?;
     if !c.diags.is_empty() {
         eprint(&c.render_diags(color));
@@ -382,7 +405,7 @@ fn same_file(_: &std::fs::Metadata, _: &Path) -> bool {
 }
 
 /// `--config`: a name, or `all`.
-fn configs(arg: &str) -> Configs {
+pub(crate) fn configs(arg: &str) -> Configs {
     match arg {
         "all" => Configs::All,
         c => Configs::One(c.to_string()),
@@ -461,143 +484,5 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
         TableFormat::Json => serde_json::to_string(&e.report).map_err(|e| e.to_string())? + "\n",
     };
     write_output(None, &text)?;
-    Ok(ExitCode::SUCCESS)
-}
-
-#[cfg(not(feature = "torch"))]
-fn train(_: TrainArgs, _: bool) -> Result<ExitCode, Stop> {
-    Err(Stop::Error("this btc was built without the `torch` feature, so it cannot train; rebuild with default features (see the README)".into()))
-}
-
-/// Training progress: a bar per run on a terminal, else a plain line per rollout (for logs).
-#[cfg(feature = "torch")]
-struct Bars {
-    all: indicatif::MultiProgress,
-    runs: std::sync::OnceLock<Vec<indicatif::ProgressBar>>,
-    names: std::sync::OnceLock<Vec<(String, u64)>>,
-    terminal: bool,
-    /// The first failed write of a progress line; the rest are not tried.
-    failed: std::sync::Mutex<Option<Stop>>,
-}
-
-#[cfg(feature = "torch")]
-impl Bars {
-    fn line(&self, text: String) {
-        let mut failed = self.failed.lock().expect("no panics while holding it");
-        if failed.is_none() {
-            if let Err(e) = print(&text) {
-                *failed = Some(e);
-            }
-        }
-    }
-}
-
-#[cfg(feature = "torch")]
-impl btc::rl::sweep::Progress for Bars {
-    fn plan(&self, runs: &[btc::rl::sweep::RunInfo], lanes: usize) {
-        let steps: u64 = runs.iter().map(|r| r.timesteps).sum();
-        self.line(format!(
-            "training {} run{} ({steps} environment steps in all) in {lanes} lane{}\n",
-            runs.len(),
-            if runs.len() == 1 { "" } else { "s" },
-            if lanes == 1 { "" } else { "s" },
-        ));
-        let _ = self
-            .names
-            .set(runs.iter().map(|r| (r.name.clone(), r.timesteps)).collect());
-        if !self.terminal {
-            return;
-        }
-        // 80 columns: 28 + 1 + 20 + 1 + 4 + 1 + 22 = 77.
-        let style = indicatif::ProgressStyle::with_template(
-            "{prefix:<28!} {bar:20} {percent:>3}% {msg:<22!}",
-        )
-        .expect("the template parses");
-        let bars = runs
-            .iter()
-            .map(|r| {
-                let bar = self.all.add(indicatif::ProgressBar::new(r.timesteps));
-                bar.set_style(style.clone());
-                bar.set_prefix(r.name.clone());
-                bar
-            })
-            .collect();
-        let _ = self.runs.set(bars);
-    }
-    fn rollout(&self, run: usize, done: u64, row: &btc::rl::train::LogRow) {
-        match self.runs.get().and_then(|b| b.get(run)) {
-            Some(bar) => {
-                bar.set_position(done);
-                bar.set_message(format!("r {:.1} {:.0}/s", row.ep_rew_mean, row.steps_per_s));
-            }
-            None => {
-                let (name, of) = self
-                    .names
-                    .get()
-                    .and_then(|n| n.get(run))
-                    .cloned()
-                    .unwrap_or_default();
-                self.line(format!(
-                    "{name} {done}/{of} steps, {} episodes, reward {:.1}, {:.0} steps/s\n",
-                    row.episodes, row.ep_rew_mean, row.steps_per_s
-                ));
-            }
-        }
-    }
-    fn finished(&self, run: usize) {
-        if let Some(bar) = self.runs.get().and_then(|b| b.get(run)) {
-            bar.finish();
-        }
-    }
-}
-
-#[cfg(feature = "torch")]
-fn train(args: TrainArgs, color: bool) -> Result<ExitCode, Stop> {
-    let Some(Compiled { program: p, bt, .. }) = compiled(&args.file, color)? else {
-        return Ok(ExitCode::FAILURE);
-    };
-    let options = btc::rl::sweep::TrainOptions {
-        actions: args.action.clone(),
-        configs: configs(&args.config),
-        timesteps: args.timesteps,
-        seed: args.seed,
-        out: args
-            .out
-            .clone()
-            .unwrap_or_else(|| project::default_policy_dir(&args.file)),
-        jobs: args
-            .jobs
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-        restarts: args.restarts,
-        start: if args.fresh {
-            btc::rl::train::Start::Fresh
-        } else {
-            btc::rl::train::Start::Resume
-        },
-    };
-    let bars = Bars {
-        all: indicatif::MultiProgress::new(),
-        runs: std::sync::OnceLock::new(),
-        names: std::sync::OnceLock::new(),
-        terminal: std::io::stdout().is_terminal(),
-        failed: std::sync::Mutex::new(None),
-    };
-    let worlds = Worlds::embedded();
-    let report = worlds.of(&p)?.train(&args.file, &p, &bt, &options, &bars)?;
-    if let Some(stop) = bars
-        .failed
-        .into_inner()
-        .expect("no panics while holding it")
-    {
-        return Err(stop);
-    }
-    print(&report.text())?;
-    let unfinished = report.unfinished();
-    if !unfinished.is_empty() {
-        return Err(Stop::Error(format!(
-            "no episode finished in {}: they wrote no policy; train them longer (`--timesteps`)",
-            unfinished.join(", ")
-        )));
-    }
     Ok(ExitCode::SUCCESS)
 }

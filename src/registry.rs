@@ -1,7 +1,9 @@
 //! Worlds registered by name, as BehaviorTree.CPP's factory registers node types: the checker
 //! resolves a `world NAME` line through a [`Worlds`], and running or training a compiled tree goes
 //! through the world's [`Driver`], an object-safe shell over the generic runtime, so each world's
-//! hot paths stay monomorphic while the binary picks a world at run time.
+//! hot paths stay monomorphic while the binary picks a world at run time. Training has a registry
+//! of its own, [`crate::rl::sweep::Trainers`], so that a binary that only compiles and runs links
+//! no libtorch.
 
 use crate::chain::Bt;
 use crate::eval::{self, EvalOptions, Evaluation, Render};
@@ -23,16 +25,6 @@ pub trait Driver: Send + Sync {
         render: Option<&mut Render>,
         trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String>;
-    /// `btc train`: see [`crate::rl::sweep::train`].
-    #[cfg(feature = "torch")]
-    fn train(
-        &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
-        o: &crate::rl::sweep::TrainOptions,
-        progress: &dyn crate::rl::sweep::Progress,
-    ) -> Result<crate::rl::sweep::TrainReport, String>;
 }
 
 /// The driver of a world type.
@@ -55,17 +47,6 @@ where
         trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String> {
         eval::evaluate::<W>(tree, p, bt, o, render, trace)
-    }
-    #[cfg(feature = "torch")]
-    fn train(
-        &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
-        o: &crate::rl::sweep::TrainOptions,
-        progress: &dyn crate::rl::sweep::Progress,
-    ) -> Result<crate::rl::sweep::TrainReport, String> {
-        crate::rl::sweep::train::<W>(tree, p, bt, o, progress)
     }
 }
 

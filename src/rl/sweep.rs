@@ -1,6 +1,9 @@
-//! The training driver behind `btc train`: every (learned action, configuration) of a tree, each
-//! `restarts` times from its own seed, dealt into lanes that train on threads of their own; then the
-//! best restart of each kept, the training curves drawn, and a summary.
+//! The training driver behind `btc train`: the sweep of a tree is its jobs, every (learned action,
+//! configuration) `restarts` times, each from its own seed; they are dealt into lanes that train on
+//! threads of their own, then the best restart of each pair is kept, the training curves drawn, and
+//! a summary written. The sweep also comes apart: its plan as data, one job or one shard of the
+//! jobs on a machine of a cluster, and a merge of the jobs' files that keeps and draws as one
+//! machine would.
 
 use super::train::{self, Job, LogRow, Summary};
 use crate::chain::Bt;
@@ -31,6 +34,48 @@ pub struct TrainOptions {
     pub restarts: Option<u32>,
     /// Whether to go on from checkpoints found in `out`, or start over.
     pub start: train::Start,
+    /// Which of the sweep's jobs to train.
+    pub select: Select,
+}
+
+/// Which jobs of a sweep one `btc train` trains. With anything but `All` it trains only those and
+/// writes only their own files (policy, log, checkpoint); a merge then keeps and draws.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Select {
+    /// Every job; then the best restarts kept, the curves drawn.
+    All,
+    /// The job of this index in the plan.
+    Job(usize),
+    /// The jobs whose index is `index` modulo `count`.
+    Shard { index: usize, count: usize },
+}
+
+impl Select {
+    fn picks(&self, job: usize) -> bool {
+        match *self {
+            Select::All => true,
+            Select::Job(k) => job == k,
+            Select::Shard { index, count } => job % count == index,
+        }
+    }
+}
+
+/// One job of a sweep's plan (`btc train --plan` prints one JSON line each), with the files it
+/// writes under the output folder.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PlannedJob {
+    pub job: usize,
+    pub action: String,
+    pub config: String,
+    /// With restarts, which one (its files carry `.rN`).
+    pub restart: Option<u32>,
+    pub seed: u64,
+    pub timesteps: u64,
+    /// The scenario it trains in.
+    pub scenario: u32,
+    pub policy: PathBuf,
+    pub log: PathBuf,
+    pub checkpoint: PathBuf,
 }
 
 /// One training run of the sweep, as progress reports name it.
@@ -86,19 +131,29 @@ impl TrainReport {
             "{:<15} {:<21} {:>9} {:>8} {:>11} {:>8}",
             "action", "config", "timesteps", "episodes", "best reward", "steps/s"
         );
+        // A merge gathers jobs trained elsewhere: their speed was not measured here.
+        let speed = |x: f64| {
+            if x.is_finite() {
+                format!("{x:.0}")
+            } else {
+                "-".to_string()
+            }
+        };
         for (a, c, r) in &self.runs {
             let best = r
                 .best_mean_reward
                 .map_or("-".to_string(), |b| format!("{b:.1}"));
             let _ = writeln!(
                 s,
-                "{a:<15} {c:<21} {:>9} {:>8} {best:>11} {:>8.0}",
-                r.timesteps, r.episodes, r.steps_per_s
+                "{a:<15} {c:<21} {:>9} {:>8} {best:>11} {:>8}",
+                r.timesteps,
+                r.episodes,
+                speed(r.steps_per_s)
             );
         }
         let _ = writeln!(
             s,
-            "{:<15} {:<21} {:>9} {:>8} {:>11} {:>8.0}",
+            "{:<15} {:<21} {:>9} {:>8} {:>11} {:>8}",
             "all",
             "",
             self.runs
@@ -107,7 +162,7 @@ impl TrainReport {
                 .sum::<u64>(),
             self.runs.iter().map(|(_, _, r)| r.episodes).sum::<u64>(),
             "",
-            self.runs.iter().map(|(_, _, r)| r.steps_per_s).sum::<f64>()
+            speed(self.runs.iter().map(|(_, _, r)| r.steps_per_s).sum::<f64>())
         );
         for (a, c, r) in &self.runs {
             if r.resumed_from == r.timesteps {
@@ -118,6 +173,121 @@ impl TrainReport {
         }
         let _ = writeln!(s, "policies, logs and plots in {}", self.out.display());
         s
+    }
+}
+
+/// Training, per world, registered by name as [`crate::Worlds`] registers running: what `btc-train`
+/// hands a compiled tree to. Apart from `Worlds` so that nothing in `btc` (which compiles and runs)
+/// refers to libtorch, and the linker leaves it out of that binary.
+pub struct Trainers {
+    by_name: Vec<(&'static str, Box<dyn Sweep>)>,
+}
+
+/// A world's sweep, behind an object so that the registry holds worlds of any type: see [`plan`],
+/// [`train`] and [`merge`].
+pub trait Sweep: Send + Sync {
+    fn plan(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &TrainOptions,
+    ) -> Result<Vec<PlannedJob>, String>;
+    fn train(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &TrainOptions,
+        progress: &dyn Progress,
+    ) -> Result<TrainReport, String>;
+    fn merge(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &TrainOptions,
+        from: &[PathBuf],
+    ) -> Result<TrainReport, String>;
+}
+
+struct Of<W>(std::marker::PhantomData<fn() -> W>);
+
+impl<W: World> Sweep for Of<W>
+where
+    W::Scenario: Sync,
+{
+    fn plan(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &TrainOptions,
+    ) -> Result<Vec<PlannedJob>, String> {
+        plan::<W>(tree, p, bt, o)
+    }
+    fn train(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &TrainOptions,
+        progress: &dyn Progress,
+    ) -> Result<TrainReport, String> {
+        train::<W>(tree, p, bt, o, progress)
+    }
+    fn merge(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &TrainOptions,
+        from: &[PathBuf],
+    ) -> Result<TrainReport, String> {
+        merge::<W>(tree, p, bt, o, from)
+    }
+}
+
+impl Trainers {
+    pub fn empty() -> Trainers {
+        Trainers {
+            by_name: Vec::new(),
+        }
+    }
+
+    /// Training for the worlds btc embeds: `minecraft` and `warehouse`.
+    pub fn embedded() -> Trainers {
+        let mut t = Trainers::empty();
+        t.register::<crate::world::minecraft::Minecraft>()
+            .and_then(|t| t.register::<crate::world::warehouse::Warehouse>())
+            .expect("the embedded worlds have distinct names");
+        t
+    }
+
+    /// Adds training for world `W` under its vocabulary's name; a name already taken is an error.
+    pub fn register<W: World>(&mut self) -> Result<&mut Trainers, String>
+    where
+        W::Scenario: Sync,
+    {
+        let name = W::vocabulary().name;
+        if self.by_name.iter().any(|(n, _)| *n == name) {
+            return Err(format!(
+                "training for a world named `{name}` is registered already"
+            ));
+        }
+        self.by_name
+            .push((name, Box::new(Of::<W>(std::marker::PhantomData))));
+        Ok(self)
+    }
+
+    /// The sweep of the world a compiled program targets.
+    pub fn of(&self, p: &Program) -> Result<&dyn Sweep, String> {
+        let name = p.world.name;
+        self.by_name
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, s)| s.as_ref())
+            .ok_or_else(|| format!("world `{name}` has no training registered"))
     }
 }
 
@@ -140,8 +310,40 @@ struct Run {
     timesteps: u64,
 }
 
+/// Every job of the sweep the options describe, in the fixed order that `--job K` and `--shard`
+/// count in: pairs as the specs list them, restarts in order.
+pub fn plan<W: World>(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    o: &TrainOptions,
+) -> Result<Vec<PlannedJob>, String> {
+    let (pairs, _) = pairs::<W>(tree, p, bt, o)?;
+    Ok(runs(&pairs, o)
+        .iter()
+        .enumerate()
+        .map(|(job, r)| {
+            let s = &pairs[r.pair].spec;
+            let stem = train::stem(&s.action, &s.config, r.restart);
+            PlannedJob {
+                job,
+                action: s.action.clone(),
+                config: s.config.clone(),
+                restart: r.restart,
+                seed: r.seed,
+                timesteps: r.timesteps,
+                scenario: pairs[r.pair].scenario,
+                policy: train::best_policy_path(&o.out, &stem),
+                log: train::log_path(&o.out, &stem),
+                checkpoint: train::checkpoint_path(&o.out, &stem),
+            }
+        })
+        .collect())
+}
+
 /// Trains the learned actions of a compiled tree of world `W` (`tree` is where its scenarios are
-/// found: [`crate::project`]).
+/// found: [`crate::project`]): the jobs `o.select` picks; with all of them, then keeps the best
+/// restarts and draws the curves.
 pub fn train<W: World>(
     tree: &Path,
     p: &Program,
@@ -154,9 +356,34 @@ where
 {
     let (pairs, missions) = pairs::<W>(tree, p, bt, o)?;
     let out = &o.out;
+    let all = runs(&pairs, o);
+    let count = all.len();
+    match o.select {
+        Select::Job(k) if k >= count => {
+            return Err(format!(
+                "there is no job {k}: the sweep has {count} (0 to {}; `--plan` lists them)",
+                count - 1
+            ))
+        }
+        _ => {}
+    }
+    let picked: Vec<usize> = (0..count).filter(|&j| o.select.picks(j)).collect();
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
-    let _lock = OutLock::take(out)?;
-    let runs = runs(&pairs, o);
+    // The whole sweep holds the folder; a job holds its own files only, so that jobs of one
+    // sweep on a shared folder do not wait for each other.
+    let _folder = match o.select {
+        Select::All => Some(OutLock::take(out, ".btc-train.lock")?),
+        _ => None,
+    };
+    let _jobs = picked
+        .iter()
+        .map(|&j| {
+            let s = &pairs[all[j].pair].spec;
+            let stem = train::stem(&s.action, &s.config, all[j].restart);
+            OutLock::take(out, &format!("{stem}.lock"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let runs: Vec<&Run> = picked.iter().map(|&j| &all[j]).collect();
     progress.plan(
         &runs
             .iter()
@@ -171,12 +398,103 @@ where
         o.jobs.max(1).min(runs.len()),
     );
     let summaries = train_in_lanes(&pairs, &missions, &runs, o, progress)?;
-    let done = keep_best(&pairs, &runs, summaries, out)?;
+    let done = match o.select {
+        Select::All => {
+            let done = keep_best(&pairs, &all, summaries, out)?;
+            plot(p, &done, out)?;
+            done
+        }
+        _ => named(&pairs, &runs, summaries, &HashMap::new()),
+    };
+    Ok(TrainReport {
+        runs: done,
+        out: out.clone(),
+    })
+}
+
+/// Gathers the files of every job of the sweep from the folders `from` (each job from the first
+/// that holds it finished) into `o.out`, then keeps the best restarts and draws the curves as
+/// [`train`] of the whole sweep does. Where a job is missing it says which, and writes nothing.
+pub fn merge<W: World>(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    o: &TrainOptions,
+    from: &[PathBuf],
+) -> Result<TrainReport, String> {
+    let (pairs, missions) = pairs::<W>(tree, p, bt, o)?;
+    let all = runs(&pairs, o);
+    let mut found = Vec::new();
+    let mut missing = Vec::new();
+    for (j, r) in all.iter().enumerate() {
+        let job = job_of(&pairs, &missions, r);
+        let mut hit = None;
+        for dir in from {
+            if let Some(sum) = train::finished(dir, &job, r.timesteps)? {
+                hit = Some((dir, sum));
+                break;
+            }
+        }
+        match hit {
+            Some(h) => found.push(h),
+            None => missing.push(format!(
+                "{j} ({})",
+                train::stem(&job.spec.action, &job.spec.config, r.restart).replacen('.', "/", 1)
+            )),
+        }
+    }
+    if !missing.is_empty() {
+        return Err(format!(
+            "{} of {} jobs have not finished in {}: job{} {}; nothing was written",
+            missing.len(),
+            all.len(),
+            from.iter()
+                .map(|d| format!("`{}`", d.display()))
+                .collect::<Vec<_>>()
+                .join(", "),
+            if missing.len() == 1 { "" } else { "s" },
+            missing.join(", ")
+        ));
+    }
+    let out = &o.out;
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
+    let _folder = OutLock::take(out, ".btc-train.lock")?;
+    let mut summaries = Vec::new();
+    for (r, (dir, sum)) in all.iter().zip(found) {
+        let s = &pairs[r.pair].spec;
+        let stem = train::stem(&s.action, &s.config, r.restart);
+        let files = [
+            train::checkpoint_path(dir, &stem),
+            train::log_path(dir, &stem),
+            train::best_policy_path(dir, &stem),
+        ];
+        for src in files {
+            let dst = out.join(src.file_name().expect("a file"));
+            if !src.exists() || same_path(&src, &dst) {
+                continue;
+            }
+            let bytes =
+                std::fs::read(&src).map_err(|e| format!("cannot read `{}`: {e}", src.display()))?;
+            crate::atomic_write(&dst, &bytes)
+                .map_err(|e| format!("cannot write `{}`: {e}", dst.display()))?;
+        }
+        summaries.push(sum);
+    }
+    let done = keep_best(&pairs, &all, summaries, out)?;
     plot(p, &done, out)?;
     Ok(TrainReport {
         runs: done,
         out: out.clone(),
     })
+}
+
+/// Whether two paths name one file (both there, same device and inode), so that a merge into a
+/// folder it gathers from leaves the files in place.
+fn same_path(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }
 
 /// The (action, configuration) pairs the options select, and a mission per training scenario.
@@ -258,12 +576,25 @@ fn runs(pairs: &[Pair], o: &TrainOptions) -> Vec<Run> {
     runs
 }
 
+/// The training job of a run.
+fn job_of<'m, W: World>(pairs: &[Pair], missions: &'m Missions<W>, r: &Run) -> Job<'m, W> {
+    let pair = &pairs[r.pair];
+    Job {
+        mission: &missions[&pair.scenario],
+        action: pair.action,
+        cfg: pair.cfg.clone(),
+        spec: pair.spec.clone(),
+        seed: r.seed,
+        restart: r.restart,
+    }
+}
+
 /// Trains the runs in lanes, one per thread; within a lane they are updated together (see
 /// [`train::learn`]). Returns each run's summary, in run order.
 fn train_in_lanes<W: World>(
     pairs: &[Pair],
     missions: &Missions<W>,
-    runs: &[Run],
+    runs: &[&Run],
     o: &TrainOptions,
     progress: &dyn Progress,
 ) -> Result<Vec<Summary>, String>
@@ -291,17 +622,7 @@ where
             .map(|lane| {
                 let jobs: Vec<Job<W>> = lane
                     .iter()
-                    .map(|&j| {
-                        let pair = &pairs[runs[j].pair];
-                        Job {
-                            mission: &missions[&pair.scenario],
-                            action: pair.action,
-                            cfg: pair.cfg.clone(),
-                            spec: pair.spec.clone(),
-                            seed: runs[j].seed,
-                            restart: runs[j].restart,
-                        }
-                    })
+                    .map(|&j| job_of(pairs, missions, runs[j]))
                     .collect();
                 let steps: Vec<u64> = lane.iter().map(|&j| runs[j].timesteps).collect();
                 let r = train::train(&jobs, &steps, &o.out, o.start, &mut |i, done, row| {
@@ -341,8 +662,18 @@ fn keep_best(
             kept.insert(i, train::keep_best(out, &s.action, &s.config, &tried)?);
         }
     }
-    Ok(runs
-        .iter()
+    let runs: Vec<&Run> = runs.iter().collect();
+    Ok(named(pairs, &runs, summaries, &kept))
+}
+
+/// (action, configuration as run, summary) per run, marking the restarts `kept`.
+fn named(
+    pairs: &[Pair],
+    runs: &[&Run],
+    summaries: Vec<Summary>,
+    kept: &HashMap<usize, u32>,
+) -> Vec<(String, String, Summary)> {
+    runs.iter()
         .zip(summaries)
         .map(|(r, sum)| {
             let s = &pairs[r.pair].spec;
@@ -353,7 +684,7 @@ fn keep_best(
             };
             (s.action.clone(), config, sum)
         })
-        .collect())
+        .collect()
 }
 
 /// The training curves of every configuration of each action trained: `ACTION.svg`.
@@ -385,14 +716,15 @@ fn plot(p: &Program, done: &[(String, String, Summary)], out: &Path) -> Result<(
     Ok(())
 }
 
-/// A training run's hold on its output folder: `.btc-train.lock` there, naming the process, so that
-/// two runs cannot write one folder's policies and logs at once. Removed when dropped; one left by
-/// a process that no longer runs (killed) is taken over.
+/// A training run's hold on its output folder (`.btc-train.lock` there) or on one job's files
+/// (`STEM.lock`), naming the process, so that two runs cannot write the same policies and logs at
+/// once. Removed when dropped; one left by a process that no longer runs here (killed) is taken
+/// over.
 struct OutLock(PathBuf);
 
 impl OutLock {
-    fn take(dir: &Path) -> Result<OutLock, String> {
-        let path = dir.join(".btc-train.lock");
+    fn take(dir: &Path, name: &str) -> Result<OutLock, String> {
+        let path = dir.join(name);
         for _ in 0..2 {
             match std::fs::OpenOptions::new()
                 .write(true)

@@ -246,7 +246,8 @@ pub struct Summary {
     /// The best mean reward of the last 100 episodes at a rollout's end; `None` when no episode
     /// finished (then no policy was written).
     pub best_mean_reward: Option<f64>,
-    /// This job's environment steps per second of the lane's wall time.
+    /// This job's environment steps per second of the lane's wall time (NaN where not measured:
+    /// a job gathered by a merge).
     pub steps_per_s: f64,
     pub resumed_from: u64,
 }
@@ -497,6 +498,43 @@ pub fn train<W: World>(
             resumed_from: b.resumed_from,
         })
         .collect())
+}
+
+/// The summary of a job that finished in `dir`: its checkpoint there is this job's (spec, training
+/// scenario, seed) and has trained all `timesteps`. `None` when there is no checkpoint, or one of
+/// a run that has not finished; an unreadable one, or another job's, is an error.
+pub fn finished<W: World>(
+    dir: &Path,
+    job: &Job<W>,
+    timesteps: u64,
+) -> Result<Option<Summary>, String> {
+    let stem = stem(&job.spec.action, &job.spec.config, job.restart);
+    let path = checkpoint_path(dir, &stem);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let c = read_checkpoint(&path)?;
+    let fp = fingerprint(
+        &job.spec,
+        W::vocabulary().version,
+        Some(&job.mission.scenario.contents()),
+    );
+    if c.meta.fingerprint != fp || c.meta.seed != job.seed {
+        return Err(format!(
+            "`{}` is the checkpoint of another spec, training scenario or seed (fingerprint {}, seed {}; this job: {fp}, {})",
+            path.display(),
+            c.meta.fingerprint,
+            c.meta.seed,
+            job.seed
+        ));
+    }
+    Ok((c.learner.done == timesteps).then(|| Summary {
+        timesteps: c.learner.done,
+        episodes: c.learner.episodes,
+        best_mean_reward: c.learner.best,
+        steps_per_s: f64::NAN,
+        resumed_from: 0,
+    }))
 }
 
 /// What a checkpoint keeps of a learner besides its model: with it and the environment's resume

@@ -4,6 +4,7 @@ mod cli;
 mod compiler;
 mod learn;
 mod robust;
+mod sweep;
 mod tick;
 mod warehouse;
 mod world;

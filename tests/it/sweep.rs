@@ -1,0 +1,250 @@
+//! A training sweep taken apart: its plan as JSON lines, jobs and shards trained apart (even in one
+//! shared folder at once), and merged into the same bytes as one `btc train` of the whole sweep.
+#![cfg(feature = "torch")]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("btc-sweep-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A minecraft tree training `chase_cow` in two configurations, two restarts each (4 jobs), for 640
+/// steps in rollouts of 64.
+fn tree(dir: &Path) -> PathBuf {
+    let actions = std::fs::canonicalize("actions/minecraft.bts").unwrap();
+    let tree = dir.join("trees/sweep.bts");
+    std::fs::create_dir_all(tree.parent().unwrap()).unwrap();
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\nuse \"{}\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n\
+             learn {{\n  action chase_cow {{ scenario = 2  restarts = 2  max_steps = 100 }}\n  timesteps = 640\n\
+             ppo {{ n_steps = 64  batch_size = 32  n_epochs = 2 }}\n\
+             config standard {{ m_acc = 0 }}\n\
+             config nr_ee {{ m_acc = -1000  end_on_acc = true }}\n}}\n",
+            actions.display()
+        ),
+    )
+    .unwrap();
+    tree
+}
+
+fn train(tree: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
+    c.arg("train").arg(tree).args(args);
+    c
+}
+
+fn ok(mut c: Command) -> Output {
+    let out = c.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Every file of a folder but locks, by name.
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_none_or(|e| e != "lock"))
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read(&p).unwrap())
+        })
+        .collect()
+}
+
+fn plan(tree: &Path, out: &Path) -> Vec<serde_json::Value> {
+    let o = ok(train(tree, &["--plan", "--out", out.to_str().unwrap()]));
+    String::from_utf8(o.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn jobs_of_the_plan_trained_apart_and_merged_are_one_trains_bytes() {
+    let dir = temp("jobs");
+    let tree = tree(&dir);
+    let whole = dir.join("whole");
+    ok(train(
+        &tree,
+        &["--jobs", "2", "--out", whole.to_str().unwrap()],
+    ));
+
+    let jobs = plan(&tree, &dir.join("j"));
+    assert_eq!(jobs.len(), 4, "2 configurations x 2 restarts");
+    assert_eq!(jobs, plan(&tree, &dir.join("j")), "the plan is stable");
+    for (k, j) in jobs.iter().enumerate() {
+        assert_eq!(j["job"], k);
+        assert_eq!(j["action"], "chase_cow");
+        assert_eq!(j["timesteps"], 640);
+    }
+    assert_eq!(jobs[0]["config"], "standard");
+    assert_eq!(jobs[1]["restart"], 1);
+    assert_eq!(jobs[2]["config"], "nr_ee");
+    assert!(jobs[3]["checkpoint"]
+        .as_str()
+        .unwrap()
+        .ends_with("chase_cow.nr_ee.r1.checkpoint.btp"));
+
+    let mut folders = Vec::new();
+    for k in (0..jobs.len()).rev() {
+        let out = dir.join(format!("j{k}"));
+        ok(train(
+            &tree,
+            &["--job", &k.to_string(), "--out", out.to_str().unwrap()],
+        ));
+        let mine = files(&out);
+        let stem = format!(
+            "chase_cow.{}.r{}",
+            jobs[k]["config"].as_str().unwrap(),
+            jobs[k]["restart"]
+        );
+        assert!(
+            mine.keys().all(|f| f.starts_with(&format!("{stem}."))),
+            "job {k} wrote only its own files: {:?}",
+            mine.keys()
+        );
+        folders.push(out);
+    }
+    // Found again, a finished job is not trained again.
+    let again = ok(train(
+        &tree,
+        &["--job", "1", "--out", folders[2].to_str().unwrap()],
+    ));
+    assert!(String::from_utf8_lossy(&again.stdout).contains("done already"));
+
+    let merged = dir.join("merged");
+    let mut m = train(&tree, &["--out", merged.to_str().unwrap(), "--merge"]);
+    m.args(&folders);
+    let report = ok(m);
+    assert!(String::from_utf8_lossy(&report.stdout).contains("(kept)"));
+    let (a, b) = (files(&whole), files(&merged));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "the same files"
+    );
+    for (name, bytes) in &a {
+        assert!(&b[name] == bytes, "{name} differs");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn shards_at_once_in_one_folder_then_merged_in_place_are_one_trains_bytes() {
+    let dir = temp("shards");
+    let tree = tree(&dir);
+    let whole = dir.join("whole");
+    ok(train(
+        &tree,
+        &["--jobs", "1", "--out", whole.to_str().unwrap()],
+    ));
+    let shared = dir.join("shared");
+    let s = shared.to_str().unwrap();
+    // Shard 0 of 2 by flag; shard 1 as task 6 of a Slurm array 5-6; both at once.
+    let first = train(&tree, &["--shard", "0/2", "--jobs", "1", "--out", s])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut slurm = train(&tree, &["--shard", "auto", "--jobs", "1", "--out", s]);
+    slurm
+        .env("SLURM_ARRAY_TASK_ID", "6")
+        .env("SLURM_ARRAY_TASK_MIN", "5")
+        .env("SLURM_ARRAY_TASK_COUNT", "2");
+    let second = ok(slurm);
+    let first = first.wait_with_output().unwrap();
+    assert!(first.status.success());
+    let told = String::from_utf8_lossy(&second.stdout).into_owned();
+    assert!(
+        told.contains("standard.r1") && told.contains("nr_ee.r1") && !told.contains(".r0"),
+        "shard 1/2 is jobs 1 and 3: {told}"
+    );
+    ok(train(&tree, &["--out", s, "--merge", s]));
+    let (a, b) = (files(&whole), files(&shared));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(&b[name] == bytes, "{name} differs");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_merge_over_missing_jobs_names_them_and_writes_nothing() {
+    let dir = temp("missing");
+    let tree = tree(&dir);
+    let j2 = dir.join("j2");
+    // Kubernetes' Indexed Job: the index is the job.
+    let mut k8s = train(&tree, &["--shard", "auto", "--out", j2.to_str().unwrap()]);
+    k8s.env("JOB_COMPLETION_INDEX", "2");
+    ok(k8s);
+    assert!(j2.join("chase_cow.nr_ee.r0.checkpoint.btp").exists());
+    let merged = dir.join("merged");
+    let out = train(
+        &tree,
+        &[
+            "--out",
+            merged.to_str().unwrap(),
+            "--merge",
+            j2.to_str().unwrap(),
+        ],
+    )
+    .output()
+    .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("3 of 4 jobs have not finished")
+            && err.contains("0 (chase_cow/standard.r0)")
+            && err.contains("3 (chase_cow/nr_ee.r1)")
+            && !err.contains("2 (chase_cow"),
+        "{err}"
+    );
+    assert!(!merged.exists(), "nothing written");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_selections_are_errors_that_say_why() {
+    let dir = temp("bad");
+    let tree = tree(&dir);
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    let err = |args: &[&str], env: &[(&str, &str)]| {
+        let mut c = train(&tree, args);
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        let r = c.output().unwrap();
+        assert_ne!(r.status.code(), Some(0), "{args:?}");
+        String::from_utf8_lossy(&r.stderr).into_owned()
+    };
+    assert!(err(&["--job", "4", "--out", o], &[]).contains("there is no job 4: the sweep has 4"));
+    assert!(err(&["--shard", "2/2", "--out", o], &[]).contains("expected I/N with 0 <= I < N"));
+    assert!(
+        err(&["--shard", "auto", "--out", o], &[]).contains("found neither SLURM_ARRAY_TASK_ID")
+    );
+    assert!(err(
+        &["--shard", "auto", "--out", o],
+        &[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "2")
+        ]
+    )
+    .contains("not among the 2"));
+    assert!(err(&["--job", "0", "--shard", "0/2"], &[]).contains("cannot be used with"));
+    assert!(!out.exists(), "no job trained");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
