@@ -528,7 +528,7 @@ pub fn finished<W: World>(
             job.seed
         ));
     }
-    Ok((c.learner.done == timesteps).then(|| Summary {
+    Ok((c.learner.done == timesteps).then_some(Summary {
         timesteps: c.learner.done,
         episodes: c.learner.episodes,
         best_mean_reward: c.learner.best,
