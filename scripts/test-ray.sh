@@ -9,9 +9,10 @@ cd "$(dirname "$0")/.."
 steps=${SWEEP_STEPS:-8192}
 bash scripts/fetch-libtorch.sh
 bash scripts/python-env.sh
-cargo build --release --quiet
+# The dev profile: the build `scripts/test.sh` already made (the test is of the path, not the speed).
+cargo build --quiet
 export PATH="$PWD/.venv/bin:$PATH"
-btc=target/release/btc
+btc=target/debug/btc
 work=$(mktemp -d)
 port=$(python -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])')
 stop() { ray stop --force >/dev/null 2>&1 || true; rm -rf "$work"; }
