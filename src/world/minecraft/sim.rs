@@ -56,6 +56,9 @@ pub struct Minecraft {
     pub(super) sensors: Vec<f64>,
     /// Reused breadth-first-search buffers.
     search: Search,
+    /// Per arena cell, whether an entity stands there, while a search runs (else all false): one
+    /// lookup instead of a scan of every entity for each cell the search enters.
+    occupied: Vec<bool>,
 }
 
 impl Minecraft {
@@ -134,6 +137,7 @@ impl Minecraft {
             damage_dealt: 0.0,
             sensors: vec![0.0; super::vocabulary::VOCABULARY.slot_count()],
             search: Search::default(),
+            occupied: Vec::new(),
         };
         w.sense();
         w
@@ -330,14 +334,29 @@ impl Minecraft {
     /// Up to DETOUR_TICKS steps of a shortest fire-free way from `from` towards the agent, next step last.
     fn hostile_detour(&mut self, from: Pos) -> Vec<Pos> {
         let mut search = std::mem::take(&mut self.search);
+        let mut occupied = std::mem::take(&mut self.occupied);
         let a = &self.arena;
+        occupied.resize(a.tiles.len(), false);
+        let entities = || {
+            self.hostiles
+                .iter()
+                .map(|m| m.pos)
+                .chain(self.cows.iter().map(|m| m.pos))
+                .chain(self.trees.iter().map(|t| t.pos))
+                .filter(|&p| a.tile(p) == Tile::Floor)
+        };
+        for p in entities() {
+            occupied[a.idx(p)] = true;
+        }
+        // `blocked` for a floor cell: an entity stands on it.
+        let open = |q: Pos| a.tile(q) == Tile::Floor && !occupied[a.idx(q)];
         let me = self.agent.pos;
         search.run(
             a.tiles.len(),
             |p| a.idx(p),
             [me],
             Some(from),
-            |q| q == from || (a.tile(q) == Tile::Floor && !self.blocked(q)),
+            |q| q == from || open(q),
         );
         let dist = &search.dist;
         let mut path = Vec::new();
@@ -347,9 +366,7 @@ impl Minecraft {
             let next = Dir::ALL
                 .into_iter()
                 .map(|d| at.step(d))
-                .filter(|&q| {
-                    q != me && dist[a.idx(q)] < here && a.tile(q) == Tile::Floor && !self.blocked(q)
-                })
+                .filter(|&q| q != me && dist[a.idx(q)] < here && open(q))
                 .min_by_key(|&q| dist[a.idx(q)]);
             match next {
                 Some(q) => {
@@ -359,6 +376,10 @@ impl Minecraft {
                 None => break,
             }
         }
+        for p in entities() {
+            occupied[a.idx(p)] = false;
+        }
+        self.occupied = occupied;
         path.reverse();
         self.search = search;
         path
