@@ -162,6 +162,8 @@ enum Emit {
     Acc,
     Spec,
     Dot,
+    /// BehaviorTree.CPP v4 XML.
+    Btcpp,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -288,10 +290,10 @@ impl CompileArgs {
             (Emit::Spec, None) => Format::Ron,
             (Emit::Acc, Some(f @ (Format::Text | Format::Json))) => f,
             (Emit::Spec, Some(f @ (Format::Ron | Format::Json))) => f,
-            (Emit::Tree | Emit::Dot, None) => Format::Text,
-            (Emit::Tree | Emit::Dot, Some(Format::Text)) => Format::Text,
+            (Emit::Tree | Emit::Dot | Emit::Btcpp, None) => Format::Text,
+            (Emit::Tree | Emit::Dot | Emit::Btcpp, Some(Format::Text)) => Format::Text,
             (_, Some(_)) => {
-                return Err("unsupported `--format` for this `--emit`: acc takes text|json, spec ron|json, tree and dot only text".into())
+                return Err("unsupported `--format` for this `--emit`: acc takes text|json, spec ron|json, tree, dot and btcpp only text".into())
             }
         };
         Ok(CompileConfig {
@@ -335,6 +337,7 @@ fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, Stop> {
             emit::dot(&bt, &p, focus)
         }
         Emit::Tree => emit::text_tree(&bt, &p),
+        Emit::Btcpp => emit::btcpp(&bt, &p)?,
         Emit::Acc => {
             let t = emit::acc_table(&bt, &p)?;
             match cfg.format {

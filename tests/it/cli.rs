@@ -441,3 +441,50 @@ fn hints_to_train_name_the_tree_and_the_policy_folder() {
     assert!(err.contains(&want), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn btcpp_export_is_reactive_shares_subtrees_and_describes_every_node() {
+    let (code, xml, err) = btc(&["compile", "trees/minecraft.bts", "--emit", "btcpp"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(xml.starts_with(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<root BTCPP_format=\"4\" main_tree_to_execute=\"MainTree\">\n"
+    ));
+    assert!(!xml.contains("<Sequence") && !xml.contains("<Fallback"));
+    assert!(xml.contains("<ReactiveSequence>") && xml.contains("<ReactiveFallback>"));
+    // gather_materials' expansion is needed under craft_sword and craft_crafting_table.
+    assert_eq!(xml.matches("<SubTree ID=\"Shared1\"/>").count(), 2);
+    assert_eq!(xml.matches("<BehaviorTree ID=\"Shared1\">").count(), 1);
+    assert!(xml.contains(
+        "<Condition ID=\"safe_from_fire\">\n      <MetadataFields>\n        <Metadata description=\"dist(fire) &gt; 1.5\"/>"
+    ));
+    assert!(xml.contains("<Action ID=\"chase_cow\">"));
+    assert!(xml.contains(
+        "<Metadata description=\"pre: can_see_cow; post: close_to_cow; skill: approach(cow); learned\"/>\n        <Metadata learned=\"true\"/>"
+    ));
+    assert_eq!(xml.matches("<Action ID=").count(), 10, "each action once");
+}
+
+#[test]
+fn btcpp_export_refuses_names_bt_cpp_would_not_take() {
+    let dir = std::env::temp_dir().join(format!("btc-btcpp-names-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, why) in [
+        (
+            "Sequence",
+            "has the name of a node BehaviorTree.CPP has built in",
+        ),
+        ("MainTree", "has the name of a tree the export writes"),
+        ("Shared2", "has the name of a tree the export writes"),
+    ] {
+        let f = dir.join(format!("{name}.bts"));
+        std::fs::write(
+            &f,
+            format!("world minecraft\ncondition full = hunger < 5\naction {name} {{ post: full  run: eat() }}\ngoal full\n"),
+        )
+        .unwrap();
+        let (code, out, err) = btc(&["compile", f.to_str().unwrap(), "--emit", "btcpp"]);
+        assert_eq!(code, 1, "{name}: {out}");
+        assert!(err.contains(&format!("action `{name}` {why}")), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

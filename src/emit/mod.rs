@@ -1,5 +1,9 @@
 //! Printers for a chained tree: Graphviz DOT (the paper's Figure 1 with `acc_of`), an indented
-//! text tree, and the ACC table. Node names follow depth-first order, so output is stable.
+//! text tree, the ACC table, and BehaviorTree.CPP XML ([`btcpp`]). Node names follow depth-first
+//! order, so output is stable.
+
+mod btcpp;
+pub use btcpp::{btcpp, MAIN_TREE};
 
 use crate::acc::{acc_of, occurrences};
 use crate::chain::{Bt, Node, NodeId};

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The BehaviorTree.CPP export checked against the real BT.CPP runtime (behaviortreepy): for the
+# minecraft tree, 100 traced episodes of each scenario and each configuration (scripted and the
+# four trained ones, on the shipped policies); for 20 random action tables (src/gen.rs: shared
+# subtrees, chaining cycles cut), 100 traced episodes each. scripts/btcpp_conformance.py ticks BT.CPP
+# along every trace and fails on the first tick where it does other than btc did.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/python-env.sh
+cargo build --quiet --examples --bins
+btc=target/debug/btc
+py=.venv/bin/python
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+"$btc" compile trees/minecraft.bts --emit btcpp -o "$work/minecraft.xml"
+traces=()
+for n in 1 2; do
+    for c in scripted standard neg_reward end_episode nr_ee; do
+        "$btc" run trees/minecraft.bts --scenario "$n" --config "$c" --episodes 100 --seed 1 \
+            --trace "$work/minecraft-$n-$c.jsonl" >/dev/null
+        traces+=("$work/minecraft-$n-$c.jsonl")
+    done
+done
+"$py" scripts/btcpp_conformance.py "$work/minecraft.xml" "${traces[@]}"
+
+target/debug/examples/random_tables "$work/random" 20 1000
+shared=0
+for f in "$work"/random/*.bts; do
+    x=${f%.bts}.xml
+    "$btc" compile "$f" --emit btcpp -o "$x" 2>/dev/null
+    grep -q '<SubTree' "$x" && shared=$((shared + 1))
+    "$btc" run "$f" --scenario $(( 1 + $(stat -c %s "$f") % 2 )) --config scripted --episodes 100 --trace "${f%.bts}.jsonl" >/dev/null 2>&1
+    "$py" scripts/btcpp_conformance.py "$x" "${f%.bts}.jsonl"
+done
+cycles=$(for f in "$work"/random/*.bts; do "$btc" check "$f" 2>&1 | grep -c 'W0071' || true; done | awk '$1 > 0' | wc -l)
+echo "btcpp conformance: the minecraft tree (2 scenarios x 5 configurations x 100 episodes) and 20 random tables ($shared with shared subtrees, $cycles with chaining cycles cut): BT.CPP ran what btc ran on every tick"
+[ "$shared" -gt 0 ] && [ "$cycles" -gt 0 ] || { echo "FAIL: the random tables should include shared subtrees and cycles"; exit 1; }

@@ -1,0 +1,265 @@
+//! BehaviorTree.CPP v4 XML: the chained tree as BT.CPP runs it, with a `TreeNodesModel` that
+//! describes every condition and action for Groot2.
+//!
+//! The paper's tick semantics (Definitions 1-4: every tick starts at the root and re-evaluates every
+//! condition to the left of the running leaf) are BT.CPP's `ReactiveSequence` and
+//! `ReactiveFallback`; its plain `Sequence` and `Fallback` resume the running child instead. A subtree
+//! the chained graph shares (a condition's expansion needed in several places) is written once, as
+//! a `<BehaviorTree ID="SharedN">`, and referenced with `<SubTree ID="SharedN"/>` wherever it is
+//! used, so the XML grows with the graph, not with its unfolding.
+
+use crate::chain::{Bt, Node, NodeId};
+use crate::ir::Program;
+use std::collections::HashMap;
+use std::fmt::Write;
+
+/// The main tree's ID.
+pub const MAIN_TREE: &str = "MainTree";
+
+/// Node IDs BT.CPP registers itself: a condition or action named so would be refused by its factory.
+const BUILTIN: &[&str] = &[
+    "AlwaysFailure",
+    "AlwaysSuccess",
+    "AsyncFallback",
+    "AsyncSequence",
+    "Delay",
+    "EntryUpdated",
+    "Fallback",
+    "ForceFailure",
+    "ForceSuccess",
+    "IfThenElse",
+    "Inverter",
+    "KeepRunningUntilFailure",
+    "LoopBool",
+    "LoopDouble",
+    "LoopInt",
+    "LoopString",
+    "Parallel",
+    "ParallelAll",
+    "Precondition",
+    "ReactiveFallback",
+    "ReactiveSequence",
+    "Repeat",
+    "RetryUntilSuccessful",
+    "RunOnce",
+    "Script",
+    "ScriptCondition",
+    "Sequence",
+    "SequenceWithMemory",
+    "SetBlackboard",
+    "Sleep",
+    "SkipUnlessUpdated",
+    "SubTree",
+    "Switch2",
+    "Switch3",
+    "Switch4",
+    "Switch5",
+    "Switch6",
+    "Timeout",
+    "TryCatch",
+    "UnsetBlackboard",
+    "WaitValueUpdate",
+    "WasEntryUpdated",
+    "WhileDoElse",
+];
+
+/// Why a name cannot be a BT.CPP node ID, if it cannot (BT.CPP's `validateModelName` rules).
+fn invalid_name(name: &str) -> Option<String> {
+    if name.is_empty() {
+        return Some("it is empty".into());
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| c.is_whitespace() || "<>&\"'/\\:*?|.".contains(*c))
+    {
+        return Some(format!("BT.CPP node names may not hold `{c}`"));
+    }
+    None
+}
+
+fn xml_escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            '\n' | '\r' | '\t' => o.push(' '),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+/// The XML, or why the tree cannot be written so (a name BT.CPP refuses, or two nodes of different
+/// kinds under one ID).
+pub fn btcpp(bt: &Bt, p: &Program) -> Result<String, String> {
+    check_names(bt, p)?;
+    // Composites with more than one parent become subtrees of their own, named in the order a
+    // depth-first walk first meets them.
+    let order = bt.preorder();
+    let mut parents = vec![0u32; bt.graph.node_count()];
+    for &n in &order {
+        for k in bt.children(n) {
+            parents[k.index()] += 1;
+        }
+    }
+    let mut shared: HashMap<NodeId, usize> = HashMap::new();
+    let mut shared_order = Vec::new();
+    for &n in &order {
+        let composite = matches!(bt.node(n), Node::Sequence | Node::Fallback);
+        if composite && parents[n.index()] > 1 && n != bt.root {
+            shared.insert(n, shared_order.len() + 1);
+            shared_order.push(n);
+        }
+    }
+    let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        s,
+        "<root BTCPP_format=\"4\" main_tree_to_execute=\"{MAIN_TREE}\">"
+    );
+    let _ = writeln!(s, "  <BehaviorTree ID=\"{MAIN_TREE}\">");
+    write_subtree(&mut s, bt, p, bt.root, &shared);
+    s.push_str("  </BehaviorTree>\n");
+    for &n in &shared_order {
+        let _ = writeln!(s, "  <BehaviorTree ID=\"Shared{}\">", shared[&n]);
+        write_subtree(&mut s, bt, p, n, &shared);
+        s.push_str("  </BehaviorTree>\n");
+    }
+    write_model(&mut s, bt, p);
+    s.push_str("</root>\n");
+    Ok(s)
+}
+
+/// `root`'s subtree as the body of a `<BehaviorTree>`, shared composites below it as `<SubTree>`s.
+fn write_subtree(
+    s: &mut String,
+    bt: &Bt,
+    p: &Program,
+    root: NodeId,
+    shared: &HashMap<NodeId, usize>,
+) {
+    // (node, depth, whether its closing tag is due)
+    let mut stack = vec![(root, 2usize, false)];
+    while let Some((n, depth, close)) = stack.pop() {
+        let pad = "  ".repeat(depth);
+        let tag = match bt.node(n) {
+            Node::Sequence => "ReactiveSequence",
+            Node::Fallback => "ReactiveFallback",
+            Node::Condition(c) => {
+                let _ = writeln!(s, "{pad}<{}/>", p.cond(c).name);
+                continue;
+            }
+            Node::Action(a) => {
+                let _ = writeln!(s, "{pad}<{}/>", p.action(a).name);
+                continue;
+            }
+        };
+        if close {
+            let _ = writeln!(s, "{pad}</{tag}>");
+            continue;
+        }
+        if n != root {
+            if let Some(k) = shared.get(&n) {
+                let _ = writeln!(s, "{pad}<SubTree ID=\"Shared{k}\"/>");
+                continue;
+            }
+        }
+        let _ = writeln!(s, "{pad}<{tag}>");
+        stack.push((n, depth, true));
+        for k in bt.children(n).into_iter().rev() {
+            stack.push((k, depth + 1, false));
+        }
+    }
+}
+
+/// The `TreeNodesModel`: each condition in the tree with its expression, each action with its
+/// pre- and postconditions and skill, learned ones marked.
+fn write_model(s: &mut String, bt: &Bt, p: &Program) {
+    let (mut conds, mut acts) = (Vec::new(), Vec::new());
+    for n in bt.preorder() {
+        match bt.node(n) {
+            Node::Condition(c) if !conds.contains(&c) => conds.push(c),
+            Node::Action(a) if !acts.contains(&a) => acts.push(a),
+            _ => {}
+        }
+    }
+    s.push_str("  <TreeNodesModel>\n");
+    for c in conds {
+        let c = p.cond(c);
+        let _ = writeln!(
+            s,
+            "    <Condition ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n      </MetadataFields>\n    </Condition>",
+            c.name,
+            xml_escape(&c.source)
+        );
+    }
+    for a in acts {
+        let learned = p.learned(a).is_some();
+        let act = p.action(a);
+        let names = |cs: &mut dyn Iterator<Item = crate::ir::CondId>| {
+            cs.map(|c| p.cond(c).name.clone())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let pre = names(&mut act.pre.iter().map(|(c, _)| *c));
+        let post = names(&mut act.post.iter().copied());
+        let description = format!(
+            "pre: {}; post: {}; skill: {}{}",
+            if pre.is_empty() { "-" } else { &pre },
+            post,
+            p.world.skill_name(act.skill),
+            if learned { "; learned" } else { "" }
+        );
+        let _ = writeln!(
+            s,
+            "    <Action ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n        <Metadata learned=\"{learned}\"/>\n      </MetadataFields>\n    </Action>",
+            act.name,
+            xml_escape(&description)
+        );
+    }
+    s.push_str("  </TreeNodesModel>\n");
+}
+
+/// Every condition and action of the tree has a name BT.CPP accepts, and no name stands for two
+/// things (a condition and an action, a built-in node, or one of the tree IDs written here).
+fn check_names(bt: &Bt, p: &Program) -> Result<(), String> {
+    let mut seen: HashMap<String, &'static str> = HashMap::new();
+    for n in bt.preorder() {
+        let (name, kind) = match bt.node(n) {
+            Node::Condition(c) => (p.cond(c).name.as_str(), "condition"),
+            Node::Action(a) => (p.action(a).name.as_str(), "action"),
+            _ => continue,
+        };
+        if let Some(why) = invalid_name(name) {
+            return Err(format!(
+                "{kind} `{name}` cannot be a BehaviorTree.CPP node: {why}"
+            ));
+        }
+        if BUILTIN.contains(&name) {
+            return Err(format!(
+                "{kind} `{name}` has the name of a node BehaviorTree.CPP has built in; rename it to export"
+            ));
+        }
+        if name == MAIN_TREE
+            || name
+                .strip_prefix("Shared")
+                .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+        {
+            return Err(format!(
+                "{kind} `{name}` has the name of a tree the export writes (`{MAIN_TREE}`, `SharedN`); rename it to export"
+            ));
+        }
+        match seen.insert(name.to_string(), kind) {
+            Some(other) if other != kind => {
+                return Err(format!(
+                    "`{name}` is both a condition and an action: BehaviorTree.CPP has one node per name; rename one to export"
+                ))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
