@@ -75,7 +75,7 @@ fn episodes(c: &mut Criterion) {
         let m = mission(n);
         g.bench_function(format!("scripted_1000_scenario_{n}"), |b| {
             b.iter(|| {
-                eval::run_many(&m, 1000, 0, m.scenario.max_steps, false, |_| Scripted)
+                eval::run_many(&m, 1000, 0, m.scenario.max_steps, None, |_| Scripted)
                     .0
                     .len()
             })

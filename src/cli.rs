@@ -148,7 +148,7 @@ struct CompileArgs {
     /// What to print.
     #[arg(long, value_enum)]
     emit: Option<Emit>,
-    /// Output format: acc takes text|json, spec ron|json.
+    /// Output format: acc and tree take text|json, spec ron|json.
     #[arg(long, value_enum)]
     format: Option<Format>,
     /// Write the output to this file (atomically) instead of stdout.
@@ -290,10 +290,11 @@ impl CompileArgs {
             (Emit::Spec, None) => Format::Ron,
             (Emit::Acc, Some(f @ (Format::Text | Format::Json))) => f,
             (Emit::Spec, Some(f @ (Format::Ron | Format::Json))) => f,
+            (Emit::Tree, Some(Format::Json)) => Format::Json,
             (Emit::Tree | Emit::Dot | Emit::Btcpp, None) => Format::Text,
             (Emit::Tree | Emit::Dot | Emit::Btcpp, Some(Format::Text)) => Format::Text,
             (_, Some(_)) => {
-                return Err("unsupported `--format` for this `--emit`: acc takes text|json, spec ron|json, tree, dot and btcpp only text".into())
+                return Err("unsupported `--format` for this `--emit`: acc and tree take text|json, spec ron|json, dot and btcpp only text".into())
             }
         };
         Ok(CompileConfig {
@@ -336,7 +337,12 @@ fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, Stop> {
             };
             emit::dot(&bt, &p, focus)
         }
-        Emit::Tree => emit::text_tree(&bt, &p),
+        Emit::Tree => match cfg.format {
+            Format::Json => {
+                serde_json::to_string(&emit::tree_json(&bt, &p)).map_err(|e| e.to_string())? + "\n"
+            }
+            _ => emit::text_tree(&bt, &p),
+        },
         Emit::Btcpp => emit::btcpp(&bt, &p)?,
         Emit::Acc => {
             let t = emit::acc_table(&bt, &p)?;

@@ -29,15 +29,25 @@ pub struct Episode {
 
 #[derive(Serialize)]
 struct TraceLine<'a, T: Serialize> {
+    /// The configuration the episode runs in (`scripted`, or a learn block's).
+    config: &'a str,
     episode: usize,
     t: u32,
     root: Status,
     action: Option<&'a str>,
     control: Option<String>,
     conditions: Vec<(&'a str, bool)>,
-    acc_violations: Vec<&'a str>,
+    acc_violations: Vec<Violation<'a>>,
     #[serde(flatten)]
     world: T,
+}
+
+/// An open ACC violation in a trace line: the condition, and the action whose ACC it is (the one
+/// that ran when it turned false).
+#[derive(Serialize)]
+struct Violation<'a> {
+    acc: &'a str,
+    of: &'a str,
 }
 
 /// Called before each tick's control is applied, with the world and the action about to run
@@ -51,7 +61,7 @@ pub fn run_episode<W: World>(
     world: W,
     ctl: &mut impl Controller<W>,
     max_steps: u32,
-    mut trace: Option<(&mut String, usize)>,
+    mut trace: Option<(&mut String, usize, &str)>,
     mut on_frame: Option<&mut OnFrame<W>>,
 ) -> Episode {
     let mut run = Run::new(m, world);
@@ -60,8 +70,9 @@ pub fn run_episode<W: World>(
         let d = run.decide(ctl);
         let ran = d.chosen.and_then(|(a, c)| c.map(|c| (a, c)));
         let action = d.chosen.map(|(a, _)| m.action_name(a));
-        if let Some((buf, episode)) = trace.as_mut() {
+        if let Some((buf, episode, config)) = trace.as_mut() {
             let line = TraceLine {
+                config,
                 episode: *episode,
                 t,
                 root: d.root,
@@ -76,7 +87,10 @@ pub fn run_episode<W: World>(
                 acc_violations: run
                     .open_violations()
                     .iter()
-                    .map(|c| m.condition_names[c.0 as usize].as_str())
+                    .map(|&(c, a)| Violation {
+                        acc: m.condition_names[c.0 as usize].as_str(),
+                        of: m.action_name(a),
+                    })
                     .collect(),
                 world: run.world.trace(),
             };
@@ -223,13 +237,14 @@ pub fn summarise(config: &str, eps: &[Episode]) -> Row {
 
 /// Runs `episodes` episodes in parallel; results are in episode order whatever the thread count.
 /// `make` builds each episode's controller from a seed of its own.
-/// With `trace`, each episode's trace lines are returned too, in order.
+/// With `trace` (the configuration's name, which each line carries), each episode's trace lines
+/// are returned too, in order.
 pub fn run_many<W: World, C: Controller<W>>(
     m: &Mission<W>,
     episodes: usize,
     seed: u64,
     max_steps: u32,
-    trace: bool,
+    trace: Option<&str>,
     make: impl Fn(u64) -> C + Sync,
 ) -> (Vec<Episode>, String)
 where
@@ -244,7 +259,7 @@ fn run_range<W: World, C: Controller<W>>(
     range: std::ops::Range<usize>,
     seed: u64,
     max_steps: u32,
-    trace: bool,
+    trace: Option<&str>,
     make: &(impl Fn(u64) -> C + Sync),
 ) -> (Vec<Episode>, String)
 where
@@ -262,7 +277,7 @@ where
                 world,
                 &mut ctl,
                 max_steps,
-                trace.then_some((&mut buf, i)),
+                trace.map(|config| (&mut buf, i, config)),
                 None,
             );
             (ep, buf)
@@ -286,6 +301,7 @@ const CHUNK: usize = 4096;
 /// chunk finishes, in episode order.
 fn tally_many<W: World, C: Controller<W>>(
     m: &Mission<W>,
+    config: &str,
     episodes: usize,
     seed: u64,
     max_steps: u32,
@@ -298,7 +314,14 @@ where
     let mut t = Tally::default();
     for start in (0..episodes).step_by(CHUNK) {
         let range = start..(start + CHUNK).min(episodes);
-        let (eps, lines) = run_range(m, range, seed, max_steps, trace.is_some(), &make);
+        let (eps, lines) = run_range(
+            m,
+            range,
+            seed,
+            max_steps,
+            trace.is_some().then_some(config),
+            &make,
+        );
         eps.iter().for_each(|e| t.add(e));
         if let Some(w) = trace.as_mut() {
             w.write_all(lines.as_bytes())
@@ -474,8 +497,10 @@ pub fn evaluate<W: World>(
     for (c, pols) in configs.iter().zip(&policies) {
         let sink = &mut trace;
         let tally = match pols {
-            None => tally_many(&mission, o.episodes, o.seed, max_steps, sink, |_| Scripted)?,
-            Some(ps) => tally_many(&mission, o.episodes, o.seed, max_steps, sink, |seed| {
+            None => tally_many(&mission, c, o.episodes, o.seed, max_steps, sink, |_| {
+                Scripted
+            })?,
+            Some(ps) => tally_many(&mission, c, o.episodes, o.seed, max_steps, sink, |seed| {
                 learned(ps, o.pick, seed)
             })?,
         };

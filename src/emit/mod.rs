@@ -15,6 +15,64 @@ fn dot_escape(s: &str) -> String {
     s.replace('\\', "\\\\").replace('"', "\\\"")
 }
 
+/// The tree as data (`--emit tree --format json`): every node of the chained graph once, by id
+/// (depth-first order, a shared node at its first use), with its children's ids in tick order.
+#[derive(Serialize)]
+pub struct TreeJson {
+    pub root: usize,
+    pub nodes: Vec<NodeJson>,
+}
+
+#[derive(Serialize)]
+pub struct NodeJson {
+    pub id: usize,
+    /// `sequence`, `fallback`, `condition` or `action`.
+    pub kind: &'static str,
+    /// The condition's or action's name; absent for composites.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Only for actions: whether a `learn` block trains it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub learned: Option<bool>,
+    /// Only for composites.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub children: Option<Vec<usize>>,
+}
+
+pub fn tree_json(bt: &Bt, p: &Program) -> TreeJson {
+    let order = bt.preorder();
+    let mut id = vec![usize::MAX; bt.graph.node_count()];
+    for (i, n) in order.iter().enumerate() {
+        id[n.index()] = i;
+    }
+    let nodes = order
+        .iter()
+        .enumerate()
+        .map(|(i, &n)| {
+            let kids = || Some(bt.children(n).iter().map(|k| id[k.index()]).collect());
+            let (kind, name, learned, children) = match bt.node(n) {
+                Node::Sequence => ("sequence", None, None, kids()),
+                Node::Fallback => ("fallback", None, None, kids()),
+                Node::Condition(c) => ("condition", Some(p.cond(c).name.clone()), None, None),
+                Node::Action(a) => (
+                    "action",
+                    Some(p.action(a).name.clone()),
+                    Some(p.learned(a).is_some()),
+                    None,
+                ),
+            };
+            NodeJson {
+                id: i,
+                kind,
+                name,
+                learned,
+                children,
+            }
+        })
+        .collect();
+    TreeJson { root: 0, nodes }
+}
+
 /// Graphviz DOT. With `acc_of`, that action is a double box, its postconditions double ovals and
 /// its ACCs highlighted, as in the paper's Figure 1.
 pub fn dot(bt: &Bt, p: &Program, acc_for: Option<ActionId>) -> String {

@@ -192,9 +192,9 @@ pub struct Run<'m, W: World> {
     /// The sensor frame conditions read this tick: skills may change the world's memory as the tick
     /// runs (explore's waypoint), so conditions read a copy.
     frame: Vec<f64>,
-    /// ACCs now violated: each turned false right after an action whose ACC it is ran, and stays
-    /// open until it holds again.
-    open: Vec<CondId>,
+    /// ACCs now violated, each with the action whose ACC it is: each turned false right after
+    /// that action ran, and stays open until it holds again.
+    open: Vec<(CondId, ActionId)>,
     /// The ACCs of the occurrence the last tick ran (Definition 5 on its own path).
     ran_acc: Vec<CondId>,
 }
@@ -255,12 +255,13 @@ impl<'m, W: World> Run<'m, W> {
         self.world.step(ran.map_or_else(W::idle, |(_, c)| c));
         let m = self.mission;
         let s = self.world.sensors();
-        self.open.retain(|c| !m.conditions[c.0 as usize].holds(s));
+        self.open
+            .retain(|(c, _)| !m.conditions[c.0 as usize].holds(s));
         let mut began = false;
-        if ran.is_some() {
+        if let Some((a, _)) = ran {
             for &c in &self.ran_acc {
-                if !self.open.contains(&c) && !m.conditions[c.0 as usize].holds(s) {
-                    self.open.push(c);
+                if !self.open.iter().any(|&(o, _)| o == c) && !m.conditions[c.0 as usize].holds(s) {
+                    self.open.push((c, a));
                     began = true;
                 }
             }
@@ -271,8 +272,8 @@ impl<'m, W: World> Run<'m, W> {
         }
     }
 
-    /// The ACC violations open now, in the order they began.
-    pub fn open_violations(&self) -> &[CondId] {
+    /// The ACC violations open now, in the order they began, each with the action whose ACC it is.
+    pub fn open_violations(&self) -> &[(CondId, ActionId)] {
         &self.open
     }
 

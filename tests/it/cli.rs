@@ -488,3 +488,54 @@ fn btcpp_export_refuses_names_bt_cpp_would_not_take() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn tree_json_lists_each_node_once_with_its_children_in_order() {
+    let (code, out, _) = btc(&[
+        "compile",
+        "trees/minecraft.bts",
+        "--emit",
+        "tree",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let nodes = v["nodes"].as_array().unwrap();
+    assert_eq!(v["root"], 0);
+    for (i, n) in nodes.iter().enumerate() {
+        assert_eq!(n["id"], i);
+    }
+    let gather: Vec<&serde_json::Value> = nodes
+        .iter()
+        .filter(|n| n["name"] == "gather_materials")
+        .collect();
+    assert_eq!(gather.len(), 1, "a shared node once");
+    assert_eq!(gather[0]["kind"], "action");
+    // Its Fallback (has_materials, Sequence(gather_materials)) is the child of two Sequences.
+    let parents_of = |id: &serde_json::Value| {
+        nodes
+            .iter()
+            .filter(|n| n["children"].as_array().is_some_and(|c| c.contains(id)))
+            .count()
+    };
+    let shared = nodes
+        .iter()
+        .find(|n| {
+            n["kind"] == "fallback"
+                && n["children"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .any(|c| nodes[c.as_u64().unwrap() as usize]["name"] == "has_materials")
+        })
+        .unwrap();
+    assert_eq!(parents_of(&shared["id"]), 2);
+    assert_eq!(nodes[0]["children"], serde_json::json!([1, 4, 7]));
+    let learned: Vec<&str> = nodes
+        .iter()
+        .filter(|n| n["learned"] == true)
+        .map(|n| n["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(learned, ["defeat_hostile", "chase_cow"]);
+}

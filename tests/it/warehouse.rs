@@ -161,14 +161,14 @@ fn the_blind_drive_comes_too_close_to_people_and_the_tree_backs_off() {
     // The scripted drive is blind to the safety radius: in scenario 2 it comes within it in most
     // episodes, and the tree then backs off (keep_clear) and still delivers every time.
     let m = mission(2);
-    let (eps, trace) = eval::run_many(&m, 200, 0, 600, true, |_| Scripted);
+    let (eps, trace) = eval::run_many(&m, 200, 0, 600, Some("scripted"), |_| Scripted);
     let row = eval::summarise("scripted", &eps);
     assert!(row.violation_episodes_pct > 30.0, "{row:?}");
     assert_eq!(row.success_pct, 100.0, "{row:?}");
     assert!(trace.contains("\"action\":\"keep_clear\""));
     // The whole shift too: charge when low, fetch, deliver.
     let m = mission(1);
-    let (eps, trace) = eval::run_many(&m, 200, 0, 1000, true, |_| Scripted);
+    let (eps, trace) = eval::run_many(&m, 200, 0, 1000, Some("scripted"), |_| Scripted);
     assert!(eval::summarise("scripted", &eps).success_pct > 95.0);
     for action in ["charge", "go_to_shelf", "pick", "drive_to_zone", "deliver"] {
         assert!(
@@ -181,12 +181,12 @@ fn the_blind_drive_comes_too_close_to_people_and_the_tree_backs_off() {
 #[test]
 fn same_seed_same_warehouse_trace() {
     let m = mission(1);
-    let (a, ta) = eval::run_many(&m, 6, 42, 300, true, |_| Scripted);
-    let (b, tb) = eval::run_many(&m, 6, 42, 300, true, |_| Scripted);
+    let (a, ta) = eval::run_many(&m, 6, 42, 300, Some("scripted"), |_| Scripted);
+    let (b, tb) = eval::run_many(&m, 6, 42, 300, Some("scripted"), |_| Scripted);
     assert_eq!((a, &ta), (b, &tb));
-    let (_, tc) = eval::run_many(&m, 6, 43, 300, true, |_| Scripted);
+    let (_, tc) = eval::run_many(&m, 6, 43, 300, Some("scripted"), |_| Scripted);
     assert_ne!(ta, tc);
-    let (_, short) = eval::run_many(&m, 1, 7, 8, true, |_| Scripted);
+    let (_, short) = eval::run_many(&m, 1, 7, 8, Some("scripted"), |_| Scripted);
     insta::assert_snapshot!("warehouse_scenario_1", short);
 }
 

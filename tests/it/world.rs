@@ -140,11 +140,11 @@ fn mission(n: u32) -> Mission<Minecraft> {
 fn same_seed_same_trace() {
     for n in [1, 2] {
         let m = mission(n);
-        let (a, ta) = eval::run_many(&m, 8, 42, 400, true, |_| Scripted);
-        let (b, tb) = eval::run_many(&m, 8, 42, 400, true, |_| Scripted);
+        let (a, ta) = eval::run_many(&m, 8, 42, 400, Some("scripted"), |_| Scripted);
+        let (b, tb) = eval::run_many(&m, 8, 42, 400, Some("scripted"), |_| Scripted);
         assert_eq!(a, b);
         assert_eq!(ta, tb);
-        let (_, tc) = eval::run_many(&m, 8, 43, 400, true, |_| Scripted);
+        let (_, tc) = eval::run_many(&m, 8, 43, 400, Some("scripted"), |_| Scripted);
         assert_ne!(ta, tc, "another seed draws other starts");
     }
 }
@@ -153,7 +153,7 @@ fn same_seed_same_trace() {
 fn short_trace_per_scenario() {
     for n in [1, 2] {
         let m = mission(n);
-        let (_, trace) = eval::run_many(&m, 1, 7, 12, true, |_| Scripted);
+        let (_, trace) = eval::run_many(&m, 1, 7, 12, Some("scripted"), |_| Scripted);
         insta::assert_snapshot!(format!("scenario_{n}"), trace);
     }
 }
@@ -162,7 +162,7 @@ fn short_trace_per_scenario() {
 #[test]
 fn hazard_blind_chase_wakes_the_hostile() {
     let m = mission(2);
-    let (eps, _) = eval::run_many(&m, 200, 0, 2500, false, |_| Scripted);
+    let (eps, _) = eval::run_many(&m, 200, 0, 2500, None, |_| Scripted);
     let row = eval::summarise("scripted", &eps);
     assert!(row.violation_episodes_pct > 60.0, "{row:?}");
     assert_eq!(row.success_pct, 100.0, "{row:?}");

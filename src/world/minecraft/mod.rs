@@ -26,11 +26,24 @@ use std::sync::Arc;
 /// The minecraft world's part of a trace line.
 #[derive(serde::Serialize)]
 pub struct Trace {
-    /// x, z, health, hunger.
-    pub agent: (i32, i32, f32, f32),
-    /// x, z, awake.
-    pub hostiles: Vec<(i32, i32, bool)>,
-    pub cows: Vec<(i32, i32)>,
+    pub agent: AgentTrace,
+    pub hostiles: Vec<HostileTrace>,
+    pub cows: Vec<super::grid::Pos>,
+}
+
+#[derive(serde::Serialize)]
+pub struct AgentTrace {
+    pub x: i32,
+    pub z: i32,
+    pub health: f32,
+    pub hunger: f32,
+}
+
+#[derive(serde::Serialize)]
+pub struct HostileTrace {
+    pub x: i32,
+    pub z: i32,
+    pub awake: bool,
 }
 
 impl super::World for Minecraft {
@@ -85,18 +98,22 @@ impl super::World for Minecraft {
     }
     fn trace(&self) -> Trace {
         Trace {
-            agent: (
-                self.agent.pos.x,
-                self.agent.pos.z,
-                self.agent.health,
-                self.agent.hunger,
-            ),
+            agent: AgentTrace {
+                x: self.agent.pos.x,
+                z: self.agent.pos.z,
+                health: self.agent.health,
+                hunger: self.agent.hunger,
+            },
             hostiles: self
                 .hostiles
                 .iter()
-                .map(|h| (h.pos.x, h.pos.z, h.awake))
+                .map(|h| HostileTrace {
+                    x: h.pos.x,
+                    z: h.pos.z,
+                    awake: h.awake,
+                })
                 .collect(),
-            cows: self.cows.iter().map(|c| (c.pos.x, c.pos.z)).collect(),
+            cows: self.cows.iter().map(|c| c.pos).collect(),
         }
     }
     fn render(&self) -> String {

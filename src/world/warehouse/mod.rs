@@ -26,10 +26,16 @@ use std::sync::Arc;
 /// The warehouse's part of a trace line.
 #[derive(serde::Serialize)]
 pub struct Trace {
-    /// x, z, battery, carrying.
-    pub robot: (i32, i32, f32, bool),
-    /// x, z of each person.
-    pub people: Vec<(i32, i32)>,
+    pub robot: RobotTrace,
+    pub people: Vec<super::grid::Pos>,
+}
+
+#[derive(serde::Serialize)]
+pub struct RobotTrace {
+    pub x: i32,
+    pub z: i32,
+    pub battery: f32,
+    pub carrying: bool,
 }
 
 impl super::World for Warehouse {
@@ -82,8 +88,13 @@ impl super::World for Warehouse {
     fn trace(&self) -> Trace {
         let r = &self.robot;
         Trace {
-            robot: (r.pos.x, r.pos.z, r.battery, r.carrying),
-            people: self.people.iter().map(|h| (h.pos().x, h.pos().z)).collect(),
+            robot: RobotTrace {
+                x: r.pos.x,
+                z: r.pos.z,
+                battery: r.battery,
+                carrying: r.carrying,
+            },
+            people: self.people.iter().map(|h| h.pos()).collect(),
         }
     }
     fn render(&self) -> String {
