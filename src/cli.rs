@@ -41,6 +41,20 @@ enum Command {
     Run(RunArgs),
     /// Train the tree's learned actions with PPO, every configuration in parallel.
     Train(TrainArgs),
+    /// Write a trained policy's actor (and optionally its critic) as an ONNX model.
+    ExportPolicy(ExportArgs),
+}
+
+#[derive(clap::Args)]
+struct ExportArgs {
+    /// The policy file (`.btp`).
+    policy: PathBuf,
+    /// Where the actor goes: input `obs` [N, observation size] float32, output `logits` [N, actions].
+    #[arg(short, long, value_name = "FILE")]
+    output: PathBuf,
+    /// Also write the critic: input `obs`, output `value` [N, 1].
+    #[arg(long, value_name = "FILE")]
+    critic: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -217,6 +231,7 @@ pub(crate) fn run(train: Train) -> ExitCode {
         Command::Check { file } => check(&file, color),
         Command::Run(args) => run_scenario(args, color),
         Command::Train(args) => train(args, color),
+        Command::ExportPolicy(args) => export_policy(args),
     };
     match result {
         Ok(code) => code,
@@ -493,5 +508,34 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
         TableFormat::Json => serde_json::to_string(&e.report).map_err(|e| e.to_string())? + "\n",
     };
     write_output(None, &text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `btc export-policy`: the actor (and critic) as ONNX, written atomically.
+fn export_policy(args: ExportArgs) -> Result<ExitCode, Stop> {
+    use btc::runtime::onnx;
+    let policy = btc::runtime::policy::Policy::load(&args.policy)?;
+    let m = &policy.meta;
+    let doc = format!(
+        "btc policy of `{}` ({}), trained {} steps from seed {}; spec fingerprint {}, world {}",
+        m.action, m.config, m.timesteps, m.seed, m.fingerprint, m.world_version
+    );
+    let mut outputs = vec![(
+        args.output.clone(),
+        onnx::model(&policy.actor, "actor", "obs", "logits", &doc),
+    )];
+    if let Some(c) = &args.critic {
+        outputs.push((
+            c.clone(),
+            onnx::model(&policy.critic, "critic", "obs", "value", &doc),
+        ));
+    }
+    for (path, _) in &outputs {
+        writable(path, std::slice::from_ref(&args.policy))?;
+    }
+    for (path, bytes) in outputs {
+        btc::atomic_write(&path, &bytes)
+            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -4,6 +4,7 @@
 //! world, and tracks ACC violations. The evaluation and the learner drive the same `Run`.
 
 pub mod blob;
+pub mod onnx;
 pub mod policy;
 
 use crate::acc::acc_of;
