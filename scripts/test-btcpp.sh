@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The BehaviorTree.CPP export checked against the real BT.CPP runtime (behaviortreepy): for the
+# The BehaviorTree.CPP export and the Groot2 replays checked against the real BT.CPP runtime
+# (behaviortreepy; scripts/btlog_check.py for the replays): for the
 # minecraft tree, 100 traced episodes of each scenario and each configuration (scripted and the
 # four trained ones, on the shipped policies); for 20 random action tables (src/gen.rs: shared
 # subtrees, chaining cycles cut), 100 traced episodes each. scripts/btcpp_conformance.py ticks BT.CPP
@@ -23,6 +24,14 @@ for n in 1 2; do
     done
 done
 "$py" scripts/btcpp_conformance.py "$work/minecraft.xml" "${traces[@]}"
+# Groot2 replays: the first episode of each scenario and configuration.
+for n in 1 2; do
+    for c in scripted nr_ee; do
+        "$btc" run trees/minecraft.bts --scenario "$n" --config "$c" --episodes 1 --seed 1 \
+            --btlog "$work/minecraft-$n-$c.btlog" --trace "$work/one.jsonl" >/dev/null
+        "$py" scripts/btlog_check.py "$work/minecraft-$n-$c.btlog" "$work/one.jsonl" "$work/minecraft.xml"
+    done
+done
 
 target/debug/examples/random_tables "$work/random" 20 1000
 shared=0
@@ -32,6 +41,8 @@ for f in "$work"/random/*.bts; do
     grep -q '<SubTree' "$x" && shared=$((shared + 1))
     "$btc" run "$f" --scenario $(( 1 + $(stat -c %s "$f") % 2 )) --config scripted --episodes 100 --trace "${f%.bts}.jsonl" >/dev/null 2>&1
     "$py" scripts/btcpp_conformance.py "$x" "${f%.bts}.jsonl"
+    "$btc" run "$f" --scenario 2 --config scripted --episodes 1 --btlog "${f%.bts}.btlog" --trace "$work/one.jsonl" >/dev/null 2>&1
+    "$py" scripts/btlog_check.py "${f%.bts}.btlog" "$work/one.jsonl" "$x"
 done
 cycles=$(for f in "$work"/random/*.bts; do "$btc" check "$f" 2>&1 | grep -c 'W0071' || true; done | awk '$1 > 0' | wc -l)
 echo "btcpp conformance: the minecraft tree (2 scenarios x 5 configurations x 100 episodes) and 20 random tables ($shared with shared subtrees, $cycles with chaining cycles cut): BT.CPP ran what btc ran on every tick"

@@ -83,6 +83,10 @@ struct RunArgs {
     /// Animate the first episode in the terminal.
     #[arg(long)]
     render: bool,
+    /// Write the first episode (of the first configuration) as a Groot2 replay, in
+    /// BehaviorTree.CPP's file-logger format (`.btlog`).
+    #[arg(long, value_name = "FILE")]
+    btlog: Option<PathBuf>,
     /// Folder of trained policies (default: policies/<tree name> beside the tree's folder).
     #[arg(long, value_name = "DIR")]
     policies: Option<PathBuf>,
@@ -469,6 +473,15 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
     if let Some(t) = &args.trace {
         writable(t, &sources)?;
     }
+    if let Some(b) = &args.btlog {
+        if b.extension().is_none_or(|e| e != "btlog") {
+            return Err(Stop::Error(format!(
+                "`{}`: a replay's name ends in `.btlog`, which Groot2 and BehaviorTree.CPP expect",
+                b.display()
+            )));
+        }
+        writable(b, &sources)?;
+    }
     let worlds = Worlds::embedded();
     // The first failed write stops the animation; the rest of the episode runs unseen.
     let mut shown: Result<(), Stop> = Ok(());
@@ -495,6 +508,11 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
         trace.as_mut().map(|t| t as &mut dyn Write),
     )?;
     shown?;
+    if let Some(b) = &args.btlog {
+        let bytes = worlds.of(&p)?.btlog(&args.file, &p, &bt, &args.options())?;
+        btc::atomic_write(b, &bytes)
+            .map_err(|err| format!("cannot write `{}`: {err}", b.display()))?;
+    }
     for n in &e.notes {
         eprint(&format!("note: {n}\n"));
     }

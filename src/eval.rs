@@ -523,6 +523,92 @@ pub fn evaluate<W: World>(
 type PolicySet = Option<Vec<Option<Policy>>>;
 
 /// The configurations to evaluate, each with its policies, and notes on those left out.
+/// One episode as a Groot2 replay, in BehaviorTree.CPP's `FileLogger2` format: the magic
+/// `BTCPP4-FileLogger2`, protocol byte 1, the tree's XML ([`crate::emit::btlog_xml`], nodes
+/// numbered by `_uid`) after its length (int32), the start time (int64 microseconds, here 0, so
+/// that the file is the same bytes every run), then a 9-byte record per node status change
+/// (48-bit microseconds since the start, 16-bit uid, status 0 idle, 1 running, 2 success,
+/// 3 failure), all little-endian. Tick `t` is at `t` milliseconds. It is episode 0 of the first
+/// configuration the options select, replayed from its trace, so it is the trace's episode.
+pub fn btlog<W: World>(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    o: &EvalOptions,
+) -> Result<Vec<u8>, String>
+where
+    W::Scenario: Sync,
+{
+    let xml = crate::emit::btlog_xml(bt, p)?;
+    let world = W::vocabulary().name;
+    let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
+    let Selected {
+        configs, policies, ..
+    } = load_policies::<W>(p, bt, tree, &o.policies, &o.configs)?;
+    let mission = Mission::<W>::new(p, bt, scenario)?;
+    let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
+    let config = configs[0].as_str();
+    let (_, lines) = match &policies[0] {
+        None => run_range(&mission, 0..1, o.seed, max_steps, Some(config), &|_| {
+            Scripted
+        }),
+        Some(ps) => run_range(&mission, 0..1, o.seed, max_steps, Some(config), &|seed| {
+            Learned::new(ps.iter().map(Option::as_ref).collect(), o.pick, seed)
+        }),
+    };
+    let sizes = mission.tree.unfolded_sizes(crate::emit::MAX_UNFOLDED + 1);
+    let mut out = Vec::new();
+    out.extend_from_slice(b"BTCPP4-FileLogger2");
+    out.push(1);
+    out.extend_from_slice(&(xml.len() as i32).to_le_bytes());
+    out.extend_from_slice(xml.as_bytes());
+    out.extend_from_slice(&0i64.to_le_bytes());
+    let mut was = vec![0u8; sizes[0] as usize];
+    for line in lines.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).expect("trace lines parse");
+        let mut values = vec![None; p.conditions.len()];
+        for pair in v["conditions"].as_array().into_iter().flatten() {
+            if let (Some(name), Some(b)) = (pair[0].as_str(), pair[1].as_bool()) {
+                if let Some(i) = p.conditions.iter().position(|c| c.name == name) {
+                    values[i] = Some(b);
+                }
+            }
+        }
+        let ran = v["action"].as_str().and_then(|a| p.action_by_name(a));
+        let unrecorded = std::cell::Cell::new(false);
+        let statuses = mission.tree.unfolded_statuses(
+            &sizes,
+            |c| {
+                values[c.0 as usize].unwrap_or_else(|| {
+                    unrecorded.set(true);
+                    false
+                })
+            },
+            ran,
+        );
+        assert!(
+            !unrecorded.get(),
+            "a replayed tick reaches only conditions its tick evaluated"
+        );
+        let micros = v["t"].as_u64().expect("ticks are numbered") * 1000;
+        for (i, st) in statuses.iter().enumerate() {
+            let code = match st {
+                None => 0,
+                Some(Status::Running) => 1,
+                Some(Status::Success) => 2,
+                Some(Status::Failure) => 3,
+            };
+            if code != was[i] {
+                was[i] = code;
+                out.extend_from_slice(&micros.to_le_bytes()[..6]);
+                out.extend_from_slice(&((i + 1) as u16).to_le_bytes());
+                out.push(code);
+            }
+        }
+    }
+    Ok(out)
+}
+
 struct Selected {
     configs: Vec<String>,
     policies: Vec<PolicySet>,

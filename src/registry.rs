@@ -25,6 +25,8 @@ pub trait Driver: Send + Sync {
         render: Option<&mut Render>,
         trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String>;
+    /// `btc run --btlog`: see [`eval::btlog`].
+    fn btlog(&self, tree: &Path, p: &Program, bt: &Bt, o: &EvalOptions) -> Result<Vec<u8>, String>;
 }
 
 /// The driver of a world type.
@@ -47,6 +49,9 @@ where
         trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String> {
         eval::evaluate::<W>(tree, p, bt, o, render, trace)
+    }
+    fn btlog(&self, tree: &Path, p: &Program, bt: &Bt, o: &EvalOptions) -> Result<Vec<u8>, String> {
+        eval::btlog::<W>(tree, p, bt, o)
     }
 }
 

@@ -80,6 +80,99 @@ impl FlatTree {
         self.nodes.len()
     }
 
+    /// Per node, how many nodes its subtree has unfolded (each use of a shared subtree counted),
+    /// saturating at `cap`.
+    pub fn unfolded_sizes(&self, cap: u64) -> Vec<u64> {
+        // A shared child may come before a later parent in depth-first order: children first, by
+        // an explicit post-order walk.
+        const TODO: u64 = u64::MAX;
+        let mut size = vec![TODO; self.nodes.len()];
+        let mut stack = vec![0u32];
+        while let Some(&n) = stack.last() {
+            let (lo, hi) = (
+                self.first[n as usize] as usize,
+                self.first[n as usize + 1] as usize,
+            );
+            let kids = &self.children[lo..hi];
+            match kids.iter().find(|&&k| size[k as usize] == TODO) {
+                Some(&k) => stack.push(k),
+                None => {
+                    let sum = kids
+                        .iter()
+                        .map(|&k| size[k as usize])
+                        .fold(1u64, |a, b| a.saturating_add(b));
+                    size[n as usize] = sum.min(cap);
+                    stack.pop();
+                }
+            }
+        }
+        size
+    }
+
+    /// The status of every node of the unfolded tree (depth-first order, each use of a shared
+    /// subtree apart) in a tick whose conditions had the values `cond` gives and in which the
+    /// action `ran` ran (every other action reached failed), `None` for those the tick did not
+    /// reach: the tick of [`Ticker::tick`] replayed node by node, for logs. `sizes` is
+    /// [`FlatTree::unfolded_sizes`].
+    pub fn unfolded_statuses(
+        &self,
+        sizes: &[u64],
+        cond: impl Fn(CondId) -> bool,
+        ran: Option<ActionId>,
+    ) -> Vec<Option<Status>> {
+        let mut out = vec![None; sizes[0] as usize];
+        // (node, its unfolded index, its next child's slot, that child's unfolded index)
+        let mut stack: Vec<(u32, usize, u32, usize)> = vec![(0, 0, self.first[0], 1)];
+        let mut ret: Option<Status> = None;
+        let leaf = |n: u32| match self.nodes[n as usize] {
+            Flat::Condition(c) => Some(if cond(c) {
+                Status::Success
+            } else {
+                Status::Failure
+            }),
+            Flat::Action(a) => Some(if Some(a) == ran {
+                Status::Running
+            } else {
+                Status::Failure
+            }),
+            _ => None,
+        };
+        if let Some(s) = leaf(0) {
+            out[0] = Some(s);
+            return out;
+        }
+        while let Some(&mut (n, at, ref mut slot, ref mut child_at)) = stack.last_mut() {
+            let go_on = if self.nodes[n as usize] == Flat::Sequence {
+                Status::Success
+            } else {
+                Status::Failure
+            };
+            let done = match ret.take() {
+                Some(r) if r != go_on => Some(r),
+                _ if *slot == self.first[n as usize + 1] => Some(go_on),
+                _ => None,
+            };
+            if let Some(r) = done {
+                out[at] = Some(r);
+                ret = Some(r);
+                stack.pop();
+                continue;
+            }
+            let k = self.children[*slot as usize];
+            let k_at = *child_at;
+            *slot += 1;
+            *child_at += sizes[k as usize] as usize;
+            match leaf(k) {
+                Some(st) => {
+                    out[k_at] = Some(st);
+                    ret = Some(st);
+                }
+                None => stack.push((k, k_at, self.first[k as usize], k_at + 1)),
+            }
+        }
+        out
+    }
+
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
     }

@@ -133,6 +133,58 @@ pub fn btcpp(bt: &Bt, p: &Program) -> Result<String, String> {
     Ok(s)
 }
 
+/// The most nodes a tree unfolded for a replay may have: BT.CPP's logs number nodes with 16 bits.
+pub const MAX_UNFOLDED: u64 = u16::MAX as u64;
+
+/// The XML of a Groot2 replay (`btc run --btlog`): as [`btcpp`], but every use of a shared
+/// subtree written out in place, each node with the `_uid` (1, 2, … in depth-first order) that the
+/// log's records name, as BT.CPP's own logger writes it.
+pub fn btlog_xml(bt: &Bt, p: &Program) -> Result<String, String> {
+    check_names(bt, p)?;
+    let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        s,
+        "<root BTCPP_format=\"4\" main_tree_to_execute=\"{MAIN_TREE}\">"
+    );
+    let _ = writeln!(s, "  <BehaviorTree ID=\"{MAIN_TREE}\" _fullpath=\"\">");
+    let mut uid: u64 = 0;
+    // (node, depth, whether its closing tag is due)
+    let mut stack = vec![(bt.root, 2usize, false)];
+    while let Some((n, depth, close)) = stack.pop() {
+        let pad = "  ".repeat(depth);
+        let tag = match bt.node(n) {
+            Node::Sequence => "ReactiveSequence",
+            Node::Fallback => "ReactiveFallback",
+            Node::Condition(c) => p.cond(c).name.as_str(),
+            Node::Action(a) => p.action(a).name.as_str(),
+        };
+        if close {
+            let _ = writeln!(s, "{pad}</{tag}>");
+            continue;
+        }
+        uid += 1;
+        if uid > MAX_UNFOLDED {
+            return Err(format!(
+                "the tree unfolds into more than {MAX_UNFOLDED} nodes, more than a BehaviorTree.CPP log can number"
+            ));
+        }
+        let kids = bt.children(n);
+        if kids.is_empty() {
+            let _ = writeln!(s, "{pad}<{tag} _uid=\"{uid}\"/>");
+            continue;
+        }
+        let _ = writeln!(s, "{pad}<{tag} _uid=\"{uid}\">");
+        stack.push((n, depth, true));
+        for k in kids.into_iter().rev() {
+            stack.push((k, depth + 1, false));
+        }
+    }
+    s.push_str("  </BehaviorTree>\n");
+    write_model(&mut s, bt, p);
+    s.push_str("</root>\n");
+    Ok(s)
+}
+
 /// `root`'s subtree as the body of a `<BehaviorTree>`, shared composites below it as `<SubTree>`s.
 fn write_subtree(
     s: &mut String,

@@ -539,3 +539,53 @@ fn tree_json_lists_each_node_once_with_its_children_in_order() {
         .collect();
     assert_eq!(learned, ["defeat_hostile", "chase_cow"]);
 }
+
+#[test]
+fn btlog_is_bt_cpps_file_logger_layout_and_the_same_bytes_every_run() {
+    let dir = std::env::temp_dir().join(format!("btc-btlog-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = |name: &str| {
+        let path = dir.join(name);
+        let (code, _, err) = btc(&[
+            "run",
+            "--scenario",
+            "2",
+            "--config",
+            "nr_ee",
+            "--episodes",
+            "2",
+            "--btlog",
+            path.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        std::fs::read(path).unwrap()
+    };
+    let (a, b) = (log("a.btlog"), log("b.btlog"));
+    assert_eq!(a, b, "deterministic");
+    assert!(a.starts_with(b"BTCPP4-FileLogger2\x01"));
+    let n = i32::from_le_bytes(a[19..23].try_into().unwrap()) as usize;
+    let xml = std::str::from_utf8(&a[23..23 + n]).unwrap();
+    assert!(xml.contains("<ReactiveSequence _uid=\"1\">"));
+    assert!(
+        !xml.contains("<SubTree"),
+        "shared subtrees written out in place"
+    );
+    let uids = xml.matches(" _uid=\"").count();
+    assert_eq!(&a[23 + n..31 + n], &0i64.to_le_bytes());
+    let records = &a[31 + n..];
+    assert!(!records.is_empty() && records.len() % 9 == 0);
+    for r in records.chunks(9) {
+        let uid = u16::from_le_bytes([r[6], r[7]]) as usize;
+        assert!((1..=uids).contains(&uid) && r[8] <= 3, "{r:?}");
+    }
+    let (code, _, err) = btc(&[
+        "run",
+        "--scenario",
+        "2",
+        "--btlog",
+        dir.join("x.log").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("ends in `.btlog`"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
