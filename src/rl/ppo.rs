@@ -418,7 +418,7 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
 /// w <- w - lr/bc1 * m / (sqrt(v)/sqrt(bc2) + eps), the last written as w + m / d with
 /// d = -(sqrt(v)/sqrt(bc2) + eps) * bc1/lr, all in place.
 fn clip_and_step(
-    mut g: Tensor,
+    g: Tensor,
     adam_m: &mut Tensor,
     adam_v: &mut Tensor,
     params: &[Tensor],
@@ -426,32 +426,62 @@ fn clip_and_step(
     steps: &[u64],
     p: &PpoParams,
 ) {
-    let ki = steps.len() as i64;
-    tch::no_grad(|| {
-        let norm = g.norm_scalaropt_dim(2, [1i64].as_slice(), true);
-        let _ = g.g_mul_(&(p.max_grad_norm / (norm + 1e-6)).clamp_max(1.0));
-        let (mut scale, mut shift) = (Vec::with_capacity(steps.len()), Vec::new());
-        for &t in steps {
-            let step_size = p.learning_rate / (1.0 - BETA1.powi(t as i32));
-            let bc2_sqrt = (1.0 - BETA2.powi(t as i32)).sqrt();
-            scale.push((-1.0 / (bc2_sqrt * step_size)) as f32);
-            shift.push((-p.adam_eps / step_size) as f32);
+    let k = steps.len();
+    let g = g.contiguous();
+    let plen = blocks.iter().map(|b| b.1).sum::<usize>();
+    // One pass over each model's weights in plain Rust instead of eight libtorch passes over all of
+    // them (norm, scale, two lerps, square, sqrt, scale, shift, addcdiv): at these sizes the passes'
+    // dispatch and memory traffic cost more than their arithmetic.
+    let (g, m, v) = unsafe { (floats(&g), floats_mut(adam_m), floats_mut(adam_v)) };
+    assert!(g.len() == k * plen && m.len() == g.len() && v.len() == g.len());
+    let mut ws: Vec<&mut [f32]> = params.iter().map(|w| unsafe { floats_mut(w) }).collect();
+    let (b1, b2) = ((1.0 - BETA1) as f32, (1.0 - BETA2) as f32);
+    for (j, &t) in steps.iter().enumerate() {
+        let row = j * plen..(j + 1) * plen;
+        let norm = g[row.clone()]
+            .iter()
+            .map(|&x| x as f64 * x as f64)
+            .sum::<f64>()
+            .sqrt();
+        let coef = (p.max_grad_norm / (norm + 1e-6)).min(1.0) as f32;
+        let step_size = p.learning_rate / (1.0 - BETA1.powi(t as i32));
+        let bc2_sqrt = (1.0 - BETA2.powi(t as i32)).sqrt();
+        let scale = (-1.0 / (bc2_sqrt * step_size)) as f32;
+        let shift = (-p.adam_eps / step_size) as f32;
+        for (w, &(off, len)) in ws.iter_mut().zip(blocks) {
+            let at = j * plen + off;
+            let (g, m, v) = (&g[at..at + len], &mut m[at..at + len], &mut v[at..at + len]);
+            let w = &mut w[j * len..(j + 1) * len];
+            for i in 0..len {
+                let gi = g[i] * coef;
+                m[i] += b1 * (gi - m[i]);
+                v[i] += b2 * (gi * gi - v[i]);
+                // MKL's square root was slow on zeros; 1e-30 moves no denominator by more than
+                // 1e-15/sqrt(bc2), far below eps.
+                let d = (v[i] + 1e-30).sqrt() * scale + shift;
+                w[i] += m[i] / d;
+            }
         }
-        let _ = adam_m.lerp_(&g, 1.0 - BETA1);
-        let _ = adam_v.lerp_(&g.square(), 1.0 - BETA2);
-        // MKL's vectorised sqrt takes a slow path on zeros, and `v` has many (inputs that stay 0,
-        // the critic head's padding): 1e-30 moves no denominator by more than 1e-15/sqrt(bc2),
-        // far below eps.
-        let mut d = (&*adam_v + 1e-30).sqrt();
-        let _ = d.g_mul_(&Tensor::from_slice(&scale).view([ki, 1]));
-        let _ = d.g_add_(&Tensor::from_slice(&shift).view([ki, 1]));
-        for (w, &(off, len)) in params.iter().zip(blocks) {
-            let (off, len) = (off as i64, len as i64);
-            let _ = w
-                .view([ki, -1])
-                .addcdiv_(&adam_m.narrow(1, off, len), &d.narrow(1, off, len));
-        }
-    });
+    }
+}
+
+/// A contiguous CPU float tensor's elements.
+///
+/// # Safety
+/// Nothing else may write the tensor while the slice lives.
+unsafe fn floats(t: &Tensor) -> &[f32] {
+    assert!(t.is_contiguous() && t.kind() == Kind::Float && t.device() == tch::Device::Cpu);
+    std::slice::from_raw_parts(t.data_ptr() as *const f32, t.numel())
+}
+
+/// A contiguous CPU float tensor's elements, to write in place.
+///
+/// # Safety
+/// Nothing else may read or write the tensor while the slice lives.
+#[allow(clippy::mut_from_ref)]
+unsafe fn floats_mut(t: &Tensor) -> &mut [f32] {
+    assert!(t.is_contiguous() && t.kind() == Kind::Float && t.device() == tch::Device::Cpu);
+    std::slice::from_raw_parts_mut(t.data_ptr() as *mut f32, t.numel())
 }
 
 /// One minibatch of `K` models, `B` rows each: observations `[K, B, obs]`, actions `[K, B]` and
