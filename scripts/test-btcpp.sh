@@ -34,16 +34,16 @@ for n in 1 2; do
 done
 
 target/debug/examples/random_tables "$work/random" 20 1000
-shared=0
+shared=0 cycles=0
 for f in "$work"/random/*.bts; do
     x=${f%.bts}.xml
-    "$btc" compile "$f" --emit btcpp -o "$x" 2>/dev/null
+    "$btc" compile "$f" --emit btcpp -o "$x" 2>"${f%.bts}.warnings"
     grep -q '<SubTree' "$x" && shared=$((shared + 1))
+    grep -q 'W0071' "${f%.bts}.warnings" && cycles=$((cycles + 1))
     "$btc" run "$f" --scenario $(( 1 + $(stat -c %s "$f") % 2 )) --config scripted --episodes 100 --trace "${f%.bts}.jsonl" >/dev/null 2>&1
     "$py" scripts/btcpp_conformance.py "$x" "${f%.bts}.jsonl"
     "$btc" run "$f" --scenario 2 --config scripted --episodes 1 --btlog "${f%.bts}.btlog" --trace "$work/one.jsonl" >/dev/null 2>&1
     "$py" scripts/btlog_check.py "${f%.bts}.btlog" "$work/one.jsonl" "$x"
 done
-cycles=$(for f in "$work"/random/*.bts; do "$btc" check "$f" 2>&1 | grep -c 'W0071' || true; done | awk '$1 > 0' | wc -l)
 echo "btcpp conformance: the minecraft tree (2 scenarios x 5 configurations x 100 episodes) and 20 random tables ($shared with shared subtrees, $cycles with chaining cycles cut): BT.CPP ran what btc ran on every tick"
 [ "$shared" -gt 0 ] && [ "$cycles" -gt 0 ] || { echo "FAIL: the random tables should include shared subtrees and cycles"; exit 1; }

@@ -446,17 +446,17 @@ pub fn evaluate<W: World>(
     render: Option<&mut Render>,
     mut trace: Option<&mut dyn std::io::Write>,
 ) -> Result<Evaluation, String> {
-    let world = W::vocabulary().name;
-    let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
-    let Selected {
-        configs,
-        policies,
-        notes,
-    } = load_policies::<W>(p, bt, tree, &o.policies, &o.configs)?;
     if o.episodes == 0 {
         return Err("`--episodes` must be at least 1".into());
     }
-    let mission = Mission::<W>::new(p, bt, scenario)?;
+    let (
+        mission,
+        Selected {
+            configs,
+            policies,
+            notes,
+        },
+    ) = prepare::<W>(tree, p, bt, o)?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     fn learned(ps: &[Option<Policy>], pick: Pick, seed: u64) -> Learned<'_> {
         Learned::new(ps.iter().map(Option::as_ref).collect(), pick, seed)
@@ -540,12 +540,12 @@ where
     W::Scenario: Sync,
 {
     let xml = crate::emit::btlog_xml(bt, p)?;
-    let world = W::vocabulary().name;
-    let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
-    let Selected {
-        configs, policies, ..
-    } = load_policies::<W>(p, bt, tree, &o.policies, &o.configs)?;
-    let mission = Mission::<W>::new(p, bt, scenario)?;
+    let (
+        mission,
+        Selected {
+            configs, policies, ..
+        },
+    ) = prepare::<W>(tree, p, bt, o)?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     let config = configs[0].as_str();
     let (_, lines) = match &policies[0] {
@@ -569,7 +569,7 @@ where
         let mut values = vec![None; p.conditions.len()];
         for pair in v["conditions"].as_array().into_iter().flatten() {
             if let (Some(name), Some(b)) = (pair[0].as_str(), pair[1].as_bool()) {
-                if let Some(i) = p.conditions.iter().position(|c| c.name == name) {
+                if let Some(i) = mission.condition_names.iter().position(|c| c == name) {
                     values[i] = Some(b);
                 }
             }
@@ -607,6 +607,20 @@ where
         }
     }
     Ok(out)
+}
+
+/// What `evaluate` and `btlog` run: the tree in the scenario the options name, and the
+/// configurations they select with their policies.
+fn prepare<W: World>(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    o: &EvalOptions,
+) -> Result<(Mission<W>, Selected), String> {
+    let world = W::vocabulary().name;
+    let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
+    let selected = load_policies::<W>(p, bt, tree, &o.policies, &o.configs)?;
+    Ok((Mission::<W>::new(p, bt, scenario)?, selected))
 }
 
 struct Selected {

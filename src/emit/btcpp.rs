@@ -121,11 +121,11 @@ pub fn btcpp(bt: &Bt, p: &Program) -> Result<String, String> {
         "<root BTCPP_format=\"4\" main_tree_to_execute=\"{MAIN_TREE}\">"
     );
     let _ = writeln!(s, "  <BehaviorTree ID=\"{MAIN_TREE}\">");
-    write_subtree(&mut s, bt, p, bt.root, &shared);
+    write_subtree(&mut s, bt, p, bt.root, Shared::AsSubTrees(&shared))?;
     s.push_str("  </BehaviorTree>\n");
     for &n in &shared_order {
         let _ = writeln!(s, "  <BehaviorTree ID=\"Shared{}\">", shared[&n]);
-        write_subtree(&mut s, bt, p, n, &shared);
+        write_subtree(&mut s, bt, p, n, Shared::AsSubTrees(&shared))?;
         s.push_str("  </BehaviorTree>\n");
     }
     write_model(&mut s, bt, p);
@@ -147,84 +147,72 @@ pub fn btlog_xml(bt: &Bt, p: &Program) -> Result<String, String> {
         "<root BTCPP_format=\"4\" main_tree_to_execute=\"{MAIN_TREE}\">"
     );
     let _ = writeln!(s, "  <BehaviorTree ID=\"{MAIN_TREE}\" _fullpath=\"\">");
-    let mut uid: u64 = 0;
-    // (node, depth, whether its closing tag is due)
-    let mut stack = vec![(bt.root, 2usize, false)];
-    while let Some((n, depth, close)) = stack.pop() {
-        let pad = "  ".repeat(depth);
-        let tag = match bt.node(n) {
-            Node::Sequence => "ReactiveSequence",
-            Node::Fallback => "ReactiveFallback",
-            Node::Condition(c) => p.cond(c).name.as_str(),
-            Node::Action(a) => p.action(a).name.as_str(),
-        };
-        if close {
-            let _ = writeln!(s, "{pad}</{tag}>");
-            continue;
-        }
-        uid += 1;
-        if uid > MAX_UNFOLDED {
-            return Err(format!(
-                "the tree unfolds into more than {MAX_UNFOLDED} nodes, more than a BehaviorTree.CPP log can number"
-            ));
-        }
-        let kids = bt.children(n);
-        if kids.is_empty() {
-            let _ = writeln!(s, "{pad}<{tag} _uid=\"{uid}\"/>");
-            continue;
-        }
-        let _ = writeln!(s, "{pad}<{tag} _uid=\"{uid}\">");
-        stack.push((n, depth, true));
-        for k in kids.into_iter().rev() {
-            stack.push((k, depth + 1, false));
-        }
-    }
+    write_subtree(&mut s, bt, p, bt.root, Shared::Unfolded(&mut 0))?;
     s.push_str("  </BehaviorTree>\n");
     write_model(&mut s, bt, p);
     s.push_str("</root>\n");
     Ok(s)
 }
 
-/// `root`'s subtree as the body of a `<BehaviorTree>`, shared composites below it as `<SubTree>`s.
+/// How a subtree the graph shares is written.
+enum Shared<'a> {
+    /// As `<SubTree ID="SharedN"/>`, for these composites (by N).
+    AsSubTrees(&'a HashMap<NodeId, usize>),
+    /// Every use in place, each node numbered `_uid` from the count given (a replay's XML).
+    Unfolded(&'a mut u64),
+}
+
+/// `root`'s subtree as the body of a `<BehaviorTree>`.
 fn write_subtree(
     s: &mut String,
     bt: &Bt,
     p: &Program,
     root: NodeId,
-    shared: &HashMap<NodeId, usize>,
-) {
+    mut shared: Shared,
+) -> Result<(), String> {
     // (node, depth, whether its closing tag is due)
     let mut stack = vec![(root, 2usize, false)];
     while let Some((n, depth, close)) = stack.pop() {
         let pad = "  ".repeat(depth);
-        let tag = match bt.node(n) {
-            Node::Sequence => "ReactiveSequence",
-            Node::Fallback => "ReactiveFallback",
-            Node::Condition(c) => {
-                let _ = writeln!(s, "{pad}<{}/>", p.cond(c).name);
-                continue;
-            }
-            Node::Action(a) => {
-                let _ = writeln!(s, "{pad}<{}/>", p.action(a).name);
-                continue;
-            }
+        let (tag, leaf) = match bt.node(n) {
+            Node::Sequence => ("ReactiveSequence", false),
+            Node::Fallback => ("ReactiveFallback", false),
+            Node::Condition(c) => (p.cond(c).name.as_str(), true),
+            Node::Action(a) => (p.action(a).name.as_str(), true),
         };
         if close {
             let _ = writeln!(s, "{pad}</{tag}>");
             continue;
         }
-        if n != root {
-            if let Some(k) = shared.get(&n) {
-                let _ = writeln!(s, "{pad}<SubTree ID=\"Shared{k}\"/>");
-                continue;
+        let uid = match &mut shared {
+            Shared::AsSubTrees(subtrees) => {
+                if let Some(k) = subtrees.get(&n).filter(|_| n != root) {
+                    let _ = writeln!(s, "{pad}<SubTree ID=\"Shared{k}\"/>");
+                    continue;
+                }
+                String::new()
             }
+            Shared::Unfolded(count) => {
+                **count += 1;
+                if **count > MAX_UNFOLDED {
+                    return Err(format!(
+                        "the tree unfolds into more than {MAX_UNFOLDED} nodes, more than a BehaviorTree.CPP log can number"
+                    ));
+                }
+                format!(" _uid=\"{count}\"")
+            }
+        };
+        if leaf {
+            let _ = writeln!(s, "{pad}<{tag}{uid}/>");
+            continue;
         }
-        let _ = writeln!(s, "{pad}<{tag}>");
+        let _ = writeln!(s, "{pad}<{tag}{uid}>");
         stack.push((n, depth, true));
         for k in bt.children(n).into_iter().rev() {
             stack.push((k, depth + 1, false));
         }
     }
+    Ok(())
 }
 
 /// The `TreeNodesModel`: each condition in the tree with its expression, each action with its

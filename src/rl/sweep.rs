@@ -358,14 +358,13 @@ where
     let out = &o.out;
     let all = runs(&pairs, o);
     let count = all.len();
-    match o.select {
-        Select::Job(k) if k >= count => {
+    if let Select::Job(k) = o.select {
+        if k >= count {
             return Err(format!(
                 "there is no job {k}: the sweep has {count} (0 to {}; `--plan` lists them)",
                 count - 1
-            ))
+            ));
         }
-        _ => {}
     }
     let picked: Vec<usize> = (0..count).filter(|&j| o.select.picks(j)).collect();
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
