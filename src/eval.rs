@@ -6,7 +6,7 @@ use crate::ir::{CondId, Program};
 use crate::project::{numbered_scenario, scenario_path};
 use crate::rng::episode_seed;
 use crate::runtime::policy::{self, Policy};
-use crate::runtime::{Controller, Learned, Mission, Pick, Run, Scripted};
+use crate::runtime::{Controller, External, ExternalPolicy, Learned, Mission, Pick, Run, Scripted};
 use crate::tick::Status;
 use crate::world::{load_scenario, Scenario, World};
 use rayon::prelude::*;
@@ -507,16 +507,97 @@ pub fn evaluate<W: World>(
         rows.push(tally.row(c));
     }
     let report = Report {
-        scenario: match o.scenario.parse::<u64>() {
-            Ok(n) => n.into(),
-            Err(_) => o.scenario.clone().into(),
-        },
+        scenario: scenario_value(&o.scenario),
         episodes: o.episodes,
         seed: o.seed,
         rows,
         outcome_heading: W::vocabulary().outcome_heading,
     };
     Ok(Evaluation { report, notes })
+}
+
+/// Evaluates one configuration whose learned actions act on `policies` (by action name: exactly
+/// the configuration's learned actions) instead of trained `.btp` files: `o.configs` must name
+/// that configuration; `o.policies` and `o.pick` are not read (the policies pick for themselves).
+/// Episodes run on rayon's pool as `evaluate`'s do: a caller whose policies keep state of their own
+/// (a random generator) runs this on a one-thread pool to keep the order of their calls fixed.
+pub fn evaluate_external<W: World>(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    o: &EvalOptions,
+    policies: &[(&str, &dyn ExternalPolicy)],
+) -> Result<Evaluation, String>
+where
+    W::Scenario: Sync,
+{
+    if o.episodes == 0 {
+        return Err("`episodes` must be at least 1".into());
+    }
+    let Configs::One(config) = &o.configs else {
+        return Err("policies given from outside btc act in one configuration: name it".into());
+    };
+    let specs = crate::spec::specs(p, bt).specs;
+    let wanted: Vec<&str> = specs
+        .iter()
+        .filter(|s| &s.config == config)
+        .map(|s| s.action.as_str())
+        .collect();
+    if wanted.is_empty() {
+        let mut names: Vec<&str> = specs.iter().map(|s| s.config.as_str()).collect();
+        names.dedup();
+        return Err(format!(
+            "unknown configuration `{config}` for policies given from outside btc: this tree's learned configurations are {}",
+            names.join(", ")
+        ));
+    }
+    let mut set: Vec<Option<&dyn ExternalPolicy>> = vec![None; p.actions.len()];
+    for (name, policy) in policies {
+        if !wanted.contains(name) {
+            return Err(format!(
+                "`{name}` is not a learned action of configuration `{config}`; its learned actions are: {}",
+                wanted.join(", ")
+            ));
+        }
+        let a = p.action_by_name(name).expect("specs name actions");
+        set[a.0 as usize] = Some(*policy);
+    }
+    let missing: Vec<&str> = wanted
+        .iter()
+        .filter(|n| !policies.iter().any(|(m, _)| m == *n))
+        .copied()
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "configuration `{config}` needs a policy for {} too",
+            missing.join(", ")
+        ));
+    }
+    let world = W::vocabulary().name;
+    let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
+    let mission = Mission::<W>::new(p, bt, scenario)?;
+    let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
+    let tally = tally_many(&mission, config, o.episodes, o.seed, max_steps, &mut None, |_| {
+        External::new(set.clone())
+    })?;
+    Ok(Evaluation {
+        report: Report {
+            scenario: scenario_value(&o.scenario),
+            episodes: o.episodes,
+            seed: o.seed,
+            rows: vec![tally.row(config)],
+            outcome_heading: W::vocabulary().outcome_heading,
+        },
+        notes: Vec::new(),
+    })
+}
+
+/// How a report names its scenario: the number, or the file as given.
+fn scenario_value(arg: &str) -> serde_json::Value {
+    match arg.parse::<u64>() {
+        Ok(n) => n.into(),
+        Err(_) => arg.into(),
+    }
 }
 
 /// One configuration's policies, by action id; `None` for `scripted`.

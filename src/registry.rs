@@ -8,6 +8,8 @@
 use crate::chain::Bt;
 use crate::eval::{self, EvalOptions, Evaluation, Render};
 use crate::ir::Program;
+use crate::rl::env::{self, EpisodeEnv};
+use crate::runtime::ExternalPolicy;
 use crate::world::{minecraft, warehouse, Vocabulary, World};
 use std::marker::PhantomData;
 use std::path::Path;
@@ -27,6 +29,27 @@ pub trait Driver: Send + Sync {
     ) -> Result<Evaluation, String>;
     /// `btc run --btlog`: see [`eval::btlog`].
     fn btlog(&self, tree: &Path, p: &Program, bt: &Bt, o: &EvalOptions) -> Result<Vec<u8>, String>;
+    /// One configuration with policies from outside btc: see [`eval::evaluate_external`].
+    fn evaluate_external(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &EvalOptions,
+        policies: &[(&str, &dyn ExternalPolicy)],
+    ) -> Result<Evaluation, String>;
+    /// A learned action's training environment: see [`env::episode_env`].
+    #[allow(clippy::too_many_arguments)]
+    fn episode_env(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        action: &str,
+        config: &str,
+        scenario: Option<&str>,
+        seed: u64,
+    ) -> Result<Box<dyn EpisodeEnv>, String>;
 }
 
 /// The driver of a world type.
@@ -35,6 +58,7 @@ struct Of<W>(PhantomData<fn() -> W>);
 impl<W: World> Driver for Of<W>
 where
     W::Scenario: Sync,
+    crate::runtime::Mission<W>: Sync,
 {
     fn vocabulary(&self) -> &'static Vocabulary {
         W::vocabulary()
@@ -52,6 +76,29 @@ where
     }
     fn btlog(&self, tree: &Path, p: &Program, bt: &Bt, o: &EvalOptions) -> Result<Vec<u8>, String> {
         eval::btlog::<W>(tree, p, bt, o)
+    }
+    fn evaluate_external(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        o: &EvalOptions,
+        policies: &[(&str, &dyn ExternalPolicy)],
+    ) -> Result<Evaluation, String> {
+        eval::evaluate_external::<W>(tree, p, bt, o, policies)
+    }
+    fn episode_env(
+        &self,
+        tree: &Path,
+        p: &Program,
+        bt: &Bt,
+        action: &str,
+        config: &str,
+        scenario: Option<&str>,
+        seed: u64,
+    ) -> Result<Box<dyn EpisodeEnv>, String> {
+        env::episode_env::<W>(tree, p, bt, action, config, scenario, seed)
+            .map(|e| Box::new(e) as Box<dyn EpisodeEnv>)
     }
 }
 
@@ -81,6 +128,7 @@ impl Worlds {
     pub fn register<W: World>(&mut self) -> Result<&mut Worlds, String>
     where
         W::Scenario: Sync,
+        crate::runtime::Mission<W>: Sync,
     {
         let name = W::vocabulary().name;
         if self.get(name).is_some() {

@@ -19,6 +19,7 @@ use crate::rng::episode_seed;
 use crate::runtime::{Choice, Controller, Mission, Run};
 use crate::tick::Status;
 use crate::world::{Scenario, World};
+use std::sync::Arc;
 
 /// What one step of the learned action led to.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,7 +29,8 @@ pub struct Step {
     pub terminated: bool,
     /// The episode was cut by a step limit: bootstrap from `final_obs`.
     pub truncated: bool,
-    /// With `truncated`: the observation the episode was cut at.
+    /// When the episode ended (terminated or truncated): the observation it ended at. An episode
+    /// that ended while the rest of the tree ran ends at the observation of the world's last tick.
     pub final_obs: Option<Vec<f32>>,
     /// The observation at which the policy acts next (the next episode's first, after an end).
     pub obs: Vec<f32>,
@@ -93,6 +95,9 @@ pub struct TrainEnv<'m, W: World> {
     terms: Vec<f64>,
     /// The policy's actions since the current world began (see [`ResumePoint`]).
     since_reset: Vec<u8>,
+    /// The observation of the last world that ended while other actions ran, until the step
+    /// that handed over reports it.
+    ended_at: Option<Vec<f32>>,
 }
 
 /// Worlds started in a row without the learned action ever running: the scenario cannot train it.
@@ -129,6 +134,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
             reset_since_step: false,
             terms: vec![0.0; W::vocabulary().rewards.len()],
             since_reset: Vec::new(),
+            ended_at: None,
         };
         env.advance(false)?;
         Ok(env)
@@ -170,7 +176,8 @@ impl<'m, W: World> TrainEnv<'m, W> {
         &mut self.run.world
     }
 
-    fn observation(&self) -> Vec<f32> {
+    /// The observation the policy acts on now.
+    pub fn observation(&self) -> Vec<f32> {
         let mut o = vec![0.0; W::vocabulary().observation_size];
         let skill = self.run.mission.skills[self.action.0 as usize];
         self.run.world.observe(skill, &mut o);
@@ -220,6 +227,9 @@ impl<'m, W: World> TrainEnv<'m, W> {
             match d.chosen {
                 Some((_, None)) => return Ok(reward),
                 _ if d.root == Status::Success => {
+                    if charge {
+                        self.ended_at = Some(self.observation());
+                    }
                     charge = false;
                     self.new_world();
                     continue;
@@ -236,10 +246,21 @@ impl<'m, W: World> TrainEnv<'m, W> {
                 self.add_world_reward(&mut reward);
             }
             if self.episode_over() {
+                if charge {
+                    self.ended_at = Some(self.observation());
+                }
                 charge = false;
                 self.new_world();
             }
         }
+    }
+
+    /// Leaves the current world for the next of the stream, the tree run up to the learned action
+    /// (an episode given up, as a Gymnasium `reset()` mid-episode does).
+    pub fn next_world(&mut self) -> Result<(), String> {
+        self.new_world();
+        self.episode_steps = 0;
+        self.advance(false).map(|_| ())
     }
 
     /// Applies the policy's primitive action (an index into the Discrete action space).
@@ -265,7 +286,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
         let terminated = post || ended || (cfg.end_on_acc && acc_violated);
         let out_of_time = self.run.world.tick() >= self.run.mission.scenario.max_steps();
         let truncated = !terminated && (self.episode_steps >= cfg.max_steps || out_of_time);
-        let final_obs = truncated.then(|| self.observation());
+        let final_obs = (terminated || truncated).then(|| self.observation());
         if terminated || truncated {
             self.episode_steps = 0;
             if ended || post || out_of_time {
@@ -277,6 +298,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
         reward += handed_over;
         // The world ended under other actions before the learned one ran again: the episode is over.
         let ended_between = !(terminated || truncated) && self.reset_since_step;
+        let ended_at = self.ended_at.take();
         if ended_between {
             self.episode_steps = 0;
         }
@@ -284,7 +306,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
             reward: reward as f32,
             terminated: terminated || ended_between,
             truncated,
-            final_obs,
+            final_obs: if ended_between { ended_at } else { final_obs },
             obs: self.observation(),
             acc_violated,
             post,
@@ -311,4 +333,142 @@ impl<W: World> Env for TrainEnv<'_, W> {
             actions: self.since_reset.clone(),
         })
     }
+}
+
+/// A training environment one episode at a time, as Gymnasium's `Env` is: `reset` starts an
+/// episode, `step` acts in it. A world's [`crate::registry::Driver`] builds one without its caller
+/// naming the world type (the Python package's environments are these).
+pub trait EpisodeEnv: Send {
+    fn obs_len(&self) -> usize;
+    fn n_actions(&self) -> usize;
+    /// Starts an episode and returns its first observation. With `seed`: the first world of that
+    /// seed's stream. Without: where the last episode's end led (the world goes on after an ACC
+    /// ended it under `end_on_acc`), or, if an episode is under way, the next world of the stream.
+    fn reset(&mut self, seed: Option<u64>) -> Result<Vec<f32>, String>;
+    /// One step of the learned action; after an end, the environment has already moved on to
+    /// where the next episode starts (as `btc train`'s environment does).
+    fn step(&mut self, action: usize) -> Result<Step, String>;
+}
+
+/// A [`TrainEnv`] that owns its mission, so that it can outlive the caller's borrow (a Python
+/// object holds it).
+pub struct OwnedEnv<W: World> {
+    // Declared before `mission`, so dropped before it: it borrows the mission.
+    env: TrainEnv<'static, W>,
+    mission: Arc<Mission<W>>,
+    /// No step has been taken since the episode began.
+    at_start: bool,
+}
+
+impl<W: World> OwnedEnv<W>
+where
+    Mission<W>: Sync,
+{
+    pub fn new(
+        mission: Mission<W>,
+        action: ActionId,
+        cfg: RlConfig,
+        seed: u64,
+    ) -> Result<OwnedEnv<W>, String> {
+        let mission = Arc::new(mission);
+        let env = TrainEnv::new(Self::borrow(&mission), action, cfg, seed)?;
+        Ok(OwnedEnv {
+            env,
+            mission,
+            at_start: true,
+        })
+    }
+
+    /// The mission for as long as `mission` lives. Sound because the `Arc`'s contents never move
+    /// or change, and every `TrainEnv` holding the reference is a field declared (so dropped)
+    /// before the `Arc` it came from, and never handed out.
+    fn borrow(mission: &Arc<Mission<W>>) -> &'static Mission<W> {
+        // SAFETY: see above; the reference never outlives the `OwnedEnv` that owns `mission`.
+        unsafe { &*Arc::as_ptr(mission) }
+    }
+}
+
+impl<W: World> EpisodeEnv for OwnedEnv<W>
+where
+    Mission<W>: Sync,
+{
+    fn obs_len(&self) -> usize {
+        W::vocabulary().observation_size
+    }
+    fn n_actions(&self) -> usize {
+        W::vocabulary().primitive_actions.len()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Result<Vec<f32>, String> {
+        match seed {
+            Some(s) => {
+                let (action, cfg) = (self.env.action, self.env.cfg.clone());
+                self.env = TrainEnv::new(Self::borrow(&self.mission), action, cfg, s)?;
+            }
+            None if !self.at_start => self.env.next_world()?,
+            None => {}
+        }
+        self.at_start = true;
+        Ok(self.env.observation())
+    }
+    fn step(&mut self, action: usize) -> Result<Step, String> {
+        if action >= self.n_actions() {
+            return Err(format!(
+                "action {action} is outside the action space 0..{}",
+                self.n_actions()
+            ));
+        }
+        let s = self.env.step_action(action)?;
+        self.at_start = s.terminated || s.truncated;
+        Ok(s)
+    }
+}
+
+/// The training environment of `action` in configuration `config` of a compiled tree, in
+/// `scenario` (a number or a file, as `btc run --scenario` takes; default the learn block's
+/// `scenario = N`), its worlds drawn from `seed`.
+pub fn episode_env<W: World>(
+    tree: &std::path::Path,
+    p: &crate::ir::Program,
+    bt: &crate::chain::Bt,
+    action: &str,
+    config: &str,
+    scenario: Option<&str>,
+    seed: u64,
+) -> Result<OwnedEnv<W>, String>
+where
+    Mission<W>: Sync,
+{
+    let learned: Vec<&str> = p
+        .learned
+        .iter()
+        .map(|l| p.action(l.action).name.as_str())
+        .collect();
+    let a = p
+        .action_by_name(action)
+        .filter(|a| p.learned(*a).is_some())
+        .ok_or_else(|| {
+            format!(
+                "`{action}` is not a learned action of this tree; its learned actions are: {}",
+                learned.join(", ")
+            )
+        })?;
+    let configs = &p.learned(a).expect("checked above").configs;
+    let cfg = configs.iter().find(|c| c.name == config).ok_or_else(|| {
+        let names: Vec<&str> = configs.iter().map(|c| c.name.as_str()).collect();
+        format!(
+            "`{action}` has no configuration `{config}`; it has: {}",
+            names.join(", ")
+        )
+    })?;
+    let world = W::vocabulary().name;
+    let scenario: W::Scenario = match (scenario, cfg.scenario) {
+        (Some(s), _) => crate::world::load_scenario(&crate::project::scenario_path(tree, world, s)?)?,
+        (None, Some(n)) => crate::project::numbered_scenario(tree, world, n)?,
+        (None, None) => {
+            return Err(format!(
+                "the learn block gives `{action}` no `scenario = N` to train in: name a scenario"
+            ))
+        }
+    };
+    OwnedEnv::new(Mission::new(p, bt, scenario)?, a, cfg.clone(), seed)
 }

@@ -670,7 +670,7 @@ impl<'e> Learner<'e> {
             let value = policy.value(&self.obs);
             let step = self.env.step(a)?;
             let mut reward = step.reward * scale;
-            if let Some(f) = &step.final_obs {
+            if let (true, Some(f)) = (step.truncated, &step.final_obs) {
                 reward += gamma * policy.value(f);
             }
             let r = &mut self.roll;

@@ -168,6 +168,42 @@ impl<W: World> Controller<W> for Learned<'_> {
     }
 }
 
+/// A policy btc does not run itself (a Python callable, a Stable-Baselines3 model): it maps a
+/// learned action's observation to one of the world's primitive actions.
+pub trait ExternalPolicy: Sync {
+    fn pick(&self, obs: &[f32]) -> usize;
+}
+
+/// Actions with an external policy act on it; the rest run their skills.
+pub struct External<'p> {
+    /// By action id.
+    pub policies: Vec<Option<&'p dyn ExternalPolicy>>,
+    obs: Vec<f32>,
+}
+
+impl<'p> External<'p> {
+    pub fn new(policies: Vec<Option<&'p dyn ExternalPolicy>>) -> External<'p> {
+        External {
+            policies,
+            obs: Vec::new(),
+        }
+    }
+}
+
+impl<W: World> Controller<W> for External<'_> {
+    fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
+        let skill = m.skills[action.0 as usize];
+        match self.policies[action.0 as usize] {
+            Some(p) => {
+                self.obs.resize(W::vocabulary().observation_size, 0.0);
+                world.observe(skill, &mut self.obs);
+                Choice::Do(W::primitive(p.pick(&self.obs)))
+            }
+            None => world.act(skill).into(),
+        }
+    }
+}
+
 /// What one tick of the tree decided.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Decision<C> {

@@ -1,0 +1,36 @@
+"""btc from Python: compile `.bts` action tables into behavior trees, run them in their worlds,
+train their learned leaves with any Gymnasium learner, and write worlds in Python.
+
+    import btc
+    tree = btc.compile("trees/minecraft.bts")
+    env = btc.make_env(tree, "chase_cow", "nr_ee", seed=0)      # a gymnasium.Env
+    rows = btc.run(tree, scenario=1, episodes=100, config="scripted")
+
+Training through btc's own PPO is the `btc train` command of the binary (built with libtorch);
+this package links no libtorch, so from Python the learner is yours (Stable-Baselines3, ...).
+"""
+
+from .compiler import CompileError, Diagnostic, Program, compile
+from .envs import Env, VecEnv, make_env, make_vec_env
+from .running import run
+from .world import Outcome, Reward, Sensor, Skill, Vocabulary, World, register_world, worlds
+
+__all__ = [
+    "CompileError",
+    "Diagnostic",
+    "Env",
+    "Outcome",
+    "Program",
+    "Reward",
+    "Sensor",
+    "Skill",
+    "VecEnv",
+    "Vocabulary",
+    "World",
+    "compile",
+    "make_env",
+    "make_vec_env",
+    "register_world",
+    "run",
+    "worlds",
+]

@@ -1,0 +1,194 @@
+"""Gymnasium environments of one learned action with the rest of the tree running around it
+(Definition 6 over btc's own runtime): `Env`, and `VecEnv`, N of them stepped in Rust in one call."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector.utils import batch_space
+
+from . import _native
+from .compiler import PathLike, Program, _program
+
+
+def _scenario(scenario: Union[None, int, PathLike]) -> Optional[str]:
+    if scenario is None:
+        return None
+    if isinstance(scenario, bool) or (isinstance(scenario, int) and scenario < 0):
+        raise ValueError(f"not a scenario: {scenario!r}")
+    return str(scenario) if isinstance(scenario, int) else os.fspath(scenario)
+
+
+def _seed(seed: int) -> int:
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or not 0 <= seed < 2**64:
+        raise ValueError(f"a seed is a whole number from 0 to 2**64 - 1, got {seed!r}")
+    return int(seed)
+
+
+class _Buffers:
+    """What the Rust side writes a step into."""
+
+    def __init__(self, n: int, k: int):
+        self.actions = np.zeros(n, dtype=np.int64)
+        self.obs = np.zeros((n, k), dtype=np.float32)
+        self.rewards = np.zeros(n, dtype=np.float32)
+        self.flags = np.zeros((n, 4), dtype=np.uint8)
+        self.final_obs = np.zeros((n, k), dtype=np.float32)
+
+
+class Env(gym.Env):
+    """One learned action's training environment, as `btc train` trains it.
+
+    `step(a)` applies primitive action `a` (`Discrete(n)`, the world's `primitive_actions`) and
+    runs the rest of the tree, on its scripted skills, until the action runs again. The reward is
+    Definition 6's (`m_p` when the postcondition holds, else `m_acc` when an ACC is false, else
+    `m_t`) plus the world's own weighted terms and, while the rest of the tree repairs a violated
+    ACC, that time's rewards. `terminated`: the postcondition holds, the world reached a terminal
+    outcome, the episode ended while the rest of the tree ran, or (with `end_on_acc`) an ACC is
+    violated; then the world is *not* reset: the next `reset()` goes on from where the tree takes
+    it. `truncated`: the learn block's `max_steps`, or the scenario's step limit.
+    `info`: `acc_violated` and `post` after the step.
+
+    `reset(seed=s)` starts the first world of seed `s`'s stream (the same observation every
+    time); `reset()` goes on to the next episode (the next world of the stream if an episode was
+    under way). The observation is the world's (float32, unbounded)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        tree: Union[Program, PathLike],
+        action: str,
+        config: str,
+        scenario: Union[None, int, PathLike] = None,
+        seed: int = 0,
+    ):
+        self.program = _program(tree)
+        self.action = action
+        self.config = config
+        self._native = _native.Envs(self.program._native, action, config, _scenario(scenario), [_seed(seed)])
+        k, n = self._native.obs_len, self._native.n_actions
+        self.observation_space = spaces.Box(-np.inf, np.inf, (k,), np.float32)
+        self.action_space = spaces.Discrete(n)
+        self._b = _Buffers(1, k)
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
+        super().reset(seed=seed)
+        self._native.reset_one(0, None if seed is None else _seed(seed), self._b.obs[0])
+        return self._b.obs[0].copy(), {}
+
+    def step(self, action):
+        b = self._b
+        if not self.action_space.contains(np.int64(action)):
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        b.actions[0] = int(action)
+        self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
+        terminated, truncated, acc, post = (bool(x) for x in b.flags[0])
+        obs = b.final_obs[0] if terminated or truncated else b.obs[0]
+        return obs.copy(), float(b.rewards[0]), terminated, truncated, {"acc_violated": acc, "post": post}
+
+
+class VecEnv(gym.vector.VectorEnv):
+    """`num_envs` environments of one learned action, stepped in Rust in one call (no Python loop
+    per environment), in Gymnasium's same-step autoreset mode: an environment whose episode ended
+    returns its next episode's first observation, with the one the episode ended at in
+    `infos["final_obs"]` (masked by `infos["_final_obs"]`). Environment `i` is `Env(...,
+    seed=seed + i)`, step for step. `btc.sb3.VecEnv` wraps one for Stable-Baselines3."""
+
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.SAME_STEP}
+
+    def __init__(
+        self,
+        tree: Union[Program, PathLike],
+        action: str,
+        config: str,
+        num_envs: int,
+        scenario: Union[None, int, PathLike] = None,
+        seed: int = 0,
+    ):
+        if num_envs < 1:
+            raise ValueError("`num_envs` must be at least 1")
+        self.program = _program(tree)
+        self.action = action
+        self.config = config
+        self.num_envs = num_envs
+        seeds = [_seed(seed + i) for i in range(num_envs)]
+        self._native = _native.Envs(self.program._native, action, config, _scenario(scenario), seeds)
+        k, n = self._native.obs_len, self._native.n_actions
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, (k,), np.float32)
+        self.single_action_space = spaces.Discrete(n)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._b = _Buffers(num_envs, k)
+
+    def reset(self, *, seed: Union[None, int, Sequence[Optional[int]]] = None, options=None):
+        if seed is None:
+            seeds: List[Optional[int]] = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [_seed(seed + i) for i in range(self.num_envs)]
+        else:
+            seeds = [None if s is None else _seed(s) for s in seed]
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"{len(seeds)} seeds for {self.num_envs} environments")
+        if seed is not None:
+            self._np_random, self._np_random_seed = gym.utils.seeding.np_random(
+                seeds[0] if seeds[0] is not None else None
+            )
+        for i, s in enumerate(seeds):
+            self._native.reset_one(i, s, self._b.obs[i])
+        return self._b.obs.copy(), {}
+
+    def step_arrays(self, actions) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One step of every environment into this env's own buffers (no copies): observations,
+        rewards, flags (terminated, truncated, acc_violated, post as uint8 columns) and final
+        observations (rows valid where terminated or truncated). The arrays are overwritten by
+        the next step."""
+        b = self._b
+        b.actions[:] = actions
+        self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
+        return b.obs, b.rewards, b.flags, b.final_obs, b.actions
+
+    def step(self, actions):
+        obs, rewards, flags, final_obs, _ = self.step_arrays(actions)
+        terminated = flags[:, 0].astype(bool)
+        truncated = flags[:, 1].astype(bool)
+        ended = terminated | truncated
+        infos: Dict[str, Any] = {
+            "acc_violated": flags[:, 2].astype(bool),
+            "post": flags[:, 3].astype(bool),
+        }
+        if ended.any():
+            finals = np.empty(self.num_envs, dtype=object)
+            for i in np.flatnonzero(ended):
+                finals[i] = final_obs[i].copy()
+            infos["final_obs"] = finals
+            infos["_final_obs"] = ended
+        return obs.copy(), rewards.copy(), terminated, truncated, infos
+
+
+def make_env(
+    tree: Union[Program, PathLike],
+    action: str,
+    config: str,
+    scenario: Union[None, int, PathLike] = None,
+    seed: int = 0,
+) -> Env:
+    """The training environment of learned action `action` in configuration `config`, in
+    `scenario` (default: the learn block's `scenario = N`), its worlds drawn from `seed`."""
+    return Env(tree, action, config, scenario=scenario, seed=seed)
+
+
+def make_vec_env(
+    tree: Union[Program, PathLike],
+    action: str,
+    config: str,
+    num_envs: int,
+    scenario: Union[None, int, PathLike] = None,
+    seed: int = 0,
+) -> VecEnv:
+    """`num_envs` environments as `make_env` makes them, environment `i` from `seed + i`."""
+    return VecEnv(tree, action, config, num_envs, scenario=scenario, seed=seed)

@@ -1,0 +1,81 @@
+"""Running a tree in its world: the rows of the paper's tables, as `btc run --format json` prints them."""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from typing import Any, Callable, Dict, List, Mapping, Optional, Union
+
+from . import _native
+from .compiler import PathLike, Program, _program
+
+import numpy as np
+
+Policy = Callable[[np.ndarray], int]
+
+
+def _on_array(f: Policy) -> Callable[[List[float]], int]:
+    return lambda obs: int(f(np.asarray(obs, dtype=np.float32)))
+
+
+def run(
+    tree: Union[Program, PathLike],
+    scenario: Union[int, PathLike],
+    episodes: int = 1000,
+    seed: int = 0,
+    config: str = "all",
+    policies: Union[None, PathLike, Mapping[str, Policy]] = None,
+    max_steps: Optional[int] = None,
+    greedy: bool = False,
+) -> List[Dict[str, Any]]:
+    """Runs `episodes` episodes of `tree` in `scenario` (a number: `scenarios/N.ron` beside the
+    tree's folder, or a scenario file) and returns the report's rows, the same numbers as
+    `btc run --format json` prints (`config`, `violation_episodes_pct`, `violation_steps_mean`,
+    `violation_steps_sd`, `completion_steps_mean`, `completion_steps_sd`, `success_pct`,
+    `death_pct`).
+
+    `policies` is a folder of trained `.btp` policies (default: the tree's `policies/<name>`),
+    or a mapping from each learned action of configuration `config` to a callable
+    `f(observation) -> int`, the observation a float32 numpy array (e.g. around a
+    Stable-Baselines3 model's `predict`). With
+    callables, or in a world written in Python, episodes run one after the other on one thread,
+    so that callables with state of their own see the same calls every run.
+
+    `greedy` makes `.btp` policies take their most probable action instead of sampling.
+    Configurations left out of `all` for want of trained policies are reported as warnings."""
+    if episodes < 1:
+        raise ValueError("`episodes` must be at least 1")
+    if seed < 0:
+        raise ValueError("`seed` must not be negative")
+    p = _program(tree)
+    folder = None
+    callables = None
+    if isinstance(policies, Mapping):
+        if greedy:
+            raise ValueError("`greedy` applies to .btp policies; a callable picks for itself")
+        if config == "all":
+            raise ValueError("policies given as callables act in one configuration: name it with `config`")
+        callables = []
+        for name, f in policies.items():
+            if not callable(f):
+                raise TypeError(f"the policy for `{name}` is not callable")
+            callables.append((str(name), _on_array(f)))
+    elif policies is not None:
+        folder = os.fspath(policies)
+    out = json.loads(
+        _native.run(
+            p._native,
+            str(scenario) if isinstance(scenario, int) else os.fspath(scenario),
+            episodes,
+            seed,
+            config,
+            max_steps,
+            greedy,
+            folder,
+            callables,
+        )
+    )
+    for note in out["notes"]:
+        warnings.warn(note, stacklevel=2)
+    return out["report"]["rows"]

@@ -1,0 +1,147 @@
+"""Worlds written in Python: a `World` subclass with a `Vocabulary`, registered by name, so that
+`.bts` files saying `world NAME` compile, run and train against it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Dict, List, Optional, Sequence
+
+from . import _native
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A sensor `.bts` conditions read: `type` "num" or "bool"; with `param`, the name of a noun
+    list, the sensor takes one of its nouns (`at(door)`) and has one slot per noun."""
+
+    name: str
+    type: str = "num"
+    param: Optional[str] = None
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Skill:
+    """A scripted skill a `.bts` action runs (`run: open(door)`), with an optional noun `param`."""
+
+    name: str
+    param: Optional[str] = None
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A way an episode ends for good other than the tree succeeding (a fall, a flat battery)."""
+
+    name: str
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Reward:
+    """A reward term the world reports each tick, weighed by learn-block setting `setting`
+    (default 0); `sign` "nonnegative" or "nonpositive" is the sign the setting may take."""
+
+    setting: str
+    sign: str = "nonnegative"
+    doc: str = ""
+    why: str = ""
+
+
+@dataclass(frozen=True)
+class Vocabulary:
+    """What a world offers `.bts` files and learners. `observation` names the entries of a
+    learned action's observation vector (its length is the observation's size);
+    `primitive_actions` are a policy's Discrete actions; `version` changes whenever the rules,
+    the observation or the actions change (policies trained in another version are refused)."""
+
+    name: str
+    version: str
+    sensors: Sequence[Sensor]
+    skills: Sequence[Skill]
+    primitive_actions: Sequence[str]
+    observation: Sequence[str]
+    nouns: Dict[str, Sequence[str]] = field(default_factory=dict)
+    outcomes: Sequence[Outcome] = ()
+    outcome_heading: str = "failed"
+    rewards: Sequence[Reward] = ()
+
+    def slots(self) -> List[str]:
+        """The sensor slots in the order `World.sensors()` returns them (`at(door)` for each noun
+        of a parameterised sensor)."""
+        out: List[str] = []
+        for s in self.sensors:
+            if s.param is None:
+                out.append(s.name)
+            else:
+                out.extend(f"{s.name}({n})" for n in self.nouns[s.param])
+        return out
+
+
+class World:
+    """A world written in Python. A subclass sets `vocabulary` and implements the methods below;
+    btc makes one instance per episode, `cls(scenario, seed)`, and calls them as the tree ticks.
+    Everything random in an episode must flow from `seed`. A method that raises ends the btc
+    call (the `run`, the `step`) with its exception.
+
+    Scenarios are RON files (`scenarios/NAME/N.ron` beside the tree's folder, or a path) holding a
+    struct with at least `name` and `max_steps`; the instance gets it as a dict."""
+
+    vocabulary: ClassVar[Vocabulary]
+
+    def __init__(self, scenario: Dict[str, Any], seed: int):
+        self.scenario = scenario
+        self.seed = seed
+
+    def sensors(self) -> Sequence[float]:
+        """The sensor frame, one number per slot in `vocabulary.slots()` order (bools as 0/1)."""
+        raise NotImplementedError
+
+    def act(self, skill: str, arg: Optional[str]) -> Optional[int]:
+        """This tick's control for a scripted skill: an integer the world's `step` understands
+        (a primitive action's index, or another code of the world's own), or None when the skill
+        has nothing to act on (the action fails)."""
+        raise NotImplementedError
+
+    def observe(self, skill: str, arg: Optional[str]) -> Sequence[float]:
+        """A learned action's observation (`len(vocabulary.observation)` floats); `skill` and
+        `arg` are the action's scripted skill, saying what it is about."""
+        raise NotImplementedError
+
+    def step(self, control: Optional[int]) -> None:
+        """Advances one tick under `control` (None: no action ran)."""
+        raise NotImplementedError
+
+    def outcome(self) -> Optional[str]:
+        """The name of the terminal outcome the episode ended in, if any."""
+        return None
+
+    def reward_terms(self) -> Sequence[float]:
+        """The last step's amount of each of `vocabulary.rewards`, in order."""
+        return []
+
+    def trace(self) -> Dict[str, Any]:
+        """The world's part of a trace line (a JSON-able dict)."""
+        return {}
+
+    def render(self) -> str:
+        return ""
+
+    def status(self) -> str:
+        return ""
+
+
+def register_world(cls: type) -> type:
+    """Registers a `World` subclass under its vocabulary's name (once per process, at most
+    `btc._native.MAX_PYTHON_WORLDS` of them); usable as a class decorator."""
+    if not isinstance(cls, type) or not issubclass(cls, World):
+        raise TypeError("register_world takes a subclass of btc.World")
+    if not isinstance(getattr(cls, "vocabulary", None), Vocabulary):
+        raise TypeError(f"{cls.__name__}.vocabulary must be a btc.Vocabulary")
+    _native.register_world(cls)
+    return cls
+
+
+def worlds() -> List[str]:
+    """The names of the worlds `.bts` files may name now."""
+    return list(_native.world_names())

@@ -1,0 +1,468 @@
+//! `btc._native`, the Rust half of the Python package: compiling against the registered worlds
+//! (the embedded ones and those written in Python), running trees, and training environments
+//! stepped in Rust. The Python half (`btc/`) turns its JSON and tuples into the documented API.
+
+mod pyworld;
+
+use btc::chain::Bt;
+use btc::eval::{Configs, EvalOptions};
+use btc::ir::Program;
+use btc::rl::env::{EpisodeEnv, Step};
+use btc::runtime::{ExternalPolicy, Pick};
+use btc::Worlds;
+use pyo3::buffer::PyBuffer;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyList;
+use serde_json::json;
+use std::panic::AssertUnwindSafe;
+use std::path::PathBuf;
+use std::sync::{LazyLock, RwLock};
+
+/// The worlds a tree may name: btc's own and those registered from Python.
+static WORLDS: LazyLock<RwLock<Worlds>> = LazyLock::new(|| RwLock::new(Worlds::embedded()));
+
+fn worlds() -> std::sync::RwLockReadGuard<'static, Worlds> {
+    // A panic while registering cannot leave the registry half-changed (a push is the last step).
+    WORLDS.read().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A Python exception raised inside a callback (a Python world's method, a policy), carried out
+/// of the Rust code that called it by unwinding, and raised again where the call from Python
+/// began ([`guarded`]). The `World` trait's methods cannot fail: a world that raises ends the
+/// whole call, as it would in Python.
+struct Raised(PyErr);
+
+/// Ends the current Rust call with `err`, to be raised again by [`guarded`].
+fn raise(err: PyErr) -> ! {
+    // `resume_unwind`, not `panic!`: no panic hook runs, so nothing is printed.
+    std::panic::resume_unwind(Box::new(Raised(err)))
+}
+
+/// Runs `f` (Rust code that may call back into Python) and turns a [`Raised`] unwind back into
+/// its exception; any other panic goes on unwinding (PyO3 raises it as a `PanicException`).
+fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> PyResult<T> {
+    match std::panic::catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(msg)) => Err(PyValueError::new_err(msg)),
+        Err(payload) => match payload.downcast::<Raised>() {
+            Ok(r) => Err(r.0),
+            Err(other) => std::panic::resume_unwind(other),
+        },
+    }
+}
+
+/// As [`guarded`], with the GIL released (rayon's threads take it when they call back into
+/// Python). With `one_thread`, on a pool of one thread, so that Python callbacks that keep state
+/// (a policy's random generator) are called in a fixed order.
+fn detached<T: Send>(
+    py: Python<'_>,
+    one_thread: bool,
+    f: impl FnOnce() -> Result<T, String> + Send,
+) -> PyResult<T> {
+    let result = py.detach(|| {
+        let run = AssertUnwindSafe(f);
+        std::panic::catch_unwind(AssertUnwindSafe(move || {
+            if one_thread {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .map_err(|e| format!("cannot start a thread: {e}"))?;
+                pool.install(run.0)
+            } else {
+                (run.0)()
+            }
+        }))
+    });
+    guarded(|| match result {
+        Ok(r) => r,
+        Err(payload) => std::panic::resume_unwind(payload),
+    })
+}
+
+/// A compiled tree: the checked program and its chained graph, with the file it came from
+/// (scenarios and policies are found beside it).
+#[pyclass(frozen, module = "btc._native")]
+struct Tree {
+    path: PathBuf,
+    program: Program,
+    bt: Bt,
+}
+
+#[pymethods]
+impl Tree {
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.path.clone()
+    }
+    #[getter]
+    fn world(&self) -> &'static str {
+        self.program.world.name
+    }
+    /// The program as JSON: see `btc.Program`.
+    fn program_json(&self) -> PyResult<String> {
+        program_json(&self.program, &self.bt).map_err(PyValueError::new_err)
+    }
+}
+
+fn program_json(p: &Program, bt: &Bt) -> Result<String, String> {
+    let names = |cs: &mut dyn Iterator<Item = btc::ir::CondId>| -> Vec<String> {
+        cs.map(|c| p.cond(c).name.clone()).collect()
+    };
+    let actions: Vec<serde_json::Value> = p
+        .actions
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let id = btc::ir::ActionId(i as u32);
+            let learned = p.learned(id);
+            json!({
+                "name": a.name,
+                "skill": p.world.skill_name(a.skill),
+                "pre": names(&mut a.pre.iter().map(|(c, _)| *c)),
+                "post": names(&mut a.post.iter().copied()),
+                "acc": names(&mut btc::acc::acc_of(bt, p, id).into_iter()),
+                "learned": learned.is_some(),
+                "configs": learned.map_or(Vec::new(), |l| l.configs.iter().map(|c| c.name.clone()).collect()),
+            })
+        })
+        .collect();
+    let v = json!({
+        "world": p.world.name,
+        "conditions": p.conditions.iter().map(|c| json!({"name": c.name, "expr": c.source})).collect::<Vec<_>>(),
+        "goals": p.goals.iter().map(|(c, _)| p.cond(*c).name.clone()).collect::<Vec<_>>(),
+        "actions": actions,
+        "acc": btc::emit::acc_table(bt, p)?,
+        "specs": btc::spec::specs(p, bt),
+        "tree": btc::emit::tree_json(bt, p),
+        "dot": btc::emit::dot(bt, p, None),
+    });
+    serde_json::to_string(&v).map_err(|e| e.to_string())
+}
+
+/// Compiles a `.bts` file: `(tree or None, rendered diagnostics, diagnostics as JSON)`.
+/// Only an unreadable root file raises here (`OSError`); compile errors are data, which the
+/// Python side raises as `btc.CompileError`.
+#[pyfunction]
+fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String, String)> {
+    let c = {
+        let w = worlds();
+        btc::compile_file_in(&w, &path).map_err(pyo3::exceptions::PyOSError::new_err)?
+    };
+    let rendered = c.render_diags(false);
+    let diags: Vec<serde_json::Value> = c
+        .diags
+        .iter()
+        .map(|d| {
+            let at = |s: btc::source::Span| {
+                let f = c.sources.get(s.file);
+                let (line, col) = c.sources.line_col(s.file, s.start as usize);
+                let (end_line, end_col) = c.sources.line_col(s.file, s.end as usize);
+                json!({"file": f.name, "line": line, "column": col, "end_line": end_line, "end_column": end_col})
+            };
+            let mut v = at(d.primary.span);
+            v["severity"] = json!(match d.severity {
+                btc::diag::Severity::Error => "error",
+                btc::diag::Severity::Warning => "warning",
+            });
+            v["code"] = json!(d.code);
+            v["message"] = json!(d.message);
+            v["label"] = json!(d.primary.message);
+            v["hint"] = json!(d.hint);
+            v["related"] = d
+                .secondary
+                .iter()
+                .map(|l| {
+                    let mut r = at(l.span);
+                    r["message"] = json!(l.message);
+                    r
+                })
+                .collect();
+            v
+        })
+        .collect();
+    let diags = serde_json::to_string(&diags).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let tree = match c.output {
+        Some((program, bt)) if !c.has_errors() => Some(Py::new(
+            py,
+            Tree {
+                path,
+                program,
+                bt,
+            },
+        )?),
+        _ => None,
+    };
+    Ok((tree, rendered, diags))
+}
+
+/// A Python callable as a policy: `f(obs) -> int`, `obs` a list of floats.
+struct PyPolicy {
+    f: Py<PyAny>,
+    n_actions: usize,
+}
+
+impl ExternalPolicy for PyPolicy {
+    fn pick(&self, obs: &[f32]) -> usize {
+        Python::attach(|py| {
+            let a = self
+                .f
+                .call1(py, (PyList::new(py, obs)?,))
+                .and_then(|a| a.extract::<i64>(py));
+            match a {
+                Ok(a) if (0..self.n_actions as i64).contains(&a) => Ok(a as usize),
+                Ok(a) => Err(PyValueError::new_err(format!(
+                    "a policy returned action {a}, outside the action space 0..{}",
+                    self.n_actions
+                ))),
+                Err(e) => Err(e),
+            }
+        })
+        .unwrap_or_else(|e| raise(e))
+    }
+}
+
+/// `btc.run`: the report `btc run --format json` prints, as JSON text. `policies` is a folder
+/// (`None`: the tree's default) or, with `callables`, one Python callable per learned action of
+/// the one configuration named.
+#[pyfunction]
+#[pyo3(signature = (tree, scenario, episodes, seed, config, max_steps, greedy, folder, callables))]
+#[allow(clippy::too_many_arguments)]
+fn run(
+    py: Python<'_>,
+    tree: &Tree,
+    scenario: String,
+    episodes: usize,
+    seed: u64,
+    config: String,
+    max_steps: Option<u32>,
+    greedy: bool,
+    folder: Option<PathBuf>,
+    callables: Option<Vec<(String, Py<PyAny>)>>,
+) -> PyResult<String> {
+    if let Some(m) = max_steps {
+        if !(1..=btc::world::MAX_EPISODE_STEPS).contains(&m) {
+            return Err(PyValueError::new_err(format!(
+                "`max_steps` must be between 1 and {}",
+                btc::world::MAX_EPISODE_STEPS
+            )));
+        }
+    }
+    let o = EvalOptions {
+        scenario,
+        episodes,
+        seed,
+        configs: match config.as_str() {
+            "all" => Configs::All,
+            c => Configs::One(c.to_string()),
+        },
+        max_steps,
+        pick: if greedy { Pick::Greedy } else { Pick::Sample },
+        policies: folder.unwrap_or_else(|| btc::project::default_policy_dir(&tree.path)),
+    };
+    let w = worlds();
+    let driver = w.of(&tree.program).map_err(PyValueError::new_err)?;
+    let n_actions = tree.program.world.primitive_actions.len();
+    let python_world = pyworld::is_python(tree.program.world);
+    let e = match callables {
+        None => detached(py, python_world, || {
+            driver.evaluate(&tree.path, &tree.program, &tree.bt, &o, None, None)
+        })?,
+        Some(cs) => {
+            let policies: Vec<(String, PyPolicy)> = cs
+                .into_iter()
+                .map(|(name, f)| (name, PyPolicy { f, n_actions }))
+                .collect();
+            let refs: Vec<(&str, &dyn ExternalPolicy)> = policies
+                .iter()
+                .map(|(n, p)| (n.as_str(), p as &dyn ExternalPolicy))
+                .collect();
+            detached(py, true, || {
+                driver.evaluate_external(&tree.path, &tree.program, &tree.bt, &o, &refs)
+            })?
+        }
+    };
+    // Written by hand rather than through `json!`, whose maps sort their keys: the report keeps
+    // the CLI's field order.
+    let err = |e: serde_json::Error| PyRuntimeError::new_err(e.to_string());
+    Ok(format!(
+        "{{\"report\":{},\"notes\":{}}}",
+        serde_json::to_string(&e.report).map_err(err)?,
+        serde_json::to_string(&e.notes).map_err(err)?
+    ))
+}
+
+/// Environments of one learned action, stepped together in Rust: `step` writes every env's
+/// results into the caller's buffers. An env whose episode ended has already moved on to its
+/// next episode (its row of `obs` is that episode's first; `final_obs` holds where it ended).
+#[pyclass(module = "btc._native")]
+struct Envs {
+    // Python may call from any thread; each call takes the lock for its whole length.
+    envs: std::sync::Mutex<Vec<Box<dyn EpisodeEnv>>>,
+    obs_len: usize,
+    n_actions: usize,
+}
+
+/// Copies `data` into a writable, C-contiguous buffer of exactly its length.
+fn fill<T: pyo3::buffer::Element + Copy>(
+    py: Python<'_>,
+    buf: &PyBuffer<T>,
+    data: &[T],
+) -> PyResult<()> {
+    if buf.item_count() != data.len() {
+        return Err(PyValueError::new_err(format!(
+            "a buffer of {} items where {} were expected",
+            buf.item_count(),
+            data.len()
+        )));
+    }
+    buf.copy_from_slice(py, data)
+}
+
+impl Envs {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<Box<dyn EpisodeEnv>>> {
+        // A Python exception unwinding out of a step poisons the lock; the envs are as the
+        // exception left them, which is what Python code expects of an env that raised.
+        self.envs.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+#[pymethods]
+impl Envs {
+    #[new]
+    #[pyo3(signature = (tree, action, config, scenario, seeds))]
+    fn new(
+        tree: &Tree,
+        action: &str,
+        config: &str,
+        scenario: Option<String>,
+        seeds: Vec<u64>,
+    ) -> PyResult<Envs> {
+        if seeds.is_empty() {
+            return Err(PyValueError::new_err("at least one environment"));
+        }
+        let w = worlds();
+        let driver = w.of(&tree.program).map_err(PyValueError::new_err)?;
+        let envs = guarded(|| {
+            seeds
+                .iter()
+                .map(|&s| {
+                    driver.episode_env(
+                        &tree.path,
+                        &tree.program,
+                        &tree.bt,
+                        action,
+                        config,
+                        scenario.as_deref(),
+                        s,
+                    )
+                })
+                .collect::<Result<Vec<_>, String>>()
+        })?;
+        let (obs_len, n_actions) = (envs[0].obs_len(), envs[0].n_actions());
+        Ok(Envs {
+            envs: std::sync::Mutex::new(envs),
+            obs_len,
+            n_actions,
+        })
+    }
+
+    #[getter]
+    fn obs_len(&self) -> usize {
+        self.obs_len
+    }
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.lock().len()
+    }
+
+    /// Starts an episode in env `index` (see `EpisodeEnv::reset`) and writes its first
+    /// observation into `obs` (float32, one row).
+    #[pyo3(signature = (index, seed, obs))]
+    fn reset_one(
+        &self,
+        py: Python<'_>,
+        index: usize,
+        seed: Option<u64>,
+        obs: PyBuffer<f32>,
+    ) -> PyResult<()> {
+        let mut envs = self.lock();
+        let env = envs
+            .get_mut(index)
+            .ok_or_else(|| PyValueError::new_err(format!("no environment {index}")))?;
+        let o = guarded(|| env.reset(seed))?;
+        fill(py, &obs, &o)
+    }
+
+    /// One step of every env: `actions` (int64, one per env) in; out: observations (float32,
+    /// N x obs), rewards (float32, N), `flags` (uint8, N x 4: terminated, truncated, an ACC of
+    /// the action false after the step, its postcondition true) and, for envs whose episode ended,
+    /// the observation it ended at (`final_obs`, N x obs; other rows left as they were).
+    fn step(
+        &self,
+        py: Python<'_>,
+        actions: PyBuffer<i64>,
+        obs: PyBuffer<f32>,
+        rewards: PyBuffer<f32>,
+        flags: PyBuffer<u8>,
+        final_obs: PyBuffer<f32>,
+    ) -> PyResult<()> {
+        let mut envs = self.lock();
+        let n = envs.len();
+        let acts = actions.to_vec(py)?;
+        if acts.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "{} actions for {n} environments",
+                acts.len()
+            )));
+        }
+        if let Some(a) = acts.iter().find(|&&a| a < 0 || a as usize >= self.n_actions) {
+            return Err(PyValueError::new_err(format!(
+                "action {a} is outside the action space 0..{}",
+                self.n_actions
+            )));
+        }
+        let mut ends = final_obs.to_vec(py)?;
+        if ends.len() != n * self.obs_len {
+            return Err(PyValueError::new_err("`final_obs` must hold N x obs floats"));
+        }
+        let steps: Vec<Step> = guarded(|| {
+            envs.iter_mut()
+                .zip(&acts)
+                .map(|(e, &a)| e.step(a as usize))
+                .collect()
+        })?;
+        let k = self.obs_len;
+        let mut o = Vec::with_capacity(n * k);
+        for (i, s) in steps.iter().enumerate() {
+            o.extend_from_slice(&s.obs);
+            if let Some(f) = &s.final_obs {
+                ends[i * k..(i + 1) * k].copy_from_slice(f);
+            }
+        }
+        fill(py, &obs, &o)?;
+        fill(py, &rewards, &steps.iter().map(|s| s.reward).collect::<Vec<_>>())?;
+        let f: Vec<u8> = steps
+            .iter()
+            .flat_map(|s| [s.terminated, s.truncated, s.acc_violated, s.post].map(u8::from))
+            .collect();
+        fill(py, &flags, &f)?;
+        fill(py, &final_obs, &ends)
+    }
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Tree>()?;
+    m.add_class::<Envs>()?;
+    m.add_function(wrap_pyfunction!(compile, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(pyworld::register_world, m)?)?;
+    m.add_function(wrap_pyfunction!(pyworld::world_names, m)?)?;
+    m.add("MAX_PYTHON_WORLDS", pyworld::MAX_PYTHON_WORLDS)?;
+    Ok(())
+}

@@ -1,0 +1,499 @@
+//! Worlds written in Python: a class with a `vocabulary` and the methods of `btc.World`, behind
+//! btc's `World` trait. The trait's vocabulary is a function of the type, not of a value, so each
+//! registered class gets a type of its own, `PyWorld<K>` for a slot `K` of [`MAX_PYTHON_WORLDS`].
+
+use crate::{raise, WORLDS};
+use btc::world::{
+    Act, Nouns, OutcomeSpec, Param, RewardSpec, Scenario, ScenarioError, SensorSpec, Sign,
+    SkillRef, SkillSpec, Ty, Vocabulary, World,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use std::sync::{Arc, OnceLock};
+
+/// How many Python worlds one process can register.
+pub const MAX_PYTHON_WORLDS: usize = 8;
+
+/// A registered class and the vocabulary read from it (leaked: it lives as long as the process,
+/// as the embedded worlds' static vocabularies do).
+struct Registered {
+    vocab: &'static Vocabulary,
+    class: Py<PyAny>,
+}
+
+static SLOTS: [OnceLock<Registered>; MAX_PYTHON_WORLDS] = [const { OnceLock::new() }; MAX_PYTHON_WORLDS];
+
+fn slot(k: usize) -> &'static Registered {
+    SLOTS[k]
+        .get()
+        .expect("a PyWorld<K> is only built after slot K is registered")
+}
+
+/// Whether `v` is the vocabulary of a world written in Python.
+pub fn is_python(v: &Vocabulary) -> bool {
+    SLOTS
+        .iter()
+        .any(|s| s.get().is_some_and(|r| std::ptr::eq(r.vocab, v)))
+}
+
+fn leak(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
+
+fn leak_all<T>(v: Vec<T>) -> &'static [T] {
+    Box::leak(v.into_boxed_slice())
+}
+
+/// A name a `.bts` file can write: a letter or `_`, then letters, digits and `_`.
+fn check_identifier(what: &str, name: &str) -> Result<(), String> {
+    let mut chars = name.chars();
+    let ok = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} `{name}` is not a name a .bts file can write (a letter or `_`, then letters, digits and `_`)"
+        ))
+    }
+}
+
+fn unique<'a>(what: &str, names: impl IntoIterator<Item = &'a str>) -> Result<(), String> {
+    let mut seen = std::collections::HashSet::new();
+    for n in names {
+        if !seen.insert(n) {
+            return Err(format!("two {what}s are called `{n}`"));
+        }
+    }
+    Ok(())
+}
+
+/// The vocabulary a class declares (`btc.Vocabulary`), checked.
+fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
+    let text = |o: &Bound<'_, PyAny>, attr: &str| -> PyResult<String> { o.getattr(attr)?.extract() };
+    let name = text(v, "name")?;
+    let nouns_py: Vec<(String, Vec<String>)> = v
+        .getattr("nouns")?
+        .call_method0("items")?
+        .try_iter()?
+        .map(|kv| kv.and_then(|kv| kv.extract()))
+        .collect::<PyResult<_>>()?;
+    let bad = |m: String| PyValueError::new_err(format!("world `{name}`: {m}"));
+    check_identifier("the world's name", &name).map_err(bad)?;
+    let param = |p: Option<String>| -> Result<Param, String> {
+        match p {
+            None => Ok(Param::None),
+            Some(kind) => nouns_py
+                .iter()
+                .position(|(k, _)| *k == kind)
+                .map(Param::Noun)
+                .ok_or_else(|| format!("no noun list `{kind}` in `nouns`")),
+        }
+    };
+    for (kind, names) in &nouns_py {
+        if names.is_empty() {
+            return Err(bad(format!("the noun list `{kind}` is empty")));
+        }
+        for n in names {
+            check_identifier(&format!("a {kind}"), n).map_err(bad)?;
+        }
+        unique(kind, names.iter().map(String::as_str)).map_err(bad)?;
+    }
+    let mut sensors = Vec::new();
+    for s in v.getattr("sensors")?.try_iter()? {
+        let s = s?;
+        let sname = text(&s, "name")?;
+        check_identifier("a sensor", &sname).map_err(bad)?;
+        let ty = match text(&s, "type")?.as_str() {
+            "num" => Ty::Num,
+            "bool" => Ty::Bool,
+            t => return Err(bad(format!("sensor `{sname}` has type `{t}`: use \"num\" or \"bool\""))),
+        };
+        sensors.push(SensorSpec {
+            name: leak(sname),
+            param: param(s.getattr("param")?.extract()?).map_err(bad)?,
+            ty,
+            doc: leak(text(&s, "doc")?),
+        });
+    }
+    unique("sensor", sensors.iter().map(|s| s.name)).map_err(bad)?;
+    let mut skills = Vec::new();
+    for s in v.getattr("skills")?.try_iter()? {
+        let s = s?;
+        let sname = text(&s, "name")?;
+        check_identifier("a skill", &sname).map_err(bad)?;
+        skills.push(SkillSpec {
+            name: leak(sname),
+            param: param(s.getattr("param")?.extract()?).map_err(bad)?,
+            doc: leak(text(&s, "doc")?),
+        });
+    }
+    unique("skill", skills.iter().map(|s| s.name)).map_err(bad)?;
+    let primitives: Vec<String> = v.getattr("primitive_actions")?.extract()?;
+    if primitives.is_empty() || primitives.len() > 256 {
+        return Err(bad(format!(
+            "{} primitive actions: a policy's action space needs 1 to 256",
+            primitives.len()
+        )));
+    }
+    unique("primitive action", primitives.iter().map(String::as_str)).map_err(bad)?;
+    let observation: Vec<String> = v.getattr("observation")?.extract()?;
+    if observation.is_empty() {
+        return Err(bad("the observation names no entries".into()));
+    }
+    let mut outcomes = Vec::new();
+    for o in v.getattr("outcomes")?.try_iter()? {
+        let o = o?;
+        let oname = text(&o, "name")?;
+        check_identifier("an outcome", &oname).map_err(bad)?;
+        outcomes.push(OutcomeSpec {
+            name: leak(oname),
+            doc: leak(text(&o, "doc")?),
+        });
+    }
+    unique("outcome", outcomes.iter().map(|o| o.name)).map_err(bad)?;
+    let mut rewards = Vec::new();
+    for r in v.getattr("rewards")?.try_iter()? {
+        let r = r?;
+        let setting = text(&r, "setting")?;
+        check_identifier("a reward setting", &setting).map_err(bad)?;
+        let sign = match text(&r, "sign")?.as_str() {
+            "nonnegative" => Sign::NonNegative,
+            "nonpositive" => Sign::NonPositive,
+            s => {
+                return Err(bad(format!(
+                    "reward `{setting}` has sign `{s}`: use \"nonnegative\" or \"nonpositive\""
+                )))
+            }
+        };
+        rewards.push(RewardSpec {
+            setting: leak(setting),
+            doc: leak(text(&r, "doc")?),
+            sign,
+            why: leak(text(&r, "why")?),
+        });
+    }
+    unique("reward setting", rewards.iter().map(|r| r.setting)).map_err(bad)?;
+    let version = text(v, "version")?;
+    let nouns = nouns_py
+        .into_iter()
+        .map(|(kind, names)| Nouns {
+            kind: leak(kind),
+            names: leak_all(names.into_iter().map(leak).collect()),
+        })
+        .collect();
+    let vocab = Vocabulary {
+        name: leak(name.clone()),
+        sensors: leak_all(sensors),
+        skills: leak_all(skills),
+        nouns: leak_all(nouns),
+        primitive_actions: leak_all(primitives.into_iter().map(leak).collect()),
+        observation_size: observation.len(),
+        observation: leak_all(observation.into_iter().map(leak).collect()),
+        outcomes: leak_all(outcomes),
+        outcome_heading: leak(text(v, "outcome_heading")?),
+        rewards: leak_all(rewards),
+        version: leak(version),
+    };
+    if vocab.slot_count() > u16::MAX as usize {
+        return Err(bad("more sensor slots than 65,535".into()));
+    }
+    Ok(vocab)
+}
+
+/// `btc.register_world(cls)`: makes `world NAME` in `.bts` files name the class.
+#[pyfunction]
+pub fn register_world(class: Bound<'_, PyAny>) -> PyResult<()> {
+    let vocab = vocabulary_of(&class.getattr("vocabulary")?)?;
+    let mut w = WORLDS.write().unwrap_or_else(|e| e.into_inner());
+    if w.get(vocab.name).is_some() {
+        return Err(PyValueError::new_err(format!(
+            "a world named `{}` is registered already (a process registers a world once)",
+            vocab.name
+        )));
+    }
+    let k = SLOTS.iter().position(|s| s.get().is_none()).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "a process can register at most {MAX_PYTHON_WORLDS} Python worlds"
+        ))
+    })?;
+    let vocab: &'static Vocabulary = Box::leak(Box::new(vocab));
+    let registered = Registered {
+        vocab,
+        class: class.unbind(),
+    };
+    if SLOTS[k].set(registered).is_err() {
+        unreachable!("slots are only set with the registry's lock held");
+    }
+    let done = match k {
+        0 => w.register::<PyWorld<0>>(),
+        1 => w.register::<PyWorld<1>>(),
+        2 => w.register::<PyWorld<2>>(),
+        3 => w.register::<PyWorld<3>>(),
+        4 => w.register::<PyWorld<4>>(),
+        5 => w.register::<PyWorld<5>>(),
+        6 => w.register::<PyWorld<6>>(),
+        7 => w.register::<PyWorld<7>>(),
+        _ => unreachable!("MAX_PYTHON_WORLDS slots"),
+    };
+    done.map(|_| ()).map_err(PyValueError::new_err)
+}
+
+/// The names of the worlds `.bts` files may name now.
+#[pyfunction]
+pub fn world_names() -> Vec<&'static str> {
+    crate::worlds().names()
+}
+
+/// A Python world's scenario: a RON struct with at least `name` and `max_steps`, handed to the
+/// class as a dict (`description` and the rest as written).
+#[derive(Clone, Debug)]
+pub struct PyScenario {
+    name: String,
+    max_steps: u32,
+    /// The whole scenario as JSON, for the class.
+    json: String,
+    /// The JSON without `name` and `description`: what a policy trained in it depends on.
+    contents: String,
+}
+
+impl Scenario for PyScenario {
+    fn from_ron(text: &str) -> Result<PyScenario, ScenarioError> {
+        let value: ron::Value = btc::world::parse_ron(text)?;
+        let top = |m: &str| ScenarioError {
+            code: "S0001",
+            message: m.to_string(),
+            at: btc::world::Where::LineCol(1, 1),
+            hint: "a Python world's scenario is a RON struct, `(name: \"...\", max_steps: N, ...)`"
+                .into(),
+        };
+        let json = serde_json::to_value(&value).map_err(|e| top(&e.to_string()))?;
+        let serde_json::Value::Object(mut map) = json else {
+            return Err(top("the scenario is not a struct"));
+        };
+        let name = match map.get("name") {
+            Some(serde_json::Value::String(s)) => s.clone(),
+            _ => return Err(top("the scenario has no `name` string")),
+        };
+        let max_steps = match map.get("max_steps").and_then(|v| v.as_u64()) {
+            Some(n) => u32::try_from(n).unwrap_or(u32::MAX),
+            None => return Err(top("the scenario has no whole-number `max_steps`")),
+        };
+        btc::world::check_max_steps(max_steps)?;
+        let whole = serde_json::Value::Object(map.clone()).to_string();
+        map.remove("name");
+        map.remove("description");
+        Ok(PyScenario {
+            name,
+            max_steps,
+            json: whole,
+            contents: serde_json::Value::Object(map).to_string(),
+        })
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn max_steps(&self) -> u32 {
+        self.max_steps
+    }
+    fn contents(&self) -> String {
+        self.contents.clone()
+    }
+}
+
+/// What a Python world's `act` returns and `step` takes: the world's own integer code (a
+/// primitive action's index, or whatever else its skills use), or `None` when no action runs.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct PyControl(Option<i64>);
+
+impl std::fmt::Debug for PyControl {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self.0 {
+            Some(c) => write!(f, "{c}"),
+            None => f.write_str("idle"),
+        }
+    }
+}
+
+/// One episode of a Python world: the class's instance and what btc reads of it after each step.
+pub struct PyWorld<const K: usize> {
+    obj: Py<PyAny>,
+    sensors: Vec<f64>,
+    terms: Vec<f64>,
+    outcome: Option<usize>,
+    tick: u32,
+}
+
+/// Calls `f` with the GIL; a Python exception ends the Rust call (see [`raise`]).
+fn with_gil<T>(f: impl FnOnce(Python<'_>) -> PyResult<T>) -> T {
+    Python::attach(f).unwrap_or_else(|e| raise(e))
+}
+
+impl<const K: usize> PyWorld<K> {
+    /// Reads the sensors, the outcome and the reward terms after a reset or a step.
+    fn read(&mut self, py: Python<'_>) -> PyResult<()> {
+        let v = slot(K).vocab;
+        let o = self.obj.bind(py);
+        let sensors: Vec<f64> = o.call_method0("sensors")?.extract()?;
+        if sensors.len() != v.slot_count() {
+            return Err(PyValueError::new_err(format!(
+                "world `{}`: `sensors()` returned {} values, the vocabulary has {} slots ({})",
+                v.name,
+                sensors.len(),
+                v.slot_count(),
+                slot_names(v).join(", ")
+            )));
+        }
+        self.sensors = sensors;
+        let outcome: Option<String> = o.call_method0("outcome")?.extract()?;
+        self.outcome = match outcome {
+            None => None,
+            Some(name) => Some(v.outcomes.iter().position(|x| x.name == name).ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "world `{}`: `outcome()` returned `{name}`, not one of its outcomes",
+                    v.name
+                ))
+            })?),
+        };
+        if !v.rewards.is_empty() {
+            let terms: Vec<f64> = o.call_method0("reward_terms")?.extract()?;
+            if terms.len() != v.rewards.len() {
+                return Err(PyValueError::new_err(format!(
+                    "world `{}`: `reward_terms()` returned {} values for {} reward settings",
+                    v.name,
+                    terms.len(),
+                    v.rewards.len()
+                )));
+            }
+            self.terms = terms;
+        }
+        Ok(())
+    }
+
+    /// The skill's name and argument, as the class's methods take them.
+    fn skill_args(s: SkillRef) -> (&'static str, Option<&'static str>) {
+        let v = slot(K).vocab;
+        let spec = &v.skills[s.skill as usize];
+        match spec.param {
+            Param::None => (spec.name, None),
+            p => (spec.name, Some(v.params(p)[s.arg as usize])),
+        }
+    }
+}
+
+/// The sensor slots' names in order (`at(door)` for a parameterised sensor).
+pub fn slot_names(v: &Vocabulary) -> Vec<String> {
+    v.sensors
+        .iter()
+        .flat_map(|s| match s.param {
+            Param::None => vec![s.name.to_string()],
+            p => v.params(p).iter().map(|n| format!("{}({n})", s.name)).collect(),
+        })
+        .collect()
+}
+
+impl<const K: usize> World for PyWorld<K> {
+    type Scenario = PyScenario;
+    /// The scenario as the dict every episode's instance is built from.
+    type Layout = Py<PyAny>;
+    type Control = PyControl;
+    type Skill = SkillRef;
+    type Trace = serde_json::Value;
+
+    fn vocabulary() -> &'static Vocabulary {
+        slot(K).vocab
+    }
+    fn layout(scenario: &PyScenario) -> Py<PyAny> {
+        with_gil(|py| {
+            Ok(py
+                .import("json")?
+                .call_method1("loads", (scenario.json.as_str(),))?
+                .unbind())
+        })
+    }
+    fn reset(_: &PyScenario, layout: &Arc<Py<PyAny>>, seed: u64) -> Self {
+        with_gil(|py| {
+            let obj = slot(K).class.call1(py, (layout.clone_ref(py), seed))?;
+            let mut w = PyWorld {
+                obj,
+                sensors: Vec::new(),
+                terms: vec![0.0; slot(K).vocab.rewards.len()],
+                outcome: None,
+                tick: 0,
+            };
+            w.read(py)?;
+            Ok(w)
+        })
+    }
+    fn sensors(&self) -> &[f64] {
+        &self.sensors
+    }
+    fn skill(r: SkillRef) -> SkillRef {
+        r
+    }
+    fn act(&mut self, skill: SkillRef) -> Act<PyControl> {
+        let (name, arg) = Self::skill_args(skill);
+        with_gil(|py| {
+            let c: Option<i64> = self.obj.call_method1(py, "act", (name, arg))?.extract(py)?;
+            Ok(match c {
+                Some(c) => Act::Do(PyControl(Some(c))),
+                None => Act::Fail,
+            })
+        })
+    }
+    fn primitive(i: usize) -> PyControl {
+        PyControl(Some(i as i64))
+    }
+    fn idle() -> PyControl {
+        PyControl(None)
+    }
+    fn observe(&self, about: SkillRef, out: &mut [f32]) {
+        let (name, arg) = Self::skill_args(about);
+        let obs: Vec<f32> = with_gil(|py| self.obj.call_method1(py, "observe", (name, arg))?.extract(py));
+        if obs.len() != out.len() {
+            raise(PyValueError::new_err(format!(
+                "world `{}`: `observe()` returned {} values, the observation has {}",
+                slot(K).vocab.name,
+                obs.len(),
+                out.len()
+            )));
+        }
+        out.copy_from_slice(&obs);
+    }
+    fn step(&mut self, control: PyControl) {
+        with_gil(|py| {
+            self.obj.call_method1(py, "step", (control.0,))?;
+            self.tick += 1;
+            self.read(py)
+        })
+    }
+    fn tick(&self) -> u32 {
+        self.tick
+    }
+    fn outcome(&self) -> Option<usize> {
+        self.outcome
+    }
+    fn reward_terms(&self, out: &mut [f64]) {
+        out.copy_from_slice(&self.terms);
+    }
+    fn trace(&self) -> serde_json::Value {
+        with_gil(|py| {
+            let text: String = py
+                .import("json")?
+                .call_method1("dumps", (self.obj.call_method0(py, "trace")?,))?
+                .extract()?;
+            match serde_json::from_str(&text) {
+                Ok(v @ serde_json::Value::Object(_)) => Ok(v),
+                _ => Err(PyValueError::new_err("`trace()` must return a dict")),
+            }
+        })
+    }
+    fn render(&self) -> String {
+        with_gil(|py| self.obj.call_method0(py, "render")?.extract(py))
+    }
+    fn status(&self) -> String {
+        with_gil(|py| self.obj.call_method0(py, "status")?.extract(py))
+    }
+}
