@@ -577,9 +577,15 @@ where
     let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
     let mission = Mission::<W>::new(p, bt, scenario)?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
-    let tally = tally_many(&mission, config, o.episodes, o.seed, max_steps, &mut None, |_| {
-        External::new(set.clone())
-    })?;
+    let tally = tally_many(
+        &mission,
+        config,
+        o.episodes,
+        o.seed,
+        max_steps,
+        &mut None,
+        |_| External::new(set.clone()),
+    )?;
     Ok(Evaluation {
         report: Report {
             scenario: scenario_value(&o.scenario),

@@ -181,16 +181,10 @@ fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String,
             v
         })
         .collect();
-    let diags = serde_json::to_string(&diags).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let diags =
+        serde_json::to_string(&diags).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let tree = match c.output {
-        Some((program, bt)) if !c.has_errors() => Some(Py::new(
-            py,
-            Tree {
-                path,
-                program,
-                bt,
-            },
-        )?),
+        Some((program, bt)) if !c.has_errors() => Some(Py::new(py, Tree { path, program, bt })?),
         _ => None,
     };
     Ok((tree, rendered, diags))
@@ -420,7 +414,10 @@ impl Envs {
                 acts.len()
             )));
         }
-        if let Some(a) = acts.iter().find(|&&a| a < 0 || a as usize >= self.n_actions) {
+        if let Some(a) = acts
+            .iter()
+            .find(|&&a| a < 0 || a as usize >= self.n_actions)
+        {
             return Err(PyValueError::new_err(format!(
                 "action {a} is outside the action space 0..{}",
                 self.n_actions
@@ -428,7 +425,9 @@ impl Envs {
         }
         let mut ends = final_obs.to_vec(py)?;
         if ends.len() != n * self.obs_len {
-            return Err(PyValueError::new_err("`final_obs` must hold N x obs floats"));
+            return Err(PyValueError::new_err(
+                "`final_obs` must hold N x obs floats",
+            ));
         }
         let steps: Vec<Step> = guarded(|| {
             envs.iter_mut()
@@ -445,7 +444,11 @@ impl Envs {
             }
         }
         fill(py, &obs, &o)?;
-        fill(py, &rewards, &steps.iter().map(|s| s.reward).collect::<Vec<_>>())?;
+        fill(
+            py,
+            &rewards,
+            &steps.iter().map(|s| s.reward).collect::<Vec<_>>(),
+        )?;
         let f: Vec<u8> = steps
             .iter()
             .flat_map(|s| [s.terminated, s.truncated, s.acc_violated, s.post].map(u8::from))

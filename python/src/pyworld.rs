@@ -21,7 +21,8 @@ struct Registered {
     class: Py<PyAny>,
 }
 
-static SLOTS: [OnceLock<Registered>; MAX_PYTHON_WORLDS] = [const { OnceLock::new() }; MAX_PYTHON_WORLDS];
+static SLOTS: [OnceLock<Registered>; MAX_PYTHON_WORLDS] =
+    [const { OnceLock::new() }; MAX_PYTHON_WORLDS];
 
 fn slot(k: usize) -> &'static Registered {
     SLOTS[k]
@@ -72,7 +73,8 @@ fn unique<'a>(what: &str, names: impl IntoIterator<Item = &'a str>) -> Result<()
 
 /// The vocabulary a class declares (`btc.Vocabulary`), checked.
 fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
-    let text = |o: &Bound<'_, PyAny>, attr: &str| -> PyResult<String> { o.getattr(attr)?.extract() };
+    let text =
+        |o: &Bound<'_, PyAny>, attr: &str| -> PyResult<String> { o.getattr(attr)?.extract() };
     let name = text(v, "name")?;
     let nouns_py: Vec<(String, Vec<String>)> = v
         .getattr("nouns")?
@@ -109,7 +111,11 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
         let ty = match text(&s, "type")?.as_str() {
             "num" => Ty::Num,
             "bool" => Ty::Bool,
-            t => return Err(bad(format!("sensor `{sname}` has type `{t}`: use \"num\" or \"bool\""))),
+            t => {
+                return Err(bad(format!(
+                    "sensor `{sname}` has type `{t}`: use \"num\" or \"bool\""
+                )))
+            }
         };
         sensors.push(SensorSpec {
             name: leak(sname),
@@ -214,11 +220,14 @@ pub fn register_world(class: Bound<'_, PyAny>) -> PyResult<()> {
             vocab.name
         )));
     }
-    let k = SLOTS.iter().position(|s| s.get().is_none()).ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "a process can register at most {MAX_PYTHON_WORLDS} Python worlds"
-        ))
-    })?;
+    let k = SLOTS
+        .iter()
+        .position(|s| s.get().is_none())
+        .ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "a process can register at most {MAX_PYTHON_WORLDS} Python worlds"
+            ))
+        })?;
     let vocab: &'static Vocabulary = Box::leak(Box::new(vocab));
     let registered = Registered {
         vocab,
@@ -350,12 +359,14 @@ impl<const K: usize> PyWorld<K> {
         let outcome: Option<String> = o.call_method0("outcome")?.extract()?;
         self.outcome = match outcome {
             None => None,
-            Some(name) => Some(v.outcomes.iter().position(|x| x.name == name).ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "world `{}`: `outcome()` returned `{name}`, not one of its outcomes",
-                    v.name
-                ))
-            })?),
+            Some(name) => Some(v.outcomes.iter().position(|x| x.name == name).ok_or_else(
+                || {
+                    PyValueError::new_err(format!(
+                        "world `{}`: `outcome()` returned `{name}`, not one of its outcomes",
+                        v.name
+                    ))
+                },
+            )?),
         };
         if !v.rewards.is_empty() {
             let terms: Vec<f64> = o.call_method0("reward_terms")?.extract()?;
@@ -389,7 +400,11 @@ pub fn slot_names(v: &Vocabulary) -> Vec<String> {
         .iter()
         .flat_map(|s| match s.param {
             Param::None => vec![s.name.to_string()],
-            p => v.params(p).iter().map(|n| format!("{}({n})", s.name)).collect(),
+            p => v
+                .params(p)
+                .iter()
+                .map(|n| format!("{}({n})", s.name))
+                .collect(),
         })
         .collect()
 }
@@ -451,7 +466,11 @@ impl<const K: usize> World for PyWorld<K> {
     }
     fn observe(&self, about: SkillRef, out: &mut [f32]) {
         let (name, arg) = Self::skill_args(about);
-        let obs: Vec<f32> = with_gil(|py| self.obj.call_method1(py, "observe", (name, arg))?.extract(py));
+        let obs: Vec<f32> = with_gil(|py| {
+            self.obj
+                .call_method1(py, "observe", (name, arg))?
+                .extract(py)
+        });
         if obs.len() != out.len() {
             raise(PyValueError::new_err(format!(
                 "world `{}`: `observe()` returned {} values, the observation has {}",

@@ -462,7 +462,9 @@ where
     })?;
     let world = W::vocabulary().name;
     let scenario: W::Scenario = match (scenario, cfg.scenario) {
-        (Some(s), _) => crate::world::load_scenario(&crate::project::scenario_path(tree, world, s)?)?,
+        (Some(s), _) => {
+            crate::world::load_scenario(&crate::project::scenario_path(tree, world, s)?)?
+        }
         (None, Some(n)) => crate::project::numbered_scenario(tree, world, n)?,
         (None, None) => {
             return Err(format!(

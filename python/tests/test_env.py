@@ -1,0 +1,187 @@
+"""Gymnasium environments: the checker, determinism, the vector env, rewards and ends as Definition 6 says."""
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import btc
+
+CASES = [
+    ("trees/minecraft.bts", "chase_cow", "nr_ee"),
+    ("trees/minecraft.bts", "chase_cow", "standard"),
+    ("trees/minecraft.bts", "defeat_hostile", "end_episode"),
+    ("trees/warehouse.bts", "drive_to_zone", "nr_ee"),
+]
+
+
+@pytest.fixture(scope="module")
+def programs(repo):
+    return {t: btc.compile(repo / t) for t in {c[0] for c in CASES}}
+
+
+def spec_of(p, action, config):
+    return next(s for s in p.specs["specs"] if s["action"] == action and s["config"] == config)
+
+
+@pytest.mark.parametrize("tree,action,config", CASES)
+def test_gymnasium_check_env(programs, tree, action, config):
+    env = btc.make_env(programs[tree], action, config, seed=0)
+    check_env(env, skip_render_check=True)
+    spec = spec_of(programs[tree], action, config)
+    assert env.observation_space.shape == (spec["observation"]["size"],)
+    assert env.action_space.n == spec["action_space"]["discrete"]
+
+
+def rollout(env, actions, seed):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, r, te, tr, info = env.step(a)
+        out.append((obs, r, te, tr, info["acc_violated"], info["post"]))
+        if te or tr:
+            out.append(env.reset()[0])
+    return out
+
+
+def same(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        if isinstance(x, tuple):
+            np.testing.assert_array_equal(x[0], y[0])
+            assert x[1:] == y[1:]
+        else:
+            np.testing.assert_array_equal(x, y)
+
+
+def test_reset_with_a_seed_is_deterministic(programs):
+    p = programs["trees/minecraft.bts"]
+    actions = np.random.default_rng(7).integers(0, 6, 600)
+    a = rollout(btc.make_env(p, "chase_cow", "nr_ee", seed=1), actions, seed=42)
+    env = btc.make_env(p, "chase_cow", "nr_ee", seed=2)
+    rollout(env, actions[:50], seed=3)  # whatever happened before
+    b = rollout(env, actions, seed=42)
+    same(a, b)
+    c = rollout(env, actions, seed=43)
+    assert not np.array_equal(a[0], c[0]) or any(
+        not np.array_equal(x[0], y[0]) for x, y in zip(a[1:], c[1:]) if isinstance(x, tuple) and isinstance(y, tuple)
+    ), "another seed, another stream of worlds"
+
+
+@pytest.mark.parametrize("tree,action,config", CASES[:1] + CASES[3:])
+def test_vector_env_equals_single_envs_step_for_step(programs, tree, action, config):
+    n, steps = 4, 500
+    p = programs[tree]
+    vec = btc.make_vec_env(p, action, config, n, seed=10)
+    singles = [btc.make_env(p, action, config, seed=10 + i) for i in range(n)]
+    obs, _ = vec.reset()
+    for i, e in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], e.reset()[0])
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(steps):
+        acts = rng.integers(0, vec.single_action_space.n, n)
+        obs, rew, te, tr, infos = vec.step(acts)
+        for i, e in enumerate(singles):
+            o, r, t1, t2, info = e.step(int(acts[i]))
+            assert (rew[i], te[i], tr[i]) == (np.float32(r), t1, t2)
+            assert infos["acc_violated"][i] == info["acc_violated"] and infos["post"][i] == info["post"]
+            if t1 or t2:
+                ends += 1
+                assert infos["_final_obs"][i]
+                np.testing.assert_array_equal(infos["final_obs"][i], o)
+                np.testing.assert_array_equal(obs[i], e.reset()[0])
+            else:
+                np.testing.assert_array_equal(obs[i], o)
+    assert ends > 0, "the comparison crossed episode ends"
+
+
+def test_vector_env_reset_seeds(programs):
+    p = programs["trees/minecraft.bts"]
+    vec = btc.make_vec_env(p, "chase_cow", "nr_ee", 3, seed=0)
+    a, _ = vec.reset(seed=5)
+    b, _ = vec.reset(seed=[5, 6, 7])
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(a[1], btc.make_env(p, "chase_cow", "nr_ee").reset(seed=6)[0])
+    with pytest.raises(ValueError):
+        vec.step(np.array([0, 1, 99]))
+    with pytest.raises(ValueError):
+        vec.reset(seed=[1, 2])
+
+
+def cautious(obs, n=24):
+    """A good policy for the corridor's `cross`: past the cleaner only while it rests."""
+    pos, cleaner, heading, resting = obs[0] * n, obs[1] * n, obs[2], obs[3]
+    ahead = cleaner - pos
+    if resting or ahead < -1:
+        return 2
+    if ahead <= 2:
+        return 0
+    return 2 if heading > 0 else 1
+
+
+SMOKE = [
+    ("trees/minecraft.bts", "chase_cow", "nr_ee", None),
+    ("trees/minecraft.bts", "chase_cow", "standard", None),
+    ("trees/warehouse.bts", "drive_to_zone", "neg_reward", None),
+    ("python/examples/corridor.bts", "cross", "nr_ee", cautious),
+    ("python/examples/corridor.bts", "cross", "standard", cautious),
+]
+
+
+@pytest.mark.parametrize("tree,action,config,policy", SMOKE)
+def test_actions_earn_and_end_as_the_spec_says(repo, corridor, tree, action, config, policy):
+    """A short training smoke test without a learner: random (or mostly good) actions, every
+    reward and every end checked against the spec."""
+    p = btc.compile(repo / tree)
+    spec = spec_of(p, action, config)
+    m_p, m_acc, m_t = (spec["reward"][k] for k in ("m_p", "m_acc", "m_t"))
+    max_steps = spec["termination"]["max_steps"]
+    end_on_acc = spec["termination"]["on_acc_violation"]
+    env = btc.make_env(p, action, config, seed=3)
+    obs, _ = env.reset(seed=3)
+    rng = np.random.default_rng(1)
+    length, seen = 0, {"post": 0, "acc": 0, "truncated": 0, "plain": 0}
+    for _ in range(20000):
+        a = policy(obs) if policy and rng.random() < 0.9 else int(rng.integers(0, env.action_space.n))
+        obs, r, te, tr, info = env.step(a)
+        length += 1
+        assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
+        assert length <= max_steps
+        if info["post"]:
+            seen["post"] += 1
+            assert te and not tr and r == pytest.approx(m_p), "the postcondition ends the episode with m_p"
+        elif info["acc_violated"]:
+            seen["acc"] += 1
+            if end_on_acc:
+                assert te and r == pytest.approx(m_acc), "end_on_acc ends the episode with m_acc"
+        elif not te:
+            seen["plain"] += 1
+            # m_t for the step, plus m_t or m_acc for each tick the rest of the tree ran after it.
+            assert r <= m_t + 1e-4 and r >= min(m_t, m_acc) * 10000
+        if tr:
+            seen["truncated"] += 1
+            # The learn block's `max_steps`, or the scenario's own step limit, which comes first.
+            assert not te
+        if te or tr:
+            length = 0
+            obs, _ = env.reset()
+    assert seen["acc"] > 0 and seen["plain"] > 0
+    assert seen["post"] > 0 or policy is None
+
+
+def test_bad_arguments_are_errors(programs):
+    p = programs["trees/minecraft.bts"]
+    with pytest.raises(ValueError, match="not a learned action"):
+        btc.make_env(p, "eat_cow", "nr_ee")
+    with pytest.raises(ValueError, match="no configuration"):
+        btc.make_env(p, "chase_cow", "nope")
+    with pytest.raises(ValueError):
+        btc.make_env(p, "chase_cow", "nr_ee", seed=-1)
+    with pytest.raises(ValueError, match="no scenario 99"):
+        btc.make_env(p, "chase_cow", "nr_ee", scenario=99)
+    env = btc.make_env(p, "chase_cow", "nr_ee")
+    env.reset()
+    with pytest.raises(ValueError):
+        env.step(env.action_space.n)
+    with pytest.raises(ValueError):
+        env.step(-1)

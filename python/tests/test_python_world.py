@@ -1,0 +1,140 @@
+"""A world written in Python: registered, compiled against, run, trained on through the env."""
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import btc
+
+
+def test_registered_world_compiles_and_runs(repo, corridor):
+    assert "corridor" in btc.worlds()
+    p = btc.compile(repo / "python/examples/corridor.bts")
+    assert p.world == "corridor"
+    assert p.action("cross")["acc"] == ["clear"]
+    a = btc.run(p, 1, episodes=100, seed=5, config="scripted")
+    b = btc.run(p, 1, episodes=100, seed=5, config="scripted")
+    assert a == b
+    row = a[0]
+    assert 0 < row["success_pct"] < 100 and row["death_pct"] > 0, "the scripted cross bumps into the cleaner at times"
+    c = btc.run(p, 1, episodes=100, seed=6, config="scripted")
+    assert c != a
+
+
+def test_a_good_policy_beats_the_script(repo, corridor):
+    from test_env import cautious
+
+    p = btc.compile(repo / "python/examples/corridor.bts")
+    scripted = btc.run(p, 1, episodes=200, config="scripted")[0]
+    learned = btc.run(p, 1, episodes=200, config="nr_ee", policies={"cross": cautious})[0]
+    assert learned["success_pct"] > scripted["success_pct"]
+    assert learned["violation_episodes_pct"] < scripted["violation_episodes_pct"]
+
+
+def test_env_of_a_python_world_passes_the_checker(repo, corridor):
+    p = btc.compile(repo / "python/examples/corridor.bts")
+    env = btc.make_env(p, "cross", "nr_ee")
+    check_env(env, skip_render_check=True)
+    vec = btc.make_vec_env(p, "cross", "nr_ee", 3, seed=0)
+    obs, _ = vec.reset()
+    assert obs.shape == (3, 6)
+    obs, rew, te, tr, _ = vec.step(np.array([2, 2, 2]))
+    assert rew.shape == (3,)
+
+
+def test_compile_errors_name_the_python_worlds_vocabulary(repo, corridor, tmp_path):
+    f = tmp_path / "bad.bts"
+    f.write_text("world corridor\ncondition c = at(kitchen)\ngoal c\naction a { post: c run: fly() }\n")
+    with pytest.raises(btc.CompileError) as e:
+        btc.compile(f)
+    codes = {d.code for d in e.value.diagnostics}
+    assert len(codes) >= 2
+    assert "door" in e.value.rendered, "the hint lists the world's own nouns"
+
+
+def test_registration_is_checked(corridor):
+    def vocab(**over):
+        v = dict(
+            name="tmp_world",
+            version="1",
+            sensors=[btc.Sensor("x")],
+            skills=[btc.Skill("s")],
+            primitive_actions=["a"],
+            observation=["x"],
+        )
+        v.update(over)
+        return btc.Vocabulary(**v)
+
+    def world(v):
+        return type("W", (btc.World,), {"vocabulary": v})
+
+    with pytest.raises(ValueError, match="registered already"):
+        btc.register_world(corridor.Corridor)
+    with pytest.raises(ValueError, match="not a name"):
+        btc.register_world(world(vocab(sensors=[btc.Sensor("not a name")])))
+    with pytest.raises(ValueError, match="type"):
+        btc.register_world(world(vocab(sensors=[btc.Sensor("x", "text")])))
+    with pytest.raises(ValueError, match="noun list"):
+        btc.register_world(world(vocab(sensors=[btc.Sensor("x", param="places")])))
+    with pytest.raises(ValueError, match="primitive actions"):
+        btc.register_world(world(vocab(primitive_actions=[])))
+    with pytest.raises(ValueError, match="two sensors"):
+        btc.register_world(world(vocab(sensors=[btc.Sensor("x"), btc.Sensor("x")])))
+    with pytest.raises(TypeError):
+        btc.register_world(object)
+
+
+class Faulty(btc.World):
+    """Raises from `step` after a few ticks, or returns too few sensors."""
+
+    vocabulary = btc.Vocabulary(
+        name="faulty",
+        version="1",
+        sensors=[btc.Sensor("done", "bool"), btc.Sensor("t")],
+        skills=[btc.Skill("work")],
+        primitive_actions=["work", "rest"],
+        observation=["t"],
+    )
+
+    def __init__(self, scenario, seed):
+        self.t = 0
+        self.mode = scenario["mode"]
+
+    def sensors(self):
+        if self.mode == "short" and self.t > 2:
+            return [0.0]
+        return [0.0, float(self.t)]
+
+    def act(self, skill, arg):
+        return 0
+
+    def observe(self, skill, arg):
+        return [float(self.t)]
+
+    def step(self, control):
+        self.t += 1
+        if self.mode == "raise" and self.t > 3:
+            raise ArithmeticError("the world broke")
+
+
+def test_a_world_that_raises_raises_from_btc(tmp_path):
+    btc.register_world(Faulty)
+    (tmp_path / "t.bts").write_text(
+        "world faulty\ncondition done = done\ngoal done\n"
+        "action work { post: done run: work() }\nlearn { action work { max_steps = 50 } }\n"
+    )
+    p = btc.compile(tmp_path / "t.bts")
+    for mode, error, match in [("raise", ArithmeticError, "the world broke"), ("short", ValueError, "slots")]:
+        s = tmp_path / f"{mode}.ron"
+        s.write_text(f'(name: "{mode}", max_steps: 100, mode: "{mode}")')
+        with pytest.raises(error, match=match):
+            btc.run(p, str(s), episodes=10, config="scripted")
+        env = btc.make_env(p, "work", "default", scenario=str(s))
+        env.reset()
+        with pytest.raises(error, match=match):
+            for _ in range(10):
+                env.step(0)
+    bad = tmp_path / "bad.ron"
+    bad.write_text('(name: "x", mode: "raise")')
+    with pytest.raises(ValueError, match="max_steps"):
+        btc.run(p, str(bad), episodes=1, config="scripted")

@@ -1,0 +1,75 @@
+"""btc.run: the CLI's numbers, from .btp policies and from Python callables."""
+
+import json
+
+import pytest
+
+import btc
+
+
+@pytest.mark.parametrize(
+    "tree,scenario,config,episodes,seed",
+    [
+        ("trees/minecraft.bts", 1, "all", 300, 0),
+        ("trees/minecraft.bts", 2, "nr_ee", 200, 9),
+        ("trees/warehouse.bts", 2, "all", 200, 4),
+    ],
+)
+def test_rows_are_the_cli_json(repo, cli, tree, scenario, config, episodes, seed):
+    rows = btc.run(repo / tree, scenario, episodes=episodes, seed=seed, config=config)
+    out = cli("run", tree, "--scenario", scenario, "--episodes", episodes, "--seed", seed, "--config", config, "--format", "json")
+    assert rows == json.loads(out)["rows"]
+    assert json.dumps(rows) == json.dumps(json.loads(out)["rows"]), "same numbers, same field order"
+
+
+def test_greedy_and_max_steps_are_the_cli_flags(repo, cli):
+    rows = btc.run(repo / "trees/minecraft.bts", 1, episodes=100, config="nr_ee", greedy=True, max_steps=150)
+    out = cli("run", "trees/minecraft.bts", "--scenario", 1, "--episodes", 100, "--config", "nr_ee", "--greedy", "--max-steps", 150, "--format", "json")
+    assert rows == json.loads(out)["rows"]
+
+
+def test_callable_policies_run_deterministically(repo):
+    p = btc.compile(repo / "trees/minecraft.bts")
+    calls = []
+
+    def forward(obs):
+        calls.append(obs.shape)
+        return 0
+
+    a = btc.run(p, 2, episodes=20, config="nr_ee", policies={"chase_cow": forward, "defeat_hostile": lambda o: 1})
+    b = btc.run(p, 2, episodes=20, config="nr_ee", policies={"chase_cow": forward, "defeat_hostile": lambda o: 1})
+    assert a == b and a[0]["config"] == "nr_ee"
+    assert calls and all(s == (137,) for s in calls), "a callable gets the observation as a float32 array"
+
+
+def test_callable_policies_are_checked(repo):
+    p = btc.compile(repo / "trees/minecraft.bts")
+    with pytest.raises(ValueError, match="needs a policy for"):
+        btc.run(p, 1, episodes=5, config="nr_ee", policies={"chase_cow": lambda o: 0})
+    with pytest.raises(ValueError, match="not a learned action"):
+        btc.run(p, 1, episodes=5, config="nr_ee", policies={"eat_cow": lambda o: 0})
+    with pytest.raises(ValueError, match="one configuration"):
+        btc.run(p, 1, episodes=5, policies={"chase_cow": lambda o: 0})
+    with pytest.raises(ValueError, match="outside the action space"):
+        btc.run(p, 2, episodes=5, config="nr_ee", policies={"chase_cow": lambda o: 99, "defeat_hostile": lambda o: 0})
+
+    class Boom(Exception):
+        pass
+
+    def boom(obs):
+        raise Boom("from the policy")
+
+    with pytest.raises(Boom, match="from the policy"):
+        btc.run(p, 2, episodes=5, config="nr_ee", policies={"chase_cow": boom, "defeat_hostile": boom})
+
+
+def test_missing_policies_are_warnings_or_errors(repo, tmp_path):
+    with pytest.warns(UserWarning, match="no trained policy"):
+        rows = btc.run(repo / "trees/minecraft.bts", 1, episodes=10, policies=tmp_path)
+    assert [r["config"] for r in rows] == ["scripted"]
+    with pytest.raises(ValueError, match="no trained policy"):
+        btc.run(repo / "trees/minecraft.bts", 1, episodes=10, config="nr_ee", policies=tmp_path)
+    with pytest.raises(ValueError, match="unknown configuration"):
+        btc.run(repo / "trees/minecraft.bts", 1, episodes=10, config="nope")
+    with pytest.raises(ValueError):
+        btc.run(repo / "trees/minecraft.bts", 1, episodes=0)
