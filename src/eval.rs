@@ -516,11 +516,12 @@ pub fn evaluate<W: World>(
     Ok(Evaluation { report, notes })
 }
 
-/// Evaluates one configuration whose learned actions act on `policies` (by action name: exactly
-/// the configuration's learned actions) instead of trained `.btp` files: `o.configs` must name
-/// that configuration; `o.policies` and `o.pick` are not read (the policies pick for themselves).
-/// Episodes run on rayon's pool as `evaluate`'s do: a caller whose policies keep state of their own
-/// (a random generator) runs this on a one-thread pool to keep the order of their calls fixed.
+/// Evaluates one configuration in which the learned actions named in `policies` act on those
+/// policies from outside btc (a Python callable), and the configuration's other learned actions
+/// on their trained `.btp` files from `o.policies`, picked as `o.pick` says. `o.configs` must name
+/// the configuration. Episodes run on rayon's pool as `evaluate`'s do: a caller whose policies keep
+/// state of their own (a random generator) runs this on a one-thread pool to keep the order of
+/// their calls fixed.
 pub fn evaluate_external<W: World>(
     tree: &Path,
     p: &Program,
@@ -538,12 +539,12 @@ where
         return Err("policies given from outside btc act in one configuration: name it".into());
     };
     let specs = crate::spec::specs(p, bt).specs;
-    let wanted: Vec<&str> = specs
+    let learned: Vec<&str> = specs
         .iter()
         .filter(|s| &s.config == config)
         .map(|s| s.action.as_str())
         .collect();
-    if wanted.is_empty() {
+    if learned.is_empty() && config != "scripted" {
         let mut names: Vec<&str> = specs.iter().map(|s| s.config.as_str()).collect();
         names.dedup();
         return Err(format!(
@@ -551,28 +552,21 @@ where
             names.join(", ")
         ));
     }
-    let mut set: Vec<Option<&dyn ExternalPolicy>> = vec![None; p.actions.len()];
+    let mut external: Vec<Option<&dyn ExternalPolicy>> = vec![None; p.actions.len()];
     for (name, policy) in policies {
-        if !wanted.contains(name) {
+        if !learned.contains(name) {
             return Err(format!(
                 "`{name}` is not a learned action of configuration `{config}`; its learned actions are: {}",
-                wanted.join(", ")
+                learned.join(", ")
             ));
         }
         let a = p.action_by_name(name).expect("specs name actions");
-        set[a.0 as usize] = Some(*policy);
+        external[a.0 as usize] = Some(*policy);
     }
-    let missing: Vec<&str> = wanted
-        .iter()
-        .filter(|n| !policies.iter().any(|(m, _)| m == *n))
-        .copied()
-        .collect();
-    if !missing.is_empty() {
-        return Err(format!(
-            "configuration `{config}` needs a policy for {} too",
-            missing.join(", ")
-        ));
-    }
+    let outside: Vec<&str> = policies.iter().map(|(n, _)| *n).collect();
+    let trained = load_policies::<W>(p, bt, tree, &o.policies, &o.configs, &outside)?;
+    let trained = (trained.policies.into_iter().next().flatten())
+        .unwrap_or_else(|| vec![None; p.actions.len()]);
     let world = W::vocabulary().name;
     let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
     let mission = Mission::<W>::new(p, bt, scenario)?;
@@ -584,7 +578,12 @@ where
         o.seed,
         max_steps,
         &mut None,
-        |_| External::new(set.clone()),
+        |seed| {
+            External::new(
+                external.clone(),
+                Learned::new(trained.iter().map(Option::as_ref).collect(), o.pick, seed),
+            )
+        },
     )?;
     Ok(Evaluation {
         report: Report {
@@ -706,7 +705,7 @@ fn prepare<W: World>(
 ) -> Result<(Mission<W>, Selected), String> {
     let world = W::vocabulary().name;
     let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
-    let selected = load_policies::<W>(p, bt, tree, &o.policies, &o.configs)?;
+    let selected = load_policies::<W>(p, bt, tree, &o.policies, &o.configs, &[])?;
     Ok((Mission::<W>::new(p, bt, scenario)?, selected))
 }
 
@@ -716,15 +715,16 @@ struct Selected {
     notes: Vec<String>,
 }
 
-/// The configurations to evaluate and, for learned ones, each action's policy (by action id).
-/// A policy trained for another spec or in another version of its training scenario is always
-/// refused.
+/// The configurations to evaluate and, for learned ones, each action's policy (by action id),
+/// but for the actions named in `outside`, whose policies the caller has. A policy trained for
+/// another spec or in another version of its training scenario is always refused.
 fn load_policies<W: World>(
     p: &Program,
     bt: &Bt,
     tree: &Path,
     dir: &Path,
     which: &Configs,
+    outside: &[&str],
 ) -> Result<Selected, String> {
     let specs = crate::spec::specs(p, bt).specs;
     let mut training: HashMap<u32, W::Scenario> = HashMap::new();
@@ -757,7 +757,10 @@ fn load_policies<W: World>(
         }
         let mut set: Vec<Option<Policy>> = vec![None; p.actions.len()];
         let mut missing = Vec::new();
-        for s in specs.iter().filter(|s| s.config == c) {
+        for s in specs
+            .iter()
+            .filter(|s| s.config == c && !outside.contains(&s.action.as_str()))
+        {
             let path = policy::policy_path(dir, &s.action, &s.config);
             if !path.exists() {
                 missing.push(s.action.clone());

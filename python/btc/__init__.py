@@ -12,6 +12,7 @@ this package links no libtorch, so from Python the learner is yours (Stable-Base
 
 from .compiler import CompileError, Diagnostic, Program, compile
 from .envs import Env, VecEnv, make_env, make_vec_env
+from .policy import Policy
 from .running import run
 from .world import Outcome, Reward, Sensor, Skill, Vocabulary, World, register_world, worlds
 
@@ -20,6 +21,7 @@ __all__ = [
     "Diagnostic",
     "Env",
     "Outcome",
+    "Policy",
     "Program",
     "Reward",
     "Sensor",

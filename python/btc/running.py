@@ -28,6 +28,7 @@ def run(
     policies: Union[None, PathLike, Mapping[str, Policy]] = None,
     max_steps: Optional[int] = None,
     greedy: bool = False,
+    policy_dir: Optional[PathLike] = None,
 ) -> List[Dict[str, Any]]:
     """Runs `episodes` episodes of `tree` in `scenario` (a number: `scenarios/N.ron` beside the
     tree's folder, or a scenario file) and returns the report's rows, the same numbers as
@@ -36,11 +37,12 @@ def run(
     `death_pct`).
 
     `policies` is a folder of trained `.btp` policies (default: the tree's `policies/<name>`),
-    or a mapping from each learned action of configuration `config` to a callable
+    or a mapping from learned actions of configuration `config` to callables
     `f(observation) -> int`, the observation a float32 numpy array (e.g. around a
-    Stable-Baselines3 model's `predict`). With
-    callables, or in a world written in Python, episodes run one after the other on one thread,
-    so that callables with state of their own see the same calls every run.
+    Stable-Baselines3 model's `predict`); the configuration's other learned actions act on their
+    `.btp` policies from `policy_dir` (default: the tree's). With callables, or in a world
+    written in Python, episodes run one after the other on one thread, so that callables with
+    state of their own see the same calls every run.
 
     `greedy` makes `.btp` policies take their most probable action instead of sampling.
     Configurations left out of `all` for want of trained policies are reported as warnings."""
@@ -52,8 +54,6 @@ def run(
     folder = None
     callables = None
     if isinstance(policies, Mapping):
-        if greedy:
-            raise ValueError("`greedy` applies to .btp policies; a callable picks for itself")
         if config == "all":
             raise ValueError("policies given as callables act in one configuration: name it with `config`")
         callables = []
@@ -61,6 +61,10 @@ def run(
             if not callable(f):
                 raise TypeError(f"the policy for `{name}` is not callable")
             callables.append((str(name), _on_array(f)))
+        if policy_dir is not None:
+            folder = os.fspath(policy_dir)
+    elif policy_dir is not None:
+        raise ValueError("`policy_dir` goes with callable `policies`; pass a folder as `policies`")
     elif policies is not None:
         folder = os.fspath(policies)
     out = json.loads(

@@ -458,10 +458,56 @@ impl Envs {
     }
 }
 
+/// A trained `.btp` policy, run by btc's own plain-Rust inference.
+#[pyclass(frozen, module = "btc._native")]
+struct Policy {
+    policy: btc::runtime::policy::Policy,
+}
+
+impl Policy {
+    fn checked<'o>(&self, obs: &'o [f32]) -> PyResult<&'o [f32]> {
+        let n = self.policy.actor.sizes[0];
+        if obs.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "an observation of {} floats for a policy that reads {n}",
+                obs.len()
+            )));
+        }
+        Ok(obs)
+    }
+}
+
+#[pymethods]
+impl Policy {
+    #[new]
+    fn new(path: PathBuf) -> PyResult<Policy> {
+        let policy = btc::runtime::policy::Policy::load(&path).map_err(PyValueError::new_err)?;
+        Ok(Policy { policy })
+    }
+    /// The policy's metadata (action, config, fingerprint, world version, seed, timesteps, layer
+    /// sizes, mean training reward) as JSON.
+    fn meta_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.policy.meta).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+    /// The most probable action.
+    fn greedy(&self, obs: Vec<f32>) -> PyResult<usize> {
+        Ok(self.policy.greedy(self.checked(&obs)?))
+    }
+    /// The actions' probabilities.
+    fn probabilities(&self, obs: Vec<f32>) -> PyResult<Vec<f32>> {
+        Ok(self.policy.probs(self.checked(&obs)?))
+    }
+    /// The critic's value.
+    fn value(&self, obs: Vec<f32>) -> PyResult<f32> {
+        Ok(self.policy.value(self.checked(&obs)?))
+    }
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Tree>()?;
     m.add_class::<Envs>()?;
+    m.add_class::<Policy>()?;
     m.add_function(wrap_pyfunction!(compile, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::register_world, m)?)?;

@@ -42,10 +42,22 @@ def test_callable_policies_run_deterministically(repo):
     assert calls and all(s == (137,) for s in calls), "a callable gets the observation as a float32 array"
 
 
+def test_callables_and_btp_policies_act_together(repo, cli):
+    """A callable for one learned action, the shipped .btp policy for the other: where the callable
+    is the .btp policy's own greedy choice, the numbers are the CLI's with --greedy."""
+    p = btc.compile(repo / "trees/minecraft.bts")
+    with pytest.raises(ValueError, match="no trained policy for defeat_hostile"):
+        btc.run(p, 1, episodes=5, config="nr_ee", policies={"chase_cow": lambda o: 0}, policy_dir=repo / "target")
+    chase = btc.Policy(repo / "policies/minecraft/chase_cow.nr_ee.btp")
+    assert chase.meta["action"] == "chase_cow" and chase.meta["config"] == "nr_ee"
+    for scenario in (1, 2):
+        rows = btc.run(p, scenario, episodes=100, seed=3, config="nr_ee", policies={"chase_cow": chase}, greedy=True)
+        out = cli("run", "trees/minecraft.bts", "--scenario", scenario, "--episodes", 100, "--seed", 3, "--config", "nr_ee", "--greedy", "--format", "json")
+        assert rows == json.loads(out)["rows"]
+
+
 def test_callable_policies_are_checked(repo):
     p = btc.compile(repo / "trees/minecraft.bts")
-    with pytest.raises(ValueError, match="needs a policy for"):
-        btc.run(p, 1, episodes=5, config="nr_ee", policies={"chase_cow": lambda o: 0})
     with pytest.raises(ValueError, match="not a learned action"):
         btc.run(p, 1, episodes=5, config="nr_ee", policies={"eat_cow": lambda o: 0})
     with pytest.raises(ValueError, match="one configuration"):

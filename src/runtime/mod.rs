@@ -174,17 +174,19 @@ pub trait ExternalPolicy: Sync {
     fn pick(&self, obs: &[f32]) -> usize;
 }
 
-/// Actions with an external policy act on it; the rest run their skills.
+/// Actions with an external policy act on it; the rest as `Learned` has them act.
 pub struct External<'p> {
     /// By action id.
     pub policies: Vec<Option<&'p dyn ExternalPolicy>>,
+    pub rest: Learned<'p>,
     obs: Vec<f32>,
 }
 
 impl<'p> External<'p> {
-    pub fn new(policies: Vec<Option<&'p dyn ExternalPolicy>>) -> External<'p> {
+    pub fn new(policies: Vec<Option<&'p dyn ExternalPolicy>>, rest: Learned<'p>) -> External<'p> {
         External {
             policies,
+            rest,
             obs: Vec::new(),
         }
     }
@@ -192,14 +194,13 @@ impl<'p> External<'p> {
 
 impl<W: World> Controller<W> for External<'_> {
     fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
-        let skill = m.skills[action.0 as usize];
         match self.policies[action.0 as usize] {
             Some(p) => {
                 self.obs.resize(W::vocabulary().observation_size, 0.0);
-                world.observe(skill, &mut self.obs);
+                world.observe(m.skills[action.0 as usize], &mut self.obs);
                 Choice::Do(W::primitive(p.pick(&self.obs)))
             }
-            None => world.act(skill).into(),
+            None => self.rest.control(m, action, world),
         }
     }
 }
