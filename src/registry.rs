@@ -13,6 +13,7 @@ use crate::runtime::ExternalPolicy;
 use crate::world::{minecraft, warehouse, Vocabulary, World};
 use std::marker::PhantomData;
 use std::path::Path;
+use std::sync::Arc;
 
 /// What the library does with a compiled tree in one world.
 pub trait Driver: Send + Sync {
@@ -104,7 +105,7 @@ where
 
 /// The worlds a tree may name.
 pub struct Worlds {
-    drivers: Vec<Box<dyn Driver>>,
+    drivers: Vec<Arc<dyn Driver>>,
 }
 
 impl Worlds {
@@ -134,7 +135,7 @@ impl Worlds {
         if self.get(name).is_some() {
             return Err(format!("a world named `{name}` is registered already"));
         }
-        self.drivers.push(Box::new(Of::<W>(PhantomData)));
+        self.drivers.push(Arc::new(Of::<W>(PhantomData)));
         Ok(self)
     }
 
@@ -148,6 +149,16 @@ impl Worlds {
     /// The driver of the world a compiled program targets.
     pub fn of(&self, p: &Program) -> Result<&dyn Driver, String> {
         self.get(p.world.name)
+            .ok_or_else(|| format!("world `{}` is not registered", p.world.name))
+    }
+
+    /// As [`Worlds::of`], a handle that outlives the borrow of the registry (a registry behind a
+    /// lock can be released while the world runs).
+    pub fn shared(&self, p: &Program) -> Result<Arc<dyn Driver>, String> {
+        self.drivers
+            .iter()
+            .find(|d| d.vocabulary().name == p.world.name)
+            .cloned()
             .ok_or_else(|| format!("world `{}` is not registered", p.world.name))
     }
 

@@ -254,8 +254,10 @@ fn run(
         pick: if greedy { Pick::Greedy } else { Pick::Sample },
         policies: folder.unwrap_or_else(|| btc::project::default_policy_dir(&tree.path)),
     };
-    let w = worlds();
-    let driver = w.of(&tree.program).map_err(PyValueError::new_err)?;
+    // The registry's lock is not held while the world runs: a Python world may compile or register.
+    let driver = worlds()
+        .shared(&tree.program)
+        .map_err(PyValueError::new_err)?;
     let n_actions = tree.program.world.primitive_actions.len();
     let python_world = pyworld::is_python(tree.program.world);
     let e = match callables {
@@ -293,6 +295,7 @@ fn run(
 struct Envs {
     // Python may call from any thread; each call takes the lock for its whole length.
     envs: std::sync::Mutex<Vec<Box<dyn EpisodeEnv>>>,
+    num_envs: usize,
     obs_len: usize,
     n_actions: usize,
 }
@@ -314,10 +317,19 @@ fn fill<T: pyo3::buffer::Element + Copy>(
 }
 
 impl Envs {
-    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<Box<dyn EpisodeEnv>>> {
-        // A Python exception unwinding out of a step poisons the lock; the envs are as the
-        // exception left them, which is what Python code expects of an env that raised.
-        self.envs.lock().unwrap_or_else(|e| e.into_inner())
+    /// The envs, or an error if another Python thread is stepping them: waiting for it with the
+    /// GIL held could deadlock with a Python world's callbacks in that thread.
+    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, Vec<Box<dyn EpisodeEnv>>>> {
+        use std::sync::TryLockError;
+        match self.envs.try_lock() {
+            Ok(g) => Ok(g),
+            // A Python exception unwinding out of a step poisons the lock; the envs are as the
+            // exception left them, which is what Python code expects of an env that raised.
+            Err(TryLockError::Poisoned(e)) => Ok(e.into_inner()),
+            Err(TryLockError::WouldBlock) => Err(PyRuntimeError::new_err(
+                "these environments are being stepped by another thread",
+            )),
+        }
     }
 }
 
@@ -335,8 +347,9 @@ impl Envs {
         if seeds.is_empty() {
             return Err(PyValueError::new_err("at least one environment"));
         }
-        let w = worlds();
-        let driver = w.of(&tree.program).map_err(PyValueError::new_err)?;
+        let driver = worlds()
+            .shared(&tree.program)
+            .map_err(PyValueError::new_err)?;
         let envs = guarded(|| {
             seeds
                 .iter()
@@ -355,6 +368,7 @@ impl Envs {
         })?;
         let (obs_len, n_actions) = (envs[0].obs_len(), envs[0].n_actions());
         Ok(Envs {
+            num_envs: envs.len(),
             envs: std::sync::Mutex::new(envs),
             obs_len,
             n_actions,
@@ -371,7 +385,7 @@ impl Envs {
     }
     #[getter]
     fn num_envs(&self) -> usize {
-        self.lock().len()
+        self.num_envs
     }
 
     /// Starts an episode in env `index` (see `EpisodeEnv::reset`) and writes its first
@@ -384,7 +398,7 @@ impl Envs {
         seed: Option<u64>,
         obs: PyBuffer<f32>,
     ) -> PyResult<()> {
-        let mut envs = self.lock();
+        let mut envs = self.lock()?;
         let env = envs
             .get_mut(index)
             .ok_or_else(|| PyValueError::new_err(format!("no environment {index}")))?;
@@ -405,7 +419,7 @@ impl Envs {
         flags: PyBuffer<u8>,
         final_obs: PyBuffer<f32>,
     ) -> PyResult<()> {
-        let mut envs = self.lock();
+        let mut envs = self.lock()?;
         let n = envs.len();
         let acts = actions.to_vec(py)?;
         if acts.len() != n {
