@@ -6,6 +6,8 @@ train their learned leaves with any Gymnasium learner, and write worlds in Pytho
     env = btc.make_env(tree, "chase_cow", "nr_ee", seed=0)      # a gymnasium.Env
     rows = btc.run(tree, scenario=1, episodes=100, config="scripted")
 
+`gymnasium.make("btc/LearnedAction-v0", tree=..., action=..., config=...)` makes `btc.Env`s too.
+
 Training through btc's own PPO is the `btc train` command of the binary (built with libtorch);
 this package links no libtorch, so from Python the learner is yours (Stable-Baselines3, ...).
 """
@@ -15,6 +17,12 @@ from .envs import Env, VecEnv, make_env, make_vec_env
 from .policy import Policy
 from .running import run
 from .world import Outcome, Reward, Sensor, Skill, Vocabulary, World, register_world, worlds
+
+import gymnasium as _gym
+
+# `gymnasium.make("btc/LearnedAction-v0", tree=..., action=..., config=...)` and `gymnasium.make_vec`
+# (with `vectorization_mode="vector_entry_point"`) build the same environments.
+_gym.register(id="btc/LearnedAction-v0", entry_point="btc.envs:Env", vector_entry_point="btc.envs:VecEnv")
 
 __all__ = [
     "CompileError",

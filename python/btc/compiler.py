@@ -89,6 +89,17 @@ class Program:
     def __repr__(self) -> str:
         return f"<btc.Program {self.path!r}: world {self.world}, {len(self.actions)} actions>"
 
+    # A program never changes: copies are the program itself (`gymnasium.make` deep-copies its
+    # arguments), and a pickled one compiles its file again where it is unpickled (a subprocess).
+    def __copy__(self) -> "Program":
+        return self
+
+    def __deepcopy__(self, memo) -> "Program":
+        return self
+
+    def __reduce__(self):
+        return (compile, (self.path,))
+
 
 def compile(path: PathLike) -> Program:
     """Compiles a `.bts` file (and its imports) against the registered worlds.

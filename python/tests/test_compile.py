@@ -68,3 +68,13 @@ def test_hostile_input_is_an_exception(tmp_path):
 def test_missing_file_is_an_os_error(tmp_path):
     with pytest.raises(OSError):
         btc.compile(tmp_path / "nowhere.bts")
+
+
+def test_a_program_pickles_by_compiling_again(repo):
+    import copy
+    import pickle
+
+    p = btc.compile(repo / "trees/warehouse.bts")
+    assert copy.deepcopy(p) is p
+    q = pickle.loads(pickle.dumps(p))
+    assert q is not p and q.specs == p.specs and q.dot == p.dot

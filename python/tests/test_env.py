@@ -32,6 +32,19 @@ def test_gymnasium_check_env(programs, tree, action, config):
     assert env.action_space.n == spec["action_space"]["discrete"]
 
 
+def test_gymnasium_make_builds_the_same_envs(programs):
+    import gymnasium as gym
+
+    p = programs["trees/minecraft.bts"]
+    env = gym.make("btc/LearnedAction-v0", tree=p, action="chase_cow", config="nr_ee")
+    check_env(env.unwrapped, skip_render_check=True)
+    np.testing.assert_array_equal(env.reset(seed=4)[0], btc.make_env(p, "chase_cow", "nr_ee").reset(seed=4)[0])
+    vec = gym.make_vec(
+        "btc/LearnedAction-v0", num_envs=2, vectorization_mode="vector_entry_point", tree=p, action="chase_cow", config="nr_ee"
+    )
+    assert isinstance(vec.unwrapped, btc.VecEnv) and vec.num_envs == 2
+
+
 def rollout(env, actions, seed):
     obs, _ = env.reset(seed=seed)
     out = [obs]
