@@ -55,9 +55,10 @@ class Env(gym.Env):
 
     `reset(seed=s)` starts the first world of seed `s`'s stream (the same observation every
     time); `reset()` goes on to the next episode (the next world of the stream if an episode was
-    under way). The observation is the world's (float32, unbounded)."""
+    under way). The observation is the world's (float32, unbounded). `render_mode="ansi"` renders
+    the world as text, as `btc run --render` shows it."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["ansi"]}
 
     def __init__(
         self,
@@ -66,7 +67,11 @@ class Env(gym.Env):
         config: str,
         scenario: Union[None, int, PathLike] = None,
         seed: int = 0,
+        render_mode: Optional[str] = None,
     ):
+        if render_mode not in (None, "ansi"):
+            raise ValueError(f"render_mode {render_mode!r}: btc's worlds render as text (\"ansi\")")
+        self.render_mode = render_mode
         self.program = _program(tree)
         self.action = action
         self.config = config
@@ -90,6 +95,12 @@ class Env(gym.Env):
         terminated, truncated, acc, post = (bool(x) for x in b.flags[0])
         obs = b.final_obs[0] if terminated or truncated else b.obs[0]
         return obs.copy(), float(b.rewards[0]), terminated, truncated, {"acc_violated": acc, "post": post}
+
+    def render(self) -> Optional[str]:
+        """With `render_mode="ansi"`: the world as text (after an end, the next episode's)."""
+        if self.render_mode == "ansi":
+            return self._native.render(0)
+        return None
 
 
 class VecEnv(gym.vector.VectorEnv):
@@ -176,10 +187,11 @@ def make_env(
     config: str,
     scenario: Union[None, int, PathLike] = None,
     seed: int = 0,
+    render_mode: Optional[str] = None,
 ) -> Env:
     """The training environment of learned action `action` in configuration `config`, in
     `scenario` (default: the learn block's `scenario = N`), its worlds drawn from `seed`."""
-    return Env(tree, action, config, scenario=scenario, seed=seed)
+    return Env(tree, action, config, scenario=scenario, seed=seed, render_mode=render_mode)
 
 
 def make_vec_env(

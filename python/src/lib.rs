@@ -406,6 +406,15 @@ impl Envs {
         fill(py, &obs, &o)
     }
 
+    /// Env `index`'s world as text.
+    fn render(&self, index: usize) -> PyResult<String> {
+        let envs = self.lock()?;
+        let env = envs
+            .get(index)
+            .ok_or_else(|| PyValueError::new_err(format!("no environment {index}")))?;
+        guarded(|| Ok(env.render()))
+    }
+
     /// One step of every env: `actions` (int64, one per env) in; out: observations (float32,
     /// N x obs), rewards (float32, N), `flags` (uint8, N x 4: terminated, truncated, an ACC of
     /// the action false after the step, its postcondition true) and, for envs whose episode ended,

@@ -25,8 +25,9 @@ def spec_of(p, action, config):
 
 @pytest.mark.parametrize("tree,action,config", CASES)
 def test_gymnasium_check_env(programs, tree, action, config):
-    env = btc.make_env(programs[tree], action, config, seed=0)
-    check_env(env, skip_render_check=True)
+    env = btc.make_env(programs[tree], action, config, seed=0, render_mode="ansi")
+    check_env(env)
+    assert env.render().strip()
     spec = spec_of(programs[tree], action, config)
     assert env.observation_space.shape == (spec["observation"]["size"],)
     assert env.action_space.n == spec["action_space"]["discrete"]

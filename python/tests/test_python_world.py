@@ -33,8 +33,9 @@ def test_a_good_policy_beats_the_script(repo, corridor):
 
 def test_env_of_a_python_world_passes_the_checker(repo, corridor):
     p = btc.compile(repo / "python/examples/corridor.bts")
-    env = btc.make_env(p, "cross", "nr_ee")
-    check_env(env, skip_render_check=True)
+    env = btc.make_env(p, "cross", "nr_ee", render_mode="ansi")
+    check_env(env)
+    assert "R" in env.render(), "the Python world's own render"
     vec = btc.make_vec_env(p, "cross", "nr_ee", 3, seed=0)
     obs, _ = vec.reset()
     assert obs.shape == (3, 6)

@@ -348,6 +348,8 @@ pub trait EpisodeEnv: Send {
     /// One step of the learned action; after an end, the environment has already moved on to
     /// where the next episode starts (as `btc train`'s environment does).
     fn step(&mut self, action: usize) -> Result<Step, String>;
+    /// The world as text, with its status line (`btc run --render`'s frame).
+    fn render(&self) -> String;
 }
 
 /// A [`TrainEnv`] that owns its mission, so that it can outlive the caller's borrow (a Python
@@ -420,6 +422,10 @@ where
         let s = self.env.step_action(action)?;
         self.at_start = s.terminated || s.truncated;
         Ok(s)
+    }
+    fn render(&self) -> String {
+        let w = self.env.world();
+        format!("{}t={} {}\n", w.render(), w.tick(), w.status())
     }
 }
 
