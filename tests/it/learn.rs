@@ -811,3 +811,109 @@ mod torch {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+#[test]
+fn an_episode_env_is_the_training_env_one_episode_at_a_time() {
+    use btc::rl::env::EpisodeEnv;
+    let (p, bt) = minecraft();
+    let tree = Path::new("trees/minecraft.bts");
+    let worlds = btc::Worlds::embedded();
+    let driver = worlds.of(&p).unwrap();
+    let make = |seed| {
+        driver
+            .episode_env(tree, &p, &bt, "chase_cow", "nr_ee", None, seed)
+            .unwrap()
+    };
+    let (m, _, _) = mission(2);
+    let chase = p.action_by_name("chase_cow").unwrap();
+    let mut reference = TrainEnv::new(&m, chase, cfg(&p, chase, "nr_ee"), 7).unwrap();
+    let mut env = make(3);
+    assert_eq!(env.reset(Some(7)).unwrap(), reference.observe());
+    let mut rng = btc::rng::Rng::new(1);
+    let (mut ends, mut final_obs) = (0, 0);
+    for _ in 0..20_000 {
+        let a = rng.below(6) as usize;
+        let (s, r) = (env.step(a).unwrap(), reference.step(a).unwrap());
+        assert_eq!(
+            (s.reward, s.terminated, s.truncated),
+            (r.reward, r.terminated, r.truncated)
+        );
+        assert_eq!(s.obs, r.obs);
+        if s.terminated || s.truncated {
+            ends += 1;
+            final_obs += s.final_obs.is_some() as u32;
+            // After an end, `reset()` is where the training env already is.
+            assert_eq!(env.reset(None).unwrap(), r.obs);
+        }
+    }
+    assert!(
+        ends > 10 && final_obs == ends,
+        "{ends} ends, {final_obs} with a final observation"
+    );
+    // A reset mid-episode starts the next world; a seeded one, always the same world.
+    let first = reference_first(&m, &p, chase);
+    env.step(0).unwrap();
+    assert_ne!(env.reset(None).unwrap(), first);
+    assert_eq!(make(9).reset(Some(7)).unwrap(), first);
+    assert_eq!(env.reset(Some(7)).unwrap(), first);
+    assert!(env.step(6).is_err(), "outside the action space");
+    assert!(driver
+        .episode_env(tree, &p, &bt, "eat_cow", "nr_ee", None, 0)
+        .is_err());
+}
+
+fn reference_first(m: &Mission<Minecraft>, p: &btc::ir::Program, chase: ActionId) -> Vec<f32> {
+    TrainEnv::new(m, chase, cfg(p, chase, "nr_ee"), 7)
+        .unwrap()
+        .observe()
+}
+
+#[test]
+fn external_policies_act_as_the_trained_ones_they_wrap() {
+    use btc::eval::{Configs, EvalOptions};
+    use btc::runtime::{ExternalPolicy, Pick};
+    struct Greedy(Policy);
+    impl ExternalPolicy for Greedy {
+        fn pick(&self, obs: &[f32]) -> usize {
+            self.0.greedy(obs)
+        }
+    }
+    let (p, bt) = minecraft();
+    let tree = Path::new("trees/minecraft.bts");
+    let worlds = btc::Worlds::embedded();
+    let driver = worlds.of(&p).unwrap();
+    let o = EvalOptions {
+        scenario: "2".into(),
+        episodes: 60,
+        seed: 5,
+        configs: Configs::One("nr_ee".into()),
+        max_steps: None,
+        pick: Pick::Greedy,
+        policies: "policies/minecraft".into(),
+    };
+    let chase = Greedy(Policy::load(Path::new("policies/minecraft/chase_cow.nr_ee.btp")).unwrap());
+    let outside = driver
+        .evaluate_external(tree, &p, &bt, &o, &[("chase_cow", &chase)])
+        .unwrap();
+    let inside = driver.evaluate(tree, &p, &bt, &o, None, None).unwrap();
+    assert_eq!(outside.report.rows, inside.report.rows);
+    let err = |policies: &[(&str, &dyn ExternalPolicy)], o: &EvalOptions| {
+        driver
+            .evaluate_external(tree, &p, &bt, o, policies)
+            .err()
+            .unwrap()
+    };
+    assert!(err(&[("eat_cow", &chase)], &o).contains("not a learned action"));
+    let all = EvalOptions {
+        configs: Configs::All,
+        ..o.clone()
+    };
+    assert!(err(&[("chase_cow", &chase)], &all).contains("one configuration"));
+    let elsewhere = EvalOptions {
+        policies: "target/no-such-folder".into(),
+        ..o
+    };
+    assert!(
+        err(&[("chase_cow", &chase)], &elsewhere).contains("no trained policy for defeat_hostile")
+    );
+}
