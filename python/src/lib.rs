@@ -52,26 +52,32 @@ fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> PyResult<T> {
     }
 }
 
+/// Which threads a run's episodes go to.
+#[derive(Clone, Copy)]
+enum Threads {
+    /// rayon's whole pool, as the CLI runs them.
+    All,
+    /// One thread, episode after episode: Python callbacks that keep state (a policy's random
+    /// generator) are called in the same order every run.
+    One,
+}
+
 /// As [`guarded`], with the GIL released (rayon's threads take it when they call back into
-/// Python). With `one_thread`, on a pool of one thread, so that Python callbacks that keep state
-/// (a policy's random generator) are called in a fixed order.
+/// Python), on the threads `threads` says.
 fn detached<T: Send>(
     py: Python<'_>,
-    one_thread: bool,
+    threads: Threads,
     f: impl FnOnce() -> Result<T, String> + Send,
 ) -> PyResult<T> {
     let result = py.detach(|| {
         let run = AssertUnwindSafe(f);
-        std::panic::catch_unwind(AssertUnwindSafe(move || {
-            if one_thread {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(1)
-                    .build()
-                    .map_err(|e| format!("cannot start a thread: {e}"))?;
-                pool.install(run.0)
-            } else {
-                (run.0)()
-            }
+        std::panic::catch_unwind(AssertUnwindSafe(move || match threads {
+            Threads::All => (run.0)(),
+            Threads::One => rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .map_err(|e| format!("cannot start a thread: {e}"))?
+                .install(run.0),
         }))
     });
     guarded(|| match result {
@@ -259,9 +265,13 @@ fn run(
         .shared(&tree.program)
         .map_err(PyValueError::new_err)?;
     let n_actions = tree.program.world.primitive_actions.len();
-    let python_world = pyworld::is_python(tree.program.world);
+    let threads = if pyworld::is_python(tree.program.world) {
+        Threads::One
+    } else {
+        Threads::All
+    };
     let e = match callables {
-        None => detached(py, python_world, || {
+        None => detached(py, threads, || {
             driver.evaluate(&tree.path, &tree.program, &tree.bt, &o, None, None)
         })?,
         Some(cs) => {
@@ -273,7 +283,7 @@ fn run(
                 .iter()
                 .map(|(n, p)| (n.as_str(), p as &dyn ExternalPolicy))
                 .collect();
-            detached(py, true, || {
+            detached(py, Threads::One, || {
                 driver.evaluate_external(&tree.path, &tree.program, &tree.bt, &o, &refs)
             })?
         }
