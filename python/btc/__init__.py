@@ -16,7 +16,7 @@ from .compiler import CompileError, Diagnostic, Program, compile
 from .envs import Env, VecEnv, make_env, make_vec_env
 from .policy import Policy
 from .running import run
-from .world import Outcome, Reward, Sensor, Skill, Vocabulary, World, register_world, worlds
+from .world import Outcome, Reward, ScenarioError, Sensor, Skill, Vocabulary, World, register_world, worlds
 
 import gymnasium as _gym
 
@@ -32,6 +32,7 @@ __all__ = [
     "Policy",
     "Program",
     "Reward",
+    "ScenarioError",
     "Sensor",
     "Skill",
     "VecEnv",

@@ -78,6 +78,16 @@ class Vocabulary:
         return out
 
 
+class ScenarioError(ValueError):
+    """What a world's `check_scenario` raises for a scenario it refuses; `field` names the
+    scenario's field at fault, so that the error points at it in the file."""
+
+    def __init__(self, message: str, field: Optional[str] = None):
+        super().__init__(message)
+        self.message = message
+        self.field = field
+
+
 class World:
     """A world written in Python. A subclass sets `vocabulary` and implements the methods below;
     btc makes one instance per episode, `cls(scenario, seed)`, and calls them as the tree ticks.
@@ -85,7 +95,10 @@ class World:
     call (the `run`, the `step`) with its exception.
 
     Scenarios are RON files (`scenarios/NAME/N.ron` beside the tree's folder, or a path) holding a
-    struct with at least `name` and `max_steps`; the instance gets it as a dict."""
+    struct with at least `name` and `max_steps`; the instance gets it as a dict. A class may
+    define `check_scenario` (a classmethod or staticmethod taking the dict) to refuse scenarios
+    when they are read, raising `btc.ScenarioError(message, field)`: the error then carries the
+    file, line and column."""
 
     vocabulary: ClassVar[Vocabulary]
 

@@ -46,6 +46,20 @@ class Corridor(btc.World):
         outcome_heading="bumps",
     )
 
+    @staticmethod
+    def check_scenario(s):
+        for field in ("length", "door", "cleaner_every", "cleaner_rest", "start_max"):
+            if not isinstance(s.get(field), int) or s[field] < 0:
+                raise btc.ScenarioError(f"`{field}` must be a whole number of cells or ticks", field)
+        lo_hi = s.get("cleaner")
+        if not (isinstance(lo_hi, list) and len(lo_hi) == 2 and all(isinstance(x, int) for x in lo_hi)):
+            raise btc.ScenarioError("`cleaner` is the (first, last) cell of its sweep", "cleaner")
+        lo, hi = lo_hi
+        if not s["start_max"] < s["door"] < lo <= hi < s["length"]:
+            raise btc.ScenarioError("need start_max < door < cleaner's first <= last < length", "cleaner")
+        if s["cleaner_every"] < 1:
+            raise btc.ScenarioError("the cleaner moves a cell every `cleaner_every` >= 1 ticks", "cleaner_every")
+
     def __init__(self, scenario, seed):
         super().__init__(scenario, seed)
         rng = random.Random(seed)

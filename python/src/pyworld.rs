@@ -257,9 +257,10 @@ pub fn world_names() -> Vec<&'static str> {
 }
 
 /// A Python world's scenario: a RON struct with at least `name` and `max_steps`, handed to the
-/// class as a dict (`description` and the rest as written).
+/// class as a dict (`description` and the rest as written), and checked by the class's
+/// `check_scenario` when it has one.
 #[derive(Clone, Debug)]
-pub struct PyScenario {
+pub struct PyScenario<const K: usize> {
     name: String,
     max_steps: u32,
     /// The whole scenario as JSON, for the class.
@@ -268,30 +269,63 @@ pub struct PyScenario {
     contents: String,
 }
 
-impl Scenario for PyScenario {
-    fn from_ron(text: &str) -> Result<PyScenario, ScenarioError> {
+impl<const K: usize> Scenario for PyScenario<K> {
+    fn from_ron(text: &str) -> Result<PyScenario<K>, ScenarioError> {
+        use btc::world::{Key, Where};
         let value: ron::Value = btc::world::parse_ron(text)?;
-        let top = |m: &str| ScenarioError {
-            code: "S0001",
-            message: m.to_string(),
-            at: btc::world::Where::LineCol(1, 1),
-            hint: "a Python world's scenario is a RON struct, `(name: \"...\", max_steps: N, ...)`"
-                .into(),
+        const SHAPE: &str =
+            "a Python world's scenario is a RON struct, `(name: \"...\", max_steps: N, ...)`";
+        let error = |code, at: Where, message: String| ScenarioError {
+            code,
+            message,
+            at,
+            hint: SHAPE.into(),
         };
+        let top = |m: &str| error("S0001", Where::LineCol(1, 1), m.to_string());
         let json = serde_json::to_value(&value).map_err(|e| top(&e.to_string()))?;
         let serde_json::Value::Object(mut map) = json else {
             return Err(top("the scenario is not a struct"));
         };
+        let field = |name: &'static str| Where::Path(vec![Key::Field(name)]);
         let name = match map.get("name") {
             Some(serde_json::Value::String(s)) => s.clone(),
-            _ => return Err(top("the scenario has no `name` string")),
+            Some(_) => {
+                return Err(error(
+                    "S0010",
+                    field("name"),
+                    "`name` must be a string".into(),
+                ))
+            }
+            None => {
+                return Err(error(
+                    "S0003",
+                    Where::LineCol(1, 1),
+                    "missing field `name`".into(),
+                ))
+            }
         };
-        let max_steps = match map.get("max_steps").and_then(|v| v.as_u64()) {
-            Some(n) => u32::try_from(n).unwrap_or(u32::MAX),
-            None => return Err(top("the scenario has no whole-number `max_steps`")),
+        let max_steps = match map.get("max_steps") {
+            Some(v) => match v.as_u64() {
+                Some(n) => u32::try_from(n).unwrap_or(u32::MAX),
+                None => {
+                    return Err(error(
+                        "S0010",
+                        field("max_steps"),
+                        format!("`max_steps` must be a whole number, got {v}"),
+                    ))
+                }
+            },
+            None => {
+                return Err(error(
+                    "S0003",
+                    Where::LineCol(1, 1),
+                    "missing field `max_steps`".into(),
+                ))
+            }
         };
         btc::world::check_max_steps(max_steps)?;
         let whole = serde_json::Value::Object(map.clone()).to_string();
+        check_scenario::<K>(text, &whole)?;
         map.remove("name");
         map.remove("description");
         Ok(PyScenario {
@@ -310,6 +344,70 @@ impl Scenario for PyScenario {
     fn contents(&self) -> String {
         self.contents.clone()
     }
+}
+
+/// The class's own check of a scenario (`check_scenario(dict)`, if it has one): what it raises
+/// is the scenario's error, at the field it names when it raises `btc.ScenarioError(message,
+/// field)`.
+fn check_scenario<const K: usize>(text: &str, json: &str) -> Result<(), ScenarioError> {
+    use btc::world::Where;
+    let class = &slot(K).class;
+    Python::attach(|py| {
+        let class = class.bind(py);
+        if !class.hasattr("check_scenario")? {
+            return Ok(None);
+        }
+        let dict = py.import("json")?.call_method1("loads", (json,))?;
+        match class.call_method1("check_scenario", (dict,)) {
+            Ok(_) => Ok(None),
+            Err(e) => {
+                let v = e.value(py);
+                let field: Option<String> = v.getattr("field").ok().and_then(|f| f.extract().ok());
+                let message: String = v
+                    .getattr("message")
+                    .and_then(|m| m.extract())
+                    .or_else(|_| v.str().map(|s| s.to_string()))?;
+                Ok(Some((field, message, e.get_type(py).name()?.to_string())))
+            }
+        }
+    })
+    .map_err(|e: PyErr| ScenarioError {
+        code: "S0001",
+        message: format!("`check_scenario` failed: {e}"),
+        at: Where::LineCol(1, 1),
+        hint: "a world's `check_scenario` raises an exception for a scenario it refuses".into(),
+    })?
+    .map_or(Ok(()), |(field, message, kind)| {
+        let name = slot(K).vocab.name;
+        Err(ScenarioError {
+            code: "S0010",
+            message,
+            at: field
+                .and_then(|f| field_position(text, &f))
+                .map_or(Where::LineCol(1, 1), |(line, col)| {
+                    Where::LineCol(line, col)
+                }),
+            hint: format!("refused by world `{name}`'s `check_scenario` ({kind})"),
+        })
+    })
+}
+
+/// Where `field: ...` is first written in RON text (1-based line and column), outside comments.
+fn field_position(text: &str, field: &str) -> Option<(usize, usize)> {
+    for (n, line) in text.lines().enumerate() {
+        let code = line.split("//").next().unwrap_or("");
+        let mut from = 0;
+        while let Some(i) = code[from..].find(field).map(|i| i + from) {
+            let before = code[..i].chars().next_back();
+            let after = code[i + field.len()..].trim_start();
+            let starts = before.is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
+            if starts && after.starts_with(':') {
+                return Some((n + 1, code[..i].chars().count() + 1));
+            }
+            from = i + field.len();
+        }
+    }
+    None
 }
 
 /// What a Python world's `act` returns and `step` takes: the world's own integer code (a
@@ -410,7 +508,7 @@ pub fn slot_names(v: &Vocabulary) -> Vec<String> {
 }
 
 impl<const K: usize> World for PyWorld<K> {
-    type Scenario = PyScenario;
+    type Scenario = PyScenario<K>;
     /// The scenario as the dict every episode's instance is built from.
     type Layout = Py<PyAny>;
     type Control = PyControl;
@@ -420,7 +518,7 @@ impl<const K: usize> World for PyWorld<K> {
     fn vocabulary() -> &'static Vocabulary {
         slot(K).vocab
     }
-    fn layout(scenario: &PyScenario) -> Py<PyAny> {
+    fn layout(scenario: &PyScenario<K>) -> Py<PyAny> {
         with_gil(|py| {
             Ok(py
                 .import("json")?
@@ -428,7 +526,7 @@ impl<const K: usize> World for PyWorld<K> {
                 .unbind())
         })
     }
-    fn reset(_: &PyScenario, layout: &Arc<Py<PyAny>>, seed: u64) -> Self {
+    fn reset(_: &PyScenario<K>, layout: &Arc<Py<PyAny>>, seed: u64) -> Self {
         with_gil(|py| {
             let obj = slot(K).class.call1(py, (layout.clone_ref(py), seed))?;
             let mut w = PyWorld {

@@ -139,3 +139,31 @@ def test_a_world_that_raises_raises_from_btc(tmp_path):
     bad.write_text('(name: "x", mode: "raise")')
     with pytest.raises(ValueError, match="max_steps"):
         btc.run(p, str(bad), episodes=1, config="scripted")
+
+
+def test_scenarios_are_checked_where_they_are_read(repo, corridor, tmp_path):
+    p = btc.compile(repo / "python/examples/corridor.bts")
+    good = (repo / "python/examples/scenarios/corridor/1.ron").read_text()
+    cases = [
+        (good.replace("cleaner_every: 2", "cleaner_every: 0"), "S0010", "cleaner_every"),
+        (good.replace("    door: 8,\n", ""), "S0010", "`door`"),
+        (good.replace("max_steps: 300", "max_steps: 0"), "S0010", "max_steps"),
+        (good.replace("max_steps: 300", "max_steps: 2.5"), "S0010", "whole number"),
+        (good.replace('name: "sweep",', ""), "S0003", "name"),
+        (good.replace("(12, 20)", "(12, 20"), "S0001", ""),
+    ]
+    for i, (text, code, words) in enumerate(cases):
+        f = tmp_path / f"{i}.ron"
+        f.write_text(text)
+        with pytest.raises(ValueError) as e:
+            btc.run(p, f, episodes=1, config="scripted")
+        msg = str(e.value)
+        assert f"[{code}]" in msg and words in msg and str(f) in msg, msg
+        with pytest.raises(ValueError):
+            btc.make_env(p, "cross", "nr_ee", scenario=f)
+    f = tmp_path / "every.ron"
+    f.write_text(good.replace("cleaner_every: 2", "cleaner_every: 0"))
+    with pytest.raises(ValueError) as e:
+        btc.run(p, f, episodes=1, config="scripted")
+    line = next(n for n, l in enumerate(f.read_text().splitlines(), 1) if "cleaner_every" in l)
+    assert f"every.ron:{line}:5:" in str(e.value), "the error points at the field"
