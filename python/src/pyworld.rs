@@ -212,12 +212,12 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
 /// `btc.register_world(cls)`: makes `world NAME` in `.bts` files name the class.
 #[pyfunction]
 pub fn register_world(class: Bound<'_, PyAny>) -> PyResult<()> {
-    let vocab = vocabulary_of(&class.getattr("vocabulary")?)?;
+    let declared = class.getattr("vocabulary")?;
+    let name: String = declared.getattr("name")?.extract()?;
     let mut w = WORLDS.write().unwrap_or_else(|e| e.into_inner());
-    if w.get(vocab.name).is_some() {
+    if w.get(&name).is_some() {
         return Err(PyValueError::new_err(format!(
-            "a world named `{}` is registered already (a process registers a world once)",
-            vocab.name
+            "a world named `{name}` is registered already (a process registers a world once)"
         )));
     }
     let k = SLOTS
@@ -228,7 +228,9 @@ pub fn register_world(class: Bound<'_, PyAny>) -> PyResult<()> {
                 "a process can register at most {MAX_PYTHON_WORLDS} Python worlds"
             ))
         })?;
-    let vocab: &'static Vocabulary = Box::leak(Box::new(vocab));
+    // The vocabulary's strings are leaked as they are read (a vocabulary lives as long as the
+    // process); a vocabulary refused halfway leaks what was read of it, a few hundred bytes.
+    let vocab: &'static Vocabulary = Box::leak(Box::new(vocabulary_of(&declared)?));
     let registered = Registered {
         vocab,
         class: class.unbind(),
