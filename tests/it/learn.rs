@@ -814,7 +814,6 @@ mod torch {
 
 #[test]
 fn an_episode_env_is_the_training_env_one_episode_at_a_time() {
-    use btc::rl::env::EpisodeEnv;
     let (p, bt) = minecraft();
     let tree = Path::new("trees/minecraft.bts");
     let worlds = btc::Worlds::embedded();
