@@ -88,9 +88,10 @@ class Env(gym.Env):
 
     def step(self, action):
         b = self._b
-        if not self.action_space.contains(np.int64(action)):
+        a = np.asarray(action)
+        if a.size != 1 or a.dtype.kind not in "iu" or not 0 <= a.item() < self.action_space.n:
             raise ValueError(f"action {action!r} is not in {self.action_space}")
-        b.actions[0] = int(action)
+        b.actions[0] = a.item()
         self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
         terminated, truncated, acc, post = (bool(x) for x in b.flags[0])
         obs = b.final_obs[0] if terminated or truncated else b.obs[0]
@@ -159,7 +160,10 @@ class VecEnv(gym.vector.VectorEnv):
         observations (rows valid where terminated or truncated). The arrays are overwritten by
         the next step."""
         b = self._b
-        b.actions[:] = actions
+        a = np.asarray(actions)
+        if a.dtype.kind not in "iu" or a.size != self.num_envs:
+            raise ValueError(f"{self.num_envs} integer actions expected, got {a.dtype} of shape {a.shape}")
+        b.actions[:] = a.reshape(self.num_envs)
         self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
         return b.obs, b.rewards, b.flags, b.final_obs, b.actions
 

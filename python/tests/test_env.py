@@ -119,6 +119,10 @@ def test_vector_env_reset_seeds(programs):
     with pytest.raises(ValueError):
         vec.step(np.array([0, 1, 99]))
     with pytest.raises(ValueError):
+        vec.step(np.array([0.0, 1.0, 2.0]))
+    with pytest.raises(ValueError):
+        vec.step(np.array([0, 1]))
+    with pytest.raises(ValueError):
         vec.reset(seed=[1, 2])
 
 
@@ -199,3 +203,7 @@ def test_bad_arguments_are_errors(programs):
         env.step(env.action_space.n)
     with pytest.raises(ValueError):
         env.step(-1)
+    with pytest.raises(ValueError):
+        env.step(1.5)
+    env.step(np.array([1]))  # SB3 and others hand over one-element arrays
+    env.step(np.int32(2))
