@@ -157,8 +157,9 @@ class VecEnv(gym.vector.VectorEnv):
     def step_arrays(self, actions) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """One step of every environment into this env's own buffers (no copies): observations,
         rewards, flags (terminated, truncated, acc_violated, post as uint8 columns) and final
-        observations (rows valid where terminated or truncated). The arrays are overwritten by
-        the next step."""
+        observations (where each step left its environment before any autoreset: the ended
+        episode's last observation, else the same row as the observations). The arrays are
+        overwritten by the next step."""
         b = self._b
         a = np.asarray(actions)
         if a.dtype.kind not in "iu" or a.size != self.num_envs:

@@ -427,8 +427,10 @@ impl Envs {
 
     /// One step of every env: `actions` (int64, one per env) in; out: observations (float32,
     /// N x obs), rewards (float32, N), `flags` (uint8, N x 4: terminated, truncated, an ACC of
-    /// the action false after the step, its postcondition true) and, for envs whose episode ended,
-    /// the observation it ended at (`final_obs`, N x obs; other rows left as they were).
+    /// the action false after the step, its postcondition true) and `final_obs` (N x obs), where
+    /// each env's step left it before any autoreset: for an env whose episode ended, the
+    /// observation it ended at, else the same row as `obs`. Every buffer's size is checked before
+    /// any env steps.
     fn step(
         &self,
         py: Python<'_>,
@@ -439,14 +441,20 @@ impl Envs {
         final_obs: PyBuffer<f32>,
     ) -> PyResult<()> {
         let mut envs = self.lock()?;
-        let n = envs.len();
-        let acts = actions.to_vec(py)?;
-        if acts.len() != n {
+        let (n, k) = (envs.len(), self.obs_len);
+        let sizes = [
+            ("actions", actions.item_count(), n),
+            ("obs", obs.item_count(), n * k),
+            ("rewards", rewards.item_count(), n),
+            ("flags", flags.item_count(), n * 4),
+            ("final_obs", final_obs.item_count(), n * k),
+        ];
+        if let Some((name, got, want)) = sizes.iter().find(|(_, got, want)| got != want) {
             return Err(PyValueError::new_err(format!(
-                "{} actions for {n} environments",
-                acts.len()
+                "`{name}` holds {got} items where {want} were expected"
             )));
         }
+        let acts = actions.to_vec(py)?;
         if let Some(a) = acts
             .iter()
             .find(|&&a| a < 0 || a as usize >= self.n_actions)
@@ -456,25 +464,17 @@ impl Envs {
                 self.n_actions
             )));
         }
-        let mut ends = final_obs.to_vec(py)?;
-        if ends.len() != n * self.obs_len {
-            return Err(PyValueError::new_err(
-                "`final_obs` must hold N x obs floats",
-            ));
-        }
         let steps: Vec<Step> = guarded(|| {
             envs.iter_mut()
                 .zip(&acts)
                 .map(|(e, &a)| e.step(a as usize))
                 .collect()
         })?;
-        let k = self.obs_len;
         let mut o = Vec::with_capacity(n * k);
-        for (i, s) in steps.iter().enumerate() {
+        let mut ends = Vec::with_capacity(n * k);
+        for s in &steps {
             o.extend_from_slice(&s.obs);
-            if let Some(f) = &s.final_obs {
-                ends[i * k..(i + 1) * k].copy_from_slice(f);
-            }
+            ends.extend_from_slice(s.final_obs.as_deref().unwrap_or(&s.obs));
         }
         fill(py, &obs, &o)?;
         fill(

@@ -109,6 +109,27 @@ def test_vector_env_equals_single_envs_step_for_step(programs, tree, action, con
     assert ends > 0, "the comparison crossed episode ends"
 
 
+def test_step_arrays_and_the_native_buffers_are_checked(programs):
+    p = programs["trees/minecraft.bts"]
+    vec = btc.make_vec_env(p, "chase_cow", "nr_ee", 2, seed=0)
+    vec.reset()
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        obs, rew, flags, final_obs, _ = vec.step_arrays(rng.integers(0, 6, 2))
+        for i in range(2):
+            if not (flags[i, 0] or flags[i, 1]):
+                np.testing.assert_array_equal(final_obs[i], obs[i])
+    native, b = vec._native, vec._b
+    before = b.obs.copy()
+    with pytest.raises(ValueError, match="`flags` holds 4 items where 8"):
+        native.step(b.actions, b.obs, b.rewards, np.zeros(4, np.uint8), b.final_obs)
+    with pytest.raises(ValueError, match="`actions` holds 3"):
+        native.step(np.zeros(3, np.int64), b.obs, b.rewards, b.flags, b.final_obs)
+    np.testing.assert_array_equal(b.obs, before)  # a refused step steps nothing
+    a, _, _, _, _ = vec.step_arrays(np.array([0, 0]))
+    assert a.shape == (2, 137)
+
+
 def test_vector_env_reset_seeds(programs):
     p = programs["trees/minecraft.bts"]
     vec = btc.make_vec_env(p, "chase_cow", "nr_ee", 3, seed=0)
