@@ -456,7 +456,7 @@ pub fn evaluate<W: World>(
             policies,
             notes,
         },
-    ) = prepare::<W>(tree, p, bt, o)?;
+    ) = prepare::<W>(tree, p, bt, o, &[])?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     fn learned(ps: &[Option<Policy>], pick: Pick, seed: u64) -> Learned<'_> {
         Learned::new(ps.iter().map(Option::as_ref).collect(), pick, seed)
@@ -544,32 +544,26 @@ where
         .filter(|s| &s.config == config)
         .map(|s| s.action.as_str())
         .collect();
-    if learned.is_empty() && config != "scripted" {
-        let mut names: Vec<&str> = specs.iter().map(|s| s.config.as_str()).collect();
-        names.dedup();
-        return Err(format!(
-            "unknown configuration `{config}` for policies given from outside btc: this tree's learned configurations are {}",
-            names.join(", ")
-        ));
+    if learned.is_empty() {
+        // An unknown configuration is the error to report (`scripted` has no learned actions).
+        prepare::<W>(tree, p, bt, o, &[])?;
     }
     let mut external: Vec<Option<&dyn ExternalPolicy>> = vec![None; p.actions.len()];
     for (name, policy) in policies {
-        if !learned.contains(name) {
-            return Err(format!(
-                "`{name}` is not a learned action of configuration `{config}`; its learned actions are: {}",
-                learned.join(", ")
-            ));
+        match p.action_by_name(name).filter(|_| learned.contains(name)) {
+            Some(a) => external[a.0 as usize] = Some(*policy),
+            None => {
+                return Err(format!(
+                    "`{name}` is not a learned action of configuration `{config}`; its learned actions are: {}",
+                    learned.join(", ")
+                ))
+            }
         }
-        let a = p.action_by_name(name).expect("specs name actions");
-        external[a.0 as usize] = Some(*policy);
     }
     let outside: Vec<&str> = policies.iter().map(|(n, _)| *n).collect();
-    let trained = load_policies::<W>(p, bt, tree, &o.policies, &o.configs, &outside)?;
-    let trained = (trained.policies.into_iter().next().flatten())
+    let (mission, selected) = prepare::<W>(tree, p, bt, o, &outside)?;
+    let trained = (selected.policies.into_iter().next().flatten())
         .unwrap_or_else(|| vec![None; p.actions.len()]);
-    let world = W::vocabulary().name;
-    let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
-    let mission = Mission::<W>::new(p, bt, scenario)?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     let tally = tally_many(
         &mission,
@@ -631,7 +625,7 @@ where
         Selected {
             configs, policies, ..
         },
-    ) = prepare::<W>(tree, p, bt, o)?;
+    ) = prepare::<W>(tree, p, bt, o, &[])?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     let config = configs[0].as_str();
     let (_, lines) = match &policies[0] {
@@ -695,17 +689,19 @@ where
     Ok(out)
 }
 
-/// What `evaluate` and `btlog` run: the tree in the scenario the options name, and the
-/// configurations they select with their policies.
+/// What `evaluate`, `evaluate_external` and `btlog` run: the tree in the scenario the options
+/// name, and the configurations they select with their policies (but those of the actions named
+/// in `outside`).
 fn prepare<W: World>(
     tree: &Path,
     p: &Program,
     bt: &Bt,
     o: &EvalOptions,
+    outside: &[&str],
 ) -> Result<(Mission<W>, Selected), String> {
     let world = W::vocabulary().name;
     let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
-    let selected = load_policies::<W>(p, bt, tree, &o.policies, &o.configs, &[])?;
+    let selected = load_policies::<W>(p, bt, tree, &o.policies, &o.configs, outside)?;
     Ok((Mission::<W>::new(p, bt, scenario)?, selected))
 }
 
