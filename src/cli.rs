@@ -137,7 +137,7 @@ pub(crate) struct TrainArgs {
     #[arg(long, value_name = "K", conflicts_with_all = ["shard", "merge"])]
     pub(crate) job: Option<usize>,
     /// Train the jobs whose index is I modulo N (`I/N`), or `auto`: I and N from Slurm's
-    /// SLURM_ARRAY_TASK_ID, _MIN and _COUNT, or one job per index from Kubernetes'
+    /// SLURM_ARRAY_TASK_ID, _MIN, _STEP and _COUNT, or one job per index from Kubernetes'
     /// JOB_COMPLETION_INDEX.
     #[arg(long, value_name = "I/N|auto", conflicts_with = "merge")]
     pub(crate) shard: Option<String>,

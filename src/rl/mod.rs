@@ -5,6 +5,8 @@
 pub mod env;
 pub mod gae;
 #[cfg(feature = "torch")]
+pub mod lock;
+#[cfg(feature = "torch")]
 pub mod plot;
 #[cfg(feature = "torch")]
 pub mod ppo;

@@ -5,6 +5,7 @@
 //! jobs on a machine of a cluster, and a merge of the jobs' files that keeps and draws as one
 //! machine would.
 
+use super::lock::OutLock;
 use super::train::{self, Job, LogRow, Summary};
 use crate::chain::Bt;
 use crate::eval::Configs;
@@ -713,58 +714,4 @@ fn plot(p: &Program, done: &[(String, String, Summary)], out: &Path) -> Result<(
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     }
     Ok(())
-}
-
-/// A training run's hold on its output folder (`.btc-train.lock` there) or on one job's files
-/// (`STEM.lock`), naming the process, so that two runs cannot write the same policies and logs at
-/// once. Removed when dropped; one left by a process that no longer runs here (killed) is taken
-/// over.
-struct OutLock(PathBuf);
-
-impl OutLock {
-    fn take(dir: &Path, name: &str) -> Result<OutLock, String> {
-        let path = dir.join(name);
-        for _ in 0..2 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    use std::io::Write;
-                    writeln!(f, "{}", std::process::id())
-                        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
-                    return Ok(OutLock(path));
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
-                    let pid = holder.trim().parse::<u32>().ok();
-                    let alive = match pid {
-                        // Where /proc is there, a pid without an entry no longer runs.
-                        Some(p) if Path::new("/proc/self").exists() => {
-                            Path::new(&format!("/proc/{p}")).exists()
-                        }
-                        _ => true,
-                    };
-                    if alive {
-                        return Err(format!(
-                            "`{}` is in use by another `btc train` (process {}, lock `{}`); wait for it to finish, or train into another `--out`",
-                            dir.display(),
-                            pid.map_or("unknown".to_string(), |p| p.to_string()),
-                            path.display()
-                        ));
-                    }
-                    let _ = std::fs::remove_file(&path);
-                }
-                Err(e) => return Err(format!("cannot create `{}`: {e}", path.display())),
-            }
-        }
-        Err(format!("cannot take the lock `{}`", path.display()))
-    }
-}
-
-impl Drop for OutLock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
 }

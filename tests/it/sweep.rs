@@ -153,7 +153,8 @@ fn shards_at_once_in_one_folder_then_merged_in_place_are_one_trains_bytes() {
     ));
     let shared = dir.join("shared");
     let s = shared.to_str().unwrap();
-    // Shard 0 of 2 by flag; shard 1 as task 6 of a Slurm array 5-6; both at once.
+    // Shard 0 of 2 by flag; shard 1 as task 7 of a Slurm array with a step (`--array=5-7:2`);
+    // both at once.
     let first = train(&tree, &["--shard", "0/2", "--jobs", "1", "--out", s])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -161,8 +162,9 @@ fn shards_at_once_in_one_folder_then_merged_in_place_are_one_trains_bytes() {
         .unwrap();
     let mut slurm = train(&tree, &["--shard", "auto", "--jobs", "1", "--out", s]);
     slurm
-        .env("SLURM_ARRAY_TASK_ID", "6")
+        .env("SLURM_ARRAY_TASK_ID", "7")
         .env("SLURM_ARRAY_TASK_MIN", "5")
+        .env("SLURM_ARRAY_TASK_STEP", "2")
         .env("SLURM_ARRAY_TASK_COUNT", "2");
     let second = ok(slurm);
     let first = first.wait_with_output().unwrap();
@@ -244,7 +246,112 @@ fn bad_selections_are_errors_that_say_why() {
         ]
     )
     .contains("not among the 2"));
+    // Task 3 is not in `--array=0-6:2` (0, 2, 4, 6).
+    assert!(err(
+        &["--shard", "auto", "--out", o],
+        &[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_STEP", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "4")
+        ]
+    )
+    .contains("not among the 4 tasks from 0 in steps of 2"));
     assert!(err(&["--job", "0", "--shard", "0/2"], &[]).contains("cannot be used with"));
     assert!(!out.exists(), "no job trained");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A lock file as another `btc train` writes it.
+fn lock_text(pid: u32, host: &str, boot: &str, slurm: Option<(&str, u64)>) -> String {
+    let mut s = format!("btc-lock 1\npid {pid}\nstart -\nhost {host}\nboot {boot}\n");
+    if let Some((job, restarts)) = slurm {
+        s.push_str(&format!("slurm {job} {restarts}\n"));
+    }
+    s
+}
+
+#[test]
+fn locks_are_judged_by_their_host_lease_and_slurm_job() {
+    let dir = temp("locks");
+    let tree = tree(&dir);
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let o = out.to_str().unwrap();
+    let lock = out.join("chase_cow.standard.r0.lock");
+    let here = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .unwrap()
+        .trim()
+        .to_string();
+    let boot = std::fs::read_to_string("/proc/sys/kernel/random/boot_id")
+        .unwrap()
+        .trim()
+        .to_string();
+    let job0 = |env: &[(&str, &str)]| {
+        let mut c = train(&tree, &["--job", "0", "--out", o]);
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        c.output().unwrap()
+    };
+    let set_age = |secs: u64| {
+        let f = std::fs::OpenOptions::new().write(true).open(&lock).unwrap();
+        f.set_modified(std::time::SystemTime::now() - std::time::Duration::from_secs(secs))
+            .unwrap();
+    };
+    // Another host's lock with a fresh lease holds, whatever its pid means here.
+    std::fs::write(&lock, lock_text(999_999, "node-b", "other-boot", None)).unwrap();
+    let r = job0(&[]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_ne!(r.status.code(), Some(0));
+    assert!(
+        err.contains("process 999999 on host `node-b`") && err.contains("lease renewed"),
+        "{err}"
+    );
+    // Its lease lapsed: taken over, saying why.
+    set_age(3600);
+    let r = job0(&[]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(
+        err.contains("taking over the stale lock") && err.contains("has not renewed it"),
+        "{err}"
+    );
+    assert!(!lock.exists(), "the run's own lock is gone when it ends");
+    // This host's lock naming a live process (this test) holds; after a reboot it is stale.
+    let me = std::process::id();
+    std::fs::write(&lock, lock_text(me, &here, &boot, None)).unwrap();
+    let r = job0(&[]);
+    assert!(String::from_utf8_lossy(&r.stderr).contains(&format!("process {me} on host")));
+    std::fs::write(&lock, lock_text(me, &here, "an-earlier-boot", None)).unwrap();
+    let r = job0(&[]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        r.status.success() && err.contains("has restarted since"),
+        "{err}"
+    );
+    // The same Slurm job before its requeue: stale, though its process looks alive.
+    std::fs::write(&lock, lock_text(me, &here, &boot, Some(("41", 0)))).unwrap();
+    let r = job0(&[("SLURM_JOB_ID", "41"), ("SLURM_RESTART_COUNT", "1")]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        r.status.success() && err.contains("before its requeue"),
+        "{err}"
+    );
+    std::fs::write(&lock, lock_text(me, &here, &boot, Some(("41", 0)))).unwrap();
+    let r = job0(&[("SLURM_JOB_ID", "42")]);
+    assert_ne!(
+        r.status.code(),
+        Some(0),
+        "another Slurm job's live lock holds"
+    );
+    // An empty lock (a disk full when it was written) is stale.
+    std::fs::write(&lock, "").unwrap();
+    let r = job0(&[("SLURM_JOB_ID", "42")]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        r.status.success() && err.contains("empty or not a lock file"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

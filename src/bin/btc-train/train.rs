@@ -129,6 +129,10 @@ fn shard(arg: &str) -> Result<Select, String> {
 
 /// `--shard auto`: a Slurm array task's place in its array, or a Kubernetes Indexed Job's index
 /// (then one job per index: give the Job as many completions as `--plan` has lines).
+///
+/// A Slurm array is `MIN-MAX[:STEP]`: its COUNT tasks are MIN, MIN + STEP, ..., so task ID is shard
+/// (ID - MIN) / STEP of COUNT. An array given as a list that is not such a progression
+/// (`--array=0,3,4`) has no shard number for some of its tasks: those are refused.
 fn shard_from_env(var: impl Fn(&str) -> Option<String>) -> Result<Select, String> {
     let number = |name: &str| -> Result<Option<usize>, String> {
         var(name)
@@ -143,9 +147,21 @@ fn shard_from_env(var: impl Fn(&str) -> Option<String>) -> Result<Select, String
         let count = number("SLURM_ARRAY_TASK_COUNT")?
             .ok_or("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not")?;
         let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-        let index = id.checked_sub(min).filter(|&i| i < count).ok_or_else(|| {
-            format!("Slurm array task {id} is not among the {count} from {min}: an array of consecutive tasks (`--array=0-N`) is needed")
-        })?;
+        let step = number("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+        if step == 0 {
+            return Err("`SLURM_ARRAY_TASK_STEP` is 0; an array's step is at least 1".into());
+        }
+        let index = id
+            .checked_sub(min)
+            .filter(|from_min| from_min % step == 0)
+            .map(|from_min| from_min / step)
+            .filter(|&i| i < count)
+            .ok_or_else(|| {
+                format!(
+                    "Slurm array task {id} is not among the {count} tasks from {min} in steps of {step}: \
+                     `--shard auto` needs an array `--array=MIN-MAX[:STEP]` (a list of task ids must be such a progression)"
+                )
+            })?;
         return Ok(Select::Shard { index, count });
     }
     if let Some(k) = number("JOB_COMPLETION_INDEX")? {
