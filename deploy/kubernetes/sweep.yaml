@@ -14,6 +14,10 @@ spec:
   completions: 24
   parallelism: 8
   backoffLimitPerIndex: 3
+  # A failed pod's retry starts only once the failed pod has stopped, so that two pods of one index
+  # never write its files at once (the retry, named JOB-INDEX as the pod before it, then takes over
+  # its lock: docs/sweeps.md).
+  podReplacementPolicy: Failed
   template:
     spec:
       restartPolicy: Never
