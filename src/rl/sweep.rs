@@ -412,9 +412,13 @@ where
     })
 }
 
-/// Gathers the files of every job of the sweep from the folders `from` (each job from the first
-/// that holds it finished) into `o.out`, then keeps the best restarts and draws the curves as
-/// [`train`] of the whole sweep does. Where a job is missing it says which, and writes nothing.
+/// Gathers the files of every job of the sweep from the folders `from` into `o.out`, then keeps
+/// the best restarts and draws the curves as [`train`] of the whole sweep does. A folder holds a
+/// job when it has the job's checkpoint (its spec, training scenario and seed), finished; folders
+/// holding another sweep's file of that name, or the job half done, are passed over, so the order
+/// of `from` does not matter. Every file is checked as its reader checks it before anything is
+/// written; a missing folder, a damaged or inconsistent file, or a job no folder holds is an error
+/// naming it, and then nothing is written.
 pub fn merge<W: World>(
     tree: &Path,
     p: &Program,
@@ -422,6 +426,14 @@ pub fn merge<W: World>(
     o: &TrainOptions,
     from: &[PathBuf],
 ) -> Result<TrainReport, String> {
+    for dir in from {
+        if !dir.is_dir() {
+            return Err(format!(
+                "`{}` given to `--merge` is not a folder; nothing was written",
+                dir.display()
+            ));
+        }
+    }
     let (pairs, missions) = pairs::<W>(tree, p, bt, o)?;
     let all = runs(&pairs, o);
     let mut found = Vec::new();
@@ -429,18 +441,30 @@ pub fn merge<W: World>(
     for (j, r) in all.iter().enumerate() {
         let job = job_of(&pairs, &missions, r);
         let mut hit = None;
+        let mut seen = Vec::new();
         for dir in from {
-            if let Some(sum) = train::finished(dir, &job, r.timesteps)? {
-                hit = Some((dir, sum));
-                break;
+            match train::held(dir, &job, r.timesteps)
+                .map_err(|e| format!("{e}; nothing was written"))?
+            {
+                train::Held::Finished(sum, files) => {
+                    if hit.is_none() {
+                        hit = Some((sum, files));
+                    }
+                }
+                train::Held::Nothing => {}
+                train::Held::Another(why) => seen.push(why),
+                train::Held::Unfinished(done) => seen.push(format!(
+                    "`{}` has it at {done} of {} steps",
+                    dir.display(),
+                    r.timesteps
+                )),
             }
         }
+        let name = train::stem(&job.spec.action, &job.spec.config, r.restart).replacen('.', "/", 1);
         match hit {
             Some(h) => found.push(h),
-            None => missing.push(format!(
-                "{j} ({})",
-                train::stem(&job.spec.action, &job.spec.config, r.restart).replacen('.', "/", 1)
-            )),
+            None if seen.is_empty() => missing.push(format!("{j} ({name})")),
+            None => missing.push(format!("{j} ({name}: {})", seen.join("; "))),
         }
     }
     if !missing.is_empty() {
@@ -460,21 +484,12 @@ pub fn merge<W: World>(
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{}`: {e}", out.display()))?;
     let _folder = OutLock::take(out, ".btc-train.lock")?;
     let mut summaries = Vec::new();
-    for (r, (dir, sum)) in all.iter().zip(found) {
-        let s = &pairs[r.pair].spec;
-        let stem = train::stem(&s.action, &s.config, r.restart);
-        let files = [
-            train::checkpoint_path(dir, &stem),
-            train::log_path(dir, &stem),
-            train::best_policy_path(dir, &stem),
-        ];
-        for src in files {
+    for (sum, files) in found {
+        for (src, bytes) in files {
             let dst = out.join(src.file_name().expect("a file"));
-            if !src.exists() || same_path(&src, &dst) {
+            if same_path(&src, &dst) {
                 continue;
             }
-            let bytes =
-                std::fs::read(&src).map_err(|e| format!("cannot read `{}`: {e}", src.display()))?;
             crate::atomic_write(&dst, &bytes)
                 .map_err(|e| format!("cannot write `{}`: {e}", dst.display()))?;
         }

@@ -177,9 +177,14 @@ pub struct Checkpoint {
 pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, String> {
     let bytes =
         std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    checkpoint_from_bytes(path, &bytes)
+}
+
+/// A checkpoint from the bytes of the file at `path` (named in errors).
+fn checkpoint_from_bytes(path: &Path, bytes: &[u8]) -> Result<Checkpoint, String> {
     let bad = |what: String| format!("`{}`: {what}", path.display());
     let (header, floats): (CheckpointHeader, Vec<f32>) = crate::runtime::blob::read(
-        &bytes,
+        bytes,
         CHECKPOINT_MAGIC,
         "written by another btc; `--fresh` starts the run over",
     )
@@ -500,41 +505,165 @@ pub fn train<W: World>(
         .collect())
 }
 
-/// The summary of a job that finished in `dir`: its checkpoint there is this job's (spec, training
-/// scenario, seed) and has trained all `timesteps`. `None` when there is no checkpoint, or one of
-/// a run that has not finished; an unreadable one, or another job's, is an error.
-pub fn finished<W: World>(
-    dir: &Path,
-    job: &Job<W>,
-    timesteps: u64,
-) -> Result<Option<Summary>, String> {
+/// What a folder holds of one job.
+pub enum Held {
+    /// No checkpoint of the job's name.
+    Nothing,
+    /// A checkpoint of the job's name from another spec, training scenario or seed (another sweep).
+    Another(String),
+    /// The job's checkpoint, this many steps into its run.
+    Unfinished(u64),
+    /// The job finished: its summary and its files (checkpoint, log, best policy where an episode
+    /// ended), read and checked as `btc train` and `btc run` read them.
+    Finished(Summary, Vec<(PathBuf, Vec<u8>)>),
+}
+
+/// What `dir` holds of `job`, run for `timesteps`. A finished job's files that do not hold
+/// together (a damaged checkpoint or policy, a policy of another run, a log that is not the one
+/// the checkpoint was written with, a file missing) are an error naming the file.
+pub fn held<W: World>(dir: &Path, job: &Job<W>, timesteps: u64) -> Result<Held, String> {
     let stem = stem(&job.spec.action, &job.spec.config, job.restart);
     let path = checkpoint_path(dir, &stem);
-    if !path.exists() {
-        return Ok(None);
-    }
-    let c = read_checkpoint(&path)?;
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Held::Nothing),
+        Err(e) => return Err(format!("cannot read `{}`: {e}", path.display())),
+    };
+    let c = checkpoint_from_bytes(&path, &bytes)?;
     let fp = fingerprint(
         &job.spec,
         W::vocabulary().version,
         Some(&job.mission.scenario.contents()),
     );
     if c.meta.fingerprint != fp || c.meta.seed != job.seed {
-        return Err(format!(
+        return Ok(Held::Another(format!(
             "`{}` is the checkpoint of another spec, training scenario or seed (fingerprint {}, seed {}; this job: {fp}, {})",
             path.display(),
             c.meta.fingerprint,
             c.meta.seed,
             job.seed
+        )));
+    }
+    let st = &c.learner;
+    if st.done != timesteps {
+        return Ok(Held::Unfinished(st.done));
+    }
+    let log = log_path(dir, &stem);
+    let text = std::fs::read(&log).map_err(|e| format!("cannot read `{}`: {e}", log.display()))?;
+    check_log(&log, &text, st)?;
+    let mut files = vec![(path, bytes), (log, text)];
+    let policy = best_policy_path(dir, &stem);
+    match (st.best, std::fs::read(&policy)) {
+        (None, _) => {}
+        (Some(_), Err(e)) => {
+            return Err(format!(
+                "`{}`: the checkpoint says an episode ended, so the run kept a policy, but it cannot be read: {e}",
+                policy.display()
+            ))
+        }
+        (Some(best), Ok(b)) => {
+            let p = crate::runtime::policy::Policy::from_bytes(&b)
+                .map_err(|e| format!("`{}`: {e}", policy.display()))?;
+            let m = &p.meta;
+            if m.fingerprint != fp
+                || m.seed != job.seed
+                || m.action != job.spec.action
+                || m.config != job.spec.config
+                || m.mean_reward != best
+            {
+                return Err(format!(
+                    "`{}` is not the best policy of the run its checkpoint `{}` records (its mean reward {}, seed {}; the checkpoint's best {best}, seed {})",
+                    policy.display(),
+                    checkpoint_path(dir, &stem).display(),
+                    m.mean_reward,
+                    m.seed,
+                    job.seed
+                ));
+            }
+            files.push((policy, b));
+        }
+    }
+    Ok(Held::Finished(
+        Summary {
+            timesteps: st.done,
+            episodes: st.episodes,
+            best_mean_reward: st.best,
+            steps_per_s: f64::NAN,
+            resumed_from: 0,
+        },
+        files,
+    ))
+}
+
+/// A finished run's log against its checkpoint: the header, one row per rollout in order, each
+/// line as the run writes it, the last at the checkpoint's steps and episodes, and the best mean
+/// reward among its rows.
+fn check_log(path: &Path, text: &[u8], st: &LearnerState) -> Result<(), String> {
+    let bad = |what: String| {
+        Err(format!(
+            "`{}` is not the log its run's checkpoint was written with: {what}",
+            path.display()
+        ))
+    };
+    let Ok(text) = std::str::from_utf8(text) else {
+        return bad("it is not text".into());
+    };
+    let mut lines = text.split_terminator('\n');
+    if lines.next() != Some(CSV_HEADER) {
+        return bad("its first line is not the log's header".into());
+    }
+    let mut rows = 0u64;
+    let mut last: Option<LogRow> = None;
+    let mut best: Option<f64> = None;
+    for (i, line) in lines.enumerate() {
+        // Logs from before 2026-12-15 end their rows with the steps per second.
+        let row = LogRow::parse(line).filter(|r| {
+            let csv = r.csv();
+            line == csv
+                || line
+                    .strip_prefix(&csv)
+                    .is_some_and(|speed| speed.starts_with(','))
+        });
+        let Some(row) = row else {
+            return bad(format!("line {} is not a row as btc writes them", i + 2));
+        };
+        if row.rollout != i as u64 + 1 {
+            return bad(format!(
+                "line {} is rollout {}, not {}",
+                i + 2,
+                row.rollout,
+                i + 1
+            ));
+        }
+        if row.episodes > 0 && best.is_none_or(|b| row.ep_rew_mean > b) {
+            best = Some(row.ep_rew_mean);
+        }
+        rows += 1;
+        last = Some(row);
+    }
+    if rows != st.rollouts {
+        return bad(format!(
+            "{rows} rows, the checkpoint was written after {} rollouts",
+            st.rollouts
         ));
     }
-    Ok((c.learner.done == timesteps).then_some(Summary {
-        timesteps: c.learner.done,
-        episodes: c.learner.episodes,
-        best_mean_reward: c.learner.best,
-        steps_per_s: f64::NAN,
-        resumed_from: 0,
-    }))
+    if let Some(l) = &last {
+        if l.timesteps != st.done {
+            return bad(format!(
+                "its last row is at {} steps, the checkpoint at {}",
+                l.timesteps, st.done
+            ));
+        }
+    }
+    let shown = |b: Option<f64>| b.map(|b| format!("{b:.4}"));
+    if shown(best) != shown(st.best) {
+        return bad(format!(
+            "its best mean reward is {}, the checkpoint's {}",
+            shown(best).unwrap_or_else(|| "none".into()),
+            shown(st.best).unwrap_or_else(|| "none".into())
+        ));
+    }
+    Ok(())
 }
 
 /// What a checkpoint keeps of a learner besides its model: with it and the environment's resume

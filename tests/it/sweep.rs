@@ -355,3 +355,101 @@ fn locks_are_judged_by_their_host_lease_and_slurm_job() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_merge_checks_every_file_and_every_folder_whatever_their_order() {
+    let dir = temp("verify");
+    let tree = tree(&dir);
+    let (good, other) = (dir.join("good"), dir.join("other"));
+    ok(train(
+        &tree,
+        &["--jobs", "1", "--out", good.to_str().unwrap()],
+    ));
+    let seed1 = [
+        "--seed",
+        "1",
+        "--jobs",
+        "1",
+        "--out",
+        other.to_str().unwrap(),
+    ];
+    ok(train(&tree, &seed1));
+    let merge = |from: &[&Path], out: &Path| {
+        let mut args = vec![
+            "--out".to_string(),
+            out.display().to_string(),
+            "--merge".into(),
+        ];
+        args.extend(from.iter().map(|d| d.display().to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        train(&tree, &args).output().unwrap()
+    };
+    // A folder of another seed first: passed over, the same bytes as the seed's own train.
+    let merged = dir.join("merged");
+    let r = merge(&[&other, &good], &merged);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let (a, b) = (files(&good), files(&merged));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    assert!(a == b, "the merge of good after other is good's sweep");
+    let refused = |from: &[&Path], says: &[&str]| {
+        let out = dir.join("refused");
+        let r = merge(from, &out);
+        let err = String::from_utf8_lossy(&r.stderr).into_owned();
+        assert_eq!(r.status.code(), Some(1), "{err}");
+        for s in says {
+            assert!(err.contains(s), "{s:?} not in {err}");
+        }
+        assert!(err.contains("nothing was written"), "{err}");
+        assert!(!out.exists(), "nothing written: {err}");
+    };
+    // A folder that is not there.
+    refused(
+        &[&good, &dir.join("gone")],
+        &["gone` given to `--merge` is not a folder"],
+    );
+    // Only another seed's sweep: each job says what was found instead.
+    refused(
+        &[&other],
+        &[
+            "4 of 4 jobs",
+            "checkpoint of another spec, training scenario or seed",
+        ],
+    );
+    // A bit flipped in a kept policy, a missing policy, a log cut short.
+    let broken = dir.join("broken");
+    let copy = |name: &str| {
+        std::fs::remove_dir_all(&broken).ok();
+        std::fs::create_dir_all(&broken).unwrap();
+        for (n, bytes) in files(&good) {
+            std::fs::write(broken.join(&n), bytes).unwrap();
+        }
+        broken.join(name)
+    };
+    let policy = copy("chase_cow.nr_ee.r1.btp");
+    let mut bytes = std::fs::read(&policy).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 1;
+    std::fs::write(&policy, bytes).unwrap();
+    refused(&[&broken], &["chase_cow.nr_ee.r1.btp`: damaged"]);
+    std::fs::remove_file(copy("chase_cow.standard.r0.btp")).unwrap();
+    refused(
+        &[&broken],
+        &["chase_cow.standard.r0.btp`: the checkpoint says an episode ended"],
+    );
+    let log = copy("chase_cow.standard.r1.csv");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let cut: Vec<&str> = text.lines().collect();
+    std::fs::write(&log, cut[..cut.len() - 1].join("\n") + "\n").unwrap();
+    refused(
+        &[&broken],
+        &["chase_cow.standard.r1.csv` is not the log", "rows"],
+    );
+    // Another run's policy under this job's name.
+    let policy = copy("chase_cow.nr_ee.r0.btp");
+    std::fs::copy(other.join("chase_cow.nr_ee.r0.btp"), &policy).unwrap();
+    refused(
+        &[&broken],
+        &["chase_cow.nr_ee.r0.btp` is not the best policy"],
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
