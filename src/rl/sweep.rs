@@ -320,7 +320,7 @@ pub fn plan<W: World>(
     o: &TrainOptions,
 ) -> Result<Vec<PlannedJob>, String> {
     let (pairs, _) = pairs::<W>(tree, p, bt, o)?;
-    Ok(runs(&pairs, o)
+    Ok(runs(&pairs, o)?
         .iter()
         .enumerate()
         .map(|(job, r)| {
@@ -357,7 +357,7 @@ where
 {
     let (pairs, missions) = pairs::<W>(tree, p, bt, o)?;
     let out = &o.out;
-    let all = runs(&pairs, o);
+    let all = runs(&pairs, o)?;
     let count = all.len();
     if let Select::Job(k) = o.select {
         if k >= count {
@@ -435,7 +435,7 @@ pub fn merge<W: World>(
         }
     }
     let (pairs, missions) = pairs::<W>(tree, p, bt, o)?;
-    let all = runs(&pairs, o);
+    let all = runs(&pairs, o)?;
     let mut found = Vec::new();
     let mut missing = Vec::new();
     for (j, r) in all.iter().enumerate() {
@@ -519,8 +519,22 @@ fn pairs<W: World>(
     bt: &Bt,
     o: &TrainOptions,
 ) -> Result<(Vec<Pair>, Missions<W>), String> {
-    let specs: Vec<RlSpec> = spec::specs(p, bt)
-        .specs
+    let all_specs = spec::specs(p, bt).specs;
+    let learned: Vec<&str> = all_specs.iter().map(|s| s.action.as_str()).collect();
+    if let Some(a) = o.actions.iter().find(|a| !learned.contains(&a.as_str())) {
+        let mut names = learned.clone();
+        names.dedup();
+        return Err(format!(
+            "`--action {a}`: `{}` learns no action `{a}` (its learned actions: {})",
+            tree.display(),
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(", ")
+            }
+        ));
+    }
+    let specs: Vec<RlSpec> = all_specs
         .into_iter()
         .filter(|s| o.actions.is_empty() || o.actions.contains(&s.action))
         .filter(|s| match &o.configs {
@@ -574,21 +588,30 @@ fn pairs<W: World>(
     Ok((pairs, missions))
 }
 
-/// Every pair `restarts` times, each run from its own seed.
-fn runs(pairs: &[Pair], o: &TrainOptions) -> Vec<Run> {
+/// Every pair `restarts` times, each run from its own seed; an error where the sweep's steps in
+/// all do not fit the 64 bits they are counted in.
+fn runs(pairs: &[Pair], o: &TrainOptions) -> Result<Vec<Run>, String> {
     let mut runs = Vec::new();
+    let mut total: u64 = 0;
     for (i, pair) in pairs.iter().enumerate() {
         let n = o.restarts.unwrap_or(pair.cfg.restarts);
         for r in 0..n {
+            let timesteps = o.timesteps.unwrap_or(pair.cfg.timesteps);
+            total = total.checked_add(timesteps).ok_or_else(|| {
+                format!(
+                    "the sweep's environment steps in all pass {} (its runs of {timesteps} steps each, {n} per (action, configuration)); give fewer `--timesteps` or `--restarts`",
+                    u64::MAX
+                )
+            })?;
             runs.push(Run {
                 pair: i,
                 restart: (n > 1).then_some(r),
                 seed: train::restart_seed(o.seed, r),
-                timesteps: o.timesteps.unwrap_or(pair.cfg.timesteps),
+                timesteps,
             });
         }
     }
-    runs
+    Ok(runs)
 }
 
 /// The training job of a run.
@@ -618,7 +641,8 @@ where
 {
     // One libtorch thread per lane: the networks are small, and policies train side by side.
     tch::set_num_threads(1);
-    let threads = o.jobs.max(1);
+    // No more threads than runs: a thread without a lane would only wait.
+    let threads = o.jobs.clamp(1, runs.len().max(1));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

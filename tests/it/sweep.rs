@@ -258,6 +258,18 @@ fn bad_selections_are_errors_that_say_why() {
     )
     .contains("not among the 4 tasks from 0 in steps of 2"));
     assert!(err(&["--job", "0", "--shard", "0/2"], &[]).contains("cannot be used with"));
+    // A misspelt action beside a real one is an error, not ignored.
+    let e = err(
+        &["--action", "chase_cow", "--action", "chase_cwo", "--plan"],
+        &[],
+    );
+    assert!(
+        e.contains("`--action chase_cwo`") && e.contains("learned actions: chase_cow"),
+        "{e}"
+    );
+    // Step totals past 64 bits are refused, not wrapped.
+    let e = err(&["--timesteps", &u64::MAX.to_string(), "--plan"], &[]);
+    assert!(e.contains("environment steps in all pass"), "{e}");
     assert!(!out.exists(), "no job trained");
     std::fs::remove_dir_all(&dir).unwrap();
 }
