@@ -306,14 +306,32 @@ impl Books {
     fn record(&mut self, l: &Learner) -> Result<(), String> {
         let (ppo, row) = (&l.ppo, &l.row);
         if !row.finite() || ppo.model().theta.iter().any(|w| !w.is_finite()) {
+            // Only what this run (or the one it resumed) has written is there to keep.
+            let kept = match (self.best.is_some(), self.ckpt.exists()) {
+                (true, true) => format!(
+                    "keeping the last good policy `{}` and checkpoint `{}`",
+                    self.best_path.display(),
+                    self.ckpt.display()
+                ),
+                (true, false) => format!(
+                    "keeping the last good policy `{}` (no checkpoint was written yet)",
+                    self.best_path.display()
+                ),
+                (false, true) => format!(
+                    "keeping the checkpoint `{}` (no episode had ended, so no policy was kept)",
+                    self.ckpt.display()
+                ),
+                (false, false) => {
+                    "before any policy or checkpoint was written: nothing is kept".to_string()
+                }
+            };
             return Err(format!(
-                "`{}` diverged: the update of rollout {} ({} steps) gave a loss or weight that is not a number (policy loss {}, value loss {}); stopped, keeping the last good policy `{}` and checkpoint",
+                "`{}` diverged: the update of rollout {} ({} steps) gave a loss or weight that is not a number (policy loss {}, value loss {}); stopped, {kept}",
                 self.stem,
                 row.rollout,
                 row.timesteps,
                 row.policy_loss,
                 row.value_loss,
-                self.best_path.display()
             ));
         }
         let done = row.timesteps;

@@ -709,12 +709,17 @@ mod torch {
             &mut |_, _, _| {},
         )
         .expect_err("the run stops");
-        assert!(
-            e.contains("diverged") && e.contains("last good policy"),
+        assert!(e.contains("diverged"), "{e}");
+        // It claims to keep exactly the files that are there, and what it keeps is whole and
+        // finite (loading checks both).
+        let best = btc::runtime::policy::policy_path(&dir, "chase_cow", "nr_ee");
+        let ckpt = dir.join("chase_cow.nr_ee.checkpoint.btp");
+        assert_eq!(e.contains("last good policy"), best.exists(), "{e}");
+        assert_eq!(
+            e.contains("and checkpoint") || e.contains("keeping the checkpoint"),
+            ckpt.exists(),
             "{e}"
         );
-        // Whatever policy was written before is whole and finite (loading checks both).
-        let best = btc::runtime::policy::policy_path(&dir, "chase_cow", "nr_ee");
         if best.exists() {
             Policy::load(&best).unwrap();
         }
