@@ -279,7 +279,12 @@ impl Ppo {
             .iter()
             .any(|x| x.len() != n)
         {
-            return Err("checkpoint network shapes differ".into());
+            return Err(format!(
+                "its networks hold {}, {} and {} numbers of state, this spec's networks {n} each",
+                model.theta.len(),
+                model.m.len(),
+                model.v.len()
+            ));
         }
         self.model = model;
         Ok(())

@@ -165,6 +165,9 @@ fn save_checkpoint(
     crate::atomic_write(path, &bytes).map_err(|e| format!("cannot write `{}`: {e}", path.display()))
 }
 
+/// The episodes the mean training reward is taken over.
+const REWARD_WINDOW: usize = 100;
+
 /// A checkpoint read back: the policy's metadata, the model and the learner's state.
 #[derive(Debug)]
 pub struct Checkpoint {
@@ -194,6 +197,20 @@ fn checkpoint_from_bytes(path: &Path, bytes: &[u8]) -> Result<Checkpoint, String
         return Err(bad(format!(
             "holds {} numbers of state, its header says 3 x {n}",
             floats.len()
+        )));
+    }
+    let st = &header.learner;
+    if st.recent.len() > REWARD_WINDOW || st.recent.len() as u64 > st.episodes {
+        return Err(bad(format!(
+            "its window of recent episodes holds {} of {} episodes (at most {REWARD_WINDOW}); `--fresh` starts the run over",
+            st.recent.len(),
+            st.episodes
+        )));
+    }
+    if st.rollouts > st.done {
+        return Err(bad(format!(
+            "{} rollouts in {} steps cannot be; `--fresh` starts the run over",
+            st.rollouts, st.done
         )));
     }
     let model = Model {
@@ -457,7 +474,9 @@ pub fn train<W: World>(
                 None
             }
             Some(c) => {
-                ppo.restore(c.model)?;
+                ppo.restore(c.model).map_err(|e| {
+                    format!("`{}`: {e}; `--fresh` starts the run over", b.ckpt.display())
+                })?;
                 let st = c.learner;
                 b.resumed_from = st.done;
                 b.best = st.best;
@@ -743,7 +762,7 @@ impl<'e> Learner<'e> {
             rollouts,
             episodes,
             obs,
-            recent: VecDeque::with_capacity(100),
+            recent: VecDeque::with_capacity(REWARD_WINDOW),
             ep_reward: 0.0,
             ep_len: 0,
             roll: Rollout::default(),
@@ -830,7 +849,7 @@ impl<'e> Learner<'e> {
             self.ep_reward += step.reward as f64;
             self.ep_len += 1;
             if step.terminated || step.truncated {
-                if self.recent.len() == 100 {
+                if self.recent.len() == REWARD_WINDOW {
                     self.recent.pop_front();
                 }
                 self.recent.push_back((self.ep_reward, self.ep_len));

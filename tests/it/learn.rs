@@ -691,6 +691,33 @@ mod torch {
         .err()
         .unwrap();
         assert!(e.contains("damaged") && e.contains("--fresh"), "{e}");
+        // A checkpoint whose checksum holds but whose reward window cannot be (1,000 episodes in
+        // a window of 100) is refused, naming it.
+        let f = train_to(&parts, 5120, train::Start::Fresh);
+        assert_eq!(f.resumed_from, 0);
+        let bytes = std::fs::read(&ckpt).unwrap();
+        let (mut head, floats): (serde_json::Value, Vec<f32>) =
+            btc::runtime::blob::read(&bytes, "btc-checkpoint 2", "").unwrap();
+        head["learner"]["recent"] = serde_json::json!(vec![(1.0, 5); 1000]);
+        head["learner"]["episodes"] = serde_json::json!(5000);
+        std::fs::write(
+            &ckpt,
+            btc::runtime::blob::write("btc-checkpoint 2", &head, &floats),
+        )
+        .unwrap();
+        let e = train::train(
+            std::slice::from_ref(&job),
+            &[7680],
+            &parts,
+            train::Start::Resume,
+            &mut |_, _, _| {},
+        )
+        .err()
+        .unwrap();
+        assert!(
+            e.contains("chase_cow.nr_ee.checkpoint.btp") && e.contains("holds 1000 of 5000"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&base).unwrap();
     }
 
