@@ -171,8 +171,7 @@ impl<'a> Cx<'a> {
             let id = CondId(self.conds.len() as u32);
             self.conds.insert(&c.name.name, (id, c.name.span));
             let span = c.expr.span();
-            // A unary expression's span takes in the whitespace after it; specs show the expression.
-            let source = self.loaded.sources.get(span.file).text[span.range()]
+            let source = self.loaded.sources.get(c.written.file).text[c.written.range()]
                 .trim_end()
                 .to_string();
             match self.expr(&c.expr) {

@@ -7,7 +7,8 @@
 //! whole before it appears (a hard link of a finished file), so it is never seen empty. While it is
 //! held its modification time is renewed every [`LEASE_RENEWAL`]: that is its lease. A lock found
 //! in place is **stale**, and taken over, when
-//! - it cannot be read as a lock (empty, cut short, another format);
+//! - it cannot be read as a lock (empty, cut short, another format; a btc before 2026-12-17 wrote
+//!   its pid alone, which is judged as that btc judged it, by the pid on this host);
 //! - it is this Slurm job's, written before Slurm requeued the job (Slurm runs a job once at a time);
 //! - it is this host's and this boot's, and its process no longer runs (no such pid, or the pid now
 //!   belongs to a process started at another time);
@@ -139,7 +140,17 @@ fn judge(
     me: &Holder,
     runs: impl Fn(u32) -> Option<Option<u64>>,
 ) -> Verdict {
-    let Some(holder) = found.and_then(Holder::parse) else {
+    // A btc before 2026-12-17 wrote its pid alone, and judged it on this host: so is it judged.
+    let legacy = |text: &str| {
+        let pid = text.trim().parse().ok()?;
+        Some(Holder {
+            pid,
+            start: None,
+            slurm: None,
+            ..me.clone()
+        })
+    };
+    let Some(holder) = found.and_then(|t| Holder::parse(t).or_else(|| legacy(t))) else {
         return Verdict::Stale("it is empty or not a lock file".into());
     };
     if let (Some((job, then)), Some((my_job, now))) = (&holder.slurm, &me.slurm) {
@@ -390,10 +401,13 @@ mod tests {
         let other = Holder { pid: 20, ..me() };
         let stale = |v: Verdict| matches!(v, Verdict::Stale(_));
         // Unreadable locks.
-        for text in ["", "btc-lock 1\npid", "1234\n", "btc-lock 1\npid x\n"] {
+        for text in ["", "btc-lock 1\npid", "12x\n", "btc-lock 1\npid x\n"] {
             assert!(stale(judge(Some(text), fresh, &me(), at(500))), "{text:?}");
         }
         assert!(stale(judge(None, fresh, &me(), at(500))));
+        // An older btc's lock, its pid alone: judged on this host.
+        assert!(!stale(judge(Some("20\n"), fresh, &me(), at(500))));
+        assert!(stale(judge(Some("20\n"), fresh, &me(), gone)));
         // This host: by the process, whatever the lease.
         assert!(!stale(judge(Some(&lock(&other)), old, &me(), at(500))));
         assert!(stale(judge(Some(&lock(&other)), fresh, &me(), gone)));

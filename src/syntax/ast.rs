@@ -27,6 +27,8 @@ pub enum Item {
 pub struct ConditionDecl {
     pub name: Ident,
     pub expr: Expr,
+    /// The expression's text: `expr`'s span leaves out parentheses round its first or last operand.
+    pub written: Span,
 }
 
 #[derive(Debug)]

@@ -333,8 +333,24 @@ impl Cx {
             Rule::condition_decl => {
                 let mut it = pair.into_inner();
                 let name = self.ident(it.next().unwrap());
-                let expr = self.expr(it.next().unwrap());
-                Item::Condition(ConditionDecl { name, expr })
+                let pair = it.next().unwrap();
+                let whole = pair.as_span();
+                let expr = self.expr(pair);
+                // The expression as written: from its first character (a parenthesis, perhaps) to
+                // the last parenthesis closing after its last operand. The pair's own span runs on
+                // over the whitespace and comments after it.
+                let last = expr.span().end as usize - self.base;
+                let tail = closing_parens(&whole.get_input()[last..whole.end()]);
+                let written = Span::new(
+                    self.file,
+                    self.base + whole.start(),
+                    self.base + last + tail,
+                );
+                Item::Condition(ConditionDecl {
+                    name,
+                    expr,
+                    written,
+                })
             }
             Rule::goal_decl => Item::Goal(self.idents(pair)),
             Rule::action_decl => {
@@ -536,6 +552,27 @@ impl Cx {
             r => unreachable!("expression {r:?}"),
         }
     }
+}
+
+/// How far into `gap` (the text after an expression's last operand, up to where the parser's
+/// span of it ends) its closing parentheses reach; the gap holds nothing else but whitespace and
+/// comments.
+fn closing_parens(gap: &str) -> usize {
+    let (mut at, mut end) = (0, 0);
+    while at < gap.len() {
+        let rest = &gap[at..];
+        if rest.starts_with(')') {
+            at += 1;
+            end = at;
+        } else if rest.starts_with("//") {
+            at += rest.find('\n').unwrap_or(rest.len());
+        } else if let Some(body) = rest.strip_prefix("/*") {
+            at += 2 + body.find("*/").map_or(body.len(), |e| e + 2);
+        } else {
+            at += rest.chars().next().map_or(1, char::len_utf8);
+        }
+    }
+    end
 }
 
 fn number(s: &str) -> f64 {

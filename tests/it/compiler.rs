@@ -445,3 +445,125 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
         "{compared} compared, {cyclic} cyclic"
     );
 }
+
+/// The text of every `<Condition ID="NAME">`'s description in BT.CPP XML, unescaped.
+fn xml_descriptions(xml: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for part in xml.split("<Condition ID=\"").skip(1) {
+        let (name, rest) = part.split_once('"').unwrap();
+        let text = rest.split("description=\"").nth(1).unwrap();
+        let text = text.split_once('"').unwrap().0;
+        let text = text
+            .replace("&lt;", "<")
+            .replace("&gt;", ">")
+            .replace("&quot;", "\"")
+            .replace("&apos;", "'")
+            .replace("&amp;", "&");
+        out.push((name.to_string(), text));
+    }
+    out
+}
+
+#[test]
+fn every_expression_is_exported_as_written_and_reparses_to_itself() {
+    let mut files: Vec<std::path::PathBuf> = ["tests/data/valid", "trees", "actions"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(d).unwrap())
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bts"))
+        .collect();
+    // Parentheses round the first and the last operand, comments after, as written.
+    let dir = std::env::temp_dir().join(format!("btc-exprs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let parens = dir.join("parens.bts");
+    std::fs::write(
+        &parens,
+        format!(
+            "world minecraft\nuse \"{}\"\n\
+             condition c1 = (hunger > 3 || attacked) && has(food)\n\
+             condition c2 = !(attacked) && (has(food))   // a comment ( with a parenthesis\n\
+             condition c3 = ((dist(fire) > 1.5)) /* ) */ \n\
+             condition c4 = -(hunger) + (2) < (3)\n\
+             goal c1, c2, c3, c4, not_hungry\n",
+            std::fs::canonicalize("actions/minecraft.bts")
+                .unwrap()
+                .display()
+        ),
+    )
+    .unwrap();
+    files.push(parens.clone());
+    let mut checked = 0;
+    for file in &files {
+        let c = compile_file(file).unwrap();
+        let Some((p, bt)) = c.output.as_ref() else {
+            panic!("{}: {}", file.display(), c.render_diags(false))
+        };
+        for cond in &p.conditions {
+            let probe = format!(
+                "world {}\ncondition probe = {}\n",
+                p.world.name, cond.source
+            );
+            let again = compile_bytes(
+                &dir.join("probe.bts"),
+                "probe.bts".into(),
+                probe.into_bytes(),
+            );
+            let (q, _) = again.output.as_ref().unwrap_or_else(|| {
+                panic!(
+                    "`{}` of {} does not re-parse: {}",
+                    cond.source,
+                    file.display(),
+                    again.render_diags(false)
+                )
+            });
+            assert_eq!(
+                q.conditions[0].expr,
+                cond.expr,
+                "`{}` of {}",
+                cond.source,
+                file.display()
+            );
+            checked += 1;
+        }
+        if p.goals.is_empty() {
+            continue;
+        }
+        let by_name = |n: &str| p.conditions.iter().find(|c| c.name == n).unwrap();
+        for (name, text) in xml_descriptions(&emit::btcpp(bt, p).unwrap()) {
+            assert_eq!(
+                text,
+                by_name(&name).source,
+                "{name} in {}'s XML",
+                file.display()
+            );
+        }
+        let specs = serde_json::to_value(spec::specs(p, bt)).unwrap();
+        let text = specs.to_string();
+        for expr in text.split("\"expr\":\"").skip(1) {
+            let expr: String =
+                serde_json::from_str(&format!("\"{}\"", expr.split_once('"').unwrap().0)).unwrap();
+            assert!(
+                p.conditions.iter().any(|c| c.source == expr),
+                "`{expr}` of {}'s specs is no condition as written",
+                file.display()
+            );
+        }
+    }
+    let c = compile_file(&parens).unwrap();
+    let p = &c.output.as_ref().unwrap().0;
+    let written: Vec<&str> = p.conditions[p.conditions.len() - 4..]
+        .iter()
+        .map(|c| c.source.as_str())
+        .collect();
+    assert_eq!(
+        written,
+        [
+            "(hunger > 3 || attacked) && has(food)",
+            "!(attacked) && (has(food))",
+            "((dist(fire) > 1.5))",
+            "-(hunger) + (2) < (3)"
+        ]
+    );
+    assert!(checked > 20, "{checked} expressions");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
