@@ -14,6 +14,8 @@ py=.venv/bin/python
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
+# Names BT.CPP refuses as nodes are refused by the export.
+"$py" scripts/btcpp_reserved.py "$btc"
 "$btc" compile trees/minecraft.bts --emit btcpp -o "$work/minecraft.xml"
 traces=()
 for n in 1 2; do

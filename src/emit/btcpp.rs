@@ -63,6 +63,23 @@ const BUILTIN: &[&str] = &[
     "WhileDoElse",
 ];
 
+/// Element names BT.CPP's XML parser reads as its own tags wherever they stand (`<Action ID=…>`,
+/// the compact form of v3, and `<BehaviorTree ID=…>`), so a node of that name is refused ("must
+/// have the attribute [ID]", BT.CPP 4.8.2, checked by `scripts/btcpp_reserved.py`); `Root` since
+/// BT.CPP 4.8.4.
+const RESERVED_TAGS: &[&str] = &[
+    "Action",
+    "BehaviorTree",
+    "Condition",
+    "Control",
+    "Decorator",
+    "Root",
+];
+
+/// The deepest element nesting BT.CPP reads (`<root>` is level 1): 4.9 and later refuse XML nested
+/// deeper.
+pub const MAX_XML_DEPTH: usize = 256;
+
 /// Why a name cannot be a BT.CPP node ID, if it cannot (BT.CPP's `validateModelName` rules).
 fn invalid_name(name: &str) -> Option<String> {
     if name.is_empty() {
@@ -97,6 +114,12 @@ fn xml_escape(s: &str) -> String {
 /// kinds under one ID).
 pub fn btcpp(bt: &Bt, p: &Program) -> Result<String, String> {
     check_names(bt, p)?;
+    if p.goals.is_empty() {
+        return Err(
+            "the table has no goals, so its tree is an empty ReactiveSequence, which BehaviorTree.CPP refuses; add a `goal` to export it"
+                .into(),
+        );
+    }
     // Composites with more than one parent become subtrees of their own, named in the order a
     // depth-first walk first meets them.
     let order = bt.preorder();
@@ -173,6 +196,14 @@ fn write_subtree(
     // (node, depth, whether its closing tag is due)
     let mut stack = vec![(root, 2usize, false)];
     while let Some((n, depth, close)) = stack.pop() {
+        // `depth` counts `<root>` and `<BehaviorTree>` as 1 and 2 from 0: the element is at level
+        // depth + 1. Checked before the line is written, so the XML's lines stay short.
+        if depth + 1 > MAX_XML_DEPTH {
+            return Err(format!(
+                "the tree nests deeper than {MAX_XML_DEPTH} XML levels (a chain of {} nodes below the root at least), and BehaviorTree.CPP 4.9 and later refuse XML nested past {MAX_XML_DEPTH}",
+                depth - 1
+            ));
+        }
         let pad = "  ".repeat(depth);
         let (tag, leaf) = match bt.node(n) {
             Node::Sequence => ("ReactiveSequence", false),
@@ -276,6 +307,11 @@ fn check_names(bt: &Bt, p: &Program) -> Result<(), String> {
         if let Some(why) = invalid_name(name) {
             return Err(format!(
                 "{kind} `{name}` cannot be a BehaviorTree.CPP node: {why}"
+            ));
+        }
+        if RESERVED_TAGS.contains(&name) {
+            return Err(format!(
+                "{kind} `{name}` has a name BehaviorTree.CPP's XML parser reads as its own tag (`<{name} ID=…>`), so it would refuse the node; rename it to export"
             ));
         }
         if BUILTIN.contains(&name) {

@@ -475,6 +475,30 @@ fn btcpp_export_refuses_names_bt_cpp_would_not_take() {
         ),
         ("MainTree", "has the name of a tree the export writes"),
         ("Shared2", "has the name of a tree the export writes"),
+        (
+            "Action",
+            "has a name BehaviorTree.CPP's XML parser reads as its own tag",
+        ),
+        (
+            "Condition",
+            "has a name BehaviorTree.CPP's XML parser reads as its own tag",
+        ),
+        (
+            "Control",
+            "has a name BehaviorTree.CPP's XML parser reads as its own tag",
+        ),
+        (
+            "Decorator",
+            "has a name BehaviorTree.CPP's XML parser reads as its own tag",
+        ),
+        (
+            "BehaviorTree",
+            "has a name BehaviorTree.CPP's XML parser reads as its own tag",
+        ),
+        (
+            "Root",
+            "has a name BehaviorTree.CPP's XML parser reads as its own tag",
+        ),
     ] {
         let f = dir.join(format!("{name}.bts"));
         std::fs::write(
@@ -486,6 +510,36 @@ fn btcpp_export_refuses_names_bt_cpp_would_not_take() {
         assert_eq!(code, 1, "{name}: {out}");
         assert!(err.contains(&format!("action `{name}` {why}")), "{err}");
     }
+    // A table without goals: no empty ReactiveSequence, an error.
+    let f = dir.join("goalless.bts");
+    std::fs::write(
+        &f,
+        "world minecraft\ncondition full = hunger < 5\naction eat_now { post: full  run: eat() }\n",
+    )
+    .unwrap();
+    let (code, out, err) = btc(&["compile", f.to_str().unwrap(), "--emit", "btcpp"]);
+    assert_eq!(code, 1, "{out}");
+    assert!(err.contains("has no goals"), "{err}");
+    // A chain 200 actions long nests 400 levels deep: an error saying why, and nothing written.
+    let mut text = String::from("world minecraft\n");
+    for i in 0..=200 {
+        text.push_str(&format!("condition c{i} = hunger < {i}\n"));
+    }
+    for i in 0..200 {
+        text.push_str(&format!(
+            "action a{i} {{ pre: c{}  post: c{i}  run: eat() }}\n",
+            i + 1
+        ));
+    }
+    text.push_str("goal c0\n");
+    let f = dir.join("deep.bts");
+    std::fs::write(&f, text).unwrap();
+    let (code, out, err) = btc(&["compile", f.to_str().unwrap(), "--emit", "btcpp"]);
+    assert_eq!(code, 1);
+    assert!(
+        out.is_empty() && err.contains("deeper than 256 XML levels"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
