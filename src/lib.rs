@@ -13,6 +13,7 @@ pub mod check;
 pub mod diag;
 pub mod emit;
 pub mod eval;
+pub mod files;
 pub mod gen;
 pub mod ir;
 pub mod load;

@@ -42,7 +42,7 @@ struct Loader {
 }
 
 /// The largest source file read: a `.bts` file is text a person writes.
-pub const MAX_SOURCE_BYTES: u64 = 16 << 20;
+pub const MAX_SOURCE_BYTES: u64 = crate::files::Kind::Source.cap();
 
 /// Imports nest at most this deep (each level is a file importing the next).
 pub const MAX_IMPORT_DEPTH: usize = 256;
@@ -50,19 +50,7 @@ pub const MAX_IMPORT_DEPTH: usize = 256;
 /// Reads a source file: a regular file of at most [`MAX_SOURCE_BYTES`] (not a device, a FIFO or a
 /// folder, which could block or never end).
 pub fn read_source(path: &Path) -> Result<Vec<u8>, String> {
-    use std::io::Read;
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file".into());
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_SOURCE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > MAX_SOURCE_BYTES {
-        return Err(format!("larger than {MAX_SOURCE_BYTES} bytes"));
-    }
-    Ok(bytes)
+    crate::files::read_raw(path, crate::files::Kind::Source).map_err(|e| e.reason())
 }
 
 fn canonical(p: &Path) -> PathBuf {

@@ -28,8 +28,6 @@ pub const LEASE: Duration = Duration::from_secs(600);
 pub const LEASE_RENEWAL: Duration = Duration::from_secs(60);
 
 const MAGIC: &str = "btc-lock 1";
-/// Far more than a lock holds; a longer file is not a lock.
-const MAX_LOCK_BYTES: u64 = 4096;
 
 /// A held lock: removed when dropped, its lease renewed meanwhile.
 pub struct OutLock {
@@ -309,7 +307,6 @@ fn place(dir: &Path, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// A lock file's text (`None` where it is not a small regular file of UTF-8) and the time since it
 /// was last renewed.
 fn read_lock(path: &Path) -> (Option<String>, Duration) {
-    use std::io::Read;
     let Ok(meta) = std::fs::metadata(path) else {
         return (None, Duration::ZERO);
     };
@@ -318,13 +315,10 @@ fn read_lock(path: &Path) -> (Option<String>, Duration) {
         .ok()
         .and_then(|m| SystemTime::now().duration_since(m).ok())
         .unwrap_or(Duration::ZERO);
-    if !meta.is_file() || meta.len() > MAX_LOCK_BYTES {
-        return (None, age);
-    }
-    let mut text = String::new();
-    let read =
-        std::fs::File::open(path).and_then(|f| f.take(MAX_LOCK_BYTES).read_to_string(&mut text));
-    (read.ok().map(|_| text), age)
+    let text = crate::files::read_raw(path, crate::files::Kind::Lock)
+        .ok()
+        .and_then(|b| String::from_utf8(b).ok());
+    (text, age)
 }
 
 const UNKNOWN_HOST: &str = "unknown";

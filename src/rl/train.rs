@@ -9,6 +9,7 @@
 use super::env::{Env, ResumePoint, TrainEnv};
 use super::gae::gae;
 use super::ppo::{update_group, Batch, Model, Ppo, Rollout};
+use crate::files::{self, Kind};
 use crate::ir::{ActionId, RlConfig};
 use crate::rng::{episode_seed, Rng};
 use crate::runtime::policy::{fingerprint, PolicyMeta};
@@ -118,7 +119,9 @@ impl LogRow {
 }
 
 pub fn read_log(path: &Path) -> Vec<LogRow> {
-    std::fs::read_to_string(path)
+    files::read(path, Kind::Log)
+        .ok()
+        .and_then(|b| String::from_utf8(b).ok())
         .map(|t| t.lines().skip(1).filter_map(LogRow::parse).collect())
         .unwrap_or_default()
 }
@@ -178,8 +181,7 @@ pub struct Checkpoint {
 
 /// Reads a checkpoint written by `save_checkpoint`.
 pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, String> {
-    let bytes =
-        std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    let bytes = files::read(path, Kind::Checkpoint)?;
     checkpoint_from_bytes(path, &bytes)
 }
 
@@ -249,12 +251,15 @@ pub fn keep_best(
         .ok_or("no restarts to choose from")?;
     let from = stem(action, config, Some(best));
     let to = stem(action, config, None);
-    for (src, dst) in [
-        (best_policy_path(dir, &from), best_policy_path(dir, &to)),
-        (log_path(dir, &from), log_path(dir, &to)),
+    for (src, dst, kind) in [
+        (
+            best_policy_path(dir, &from),
+            best_policy_path(dir, &to),
+            Kind::Policy,
+        ),
+        (log_path(dir, &from), log_path(dir, &to), Kind::Log),
     ] {
-        let bytes =
-            std::fs::read(&src).map_err(|e| format!("cannot read `{}`: {e}", src.display()))?;
+        let bytes = files::read(&src, kind)?;
         crate::atomic_write(&dst, &bytes)
             .map_err(|e| format!("cannot write `{}`: {e}", dst.display()))?;
     }
@@ -561,10 +566,8 @@ pub enum Held {
 pub fn held<W: World>(dir: &Path, job: &Job<W>, timesteps: u64) -> Result<Held, String> {
     let stem = stem(&job.spec.action, &job.spec.config, job.restart);
     let path = checkpoint_path(dir, &stem);
-    let bytes = match std::fs::read(&path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Held::Nothing),
-        Err(e) => return Err(format!("cannot read `{}`: {e}", path.display())),
+    let Some(bytes) = files::read_if_there(&path, Kind::Checkpoint)? else {
+        return Ok(Held::Nothing);
     };
     let c = checkpoint_from_bytes(&path, &bytes)?;
     let fp = fingerprint(
@@ -586,16 +589,15 @@ pub fn held<W: World>(dir: &Path, job: &Job<W>, timesteps: u64) -> Result<Held, 
         return Ok(Held::Unfinished(st.done));
     }
     let log = log_path(dir, &stem);
-    let text = std::fs::read(&log).map_err(|e| format!("cannot read `{}`: {e}", log.display()))?;
+    let text = files::read(&log, Kind::Log)?;
     check_log(&log, &text, st)?;
     let mut files = vec![(path, bytes), (log, text)];
     let policy = best_policy_path(dir, &stem);
-    match (st.best, std::fs::read(&policy)) {
+    match (st.best, files::read(&policy, Kind::Policy)) {
         (None, _) => {}
         (Some(_), Err(e)) => {
             return Err(format!(
-                "`{}`: the checkpoint says an episode ended, so the run kept a policy, but it cannot be read: {e}",
-                policy.display()
+                "{e}: its run's checkpoint says an episode ended, so the run kept this policy"
             ))
         }
         (Some(best), Ok(b)) => {

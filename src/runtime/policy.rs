@@ -197,8 +197,7 @@ impl Policy {
     }
 
     pub fn load(path: &Path) -> Result<Policy, String> {
-        let bytes =
-            std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+        let bytes = crate::files::read(path, crate::files::Kind::Policy)?;
         Policy::from_bytes(&bytes).map_err(|e| format!("`{}`: {e}", path.display()))
     }
 

@@ -59,27 +59,20 @@ pub fn check_max_steps(max_steps: u32) -> Result<(), ScenarioError> {
 }
 
 /// The largest scenario file read: scenarios are a few hundred bytes of RON.
-pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+pub const MAX_SCENARIO_BYTES: u64 = crate::files::Kind::Scenario.cap();
 
 fn read_scenario_file(path: &Path) -> Result<String, String> {
-    use std::io::Read;
+    use crate::files::ReadError;
     let at = path.display();
-    let cannot = |e: std::io::Error| format!("cannot read scenario `{at}`: {e} [S0004]");
-    let meta = std::fs::metadata(path).map_err(cannot)?;
-    if !meta.is_file() {
-        return Err(format!(
-            "scenario `{at}` is not a regular file [S0004]; name a `.ron` scenario file"
-        ));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_SCENARIO_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(cannot)?;
-    if bytes.len() as u64 > MAX_SCENARIO_BYTES {
-        return Err(format!(
+    let bytes = crate::files::read_raw(path, crate::files::Kind::Scenario).map_err(|e| match e {
+        ReadError::NotRegular(what) => format!(
+            "scenario `{at}` is not a regular file ({what}) [S0004]; name a `.ron` scenario file"
+        ),
+        ReadError::TooLarge(_) => format!(
             "scenario `{at}` is larger than {MAX_SCENARIO_BYTES} bytes [S0004]; a scenario is a short RON file"
-        ));
-    }
+        ),
+        e => format!("cannot read scenario `{at}`: {} [S0004]", e.reason()),
+    })?;
     String::from_utf8(bytes).map_err(|e| format!("scenario `{at}` is not UTF-8 text [S0004]: {e}"))
 }
 

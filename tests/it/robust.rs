@@ -426,3 +426,96 @@ fn imports_that_are_not_regular_files_are_refused() {
     assert!(err.contains("not a regular file"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Runs `c`, killing it (and failing) if it has not ended after 10 seconds.
+fn run_bounded(c: &mut Command) -> (i32, String) {
+    let mut child = c
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("btc runs");
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            return (status.code().unwrap_or(-1), err);
+        }
+        if start.elapsed() > std::time::Duration::from_secs(10) {
+            let _ = child.kill();
+            panic!("{c:?} ran past 10 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn policies_checkpoints_and_logs_are_read_bounded() {
+    let dir = temp("bounded");
+    let fifo = dir.join("fifo.btp");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let sparse = dir.join("sparse.btp");
+    std::fs::File::create(&sparse)
+        .unwrap()
+        .set_len(3 << 30)
+        .unwrap();
+    let zero = dir.join("zero.btp");
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    let onnx = dir.join("out.onnx");
+    for (policy, says) in [
+        (&fifo, "not a regular file (a FIFO)"),
+        (&zero, "not a regular file (a device)"),
+        (
+            &sparse,
+            "larger than 67108864 bytes, more than a policy can be",
+        ),
+    ] {
+        let (code, err) = run_bounded(
+            btc()
+                .args(["export-policy"])
+                .arg(policy)
+                .arg("-o")
+                .arg(&onnx),
+        );
+        assert_eq!(code, 1, "{err}");
+        assert!(
+            err.contains(&policy.display().to_string()) && err.contains(says),
+            "{err}"
+        );
+    }
+    // A FIFO where `btc run` reads a policy.
+    let policies = dir.join("policies");
+    std::fs::create_dir_all(&policies).unwrap();
+    let chase = policies.join("chase_cow.nr_ee.btp");
+    assert!(Command::new("mkfifo")
+        .arg(&chase)
+        .status()
+        .unwrap()
+        .success());
+    let (code, err) = run_bounded(
+        btc()
+            .args([
+                "run",
+                "trees/minecraft.bts",
+                "--scenario",
+                "2",
+                "--config",
+                "nr_ee",
+            ])
+            .args(["--episodes", "1", "--policies"])
+            .arg(&policies),
+    );
+    assert_ne!(code, 0, "{err}");
+    assert!(err.contains("not a regular file (a FIFO)"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -446,7 +446,7 @@ fn a_merge_checks_every_file_and_every_folder_whatever_their_order() {
     std::fs::remove_file(copy("chase_cow.standard.r0.btp")).unwrap();
     refused(
         &[&broken],
-        &["chase_cow.standard.r0.btp`: the checkpoint says an episode ended"],
+        &["chase_cow.standard.r0.btp`: no such file: its run's checkpoint says an episode ended"],
     );
     let log = copy("chase_cow.standard.r1.csv");
     let text = std::fs::read_to_string(&log).unwrap();
@@ -455,6 +455,26 @@ fn a_merge_checks_every_file_and_every_folder_whatever_their_order() {
     refused(
         &[&broken],
         &["chase_cow.standard.r1.csv` is not the log", "rows"],
+    );
+    // A FIFO for a checkpoint: refused at once, when merged and when resumed.
+    let ckpt = copy("chase_cow.nr_ee.r1.checkpoint.btp");
+    std::fs::remove_file(&ckpt).unwrap();
+    assert!(Command::new("mkfifo")
+        .arg(&ckpt)
+        .status()
+        .unwrap()
+        .success());
+    refused(
+        &[&broken],
+        &["r1.checkpoint.btp`: not a regular file (a FIFO)"],
+    );
+    let r = train(&tree, &["--job", "3", "--out", broken.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        !r.status.success() && err.contains("not a regular file (a FIFO)"),
+        "{err}"
     );
     // Another run's policy under this job's name.
     let policy = copy("chase_cow.nr_ee.r0.btp");
