@@ -335,7 +335,9 @@ fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, Stop> {
         return Ok(ExitCode::FAILURE);
     };
     if let Some(out) = &args.output {
-        writable(out, &sources)?;
+        let mut inputs = sources.clone();
+        inputs.extend(read_besides_sources(&args.file, &p, &bt, None, None));
+        outputs(&[out], &inputs)?;
     }
     let text = match cfg.emit {
         Emit::Dot => {
@@ -395,7 +397,70 @@ fn write_output(path: Option<&Path>, text: &str) -> Result<(), Stop> {
     }
 }
 
-/// Refuses an output path that would overwrite one of the tree's source files, or that names
+/// The one rule for a command's outputs: none may be a file the command reads (`inputs`: sources,
+/// scenarios, policies), none may be a link, a device or a folder, and no two may be one path.
+/// Checked before anything is written.
+fn outputs(outs: &[&Path], inputs: &[PathBuf]) -> Result<(), String> {
+    for (i, out) in outs.iter().enumerate() {
+        writable(out, inputs)?;
+        if let Some(other) = outs[..i].iter().find(|o| same_place(o, out)) {
+            return Err(format!(
+                "`{}` and `{}` are one file: each output needs a path of its own",
+                other.display(),
+                out.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Whether two output paths name one place (their folders resolved; the files need not exist).
+fn same_place(a: &Path, b: &Path) -> bool {
+    let place = |p: &Path| {
+        let folder = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        folder
+            .canonicalize()
+            .ok()
+            .map(|d| d.join(p.file_name().unwrap_or_default()))
+    };
+    match (place(a), place(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// The files a run or a compilation of a tree reads besides its sources: the scenarios its learn
+/// blocks train in and the one given (`scenario`), and its learned actions' policies in `policies`.
+fn read_besides_sources(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    scenario: Option<&str>,
+    policies: Option<&Path>,
+) -> Vec<PathBuf> {
+    let specs = btc::spec::specs(p, bt).specs;
+    let numbered = specs
+        .iter()
+        .filter_map(|s| s.scenario)
+        .map(|n| n.to_string());
+    let mut read: Vec<PathBuf> = numbered
+        .chain(scenario.map(str::to_string))
+        .filter_map(|n| project::scenario_path(tree, p.world.name, &n).ok())
+        .collect();
+    if let Some(dir) = policies {
+        read.extend(
+            specs
+                .iter()
+                .map(|s| btc::runtime::policy::policy_path(dir, &s.action, &s.config)),
+        );
+    }
+    read
+}
+
+/// Refuses an output path that would overwrite a file the command reads, or that names
 /// something other than a regular file or a new path (a link, a device, a folder): atomic writes
 /// replace whatever is there with a regular file.
 fn writable(out: &Path, sources: &[PathBuf]) -> Result<(), String> {
@@ -412,8 +477,13 @@ fn writable(out: &Path, sources: &[PathBuf]) -> Result<(), String> {
         )),
         Ok(m) => match sources.iter().find(|s| same_file(&m, s)) {
             Some(s) => Err(format!(
-                "`{}` is the source file `{}`: writing there would overwrite it",
+                "`{}` is the {} `{}`, which this command reads: writing there would overwrite it",
                 out.display(),
+                if s.extension().is_some_and(|e| e == "bts") {
+                    "source file"
+                } else {
+                    "input file"
+                },
                 s.display()
             )),
             None => Ok(()),
@@ -470,9 +540,6 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
     else {
         return Ok(ExitCode::FAILURE);
     };
-    if let Some(t) = &args.trace {
-        writable(t, &sources)?;
-    }
     if let Some(b) = &args.btlog {
         if b.extension().is_none_or(|e| e != "btlog") {
             return Err(Stop::Error(format!(
@@ -480,7 +547,23 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
                 b.display()
             )));
         }
-        writable(b, &sources)?;
+    }
+    let outs: Vec<&Path> = [&args.trace, &args.btlog]
+        .into_iter()
+        .flatten()
+        .map(PathBuf::as_path)
+        .collect();
+    if !outs.is_empty() {
+        let options = args.options();
+        let mut inputs = sources.clone();
+        inputs.extend(read_besides_sources(
+            &args.file,
+            &p,
+            &bt,
+            Some(&args.scenario),
+            Some(&options.policies),
+        ));
+        outputs(&outs, &inputs)?;
     }
     let worlds = Worlds::embedded();
     // The first failed write stops the animation; the rest of the episode runs unseen.
@@ -538,20 +621,19 @@ fn export_policy(args: ExportArgs) -> Result<ExitCode, Stop> {
         "btc policy of `{}` ({}), trained {} steps from seed {}; spec fingerprint {}, world {}",
         m.action, m.config, m.timesteps, m.seed, m.fingerprint, m.world_version
     );
-    let mut outputs = vec![(
+    let mut targets = vec![(
         args.output.clone(),
         onnx::model(&policy.actor, "actor", "obs", "logits", &doc),
     )];
     if let Some(c) = &args.critic {
-        outputs.push((
+        targets.push((
             c.clone(),
             onnx::model(&policy.critic, "critic", "obs", "value", &doc),
         ));
     }
-    for (path, _) in &outputs {
-        writable(path, std::slice::from_ref(&args.policy))?;
-    }
-    for (path, bytes) in outputs {
+    let outs: Vec<&Path> = targets.iter().map(|(p, _)| p.as_path()).collect();
+    outputs(&outs, std::slice::from_ref(&args.policy))?;
+    for (path, bytes) in targets {
         btc::atomic_write(&path, &bytes)
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     }

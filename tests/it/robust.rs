@@ -519,3 +519,94 @@ fn policies_checkpoints_and_logs_are_read_bounded() {
     assert!(err.contains("not a regular file (a FIFO)"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn no_output_is_a_file_the_command_reads_or_another_output() {
+    let dir = temp("inputs");
+    // A project of its own: the tree, its scenarios, its policies.
+    let trees = dir.join("trees");
+    let scenarios = dir.join("scenarios");
+    let policies = dir.join("policies");
+    for d in [&trees, &scenarios, &policies] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let tree = trees.join("mc.bts");
+    let text = std::fs::read_to_string("trees/minecraft.bts")
+        .unwrap()
+        .replace(
+            "use \"../actions/minecraft.bts\"",
+            &format!(
+                "use \"{}\"",
+                std::fs::canonicalize("actions/minecraft.bts")
+                    .unwrap()
+                    .display()
+            ),
+        );
+    std::fs::write(&tree, text).unwrap();
+    for n in ["1", "2"] {
+        std::fs::copy(
+            format!("scenarios/{n}.ron"),
+            scenarios.join(format!("{n}.ron")),
+        )
+        .unwrap();
+    }
+    for e in std::fs::read_dir("policies/minecraft").unwrap() {
+        let e = e.unwrap().path();
+        if e.extension().is_some_and(|x| x == "btp") {
+            std::fs::copy(&e, policies.join(e.file_name().unwrap())).unwrap();
+        }
+    }
+    let policy = policies.join("chase_cow.nr_ee.btp");
+    let scenario = scenarios.join("2.ron");
+    let before = |p: &Path| std::fs::read(p).unwrap();
+    let (policy_bytes, scenario_bytes) = (before(&policy), before(&scenario));
+    let run_to = |extra: &[&str]| {
+        run(btc()
+            .arg("run")
+            .arg(&tree)
+            .args([
+                "--scenario",
+                "2",
+                "--config",
+                "nr_ee",
+                "--episodes",
+                "1",
+                "--policies",
+            ])
+            .arg(&policies)
+            .args(extra))
+    };
+    let p = policy.to_str().unwrap();
+    let s = scenario.to_str().unwrap();
+    for (extra, says) in [
+        (vec!["--trace", p], "which this command reads"),
+        (vec!["--trace", s], "which this command reads"),
+        (
+            vec!["--trace", "/tmp/x.btlog", "--btlog", "/tmp/x.btlog"],
+            "are one file",
+        ),
+    ] {
+        let (code, _, err) = run_to(&extra);
+        assert_eq!(code, 1, "{extra:?}: {err}");
+        assert!(err.contains(says), "{extra:?}: {err}");
+    }
+    let (code, _, err) = run(btc()
+        .arg("compile")
+        .arg(&tree)
+        .args(["--emit", "spec", "-o", s]));
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("which this command reads"), "{err}");
+    assert!(before(&policy) == policy_bytes && before(&scenario) == scenario_bytes);
+    // The actor and the critic onto one file.
+    let onnx = dir.join("x.onnx");
+    let (code, _, err) = run(btc()
+        .arg("export-policy")
+        .arg(&policy)
+        .arg("-o")
+        .arg(&onnx)
+        .arg("--critic")
+        .arg(&onnx));
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("are one file") && !onnx.exists(), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
