@@ -52,7 +52,7 @@ impl Kind {
 #[derive(Debug)]
 pub enum ReadError {
     /// There is nothing at the path (a file that may be absent is not an error to its reader).
-    NotFound,
+    NotFound(std::io::Error),
     /// A FIFO, a device, a socket or a folder.
     NotRegular(&'static str),
     /// More than the kind's cap.
@@ -64,7 +64,7 @@ impl ReadError {
     /// The reason alone, without the file's name (for readers that say it their own way).
     pub fn reason(&self) -> String {
         match self {
-            ReadError::NotFound => "no such file".into(),
+            ReadError::NotFound(e) => e.to_string(),
             ReadError::NotRegular(what) => format!("not a regular file ({what})"),
             ReadError::TooLarge(cap) => format!("larger than {cap} bytes"),
             ReadError::Io(e) => e.to_string(),
@@ -81,7 +81,7 @@ pub fn read(path: &Path, kind: Kind) -> Result<Vec<u8>, String> {
 pub fn read_if_there(path: &Path, kind: Kind) -> Result<Option<Vec<u8>>, String> {
     match read_raw(path, kind) {
         Ok(b) => Ok(Some(b)),
-        Err(ReadError::NotFound) => Ok(None),
+        Err(ReadError::NotFound(_)) => Ok(None),
         Err(e) => Err(describe(path, kind, &e)),
     }
 }
@@ -101,7 +101,7 @@ pub fn describe(path: &Path, kind: Kind, e: &ReadError) -> String {
 /// The bytes of the file at `path`, or why not.
 pub fn read_raw(path: &Path, kind: Kind) -> Result<Vec<u8>, ReadError> {
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => ReadError::NotFound,
+        std::io::ErrorKind::NotFound => ReadError::NotFound(e),
         _ => ReadError::Io(e),
     })?;
     if !meta.is_file() {

@@ -77,6 +77,9 @@ pub fn compile_bytes(path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
 pub fn compile_bytes_in(worlds: &Worlds, path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
     let (loaded, mut diags) = load::load_bytes(path, name, bytes);
     let program = check::check(&loaded, &worlds.vocabularies(), &mut diags);
+    if let Some(p) = &program {
+        project::check_learn_scenarios(path, &loaded, p.world.name, &mut diags);
+    }
     let output = match program {
         Some(p) if !diag::has_errors(&diags) => {
             let bt = chain::backchain(&p, &mut diags);

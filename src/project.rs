@@ -3,6 +3,9 @@
 //! are under `policies/<tree name>/`. The library resolves a
 //! learn block's `scenario = N` here, so it can run and train a tree without the binary.
 
+use crate::diag::Diag;
+use crate::load::Loaded;
+use crate::syntax::ast::{Item, Setting, Value};
 use crate::world::{load_scenario, Scenario};
 use std::path::{Path, PathBuf};
 
@@ -50,4 +53,34 @@ pub fn default_policy_dir(tree: &Path) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     root(tree).join("policies").join(stem)
+}
+
+/// Every `scenario = N` of the tree's `learn` blocks names a scenario that is there (E0087 at the
+/// setting where it does not): training would otherwise fail later, without a place.
+pub fn check_learn_scenarios(tree: &Path, loaded: &Loaded, world: &str, diags: &mut Vec<Diag>) {
+    let mut settings: Vec<&Setting> = Vec::new();
+    for (_, ast) in &loaded.files {
+        for item in &ast.items {
+            let Item::Learn(l) = item else { continue };
+            settings.extend(&l.settings.rl);
+            settings.extend(l.actions.iter().flat_map(|a| &a.settings.rl));
+            settings.extend(l.configs.iter().flat_map(|c| &c.settings.rl));
+        }
+    }
+    for s in settings.into_iter().filter(|s| s.key.name == "scenario") {
+        let Value::Number(n) = s.value else { continue };
+        // Not a scenario number: the checker has said so (E0081).
+        if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) {
+            continue;
+        }
+        if let Err(why) = scenario_path(tree, world, &(n as u32).to_string()) {
+            diags.push(
+                Diag::error("E0087", s.value_span, format!("there is no scenario {n}"))
+                    .label("training would look for this scenario")
+                    .hint(format!(
+                        "{why}; add the scenario file, or name one that is there"
+                    )),
+            );
+        }
+    }
 }

@@ -446,7 +446,7 @@ fn a_merge_checks_every_file_and_every_folder_whatever_their_order() {
     std::fs::remove_file(copy("chase_cow.standard.r0.btp")).unwrap();
     refused(
         &[&broken],
-        &["chase_cow.standard.r0.btp`: no such file: its run's checkpoint says an episode ended"],
+        &["chase_cow.standard.r0.btp`: No such file or directory (os error 2): its run's checkpoint says an episode ended"],
     );
     let log = copy("chase_cow.standard.r1.csv");
     let text = std::fs::read_to_string(&log).unwrap();
