@@ -58,8 +58,13 @@ pub fn compile_file(path: &Path) -> Result<Compilation, String> {
 
 /// As [`compile_file`], for the worlds registered in `worlds`.
 pub fn compile_file_in(worlds: &Worlds, path: &Path) -> Result<Compilation, String> {
-    let bytes =
-        load::read_source(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    let bytes = load::read_source(path).map_err(|e| {
+        format!(
+            "cannot read `{}`: {e} [E0005]; a tree is a regular file of at most {} bytes",
+            path.display(),
+            load::MAX_SOURCE_BYTES
+        )
+    })?;
     Ok(compile_bytes_in(
         worlds,
         path,

@@ -610,3 +610,29 @@ fn no_output_is_a_file_the_command_reads_or_another_output() {
     assert!(err.contains("are one file") && !onnx.exists(), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_unreadable_tree_file_is_an_error_with_a_code() {
+    let dir = temp("root");
+    let big = dir.join("big.bts");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(17 << 20)
+        .unwrap();
+    let fifo = dir.join("fifo.bts");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    for (file, says) in [
+        (big, "larger than 16777216 bytes [E0005]"),
+        (fifo, "not a regular file (a FIFO) [E0005]"),
+        (dir.join("none.bts"), "[E0005]"),
+    ] {
+        let (code, err) = run_bounded(btc().arg("check").arg(&file));
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains(says), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
