@@ -135,8 +135,20 @@ pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
             .map(|(_, f)| (f.name.clone(), f.text.clone())),
     );
     let mut cache = cache;
+    let mut lines = LineStarts::default();
     for d in shown.iter() {
         let name = |s: Span| sources.get(s.file).name.clone();
+        // ariadne prints each labelled line whole: a line of megabytes, a hundred times over.
+        let spans = std::iter::once(&d.primary)
+            .chain(&d.secondary)
+            .map(|l| l.span);
+        if spans
+            .clone()
+            .any(|s| on_long_line(&sources.get(s.file).text, s))
+        {
+            out.extend(render_cut(d, sources, &mut lines).into_bytes());
+            continue;
+        }
         let kind = match d.severity {
             Severity::Error => ReportKind::Error,
             Severity::Warning => ReportKind::Warning,
@@ -178,4 +190,120 @@ pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
         ));
     }
     text
+}
+
+/// The longest source line a diagnostic prints whole; longer ones are cut round the label.
+const MAX_LINE: usize = 400;
+/// How much of a long line is shown either side of a label.
+const CONTEXT: usize = 60;
+
+/// Whether the line `span` starts on is longer than [`MAX_LINE`] (looked at within a window, so a
+/// line of megabytes costs no more than a short one).
+fn on_long_line(text: &str, span: Span) -> bool {
+    let (start, end) = (span.start as usize, span.end as usize);
+    let before = &text.as_bytes()[start.saturating_sub(MAX_LINE + 1)..start];
+    let after = &text.as_bytes()[end..text.len().min(end + MAX_LINE + 1)];
+    let back = before.iter().rev().position(|&b| b == b'\n');
+    let on = after.iter().position(|&b| b == b'\n');
+    let from = back.unwrap_or(if start <= MAX_LINE {
+        start
+    } else {
+        MAX_LINE + 1
+    });
+    let to = on.unwrap_or(after.len());
+    from + (end - start) + to > MAX_LINE
+}
+
+/// The byte offsets where each line of a file starts, made once per file when first needed.
+#[derive(Default)]
+struct LineStarts(std::collections::HashMap<crate::source::FileId, Vec<usize>>);
+
+impl LineStarts {
+    /// 1-based line and column (in characters) of a byte offset.
+    fn at(&mut self, sources: &Sources, span: Span) -> (usize, usize) {
+        let text = &sources.get(span.file).text;
+        let starts = self.0.entry(span.file).or_insert_with(|| {
+            std::iter::once(0)
+                .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+                .collect()
+        });
+        let offset = span.start as usize;
+        let line = starts.partition_point(|&s| s <= offset);
+        let col = text[starts[line - 1]..offset].chars().count() + 1;
+        (line, col)
+    }
+}
+
+/// A diagnostic as [`render`] writes it, with each labelled line cut to the label and
+/// [`CONTEXT`] bytes either side.
+fn render_cut(d: &Diag, sources: &Sources, lines: &mut LineStarts) -> String {
+    let kind = match d.severity {
+        Severity::Error => "Error",
+        Severity::Warning => "Warning",
+    };
+    let file = sources.get(d.primary.span.file);
+    let (line, col) = lines.at(sources, d.primary.span);
+    let w = line.to_string().len();
+    let bar = " ".repeat(w + 1);
+    let mut s = format!(
+        "[{}] {kind}: {}\n{bar}╭─[ {}:{line}:{col} ]\n{bar}│\n",
+        d.code, d.message, file.name
+    );
+    let (excerpt, lead, width) = cut(&file.text, d.primary.span);
+    s.push_str(&format!("{line:>w$} │ {excerpt}\n"));
+    s.push_str(&format!(
+        "{bar}│ {}{} {}\n",
+        " ".repeat(lead),
+        "^".repeat(width.max(1)),
+        d.primary.message
+    ));
+    for l in &d.secondary {
+        let f = sources.get(l.span.file);
+        let (line, col) = lines.at(sources, l.span);
+        s.push_str(&format!("{bar}│ {}:{line}:{col}: {}\n", f.name, l.message));
+    }
+    if let Some(h) = &d.hint {
+        s.push_str(&format!("{bar}│\n{bar}│ Help: {h}\n"));
+    }
+    s.push_str(&format!("{}╯\n", "─".repeat(w + 1)));
+    s
+}
+
+/// The part of `span`'s line shown: the label and [`CONTEXT`] bytes either side (`…` where cut),
+/// where the label starts in it and how wide it is, in characters.
+fn cut(text: &str, span: Span) -> (String, usize, usize) {
+    let floor = |mut i: usize| {
+        while !text.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    };
+    let (start, end) = (span.start as usize, span.end as usize);
+    // Where the line starts and ends, as far as the shown part can reach.
+    let bytes = text.as_bytes();
+    let lo = start.saturating_sub(CONTEXT + 1);
+    let hi = text.len().min(end.max(start + CONTEXT) + CONTEXT + 1);
+    let line_start = bytes[lo..start]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(lo, |i| lo + i + 1);
+    let line_end = bytes[end..hi]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(hi, |i| end + i);
+    let from = floor(start.saturating_sub(CONTEXT).max(line_start));
+    // A label longer than the context is shown by its start.
+    let shown_end = floor(end.min(start + CONTEXT));
+    let to = floor((shown_end + CONTEXT).min(line_end));
+    let mut out = String::new();
+    if from > line_start {
+        out.push('…');
+    }
+    let lead = out.chars().count() + text[from..start].chars().count();
+    out.push_str(&text[from..to]);
+    if to < line_end {
+        out.push('…');
+    }
+    let out = out.replace(['\t', '\r'], " ");
+    (out, lead, text[start..shown_end].chars().count())
 }

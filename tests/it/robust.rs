@@ -636,3 +636,34 @@ fn an_unreadable_tree_file_is_an_error_with_a_code() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn diagnostics_on_a_long_line_show_it_cut_round_the_label() {
+    let dir = temp("longline");
+    let names: Vec<String> = (0..50_000).map(|i| format!("nope{i}")).collect();
+    let tree = dir.join("long.bts");
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\ncondition full = hunger < 5\naction eat_up {{ post: full  run: eat() }}\ngoal {}, full\n",
+            names.join(", ")
+        ),
+    )
+    .unwrap();
+    let (code, err) = run_bounded(btc().arg("check").arg(&tree));
+    assert_eq!(code, 1);
+    // 100 diagnostics shown, each with a line of at most a few hundred characters.
+    assert!(err.len() < 100_000, "{} bytes of diagnostics", err.len());
+    assert!(err.lines().all(|l| l.chars().count() < 400));
+    assert!(
+        err.contains(":4:13 ]") && err.contains("goal nope0, nope1, nope2"),
+        "{err}"
+    );
+    assert!(err.contains("…") && err.contains("^^^^^ no condition has this name"));
+    assert!(
+        err.contains("more diagnostics not shown"),
+        "{}",
+        &err[err.len() - 300..]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
