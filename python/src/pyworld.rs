@@ -52,7 +52,12 @@ fn check_identifier(what: &str, name: &str) -> Result<(), String> {
         .next()
         .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
-    if ok {
+    if ok && btc::syntax::KEYWORDS.contains(&name) {
+        Err(format!(
+            "{what} `{name}` is a keyword of the .bts language ({}), which no name may be",
+            btc::syntax::KEYWORDS.join(", ")
+        ))
+    } else if ok {
         Ok(())
     } else {
         Err(format!(
@@ -455,6 +460,17 @@ impl<const K: usize> PyWorld<K> {
                 slot_names(v).join(", ")
             )));
         }
+        // A NaN reads as true to a boolean sensor (`!= 0`) and compares false to every number:
+        // a world that returns one would be judged on nothing.
+        if let Some(i) = sensors.iter().position(|x| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "world `{}`: `sensors()` returned {} for `{}` at tick {}; sensor values must be finite numbers",
+                v.name,
+                sensors[i],
+                slot_names(v)[i],
+                self.tick
+            )));
+        }
         self.sensors = sensors;
         let outcome: Option<String> = o.call_method0("outcome")?.extract()?;
         self.outcome = match outcome {
@@ -476,6 +492,12 @@ impl<const K: usize> PyWorld<K> {
                     v.name,
                     terms.len(),
                     v.rewards.len()
+                )));
+            }
+            if let Some(i) = terms.iter().position(|x| !x.is_finite()) {
+                return Err(PyValueError::new_err(format!(
+                    "world `{}`: `reward_terms()` returned {} for `{}` at tick {}; reward terms must be finite numbers",
+                    v.name, terms[i], v.rewards[i].setting, self.tick
                 )));
             }
             self.terms = terms;
@@ -577,6 +599,14 @@ impl<const K: usize> World for PyWorld<K> {
                 slot(K).vocab.name,
                 obs.len(),
                 out.len()
+            )));
+        }
+        if let Some(i) = obs.iter().position(|x| !x.is_finite()) {
+            raise(PyValueError::new_err(format!(
+                "world `{}`: `observe()` returned {} at index {i} of the observation at tick {}; observations must be finite numbers",
+                slot(K).vocab.name,
+                obs[i],
+                self.tick
             )));
         }
         out.copy_from_slice(&obs);

@@ -73,6 +73,10 @@ def test_registration_is_checked(corridor):
         btc.register_world(corridor.Corridor)
     with pytest.raises(ValueError, match="not a name"):
         btc.register_world(world(vocab(sensors=[btc.Sensor("not a name")])))
+    with pytest.raises(ValueError, match="keyword of the .bts language"):
+        btc.register_world(world(vocab(sensors=[btc.Sensor("true")])))
+    with pytest.raises(ValueError, match="keyword of the .bts language"):
+        btc.register_world(world(vocab(name="world")))
     with pytest.raises(ValueError, match="type"):
         btc.register_world(world(vocab(sensors=[btc.Sensor("x", "text")])))
     with pytest.raises(ValueError, match="noun list"):
@@ -104,12 +108,16 @@ class Faulty(btc.World):
     def sensors(self):
         if self.mode == "short" and self.t > 2:
             return [0.0]
+        if self.mode == "nan" and self.t > 2:
+            return [float("nan"), float(self.t)]
         return [0.0, float(self.t)]
 
     def act(self, skill, arg):
         return 0
 
     def observe(self, skill, arg):
+        if self.mode == "inf" and self.t > 2:
+            return [float("inf")]
         return [float(self.t)]
 
     def step(self, control):
@@ -135,6 +143,19 @@ def test_a_world_that_raises_raises_from_btc(tmp_path):
         with pytest.raises(error, match=match):
             for _ in range(10):
                 env.step(0)
+    # A NaN sensor (which a boolean sensor would read as true) and an infinite observation are
+    # errors naming the world, what it returned and when.
+    nan = tmp_path / "nan.ron"
+    nan.write_text('(name: "nan", max_steps: 100, mode: "nan")')
+    with pytest.raises(ValueError, match=r"world `faulty`: `sensors\(\)` returned NaN for `done` at tick 3"):
+        btc.run(p, str(nan), episodes=1, config="scripted")
+    inf = tmp_path / "inf.ron"
+    inf.write_text('(name: "inf", max_steps: 100, mode: "inf")')
+    env = btc.make_env(p, "work", "default", scenario=str(inf))
+    env.reset()
+    with pytest.raises(ValueError, match="observations must be finite"):
+        for _ in range(10):
+            env.step(0)
     bad = tmp_path / "bad.ron"
     bad.write_text('(name: "x", mode: "raise")')
     with pytest.raises(ValueError, match="max_steps"):

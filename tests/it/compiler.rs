@@ -567,3 +567,19 @@ fn every_expression_is_exported_as_written_and_reparses_to_itself() {
     assert!(checked > 20, "{checked} expressions");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn every_keyword_is_refused_as_a_name() {
+    for k in btc::syntax::KEYWORDS {
+        let text = format!("world minecraft\ncondition {k} = hunger < 5\n");
+        let c = compile_bytes(Path::new("k.bts"), "k.bts".into(), text.into_bytes());
+        assert!(c.has_errors(), "`{k}` taken as a name");
+    }
+    // And a name that only starts like one is a name.
+    let c = compile_bytes(
+        Path::new("k.bts"),
+        "k.bts".into(),
+        b"world minecraft\ncondition worldly = hunger < 5\n".to_vec(),
+    );
+    assert!(!c.has_errors(), "{}", c.render_diags(false));
+}
