@@ -80,13 +80,21 @@ class Env(gym.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, (k,), np.float32)
         self.action_space = spaces.Discrete(n)
         self._b = _Buffers(1, k)
+        # Gymnasium's order: `reset()` first, and again after an episode ends.
+        self._needs_reset = True
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
+        seed = None if seed is None else _seed(seed)
         super().reset(seed=seed)
-        self._native.reset_one(0, None if seed is None else _seed(seed), self._b.obs[0])
+        self._native.reset_one(0, seed, self._b.obs[0])
+        self._needs_reset = False
         return self._b.obs[0].copy(), {}
 
     def step(self, action):
+        if self._needs_reset:
+            raise gym.error.ResetNeeded(
+                "call reset() before step(), and again after an episode terminated or was truncated"
+            )
         b = self._b
         a = np.asarray(action)
         if a.size != 1 or a.dtype.kind not in "iu" or not 0 <= a.item() < self.action_space.n:
@@ -94,6 +102,7 @@ class Env(gym.Env):
         b.actions[0] = a.item()
         self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
         terminated, truncated, acc, post = (bool(x) for x in b.flags[0])
+        self._needs_reset = terminated or truncated
         obs = b.final_obs[0] if terminated or truncated else b.obs[0]
         return obs.copy(), float(b.rewards[0]), terminated, truncated, {"acc_violated": acc, "post": post}
 

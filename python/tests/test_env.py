@@ -1,5 +1,6 @@
 """Gymnasium environments: the checker, determinism, the vector env, rewards and ends as Definition 6 says."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -34,7 +35,6 @@ def test_gymnasium_check_env(programs, tree, action, config):
 
 
 def test_gymnasium_make_builds_the_same_envs(programs):
-    import gymnasium as gym
 
     p = programs["trees/minecraft.bts"]
     env = gym.make("btc/LearnedAction-v0", tree=p, action="chase_cow", config="nr_ee")
@@ -219,7 +219,9 @@ def test_bad_arguments_are_errors(programs):
     with pytest.raises(ValueError, match="no scenario 99"):
         btc.make_env(p, "chase_cow", "nr_ee", scenario=99)
     env = btc.make_env(p, "chase_cow", "nr_ee")
-    env.reset()
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(0)
+    env.reset(seed=np.int64(5))  # numpy's integers are seeds as Python's are
     with pytest.raises(ValueError):
         env.step(env.action_space.n)
     with pytest.raises(ValueError):
