@@ -35,7 +35,6 @@ def test_gymnasium_check_env(programs, tree, action, config):
 
 
 def test_gymnasium_make_builds_the_same_envs(programs):
-
     p = programs["trees/minecraft.bts"]
     env = gym.make("btc/LearnedAction-v0", tree=p, action="chase_cow", config="nr_ee")
     check_env(env.unwrapped, skip_render_check=True)
