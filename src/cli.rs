@@ -336,7 +336,7 @@ fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, Stop> {
     };
     if let Some(out) = &args.output {
         let mut inputs = sources.clone();
-        inputs.extend(read_besides_sources(&args.file, &p, &bt, None, None));
+        inputs.extend(read_besides_sources(&args.file, &p, None, None));
         outputs(&[out], &inputs)?;
     }
     let text = match cfg.emit {
@@ -437,25 +437,21 @@ fn same_place(a: &Path, b: &Path) -> bool {
 fn read_besides_sources(
     tree: &Path,
     p: &Program,
-    bt: &Bt,
     scenario: Option<&str>,
     policies: Option<&Path>,
 ) -> Vec<PathBuf> {
-    let specs = btc::spec::specs(p, bt).specs;
-    let numbered = specs
+    let configs = p
+        .learned
         .iter()
-        .filter_map(|s| s.scenario)
-        .map(|n| n.to_string());
+        .flat_map(|l| l.configs.iter().map(move |c| (p.action(l.action), c)));
+    let numbered = configs.clone().filter_map(|(_, c)| c.scenario);
     let mut read: Vec<PathBuf> = numbered
+        .map(|n| n.to_string())
         .chain(scenario.map(str::to_string))
         .filter_map(|n| project::scenario_path(tree, p.world.name, &n).ok())
         .collect();
     if let Some(dir) = policies {
-        read.extend(
-            specs
-                .iter()
-                .map(|s| btc::runtime::policy::policy_path(dir, &s.action, &s.config)),
-        );
+        read.extend(configs.map(|(a, c)| btc::runtime::policy::policy_path(dir, &a.name, &c.name)));
     }
     read
 }
@@ -559,7 +555,6 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
         inputs.extend(read_besides_sources(
             &args.file,
             &p,
-            &bt,
             Some(&args.scenario),
             Some(&options.policies),
         ));
