@@ -3,7 +3,7 @@
 
 use super::rules::Tile;
 use super::scenario::{FireShape, Scenario};
-use crate::world::grid::{Pos, Search};
+use crate::world::grid::{Cells, Pos, Search};
 
 /// The static part of an arena, shared by every episode of a scenario.
 #[derive(Debug)]
@@ -162,5 +162,14 @@ impl Arena {
             let z = (a.z as f32 + (b.z - a.z) as f32 * t).round() as i32;
             self.tile(Pos::new(x, z)) != Tile::Wall
         })
+    }
+}
+
+impl Cells for Arena {
+    fn cells(&self) -> usize {
+        self.tiles.len()
+    }
+    fn index(&self, p: Pos) -> usize {
+        self.idx(p)
     }
 }

@@ -4,7 +4,7 @@ use super::arena::Arena;
 use super::rules::*;
 use super::scenario::{Facing, Range, Scenario};
 use crate::rng::Rng;
-use crate::world::grid::{Dir, Pos, Search};
+use crate::world::grid::{Dir, Pos, Router};
 use std::sync::Arc;
 
 #[derive(Clone, Debug)]
@@ -54,8 +54,8 @@ pub struct Minecraft {
     /// Damage the agent dealt to hostiles during the last step.
     pub damage_dealt: f32,
     pub(super) sensors: Vec<f64>,
-    /// Reused breadth-first-search buffers.
-    search: Search,
+    /// Reused search buffers.
+    router: Router,
     /// Per arena cell, whether an entity stands there, while a search runs (else all false): one
     /// lookup instead of a scan of every entity for each cell the search enters.
     occupied: Vec<bool>,
@@ -136,7 +136,7 @@ impl Minecraft {
             explore_target: 0,
             damage_dealt: 0.0,
             sensors: vec![0.0; super::vocabulary::VOCABULARY.slot_count()],
-            search: Search::default(),
+            router: Router::default(),
             occupied: Vec::new(),
         };
         w.sense();
@@ -331,58 +331,64 @@ impl Minecraft {
         }
     }
 
-    /// Up to DETOUR_TICKS steps of a shortest fire-free way from `from` towards the agent, next step last.
-    fn hostile_detour(&mut self, from: Pos) -> Vec<Pos> {
-        let mut search = std::mem::take(&mut self.search);
+    /// Runs `f` with the router and, per arena cell, whether an entity stands there.
+    pub(super) fn route<R>(&mut self, f: impl FnOnce(&Minecraft, &[bool], &mut Router) -> R) -> R {
+        let mut router = std::mem::take(&mut self.router);
         let mut occupied = std::mem::take(&mut self.occupied);
         let a = &self.arena;
         occupied.resize(a.tiles.len(), false);
-        let entities = || {
-            self.hostiles
+        let entities = |w: &Minecraft| {
+            w.hostiles
                 .iter()
                 .map(|m| m.pos)
-                .chain(self.cows.iter().map(|m| m.pos))
-                .chain(self.trees.iter().map(|t| t.pos))
-                .filter(|&p| a.tile(p) == Tile::Floor)
+                .chain(w.cows.iter().map(|m| m.pos))
+                .chain(w.trees.iter().map(|t| t.pos))
+                .map(|p| w.arena.idx(p))
+                .collect::<Vec<_>>()
         };
-        for p in entities() {
-            occupied[a.idx(p)] = true;
+        let cells = entities(self);
+        for &i in &cells {
+            occupied[i] = true;
         }
-        // `blocked` for a floor cell: an entity stands on it.
-        let open = |q: Pos| a.tile(q) == Tile::Floor && !occupied[a.idx(q)];
-        let me = self.agent.pos;
-        search.run(
-            a.tiles.len(),
-            |p| a.idx(p),
-            [me],
-            Some(from),
-            |q| q == from || open(q),
-        );
-        let dist = &search.dist;
-        let mut path = Vec::new();
-        let mut at = from;
-        while path.len() < DETOUR_TICKS as usize {
-            let here = dist[a.idx(at)];
-            let next = Dir::ALL
-                .into_iter()
-                .map(|d| at.step(d))
-                .filter(|&q| q != me && dist[a.idx(q)] < here && open(q))
-                .min_by_key(|&q| dist[a.idx(q)]);
-            match next {
-                Some(q) => {
-                    path.push(q);
-                    at = q;
-                }
-                None => break,
-            }
-        }
-        for p in entities() {
-            occupied[a.idx(p)] = false;
+        let r = f(self, &occupied, &mut router);
+        for &i in &cells {
+            occupied[i] = false;
         }
         self.occupied = occupied;
-        path.reverse();
-        self.search = search;
-        path
+        self.router = router;
+        r
+    }
+
+    /// Up to DETOUR_TICKS steps of a shortest fire-free way from `from` towards the agent, next step last.
+    fn hostile_detour(&mut self, from: Pos) -> Vec<Pos> {
+        self.route(|w, occupied, router| {
+            let a = &*w.arena;
+            // `blocked` for a floor cell: an entity stands on it.
+            let open = |q: Pos| a.tile(q) == Tile::Floor && !occupied[a.idx(q)];
+            let me = w.agent.pos;
+            let mut path = Vec::new();
+            let Some(dist) = router.field(a, &[me], from, |q| q == from || open(q)) else {
+                return path;
+            };
+            let mut at = from;
+            while path.len() < DETOUR_TICKS as usize {
+                let here = dist[a.idx(at)];
+                let next = Dir::ALL
+                    .into_iter()
+                    .map(|d| at.step(d))
+                    .filter(|&q| q != me && dist[a.idx(q)] < here && open(q))
+                    .min_by_key(|&q| dist[a.idx(q)]);
+                match next {
+                    Some(q) => {
+                        path.push(q);
+                        at = q;
+                    }
+                    None => break,
+                }
+            }
+            path.reverse();
+            path
+        })
     }
 
     /// Pushes the agent up to `KNOCKBACK` cells away from `from` along the dominant axis; walls stop it,
@@ -442,12 +448,26 @@ impl Minecraft {
         }
     }
 
+    /// The first fire tile, in row-major order, at the nearest fire distance: per row only the
+    /// two columns at that distance are looked at, not the whole square around the agent.
     fn nearest_fire_tile(&self) -> Pos {
         let me = self.agent.pos;
         let d = self.arena.fire_dist[self.arena.idx(me)];
         let r = d.ceil() as i32;
+        // Distances are square roots of integers; far below 5,000 cells no other integer's root
+        // lies within 1e-4 of this one.
+        let d2 = (d as f64 * d as f64).round() as i64;
         for z in -r..=r {
-            for x in -r..=r {
+            let rest = d2 - (z as i64) * (z as i64);
+            if rest < 0 {
+                continue;
+            }
+            let x = (rest as f64).sqrt().round() as i64;
+            if x * x != rest {
+                continue;
+            }
+            let x = x as i32;
+            for x in if x == 0 { vec![0] } else { vec![-x, x] } {
                 let p = Pos::new(me.x + x, me.z + z);
                 if self.arena.tile(p) == Tile::Fire && (p.dist(me) - d).abs() < 1e-4 {
                     return p;
@@ -466,5 +486,47 @@ fn facing_of(f: Facing, rng: &mut Rng) -> Dir {
         Facing::South => Dir::South,
         Facing::West => Dir::West,
         Facing::Any => Dir::ALL[rng.below(4) as usize],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::Scenario as _;
+
+    /// The nearest fire tile is the one a scan of the whole square around the agent finds first.
+    #[test]
+    fn the_nearest_fire_tile_is_the_first_of_the_square_scan() {
+        let mut rng = Rng::new(5);
+        for case in 0..200 {
+            let half = 3 + rng.below(40) as i32;
+            let fires: Vec<String> = (0..1 + rng.below(6))
+                .map(|_| {
+                    let (x, z) = (rng.between(-half, half), rng.between(-half, half));
+                    if rng.below(3) == 0 {
+                        format!("Plus(x: {x}, z: {z}, arm: {})", rng.below(half as u32))
+                    } else {
+                        format!("Tile(x: {x}, z: {z})")
+                    }
+                })
+                .collect();
+            let text = format!(
+                "Scenario(name: \"t\", half: {half}, fire: [{}], agent: (x: Range(-{half}, {half}), z: Range(-{half}, {half}), facing: Any), max_steps: 10)",
+                fires.join(", ")
+            );
+            let s = Scenario::from_ron(&text).unwrap();
+            let arena = Arc::new(Arena::build(&s));
+            for seed in 0..20 {
+                let w = Minecraft::new(&s, arena.clone(), case * 100 + seed);
+                let me = w.agent.pos;
+                let d = arena.fire_dist[arena.idx(me)];
+                let r = d.ceil() as i32;
+                let scan = (-r..=r)
+                    .flat_map(|z| (-r..=r).map(move |x| Pos::new(me.x + x, me.z + z)))
+                    .find(|&p| arena.tile(p) == Tile::Fire && (p.dist(me) - d).abs() < 1e-4)
+                    .unwrap_or(me);
+                assert_eq!(w.nearest_fire_tile(), scan, "{text} seed {seed}");
+            }
+        }
     }
 }

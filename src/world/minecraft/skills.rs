@@ -3,7 +3,7 @@
 
 use super::rules::{Control, Item, Kind, Tile};
 use super::sim::Minecraft;
-use crate::world::grid::{Dir, Pos, Search, UNREACHED};
+use crate::world::grid::{Dir, Pos, UNREACHED};
 
 /// A minecraft skill's answer for this tick.
 pub type Act = crate::world::Act<Control>;
@@ -176,40 +176,28 @@ fn fight(w: &mut Minecraft, k: Kind) -> Act {
 /// Shortest path (4-connected, around walls and other entities, through fire: blind to hazards) to a
 /// cell next to `target`. Among equally short first steps it takes the one along the longer axis,
 /// so that in open ground the path follows the straight line.
-fn approach(w: &Minecraft, target: Pos) -> Act {
+fn approach(w: &mut Minecraft, target: Pos) -> Act {
     let me = w.agent.pos;
     if me.manhattan(target) <= 1 {
         return Act::Do(Control::Stay);
     }
-    let a = &w.arena;
-    let occupied = |p: Pos| {
-        p != target
-            && (w.hostiles.iter().any(|m| m.pos == p)
-                || w.cows.iter().any(|m| m.pos == p)
-                || w.trees.iter().any(|t| t.pos == p))
-    };
-    // Breadth-first from the target until the agent is reached.
-    let mut search = Search::default();
-    search.run(
-        a.tiles.len(),
-        |p| a.idx(p),
-        [target],
-        Some(me),
-        |q| a.tile(q) != Tile::Wall && (q == me || !occupied(q)),
-    );
-    let dist = &search.dist;
-    let here = dist[a.idx(me)];
-    if here == UNREACHED {
+    let descent = w.route(|w, occupied, router| {
+        let a = &*w.arena;
+        let enter =
+            |q: Pos| a.tile(q) != Tile::Wall && (q == me || q == target || !occupied[a.idx(q)]);
+        router.descent(a, &[target], me, enter)
+    });
+    let Some(descent) = descent else {
         return Act::Fail;
-    }
+    };
+    let a = &w.arena;
     let (dx, dz) = (target.x - me.x, target.z - me.z);
     let prefer_x = dx.abs() >= dz.abs();
     let best = Dir::ALL
         .into_iter()
-        .filter(|d| {
-            let q = me.step(*d);
-            a.tile(q) != Tile::Wall && dist[a.idx(q)] < here
-        })
+        .zip(descent.downhill)
+        .filter(|&(d, down)| down && a.tile(me.step(d)) != Tile::Wall)
+        .map(|(d, _)| d)
         .max_by_key(|d| {
             let along_x = matches!(d, Dir::East | Dir::West);
             (along_x == prefer_x) as u8 * 2 + (*d == w.agent.facing) as u8

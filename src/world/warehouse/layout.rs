@@ -2,7 +2,7 @@
 
 use super::rules::Tile;
 use super::scenario::Scenario;
-use crate::world::grid::Pos;
+use crate::world::grid::{Cells, Pos};
 
 #[derive(Debug)]
 pub struct Layout {
@@ -58,5 +58,14 @@ impl Layout {
 
     pub fn cells(&self) -> usize {
         self.tiles.len()
+    }
+}
+
+impl Cells for Layout {
+    fn cells(&self) -> usize {
+        self.tiles.len()
+    }
+    fn index(&self, p: Pos) -> usize {
+        self.idx(p)
     }
 }

@@ -5,7 +5,7 @@ use super::layout::Layout;
 use super::rules::*;
 use super::scenario::{Range, Scenario};
 use crate::rng::Rng;
-use crate::world::grid::Pos;
+use crate::world::grid::{Pos, Router};
 use std::sync::Arc;
 
 /// A person walking their route back and forth.
@@ -60,6 +60,10 @@ pub struct Warehouse {
     pub rng: Rng,
     pub outcome: Option<Outcome>,
     pub(super) sensors: Vec<f64>,
+    /// Reused search buffers.
+    pub(super) router: Router,
+    /// Per floor cell, whether a person stands there, while a search runs (else all false).
+    pub(super) people_at: Vec<bool>,
 }
 
 fn draw(rng: &mut Rng, x: Range, z: Range) -> Pos {
@@ -122,6 +126,8 @@ impl Warehouse {
             rng,
             outcome: None,
             sensors: vec![0.0; super::vocabulary::VOCABULARY.slot_count()],
+            router: Router::default(),
+            people_at: Vec::new(),
         };
         w.sense();
         w

@@ -3,7 +3,7 @@
 
 use super::rules::{Control, Place, Tile};
 use super::sim::Warehouse;
-use crate::world::grid::{Dir, Pos, Search, UNREACHED};
+use crate::world::grid::{Dir, Pos};
 
 /// A warehouse skill's answer for this tick.
 pub type Act = crate::world::Act<Control>;
@@ -43,7 +43,7 @@ impl Skill {
         }
     }
 
-    pub fn act(self, w: &Warehouse) -> Act {
+    pub fn act(self, w: &mut Warehouse) -> Act {
         match self {
             Skill::GoTo(p) => go_to(w, p),
             Skill::BackOff(p) => back_off(w, p),
@@ -74,7 +74,7 @@ fn goal_cells(w: &Warehouse, place: Place) -> Vec<Pos> {
 
 /// The shortest way (4-connected, round shelves and people, blind to the safety radius) to the
 /// place; among equally short first steps the one along the longer axis towards the nearest goal.
-fn go_to(w: &Warehouse, place: Place) -> Act {
+fn go_to(w: &mut Warehouse, place: Place) -> Act {
     let me = w.robot.pos;
     let goals = goal_cells(w, place);
     if goals.is_empty() {
@@ -83,34 +83,37 @@ fn go_to(w: &Warehouse, place: Place) -> Act {
     if goals.contains(&me) {
         return Act::Do(Control::Stay);
     }
-    let l = &w.layout;
-    let mut search = Search::default();
-    search.run(
-        l.cells(),
-        |p| l.idx(p),
-        goals.iter().copied(),
-        Some(me),
-        |q| q == me || w.free(q),
-    );
-    let dist = &search.dist;
-    let here = dist[l.idx(me)];
-    if here == UNREACHED {
-        return Act::Fail;
+    let mut router = std::mem::take(&mut w.router);
+    let mut people_at = std::mem::take(&mut w.people_at);
+    let l = &*w.layout;
+    people_at.resize(l.cells(), false);
+    let people: Vec<usize> = w.people.iter().map(|h| l.idx(h.pos())).collect();
+    for &i in &people {
+        people_at[i] = true;
     }
+    let free = |q: Pos| l.tile(q) != Tile::Blocked && !people_at[l.idx(q)];
+    let descent = router.descent(l, &goals, me, |q| q == me || free(q));
     let goal = goals
         .iter()
         .min_by_key(|g| g.manhattan(me))
         .copied()
         .unwrap_or(me);
     let prefer_x = (goal.x - me.x).abs() >= (goal.z - me.z).abs();
-    Dir::ALL
-        .into_iter()
-        .filter(|&d| {
-            let q = me.step(d);
-            w.free(q) && dist[l.idx(q)] < here
-        })
-        .max_by_key(|d| (matches!(d, Dir::East | Dir::West) == prefer_x) as u8)
-        .map_or(Act::Fail, |d| Act::Do(Control::Move(d)))
+    let act = descent.map_or(Act::Fail, |descent| {
+        Dir::ALL
+            .into_iter()
+            .zip(descent.downhill)
+            .filter(|&(d, down)| down && free(me.step(d)))
+            .map(|(d, _)| d)
+            .max_by_key(|d| (matches!(d, Dir::East | Dir::West) == prefer_x) as u8)
+            .map_or(Act::Fail, |d| Act::Do(Control::Move(d)))
+    });
+    for &i in &people {
+        people_at[i] = false;
+    }
+    w.people_at = people_at;
+    w.router = router;
+    act
 }
 
 /// A step away from the nearest cell of the place, to the free neighbour farthest from it; standing
