@@ -201,6 +201,10 @@ enum Step {
 /// [`MIN_BUDGET`]) before the breadth-first field answers it.
 const BUDGET_SHARE: usize = 8;
 const MIN_BUDGET: usize = 1024;
+/// [`Router::field`] looks for a pocket round its destination of at most this share of the grid,
+/// on grids of at least [`POCKET_GRID`] cells (on smaller ones the look costs a field's share).
+const POCKET_SHARE: usize = 64;
+const POCKET_GRID: usize = 16_384;
 
 impl Router {
     /// How `from` descends towards the nearest of `sources`; `None` when no source can be reached.
@@ -231,7 +235,11 @@ impl Router {
     }
 
     /// The breadth-first distance field from `sources`, final for every cell nearer than `to`;
-    /// `None` when no source can reach `to`. `enter(to)` must hold.
+    /// `None` when no source can reach `to`. `enter(to)` must hold. A field costs the sources'
+    /// whole side of the grid; `to` walled into a small pocket (at most [`POCKET_SHARE`] of the
+    /// grid) is found out first at the cost of the pocket.
+    ///
+    /// The pocket is looked for only on large grids.
     pub fn field(
         &mut self,
         grid: &impl Cells,
@@ -239,9 +247,21 @@ impl Router {
         to: Pos,
         enter: impl Fn(Pos) -> bool,
     ) -> Option<&[u16]> {
-        self.budget = (grid.cells() / BUDGET_SHARE).max(MIN_BUDGET);
-        if let Step::Unreachable = self.distance(grid, sources, to, &enter) {
-            return None;
+        let cells = grid.cells();
+        self.budget = if cells >= POCKET_GRID {
+            cells / POCKET_SHARE
+        } else {
+            0
+        };
+        if !self.mark_sources(grid, sources, to) {
+            self.start_backward(grid, to);
+            loop {
+                match self.backward_step(grid, &enter) {
+                    Step::Unreachable => return None,
+                    Step::Going => {}
+                    Step::Found(_) | Step::Spent => break,
+                }
+            }
         }
         self.field.run(
             grid.cells(),
@@ -285,19 +305,11 @@ impl Router {
         to: Pos,
         enter: &impl Fn(Pos) -> bool,
     ) -> Step {
-        let n = grid.cells();
-        self.source.begin(n);
-        for &s in sources {
-            self.source.set(grid.index(s), 1);
-        }
-        if self.source.get(grid.index(to)).is_some() {
+        if self.mark_sources(grid, sources, to) {
             return Step::Found(0);
         }
         self.start_forward(grid, sources, to, u32::MAX);
-        self.backward.begin(n);
-        self.queue.clear();
-        self.backward.set(grid.index(to), 1);
-        self.queue.push_back((to, 0));
+        self.start_backward(grid, to);
         loop {
             for step in [
                 self.forward_step(grid, to, u32::MAX, enter),
@@ -335,6 +347,22 @@ impl Router {
                 Step::Going => {}
             }
         }
+    }
+
+    /// Marks the sources of a question; whether `to` is one of them.
+    fn mark_sources(&mut self, grid: &impl Cells, sources: &[Pos], to: Pos) -> bool {
+        self.source.begin(grid.cells());
+        for &s in sources {
+            self.source.set(grid.index(s), 1);
+        }
+        self.source.get(grid.index(to)).is_some()
+    }
+
+    fn start_backward(&mut self, grid: &impl Cells, to: Pos) {
+        self.backward.begin(grid.cells());
+        self.queue.clear();
+        self.backward.set(grid.index(to), 1);
+        self.queue.push_back((to, 0));
     }
 
     fn start_forward(&mut self, grid: &impl Cells, sources: &[Pos], goal: Pos, bound: u32) {

@@ -331,27 +331,28 @@ impl Minecraft {
         }
     }
 
+    /// The arena index of every entity's cell.
+    fn entity_cells(&self) -> impl Iterator<Item = usize> + '_ {
+        let a = &self.arena;
+        self.hostiles
+            .iter()
+            .map(|m| m.pos)
+            .chain(self.cows.iter().map(|m| m.pos))
+            .chain(self.trees.iter().map(|t| t.pos))
+            .map(|p| a.idx(p))
+    }
+
     /// Runs `f` with the router and, per arena cell, whether an entity stands there.
     pub(super) fn route<R>(&mut self, f: impl FnOnce(&Minecraft, &[bool], &mut Router) -> R) -> R {
         let mut router = std::mem::take(&mut self.router);
         let mut occupied = std::mem::take(&mut self.occupied);
         let a = &self.arena;
         occupied.resize(a.tiles.len(), false);
-        let entities = |w: &Minecraft| {
-            w.hostiles
-                .iter()
-                .map(|m| m.pos)
-                .chain(w.cows.iter().map(|m| m.pos))
-                .chain(w.trees.iter().map(|t| t.pos))
-                .map(|p| w.arena.idx(p))
-                .collect::<Vec<_>>()
-        };
-        let cells = entities(self);
-        for &i in &cells {
+        for i in self.entity_cells() {
             occupied[i] = true;
         }
         let r = f(self, &occupied, &mut router);
-        for &i in &cells {
+        for i in self.entity_cells() {
             occupied[i] = false;
         }
         self.occupied = occupied;
