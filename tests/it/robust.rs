@@ -164,6 +164,72 @@ fn bad_scenario_files_are_refused_with_a_code_and_a_place() {
     assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
 }
 
+/// Entities whose start ranges cannot give each a cell of its own are refused at the first that
+/// finds none; overlapping ranges with room for all are drawn onto separate cells.
+#[test]
+fn entities_are_never_placed_on_one_another() {
+    let scenario = |agent: &str, hostiles: &str, cows: &str, trees: &str| {
+        Scenario::from_ron(&format!(
+            "Scenario(name: \"s\", half: 5, agent: (x: {agent}, facing: East), hostiles: [{hostiles}], cows: [{cows}], trees: [{trees}], max_steps: 10)"
+        ))
+    };
+    let one = "(x: Range(0, 0), z: Range(0, 0))";
+    let row = "(x: Range(0, 1), z: Range(0, 0))";
+    for (agent, hostiles, cows, trees, refused) in [
+        (
+            "Range(0, 0), z: Range(0, 0)",
+            one,
+            one,
+            "",
+            Some("hostiles.0"),
+        ),
+        ("Range(0, 0), z: Range(0, 0)", "", one, "", Some("cows.0")),
+        ("Range(0, 1), z: Range(0, 0)", row, "", one, Some("trees.0")),
+        // The first two can make room for the third by moving over.
+        ("Range(0, 1), z: Range(0, 0)", "", "", one, None),
+        ("Range(-5, 5), z: Range(-5, 5)", one, row, "", None),
+    ] {
+        let r = scenario(agent, hostiles, cows, trees);
+        match refused {
+            Some(at) => {
+                let e = r.expect_err(at);
+                assert_eq!(e.code, "S0010", "{e}");
+                assert!(e.message.contains("stand on one another"), "{e}");
+                let path = match &e.at {
+                    btc::world::Where::Path(p) => p
+                        .iter()
+                        .map(|k| format!("{k:?}"))
+                        .collect::<Vec<_>>()
+                        .join("."),
+                    other => panic!("{other:?}"),
+                };
+                let (field, index) = at.split_once('.').unwrap();
+                assert!(
+                    path.contains(field) && path.contains(index),
+                    "{path} for {at}"
+                );
+            }
+            None => {
+                let s = r.unwrap();
+                let arena = std::sync::Arc::new(btc::world::minecraft::Arena::build(&s));
+                for seed in 0..50 {
+                    let w = btc::world::minecraft::Minecraft::new(&s, arena.clone(), seed);
+                    let mut cells: Vec<_> = std::iter::once(w.agent.pos)
+                        .chain(w.hostiles.iter().map(|m| m.pos))
+                        .chain(w.cows.iter().map(|m| m.pos))
+                        .chain(w.trees.iter().map(|t| t.pos))
+                        .map(|p| (p.x, p.z))
+                        .collect();
+                    let n = cells.len();
+                    cells.sort();
+                    cells.dedup();
+                    assert_eq!(cells.len(), n, "seed {seed}: {cells:?}");
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn what_is_not_a_scenario_file_is_refused_without_reading_it() {
     for path in ["/dev/zero", "/tmp", "no/such/scenario.ron"] {

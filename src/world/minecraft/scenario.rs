@@ -243,8 +243,93 @@ impl Scenario {
             range(&[F("trees"), I(i), F("x")], "tree x", t.x)?;
             range(&[F("trees"), I(i), F("z")], "tree z", t.z)?;
         }
+        self.check_room()?;
         crate::world::check_max_steps(self.max_steps)
     }
+
+    /// Every entity's start range (agent, hostiles, cows, trees, in that order, as the episode
+    /// draws them), with its place in the file.
+    fn starts(&self) -> Vec<(Vec<Key>, Range, Range)> {
+        use Key::{Field as F, Index as I};
+        let a = &self.agent;
+        let mut v = vec![(vec![F("agent")], a.x, a.z)];
+        v.extend(
+            self.hostiles
+                .iter()
+                .enumerate()
+                .map(|(i, m)| (vec![F("hostiles"), I(i)], m.x, m.z)),
+        );
+        v.extend(
+            self.cows
+                .iter()
+                .enumerate()
+                .map(|(i, m)| (vec![F("cows"), I(i)], m.x, m.z)),
+        );
+        v.extend(
+            self.trees
+                .iter()
+                .enumerate()
+                .map(|(i, t)| (vec![F("trees"), I(i)], t.x, t.z)),
+        );
+        v
+    }
+
+    /// The start ranges leave every entity a cell of its own: no two entities are placed on one
+    /// another. Ranges may overlap; what is refused is a set of entities whose ranges hold fewer
+    /// cells than there are entities (a matching of entities to cells, Hall's condition).
+    fn check_room(&self) -> Result<(), ScenarioError> {
+        let starts = self.starts();
+        let cells = |x: Range, z: Range| (x.1 - x.0 + 1) as i64 * (z.1 - z.0 + 1) as i64;
+        // An entity with more cells than there are entities always finds one free: only the
+        // others need matching.
+        let many = starts.len() as i64;
+        let small: Vec<usize> = (0..starts.len())
+            .filter(|&i| cells(starts[i].1, starts[i].2) < many)
+            .collect();
+        let mut owner: std::collections::HashMap<(i32, i32), usize> = Default::default();
+        for &e in &small {
+            let mut seen = std::collections::HashSet::new();
+            if !augment(e, &starts, &mut owner, &mut seen) {
+                let (path, x, z) = &starts[e];
+                return Err(ScenarioError::range(
+                    path,
+                    format!(
+                        "no cell is left for this entity: its start range x {}..={}, z {}..={} is \
+                         taken by entities listed before it, so they would stand on one another",
+                        x.0, x.1, z.0, z.1
+                    ),
+                    "every entity needs a cell of its own; widen or move the start ranges",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Kuhn's augmenting path: finds entity `e` a cell of its range, moving earlier owners along.
+fn augment(
+    e: usize,
+    starts: &[(Vec<Key>, Range, Range)],
+    owner: &mut std::collections::HashMap<(i32, i32), usize>,
+    seen: &mut std::collections::HashSet<(i32, i32)>,
+) -> bool {
+    let (_, x, z) = &starts[e];
+    for cz in z.0..=z.1 {
+        for cx in x.0..=x.1 {
+            if !seen.insert((cx, cz)) {
+                continue;
+            }
+            let free = match owner.get(&(cx, cz)) {
+                None => true,
+                Some(&o) => augment(o, starts, owner, seen),
+            };
+            if free {
+                owner.insert((cx, cz), e);
+                return true;
+            }
+        }
+    }
+    false
 }
 
 /// The largest arena: `half` at most this (403 x 403 cells, walls included).

@@ -68,13 +68,21 @@ impl Minecraft {
         let a = &scenario.agent;
         let mut taken: Vec<Pos> = Vec::new();
         let place = |rng: &mut Rng, x: Range, z: Range, taken: &mut Vec<Pos>| {
-            // Redraw a few times to avoid stacking entities; fall back to the last draw.
+            // Redraw a few times to avoid stacking entities; then the range's first free cell
+            // (scenario validation leaves every entity one, placed in this order, unless
+            // overlapping ranges of earlier entities happened to take them all).
             let mut p = Pos::new(rng.between(x.0, x.1), rng.between(z.0, z.1));
             for _ in 0..16 {
                 if !taken.contains(&p) {
                     break;
                 }
                 p = Pos::new(rng.between(x.0, x.1), rng.between(z.0, z.1));
+            }
+            if taken.contains(&p) {
+                let free = (z.0..=z.1)
+                    .flat_map(|cz| (x.0..=x.1).map(move |cx| Pos::new(cx, cz)))
+                    .find(|c| !taken.contains(c));
+                p = free.unwrap_or(p);
             }
             taken.push(p);
             p
@@ -139,8 +147,50 @@ impl Minecraft {
             router: Router::default(),
             occupied: Vec::new(),
         };
+        w.separate(scenario);
         w.sense();
         w
+    }
+
+    /// Moves entities that the draws left on one another's cells to free cells of their start
+    /// ranges, moving others within theirs where that makes room (Kuhn's augmenting paths; scenario
+    /// validation guarantees the room). Draws that collided with nobody stay as they are.
+    fn separate(&mut self, s: &Scenario) {
+        let ranges: Vec<(Range, Range)> = std::iter::once((s.agent.x, s.agent.z))
+            .chain(s.hostiles.iter().map(|m| (m.x, m.z)))
+            .chain(s.cows.iter().map(|m| (m.x, m.z)))
+            .chain(s.trees.iter().map(|t| (t.x, t.z)))
+            .collect();
+        let mut at: Vec<Pos> = std::iter::once(self.agent.pos)
+            .chain(self.hostiles.iter().map(|m| m.pos))
+            .chain(self.cows.iter().map(|m| m.pos))
+            .chain(self.trees.iter().map(|t| t.pos))
+            .collect();
+        let mut owner: std::collections::HashMap<Pos, usize> = Default::default();
+        let mut homeless = Vec::new();
+        for (e, &p) in at.iter().enumerate() {
+            match owner.entry(p) {
+                std::collections::hash_map::Entry::Occupied(_) => homeless.push(e),
+                std::collections::hash_map::Entry::Vacant(v) => {
+                    v.insert(e);
+                }
+            }
+        }
+        if homeless.is_empty() {
+            return;
+        }
+        for e in homeless {
+            let mut seen = std::collections::HashSet::new();
+            rehome(e, &ranges, &mut at, &mut owner, &mut seen);
+        }
+        let mut it = at.into_iter();
+        self.agent.pos = it.next().expect("the agent");
+        for m in self.hostiles.iter_mut().chain(self.cows.iter_mut()) {
+            m.pos = it.next().expect("one per mob");
+        }
+        for t in &mut self.trees {
+            t.pos = it.next().expect("one per tree");
+        }
     }
 
     pub(super) fn blocked(&self, p: Pos) -> bool {
@@ -477,6 +527,36 @@ impl Minecraft {
         }
         me
     }
+}
+
+/// Finds entity `e` a cell of its range no other entity holds, moving holders within their own
+/// ranges; `false` (and `e` left where it is) when there is none.
+fn rehome(
+    e: usize,
+    ranges: &[(Range, Range)],
+    at: &mut [Pos],
+    owner: &mut std::collections::HashMap<Pos, usize>,
+    seen: &mut std::collections::HashSet<Pos>,
+) -> bool {
+    let (x, z) = ranges[e];
+    for cz in z.0..=z.1 {
+        for cx in x.0..=x.1 {
+            let c = Pos::new(cx, cz);
+            if owner.get(&c) == Some(&e) || !seen.insert(c) {
+                continue;
+            }
+            let free = match owner.get(&c).copied() {
+                None => true,
+                Some(o) => rehome(o, ranges, at, owner, seen),
+            };
+            if free {
+                owner.insert(c, e);
+                at[e] = c;
+                return true;
+            }
+        }
+    }
+    false
 }
 
 /// The start heading a scenario asks for (drawn when it says `Any`).
