@@ -233,13 +233,20 @@ pub(crate) fn run(train: Train) -> ExitCode {
     let result = match cli.command {
         Command::Compile(args) => compile(args, color),
         Command::Check { file } => check(&file, color),
-        Command::Run(args) => run_scenario(args, color),
+        Command::Run(args) => {
+            btc::interrupt::catch_signals();
+            run_scenario(args, color)
+        }
         Command::Train(args) => train(args, color),
         Command::ExportPolicy(args) => export_policy(args),
     };
     match result {
         Ok(code) => code,
         Err(Stop::ClosedPipe) => ExitCode::SUCCESS,
+        Err(Stop::Error(_)) if btc::interrupt::requested() => {
+            eprint("btc: interrupted; nothing was written\n");
+            ExitCode::from(130)
+        }
         Err(Stop::Error(msg)) => {
             eprint(&format!("error: {msg}\n"));
             ExitCode::FAILURE

@@ -193,7 +193,7 @@ pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
 }
 
 /// The longest source line a diagnostic prints whole; longer ones are cut round the label.
-const MAX_LINE: usize = 400;
+pub(crate) const MAX_LINE: usize = 400;
 /// How much of a long line is shown either side of a label.
 const CONTEXT: usize = 60;
 
@@ -272,13 +272,17 @@ fn render_cut(d: &Diag, sources: &Sources, lines: &mut LineStarts) -> String {
 /// The part of `span`'s line shown: the label and [`CONTEXT`] bytes either side (`…` where cut),
 /// where the label starts in it and how wide it is, in characters.
 fn cut(text: &str, span: Span) -> (String, usize, usize) {
+    excerpt(text, span.start as usize, span.end as usize)
+}
+
+/// [`cut`] for the bytes `start..end` of any text (scenario files' errors use it too).
+pub(crate) fn excerpt(text: &str, start: usize, end: usize) -> (String, usize, usize) {
     let floor = |mut i: usize| {
         while !text.is_char_boundary(i) {
             i -= 1;
         }
         i
     };
-    let (start, end) = (span.start as usize, span.end as usize);
     // Where the line starts and ends, as far as the shown part can reach.
     let bytes = text.as_bytes();
     let lo = start.saturating_sub(CONTEXT + 1);

@@ -105,7 +105,7 @@ pub fn run_episode<W: World>(
             ep.steps = t;
             return ep;
         }
-        if t == max_steps {
+        if t == max_steps || (t % INTERRUPT_TICKS == 0 && crate::interrupt::requested()) {
             break;
         }
         let s = run.step(ran);
@@ -268,6 +268,9 @@ where
     let results: Vec<(Episode, String)> = range
         .into_par_iter()
         .map(|i| {
+            if crate::interrupt::requested() {
+                return (Episode::default(), String::new());
+            }
             let world = m.world(episode_seed(seed, i));
             // The controller's own randomness is drawn apart from the world's.
             let mut ctl = make(episode_seed(seed ^ 0xC0FFEE, i));
@@ -293,6 +296,9 @@ where
         .collect();
     (eps, all)
 }
+
+/// An episode looks for a request to stop every this many ticks.
+const INTERRUPT_TICKS: u32 = 4096;
 
 /// Episodes are run this many at a time: memory stays bounded however many are asked for.
 const CHUNK: usize = 4096;
@@ -322,6 +328,9 @@ where
             trace.is_some().then_some(config),
             &make,
         );
+        if crate::interrupt::requested() {
+            return Err(crate::interrupt::MESSAGE.to_string());
+        }
         eps.iter().for_each(|e| t.add(e));
         if let Some(w) = trace.as_mut() {
             w.write_all(lines.as_bytes())
@@ -636,6 +645,9 @@ where
             Learned::new(ps.iter().map(Option::as_ref).collect(), o.pick, seed)
         }),
     };
+    if crate::interrupt::requested() {
+        return Err(crate::interrupt::MESSAGE.to_string());
+    }
     let sizes = mission.tree.unfolded_sizes(crate::emit::MAX_UNFOLDED + 1);
     let mut out = Vec::new();
     out.extend_from_slice(b"BTCPP4-FileLogger2");

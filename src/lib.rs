@@ -15,6 +15,7 @@ pub mod emit;
 pub mod eval;
 pub mod files;
 pub mod gen;
+pub mod interrupt;
 pub mod ir;
 pub mod load;
 pub mod project;

@@ -63,24 +63,56 @@ enum Threads {
 }
 
 /// As [`guarded`], with the GIL released (rayon's threads take it when they call back into
-/// Python), on the threads `threads` says.
+/// Python), on the threads `threads` says. The calling thread waits in short slices and looks for
+/// Python's signals between them, so that Ctrl-C stops the run (at its next episode, or within a
+/// few thousand ticks) and raises `KeyboardInterrupt`.
 fn detached<T: Send>(
     py: Python<'_>,
     threads: Threads,
     f: impl FnOnce() -> Result<T, String> + Send,
 ) -> PyResult<T> {
-    let result = py.detach(|| {
-        let run = AssertUnwindSafe(f);
-        std::panic::catch_unwind(AssertUnwindSafe(move || match threads {
-            Threads::All => (run.0)(),
-            Threads::One => rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
-                .build()
-                .map_err(|e| format!("cannot start a thread: {e}"))?
-                .install(run.0),
-        }))
+    let result = std::thread::scope(|s| {
+        let (done, finished) = std::sync::mpsc::channel::<()>();
+        let worker = s.spawn(move || {
+            let run = AssertUnwindSafe(f);
+            let r = std::panic::catch_unwind(AssertUnwindSafe(move || match threads {
+                Threads::All => (run.0)(),
+                Threads::One => rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .map_err(|e| format!("cannot start a thread: {e}"))?
+                    .install(run.0),
+            }));
+            let _ = done.send(());
+            r
+        });
+        let mut interrupted = None;
+        let mut finished = finished;
+        loop {
+            let (waited, rx) = py.detach(move || {
+                let w = finished.recv_timeout(std::time::Duration::from_millis(50));
+                (w, finished)
+            });
+            finished = rx;
+            if !matches!(waited, Err(std::sync::mpsc::RecvTimeoutError::Timeout)) {
+                break;
+            }
+            if let Err(e) = py.check_signals() {
+                btc::interrupt::request();
+                interrupted = Some(e);
+                break;
+            }
+        }
+        let r = py.detach(|| worker.join()).unwrap_or_else(Err);
+        if interrupted.is_some() {
+            btc::interrupt::clear();
+        }
+        (r, interrupted)
     });
-    guarded(|| match result {
+    if let (_, Some(e)) = result {
+        return Err(e);
+    }
+    guarded(|| match result.0 {
         Ok(r) => r,
         Err(payload) => std::panic::resume_unwind(payload),
     })

@@ -85,3 +85,28 @@ def test_missing_policies_are_warnings_or_errors(repo, tmp_path):
         btc.run(repo / "trees/minecraft.bts", 1, episodes=10, config="nope")
     with pytest.raises(ValueError):
         btc.run(repo / "trees/minecraft.bts", 1, episodes=0)
+
+
+@pytest.mark.parametrize("threads", ["embedded", "python"])
+def test_ctrl_c_ends_a_run_promptly(repo, corridor, threads):
+    """SIGINT during btc.run raises KeyboardInterrupt within a second or two, for the embedded
+    worlds (rayon's threads) and for a Python world (one thread calling back into Python)."""
+    import os
+    import signal
+    import threading
+    import time
+
+    if threads == "embedded":
+        tree, scenario = repo / "trees/minecraft.bts", 2
+    else:
+        tree, scenario = repo / "python/examples/corridor.bts", 1
+    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        btc.run(tree, scenario, episodes=10_000_000, config="scripted")
+    took = time.monotonic() - start
+    timer.join()
+    assert took < 6.0, f"{took:.1f} s"
+    # The request is forgotten: the next run gives its result.
+    assert btc.run(repo / "trees/minecraft.bts", 1, episodes=3, config="scripted")

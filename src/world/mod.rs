@@ -159,7 +159,14 @@ impl ScenarioError {
         let line_text = text[line_start..].lines().next().unwrap_or("");
         let col = text[line_start..offset].chars().count() + 1;
         let gutter = " ".repeat(line_no.to_string().len());
-        let caret = " ".repeat(col - 1);
+        // A long line is shown round the place only.
+        let (line_text, lead) = if line_text.len() > crate::diag::MAX_LINE {
+            let (shown, lead, _) = crate::diag::excerpt(text, offset, offset);
+            (std::borrow::Cow::Owned(shown), lead)
+        } else {
+            (std::borrow::Cow::Borrowed(line_text), col - 1)
+        };
+        let caret = " ".repeat(lead);
         format!(
             "{}:{line_no}:{col}: [{}] {}\n{gutter} |\n{line_no} | {line_text}\n{gutter} | {caret}^\n{gutter} = hint: {}",
             path.display(),

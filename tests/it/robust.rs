@@ -733,3 +733,57 @@ fn diagnostics_on_a_long_line_show_it_cut_round_the_label() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// SIGINT or SIGTERM ends `btc run` promptly through its error path: exit status 130, and the
+/// trace's temporary file removed, nothing left in the folder.
+#[cfg(unix)]
+#[test]
+fn a_signal_ends_a_run_and_leaves_no_temporary_file() {
+    for signal in ["-INT", "-TERM"] {
+        let dir = temp(&format!("signal{signal}"));
+        let trace = dir.join("t.jsonl");
+        let child = btc()
+            .args([
+                "run",
+                "--scenario",
+                "2",
+                "--episodes",
+                "100000000",
+                "--config",
+                "scripted",
+            ])
+            .arg("--trace")
+            .arg(&trace)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Until the trace's temporary file exists, the run is under way.
+        let start = std::time::Instant::now();
+        while std::fs::read_dir(&dir).unwrap().next().is_none() {
+            assert!(
+                start.elapsed().as_secs() < 60,
+                "the run never started writing"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let status = Command::new("kill")
+            .arg(signal)
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let sent = std::time::Instant::now();
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            sent.elapsed().as_secs() < 10,
+            "{signal}: took {:?}",
+            sent.elapsed()
+        );
+        assert_eq!(out.status.code(), Some(130), "{signal}: {out:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert!(left.is_empty(), "{signal}: {left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
