@@ -29,6 +29,23 @@ def _seed(seed: int) -> int:
     return int(seed)
 
 
+def integer_actions(value: Any, count: int, n: Optional[int]) -> np.ndarray:
+    """The one rule for actions, on every path that takes them (`Env.step`, `VecEnv.step`, the
+    SB3 `VecEnv`, callable policies in `btc.run`): `count` integers (Python ints, NumPy integer
+    scalars or arrays) in `0..n` (`n` None: the range is checked later, by the run). Anything else is a `ValueError` naming it: floats (even `2.0`:
+    nothing is rounded or truncated), NaN, booleans, or the wrong number of actions."""
+    a = np.asarray(value)
+    if a.dtype.kind not in "iu" or a.size != count:
+        what = "an integer action" if count == 1 else f"{count} integer actions"
+        raise ValueError(f"{what} expected, got {value!r} ({a.dtype}, shape {a.shape}): actions are not rounded")
+    flat = a.reshape(count)
+    outside = (flat < 0) | (flat >= n) if n is not None else flat < 0
+    if outside.any():
+        space = f"Discrete({n}) (0..{n - 1})" if n is not None else "the action space"
+        raise ValueError(f"action {flat[outside][0]} is not in {space}")
+    return flat.astype(np.int64)
+
+
 class _Buffers:
     """What the Rust side writes a step into."""
 
@@ -96,10 +113,7 @@ class Env(gym.Env):
                 "call reset() before step(), and again after an episode terminated or was truncated"
             )
         b = self._b
-        a = np.asarray(action)
-        if a.size != 1 or a.dtype.kind not in "iu" or not 0 <= a.item() < self.action_space.n:
-            raise ValueError(f"action {action!r} is not in {self.action_space}")
-        b.actions[0] = a.item()
+        b.actions[0] = integer_actions(action, 1, self.action_space.n)[0]
         self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
         terminated, truncated, acc, post = (bool(x) for x in b.flags[0])
         self._needs_reset = terminated or truncated
@@ -170,10 +184,7 @@ class VecEnv(gym.vector.VectorEnv):
         episode's last observation, else the same row as the observations). The arrays are
         overwritten by the next step."""
         b = self._b
-        a = np.asarray(actions)
-        if a.dtype.kind not in "iu" or a.size != self.num_envs:
-            raise ValueError(f"{self.num_envs} integer actions expected, got {a.dtype} of shape {a.shape}")
-        b.actions[:] = a.reshape(self.num_envs)
+        b.actions[:] = integer_actions(actions, self.num_envs, self.single_action_space.n)
         self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
         return b.obs, b.rewards, b.flags, b.final_obs, b.actions
 

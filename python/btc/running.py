@@ -9,6 +9,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Union
 
 from . import _native
 from .compiler import PathLike, Program, _program
+from .envs import integer_actions
 
 import numpy as np
 
@@ -16,7 +17,9 @@ Policy = Callable[[np.ndarray], int]
 
 
 def _on_array(f: Policy) -> Callable[[List[float]], int]:
-    return lambda obs: int(f(np.asarray(obs, dtype=np.float32)))
+    """`f` on an array, its answer held to the one rule for actions (`btc.envs.integer_actions`;
+    the run checks the range)."""
+    return lambda obs: int(integer_actions(f(np.asarray(obs, dtype=np.float32)), 1, None)[0])
 
 
 def run(
@@ -34,7 +37,8 @@ def run(
     tree's folder, or a scenario file) and returns the report's rows, the same numbers as
     `btc run --format json` prints (`config`, `violation_episodes_pct`, `violation_steps_mean`,
     `violation_steps_sd`, `completion_steps_mean`, `completion_steps_sd`, `success_pct`,
-    `death_pct`).
+    `death_pct`: the share of episodes that ended in one of the world's terminal outcomes,
+    whatever the world calls them).
 
     `policies` is a folder of trained `.btp` policies (default: the tree's `policies/<name>`),
     or a mapping from learned actions of configuration `config` to callables

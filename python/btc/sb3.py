@@ -18,6 +18,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
 
 from .compiler import PathLike, Program
 from .envs import VecEnv as _BtcVecEnv
+from .envs import integer_actions
 
 
 class VecEnv(_SB3VecEnv):
@@ -49,7 +50,7 @@ class VecEnv(_SB3VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.int64).reshape(self.num_envs)
+        self._actions = integer_actions(actions, self.num_envs, self.btc.single_action_space.n)
 
     def step_wait(self):
         obs, rewards, flags, final_obs, _ = self.btc.step_arrays(self._actions)
@@ -84,8 +85,8 @@ class VecEnv(_SB3VecEnv):
 def policy(model, deterministic: bool = True) -> Callable[[np.ndarray], int]:
     """An SB3 model as a `btc.run` policy: the model's `predict` on one observation."""
 
-    def pick(obs: np.ndarray) -> int:
+    def pick(obs: np.ndarray):
         action, _ = model.predict(obs, deterministic=deterministic)
-        return int(np.asarray(action).reshape(-1)[0])
+        return np.asarray(action).reshape(-1)[0]
 
     return pick

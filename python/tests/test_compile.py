@@ -78,3 +78,12 @@ def test_a_program_pickles_by_compiling_again(repo):
     assert copy.deepcopy(p) is p
     q = pickle.loads(pickle.dumps(p))
     assert q is not p and q.specs == p.specs and q.dot == p.dot
+
+
+def test_an_unknown_world_says_how_a_python_world_is_registered(tmp_path):
+    path = tmp_path / "t.bts"
+    path.write_text("world qqqqqqqqqq\ngoal g\n")
+    with pytest.raises(btc.CompileError) as e:
+        btc.compile(path)
+    (d,) = [d for d in e.value.diagnostics if d.code == "E0010"]
+    assert "btc.register_world" in d.hint and "python/README.md" in d.hint

@@ -1,5 +1,7 @@
 """Gymnasium environments: the checker, determinism, the vector env, rewards and ends as Definition 6 says."""
 
+import importlib.util
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -229,3 +231,30 @@ def test_bad_arguments_are_errors(programs):
         env.step(1.5)
     env.step(np.array([1]))  # SB3 and others hand over one-element arrays
     env.step(np.int32(2))
+
+
+@pytest.mark.parametrize("bad", [1.9, 2.0, float("nan"), np.float32(1.0), True, np.array([1, 2]), "1"])
+def test_one_rule_for_actions_on_every_path(programs, bad):
+    """Floats (even whole ones), NaN, booleans, strings and the wrong count are refused the same
+    way by Env.step, VecEnv.step and callable policies in btc.run; integers of any NumPy kind pass."""
+    p = programs["trees/minecraft.bts"]
+    env = btc.make_env(p, "chase_cow", "nr_ee")
+    env.reset(seed=1)
+    with pytest.raises(ValueError, match="not rounded"):
+        env.step(bad)
+    vec = btc.make_vec_env(p, "chase_cow", "nr_ee", 1, seed=0)
+    vec.reset(seed=1)
+    with pytest.raises(ValueError, match="not rounded"):
+        vec.step(np.array([bad], dtype=object) if not isinstance(bad, np.ndarray) else bad)
+    with pytest.raises(ValueError, match="not rounded"):
+        btc.run(p, 2, episodes=1, config="nr_ee", policies={"chase_cow": lambda o: bad, "defeat_hostile": lambda o: 0})
+    for good in [1, np.int64(1), np.uint8(1), np.array(1), np.array([1])]:
+        env.step(good)
+    btc.run(p, 2, episodes=1, config="nr_ee", policies={"chase_cow": lambda o: np.int32(1), "defeat_hostile": lambda o: 0})
+    if importlib.util.find_spec("stable_baselines3") is not None:
+        from btc.sb3 import VecEnv as SB3VecEnv
+
+        sb3 = SB3VecEnv(p, "chase_cow", "nr_ee", 1, seed=0)
+        sb3.reset()
+        with pytest.raises(ValueError, match="not rounded"):
+            sb3.step_async(np.array([bad], dtype=object) if not isinstance(bad, np.ndarray) else bad)
