@@ -98,7 +98,12 @@ class Program:
         return self
 
     def __reduce__(self):
-        return (compile, (self.path,))
+        # The file's absolute path, the fingerprint of its sources, and the module that
+        # registers its world (a Python world): a subprocess imports the module first, compiles
+        # the same file, and refuses it if it has changed since.
+        from .world import _module_of
+
+        return (_recompile, (os.path.abspath(self.path), self._native.digest, _module_of(self.world)))
 
 
 def compile(path: PathLike) -> Program:
@@ -110,6 +115,21 @@ def compile(path: PathLike) -> Program:
     if native is None:
         raise CompileError(os.fspath(path), rendered, diagnostics)
     return Program(native, diagnostics)
+
+
+def _recompile(path: str, digest: str, module: Optional[str]) -> Program:
+    """A pickled `Program` where it is unpickled: see `Program.__reduce__`."""
+    if module is not None:
+        import importlib
+
+        importlib.import_module(module)
+    p = compile(path)
+    if p._native.digest != digest:
+        raise ValueError(
+            f"`{path}` (or a file it imports) has changed since the program was pickled: "
+            "compile it again and pickle the new program"
+        )
+    return p
 
 
 def _program(tree: Union[Program, PathLike]) -> Program:

@@ -152,7 +152,19 @@ def register_world(cls: type) -> type:
     if not isinstance(getattr(cls, "vocabulary", None), Vocabulary):
         raise TypeError(f"{cls.__name__}.vocabulary must be a btc.Vocabulary")
     _native.register_world(cls)
+    _modules[cls.vocabulary.name] = cls.__module__
     return cls
+
+
+# The module each Python world was registered from, for pickled programs to import first.
+_modules: Dict[str, str] = {}
+
+
+def _module_of(world: str) -> Optional[str]:
+    """The module that registered `world` (None for an embedded world, or one registered from
+    `__main__`, which a subprocess cannot import by name)."""
+    m = _modules.get(world)
+    return None if m in (None, "__main__", "__mp_main__") else m
 
 
 def worlds() -> List[str]:

@@ -125,6 +125,7 @@ struct Tree {
     path: PathBuf,
     program: Program,
     bt: Bt,
+    digest: String,
 }
 
 #[pymethods]
@@ -137,10 +138,26 @@ impl Tree {
     fn world(&self) -> &'static str {
         self.program.world.name
     }
+    /// A fingerprint of every source file the compilation read (their texts, in load order;
+    /// FNV-1a, 64 bits, hex): a pickled program compares it when it is compiled again.
+    #[getter]
+    fn digest(&self) -> &str {
+        &self.digest
+    }
     /// The program as JSON: see `btc.Program`.
     fn program_json(&self) -> PyResult<String> {
         program_json(&self.program, &self.bt).map_err(PyValueError::new_err)
     }
+}
+
+fn sources_digest(sources: &btc::source::Sources) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for (_, f) in sources.iter() {
+        for b in f.text.bytes().chain([0]) {
+            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
 }
 
 fn program_json(p: &Program, bt: &Bt) -> Result<String, String> {
@@ -221,8 +238,17 @@ fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String,
         .collect();
     let diags =
         serde_json::to_string(&diags).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let digest = sources_digest(&c.sources);
     let tree = match c.output {
-        Some((program, bt)) if !c.has_errors() => Some(Py::new(py, Tree { path, program, bt })?),
+        Some((program, bt)) if !c.has_errors() => Some(Py::new(
+            py,
+            Tree {
+                path,
+                program,
+                bt,
+                digest,
+            },
+        )?),
         _ => None,
     };
     Ok((tree, rendered, diags))

@@ -87,3 +87,20 @@ def test_an_unknown_world_says_how_a_python_world_is_registered(tmp_path):
         btc.compile(path)
     (d,) = [d for d in e.value.diagnostics if d.code == "E0010"]
     assert "btc.register_world" in d.hint and "python/README.md" in d.hint
+
+
+def test_a_pickled_program_is_its_file_by_absolute_path_and_refuses_an_edited_one(repo, tmp_path, monkeypatch):
+    import pickle
+    import shutil
+
+    for folder in ["trees", "actions", "scenarios"]:
+        shutil.copytree(repo / folder, tmp_path / folder)
+    monkeypatch.chdir(tmp_path)
+    data = pickle.dumps(btc.compile("trees/warehouse.bts"))
+    monkeypatch.chdir(repo)
+    assert pickle.loads(data).specs == btc.compile(tmp_path / "trees/warehouse.bts").specs
+    # An edit to an imported file, after pickling, is refused rather than picked up.
+    imported = tmp_path / "actions/warehouse.bts"
+    imported.write_text(imported.read_text() + "\n// edited\n")
+    with pytest.raises(ValueError, match="has changed since the program was pickled"):
+        pickle.loads(data)

@@ -1,5 +1,7 @@
 """A world written in Python: registered, compiled against, run, trained on through the env."""
 
+import importlib.util
+
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -188,3 +190,36 @@ def test_scenarios_are_checked_where_they_are_read(repo, corridor, tmp_path):
         btc.run(p, f, episodes=1, config="scripted")
     line = next(n for n, l in enumerate(f.read_text().splitlines(), 1) if "cleaner_every" in l)
     assert f"every.ron:{line}:5:" in str(e.value), "the error points at the field"
+
+
+def test_envs_of_a_python_world_run_in_subprocesses(repo, corridor):
+    """Gymnasium's AsyncVectorEnv with spawned workers (as SB3's SubprocVecEnv): each worker
+    unpickles the env factory, which imports the world's module before compiling the tree, and
+    steps as the same envs do here."""
+    import gymnasium as gym
+
+    tree = btc.compile(repo / "python/examples/corridor.bts")
+    makers = [lambda i=i: btc.make_env(tree, "cross", "nr_ee", seed=i) for i in range(2)]
+    here = gym.vector.SyncVectorEnv(makers)
+    there = gym.vector.AsyncVectorEnv(makers, context="spawn")
+    try:
+        a, _ = here.reset(seed=[3, 4])
+        b, _ = there.reset(seed=[3, 4])
+        np.testing.assert_array_equal(a, b)
+        for t in range(40):
+            actions = np.array([t % 3, (t + 1) % 3])
+            ra = here.step(actions)
+            rb = there.step(actions)
+            for x, y in zip(ra[:4], rb[:4]):
+                np.testing.assert_array_equal(x, y)
+    finally:
+        there.close()
+        here.close()
+    if importlib.util.find_spec("stable_baselines3") is not None:
+        from stable_baselines3.common.vec_env import SubprocVecEnv
+
+        sub = SubprocVecEnv(makers, start_method="spawn")
+        try:
+            assert sub.reset().shape[0] == 2
+        finally:
+            sub.close()
