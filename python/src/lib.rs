@@ -361,8 +361,12 @@ fn run(
 /// next episode (its row of `obs` is that episode's first; `final_obs` holds where it ended).
 #[pyclass(module = "btc._native")]
 struct Envs {
-    // Python may call from any thread; each call takes the lock for its whole length.
+    // Python may call from any thread; each call takes the lock for its whole length, and a
+    // second thread waits its turn, whatever the world (see `lock`).
     envs: std::sync::Mutex<Vec<Box<dyn EpisodeEnv>>>,
+    /// The thread holding `envs`, so that a call back into them from inside a step (a Python
+    /// world's method stepping its own env) is told so instead of waiting for itself.
+    holder: std::sync::Mutex<Option<std::thread::ThreadId>>,
     num_envs: usize,
     obs_len: usize,
     n_actions: usize,
@@ -384,19 +388,60 @@ fn fill<T: pyo3::buffer::Element + Copy>(
     buf.copy_from_slice(py, data)
 }
 
+/// The envs while one call has them; frees them, and forgets the holder, when dropped.
+struct Held<'a> {
+    envs: std::sync::MutexGuard<'a, Vec<Box<dyn EpisodeEnv>>>,
+    holder: &'a std::sync::Mutex<Option<std::thread::ThreadId>>,
+}
+
+impl std::ops::Deref for Held<'_> {
+    type Target = Vec<Box<dyn EpisodeEnv>>;
+    fn deref(&self) -> &Self::Target {
+        &self.envs
+    }
+}
+
+impl std::ops::DerefMut for Held<'_> {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.envs
+    }
+}
+
+impl Drop for Held<'_> {
+    fn drop(&mut self) {
+        *self.holder.lock().unwrap_or_else(|e| e.into_inner()) = None;
+    }
+}
+
 impl Envs {
-    /// The envs, or an error if another Python thread is stepping them: waiting for it with the
-    /// GIL held could deadlock with a Python world's callbacks in that thread.
-    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, Vec<Box<dyn EpisodeEnv>>>> {
+    /// The envs, once no other call has them. Every world is treated alike: a call from a second
+    /// thread waits (with the GIL released, so that a Python world's methods in the first
+    /// thread can run), and a call from inside a step of the same envs is an error.
+    fn lock(&self, py: Python<'_>) -> PyResult<Held<'_>> {
         use std::sync::TryLockError;
-        match self.envs.try_lock() {
-            Ok(g) => Ok(g),
-            // A Python exception unwinding out of a step poisons the lock; the envs are as the
-            // exception left them, which is what Python code expects of an env that raised.
-            Err(TryLockError::Poisoned(e)) => Ok(e.into_inner()),
-            Err(TryLockError::WouldBlock) => Err(PyRuntimeError::new_err(
-                "these environments are being stepped by another thread",
-            )),
+        let me = std::thread::current().id();
+        loop {
+            let envs = match self.envs.try_lock() {
+                Ok(g) => g,
+                // A Python exception unwinding out of a step poisons the lock; the envs are as
+                // the exception left them, which is what Python code expects of an env that raised.
+                Err(TryLockError::Poisoned(e)) => e.into_inner(),
+                Err(TryLockError::WouldBlock) => {
+                    if *self.holder.lock().unwrap_or_else(|e| e.into_inner()) == Some(me) {
+                        return Err(PyRuntimeError::new_err(
+                            "these environments were called from inside one of their own steps \
+                             (a world's method stepped or reset the env that is stepping it)",
+                        ));
+                    }
+                    py.detach(|| std::thread::sleep(std::time::Duration::from_micros(200)));
+                    continue;
+                }
+            };
+            *self.holder.lock().unwrap_or_else(|e| e.into_inner()) = Some(me);
+            return Ok(Held {
+                envs,
+                holder: &self.holder,
+            });
         }
     }
 }
@@ -438,6 +483,7 @@ impl Envs {
         Ok(Envs {
             num_envs: envs.len(),
             envs: std::sync::Mutex::new(envs),
+            holder: std::sync::Mutex::new(None),
             obs_len,
             n_actions,
         })
@@ -466,7 +512,7 @@ impl Envs {
         seed: Option<u64>,
         obs: PyBuffer<f32>,
     ) -> PyResult<()> {
-        let mut envs = self.lock()?;
+        let mut envs = self.lock(py)?;
         let env = envs
             .get_mut(index)
             .ok_or_else(|| PyValueError::new_err(format!("no environment {index}")))?;
@@ -475,8 +521,8 @@ impl Envs {
     }
 
     /// Env `index`'s world as text.
-    fn render(&self, index: usize) -> PyResult<String> {
-        let envs = self.lock()?;
+    fn render(&self, py: Python<'_>, index: usize) -> PyResult<String> {
+        let envs = self.lock(py)?;
         let env = envs
             .get(index)
             .ok_or_else(|| PyValueError::new_err(format!("no environment {index}")))?;
@@ -498,7 +544,7 @@ impl Envs {
         flags: PyBuffer<u8>,
         final_obs: PyBuffer<f32>,
     ) -> PyResult<()> {
-        let mut envs = self.lock()?;
+        let mut envs = self.lock(py)?;
         let (n, k) = (envs.len(), self.obs_len);
         let sizes = [
             ("actions", actions.item_count(), n),

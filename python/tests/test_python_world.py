@@ -223,3 +223,80 @@ def test_envs_of_a_python_world_run_in_subprocesses(repo, corridor):
             assert sub.reset().shape[0] == 2
         finally:
             sub.close()
+
+
+class Reentrant(btc.World):
+    """Steps, from inside its own `step`, the env that is stepping it (when one is set)."""
+
+    vocabulary = btc.Vocabulary(
+        name="reentrant",
+        version="1",
+        sensors=[btc.Sensor("done", "bool"), btc.Sensor("t")],
+        skills=[btc.Skill("work")],
+        primitive_actions=["work", "rest"],
+        observation=["t"],
+    )
+    env = None
+
+    def __init__(self, scenario, seed):
+        self.t = 0
+
+    def sensors(self):
+        return [0.0, float(self.t)]
+
+    def act(self, skill, arg):
+        return 0
+
+    def observe(self, skill, arg):
+        return [float(self.t)]
+
+    def step(self, control):
+        self.t += 1
+        # Python code between calls: the interpreter may switch threads here.
+        sum(range(2000))
+        if Reentrant.env is not None:
+            Reentrant.env.step(0)
+
+
+def test_threads_are_treated_alike_for_every_world(repo, corridor, tmp_path):
+    """Two threads stepping one env take turns, for an embedded world and for Python worlds
+    alike; a world that steps its own env from inside a step is told so."""
+    import threading
+
+    btc.register_world(Reentrant)
+    (tmp_path / "t.bts").write_text(
+        "world reentrant\ncondition done = done\ngoal done\n"
+        "action work { post: done run: work() }\nlearn { action work { max_steps = 1000000 } }\n"
+    )
+    (tmp_path / "s.ron").write_text('(name: "s", max_steps: 1000000)')
+    cases = [
+        btc.make_env(repo / "trees/minecraft.bts", "chase_cow", "nr_ee"),
+        btc.make_env(repo / "python/examples/corridor.bts", "cross", "nr_ee"),
+        btc.make_env(tmp_path / "t.bts", "work", "default", scenario=str(tmp_path / "s.ron")),
+    ]
+    for env in cases:
+        env.reset(seed=1)
+        errors = []
+
+        def stepper():
+            try:
+                for _ in range(300):
+                    _, _, terminated, truncated, _ = env.step(0)
+                    if terminated or truncated:
+                        env.reset()
+            except Exception as e:  # noqa: BLE001 - the test reports whatever a thread met
+                errors.append(e)
+
+        threads = [threading.Thread(target=stepper) for _ in range(3)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert errors == [], f"{env}: {errors}"
+    env = cases[2]
+    Reentrant.env = env
+    try:
+        with pytest.raises(RuntimeError, match="from inside one of their own steps"):
+            env.step(0)
+    finally:
+        Reentrant.env = None
