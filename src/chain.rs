@@ -70,8 +70,8 @@ impl Bt {
 /// run out of memory (a node is a few dozen bytes; the shipped trees have about 40).
 pub const MAX_NODES: usize = 500_000;
 
-/// The most work chaining does, counted in conditions of the path looked at to key expansions:
-/// densely cyclic tables key their expansions by long paths, and are refused (E0086) past this.
+/// The most work chaining does, counted in expansions started (built or found built): densely
+/// cyclic tables unfold into many, and are refused (E0086) past this.
 pub const MAX_WORK: usize = 100_000_000;
 
 /// At most this many chaining cycles are reported one by one (W0071); further cuts are counted.
@@ -91,6 +91,7 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
     for &c in &scc {
         scc_size[c as usize] += 1;
     }
+    let components = scc_size.len();
     let mut ch = Chainer {
         p,
         graph: DiGraph::new(),
@@ -99,6 +100,14 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
         scc_size,
         leaf: vec![None; p.conditions.len()],
         memo: HashMap::new(),
+        salt: {
+            let mut rng = crate::rng::Rng::new(0x5EED_C4A1);
+            (0..p.conditions.len())
+                .map(|_| (rng.next_u64(), rng.next_u64()))
+                .collect()
+        },
+        on_path_sums: Vec::new(),
+        on_path: vec![0; p.conditions.len()],
         path: Vec::new(),
         frames: Vec::new(),
         cycles: HashSet::new(),
@@ -107,6 +116,7 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
         too_big: false,
         diags,
     };
+    ch.on_path_sums = vec![(0, 0, 0); components];
     let root = ch.graph.add_node(Node::Sequence);
     for (i, &(g, span)) in p.goals.iter().enumerate() {
         if ch.achievers[g.0 as usize].is_empty() {
@@ -227,11 +237,14 @@ fn components(p: &Program, achievers: &[Vec<ActionId>]) -> Vec<u32> {
     comp
 }
 
+/// A condition and the set of its component's conditions on the path above it (see `memo`).
+type MemoKey = (CondId, u32, u64, u64);
+
 /// A condition's expansion in progress: its Fallback, and where among its achievers and their
 /// preconditions it is.
 struct Frame {
     c: CondId,
-    key: (CondId, Vec<CondId>),
+    key: MemoKey,
     fb: NodeId,
     /// The achiever being added, and with preconditions its Sequence, action and next precondition.
     k: usize,
@@ -247,11 +260,20 @@ struct Chainer<'a> {
     scc_size: Vec<usize>,
     /// The one check node per condition, shared.
     leaf: Vec<Option<NodeId>>,
-    /// Built expansions, by condition and the conditions of its component on the path above: an
-    /// expansion cuts a cycle only at a condition above it that it can reach, and such a condition
-    /// reaches it too (it is above), so it is in its component. The key is exactly what the
-    /// expansion depends on, and an expansion is built once per key.
-    memo: HashMap<(CondId, Vec<CondId>), NodeId>,
+    /// Built expansions, by condition and the set of conditions of its component on the path
+    /// above: an expansion cuts a cycle only at a condition above it that it can reach, and such
+    /// a condition reaches it too (it is above), so it is in its component. The set is exactly
+    /// what the expansion depends on, and an expansion is built once per set. The set is keyed by
+    /// its size and two 64-bit sums of its members' salts, kept up to date as the path grows and
+    /// shrinks, so that a key costs the same however long the path (a collision of both sums
+    /// and the size has a chance of about 2^-128 per pair of sets).
+    memo: HashMap<MemoKey, NodeId>,
+    /// Per condition, two random words (from a fixed seed, so the tree is the same every run).
+    salt: Vec<(u64, u64)>,
+    /// Per component: how many of its conditions are on the path, and their salts' sums.
+    on_path_sums: Vec<(u32, u64, u64)>,
+    /// Per condition: its place on the path plus one, or 0 when it is not on it.
+    on_path: Vec<u32>,
     /// Conditions being expanded, outermost first, with the action whose precondition led on.
     path: Vec<(CondId, Option<ActionId>)>,
     /// The expansions in progress, innermost last (explicit, so depth costs no stack).
@@ -308,28 +330,23 @@ impl Chainer<'_> {
         if self.achievers[c.0 as usize].is_empty() || self.too_big {
             return Started::Done(self.leaf(c));
         }
-        if let Some(pos) = self.path.iter().position(|(x, _)| *x == c) {
-            self.report_cycle(pos, c, used_at);
+        if let Some(pos) = self.on_path[c.0 as usize].checked_sub(1) {
+            self.report_cycle(pos as usize, c, used_at);
             return Started::Done(self.leaf(c));
         }
-        let comp = self.scc[c.0 as usize];
-        // Alone in its component, nothing above can be cut inside: the expansion is the same everywhere.
-        let mut above: Vec<CondId> = Vec::new();
-        if self.scc_size[comp as usize] > 1 {
-            self.work += self.path.len();
-            if self.work > MAX_WORK {
-                self.too_big = true;
-                return Started::Done(self.leaf(c));
-            }
-            above = self
-                .path
-                .iter()
-                .map(|(x, _)| *x)
-                .filter(|x| self.scc[x.0 as usize] == comp)
-                .collect();
-            above.sort_unstable();
+        self.work += 1;
+        if self.work > MAX_WORK {
+            self.too_big = true;
+            return Started::Done(self.leaf(c));
         }
-        let key = (c, above);
+        let comp = self.scc[c.0 as usize] as usize;
+        // Alone in its component, nothing above can be cut inside: the expansion is the same everywhere.
+        let key = if self.scc_size[comp] > 1 {
+            let (n, h1, h2) = self.on_path_sums[comp];
+            (c, n, h1, h2)
+        } else {
+            (c, 0, 0, 0)
+        };
         if let Some(&n) = self.memo.get(&key) {
             return Started::Done(n);
         }
@@ -363,7 +380,7 @@ impl Chainer<'_> {
                     }
                     return None;
                 }
-                self.path.pop();
+                self.pop_path();
                 self.graph.add_edge(seq, act, pre.len() as u32);
                 let fb = self.frames[top].fb;
                 self.graph.add_edge(fb, seq, k as u32 + 1);
@@ -380,7 +397,7 @@ impl Chainer<'_> {
                     self.frames[top].k += 1;
                 } else {
                     let seq = self.add(Node::Sequence);
-                    self.path.push((c, Some(a)));
+                    self.push_path(c, a);
                     self.frames[top].seq = Some((seq, act, 0));
                 }
                 None
@@ -401,6 +418,22 @@ impl Chainer<'_> {
         self.graph.add_edge(seq, done.fb, i as u32);
         parent.seq = Some((seq, act, i + 1));
         None
+    }
+
+    fn push_path(&mut self, c: CondId, via: ActionId) {
+        self.path.push((c, Some(via)));
+        self.on_path[c.0 as usize] = self.path.len() as u32;
+        let (s1, s2) = self.salt[c.0 as usize];
+        let sums = &mut self.on_path_sums[self.scc[c.0 as usize] as usize];
+        *sums = (sums.0 + 1, sums.1.wrapping_add(s1), sums.2.wrapping_add(s2));
+    }
+
+    fn pop_path(&mut self) {
+        let (c, _) = self.path.pop().expect("a pop follows its push");
+        self.on_path[c.0 as usize] = 0;
+        let (s1, s2) = self.salt[c.0 as usize];
+        let sums = &mut self.on_path_sums[self.scc[c.0 as usize] as usize];
+        *sums = (sums.0 - 1, sums.1.wrapping_sub(s1), sums.2.wrapping_sub(s2));
     }
 
     fn report_cycle(&mut self, from: usize, c: CondId, used_at: Span) {

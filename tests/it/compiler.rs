@@ -211,6 +211,31 @@ fn cyclic_chains_stay_polynomial_and_long_chains_cost_no_stack() {
     assert!(btc::emit::text_tree(&bt, &p).len() < 400 * n);
 }
 
+/// A ring of 100,000 actions (each needs the next one's postcondition) chains into one path of
+/// 400,001 nodes, under the stated node bound: it compiles, with its one cycle reported. Its
+/// expansions' keys cost the same however long the path above them.
+#[test]
+fn a_ring_of_100_000_actions_compiles() {
+    let n = 100_000;
+    let mut s = String::from("world minecraft\n");
+    for i in 0..n {
+        s += &format!("condition c{i} = hunger > {i}\n");
+    }
+    s += "goal c0\n";
+    for i in 0..n {
+        s += &format!(
+            "action a{i} {{ pre: c{}  post: c{i}  run: explore() }}\n",
+            (i + 1) % n
+        );
+    }
+    let c = compile_bytes(Path::new("ring.bts"), "ring.bts".into(), s.into_bytes());
+    assert!(!c.has_errors(), "{}", &c.render_diags(false)[..2000]);
+    let cycles = c.diags.iter().filter(|d| d.code == "W0071").count();
+    assert_eq!(cycles, 1);
+    let (p, bt) = c.output.unwrap();
+    assert_eq!(btc::acc::occurrences(&bt, &p).unwrap().len(), n);
+}
+
 /// A densely cyclic table, whose Algorithm-1 tree really is exponential, is refused with E0086
 /// within the stated bound rather than run out of memory.
 #[test]
