@@ -9,6 +9,7 @@
 
 use crate::chain::{Bt, Node, NodeId};
 use crate::ir::{ActionId, CondId, Program};
+use std::collections::HashMap;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Occurrence {
@@ -106,53 +107,75 @@ pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
 /// Computed on the graph, without unfolding it, by walking up from the action's nodes: under a
 /// Sequence, the children left of the highest child reached from below are the union's.
 pub fn acc_of(bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
-    use petgraph::visit::EdgeRef;
-    use petgraph::Direction;
-    let succ = succeeds_if(bt);
-    let nodes = bt.graph.node_count();
-    // Per node: the highest child index reached from below, +1 (0: not reached).
-    let mut reached = vec![0u32; nodes];
-    let mut visited = vec![false; nodes];
-    let mut stack: Vec<NodeId> = bt
-        .graph
-        .node_indices()
-        .filter(|&n| bt.node(n) == Node::Action(action))
-        .collect();
-    stack.iter().for_each(|n| visited[n.index()] = true);
-    while let Some(n) = stack.pop() {
-        for e in bt.graph.edges_directed(n, Direction::Incoming) {
-            let parent = e.source();
-            let r = &mut reached[parent.index()];
-            *r = (*r).max(*e.weight() + 1);
-            if !std::mem::replace(&mut visited[parent.index()], true) {
-                stack.push(parent);
+    AccTables::new(bt, p).acc_of(bt, p, action)
+}
+
+/// What [`acc_of`] needs of the whole graph, computed once for any number of actions: what each
+/// node's success implies, and where the tick first meets each condition. Each action's ACCs then
+/// cost only the part of the graph above its nodes.
+pub struct AccTables {
+    succ: Vec<Vec<CondId>>,
+    first_seen: Vec<usize>,
+    /// Each action's nodes in the graph.
+    action_nodes: Vec<Vec<NodeId>>,
+}
+
+impl AccTables {
+    pub fn new(bt: &Bt, p: &Program) -> AccTables {
+        let mut first_seen = vec![usize::MAX; p.conditions.len()];
+        for (i, n) in bt.preorder().into_iter().enumerate() {
+            if let Node::Condition(c) = bt.node(n) {
+                let f = &mut first_seen[c.0 as usize];
+                *f = (*f).min(i);
             }
         }
-    }
-    let mut in_union = vec![false; p.conditions.len()];
-    for n in bt.graph.node_indices() {
-        if bt.node(n) != Node::Sequence || reached[n.index()] < 2 {
-            continue;
-        }
-        let kids = bt.children(n);
-        for k in &kids[..reached[n.index()] as usize - 1] {
-            for &c in &succ[k.index()] {
-                in_union[c.0 as usize] = true;
+        let mut action_nodes = vec![Vec::new(); p.actions.len()];
+        for n in bt.graph.node_indices() {
+            if let Node::Action(a) = bt.node(n) {
+                action_nodes[a.0 as usize].push(n);
             }
         }
-    }
-    let pre = &p.action(action).pre;
-    let mut first_seen = vec![usize::MAX; p.conditions.len()];
-    for (i, n) in bt.preorder().into_iter().enumerate() {
-        if let Node::Condition(c) = bt.node(n) {
-            let f = &mut first_seen[c.0 as usize];
-            *f = (*f).min(i);
+        AccTables {
+            succ: succeeds_if(bt),
+            first_seen,
+            action_nodes,
         }
     }
-    let mut acc: Vec<CondId> = (0..p.conditions.len() as u32)
-        .map(CondId)
-        .filter(|c| in_union[c.0 as usize] && !pre.iter().any(|(q, _)| q == c))
-        .collect();
-    acc.sort_by_key(|c| first_seen[c.0 as usize]);
-    acc
+
+    /// [`acc_of`], from these tables.
+    pub fn acc_of(&self, bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
+        use petgraph::visit::EdgeRef;
+        use petgraph::Direction;
+        // Per node reached from below: the highest child index reached, +1.
+        let mut reached: HashMap<NodeId, u32> = HashMap::new();
+        let mut stack: Vec<NodeId> = self.action_nodes[action.0 as usize].clone();
+        let mut seen: std::collections::HashSet<NodeId> = stack.iter().copied().collect();
+        while let Some(n) = stack.pop() {
+            for e in bt.graph.edges_directed(n, Direction::Incoming) {
+                let parent = e.source();
+                let r = reached.entry(parent).or_insert(0);
+                *r = (*r).max(*e.weight() + 1);
+                if seen.insert(parent) {
+                    stack.push(parent);
+                }
+            }
+        }
+        let mut union: std::collections::BTreeSet<CondId> = Default::default();
+        for (&n, &r) in &reached {
+            if bt.node(n) != Node::Sequence || r < 2 {
+                continue;
+            }
+            let kids = bt.children(n);
+            for k in &kids[..r as usize - 1] {
+                union.extend(self.succ[k.index()].iter().copied());
+            }
+        }
+        let pre = &p.action(action).pre;
+        let mut acc: Vec<CondId> = union
+            .into_iter()
+            .filter(|c| !pre.iter().any(|(q, _)| q == c))
+            .collect();
+        acc.sort_by_key(|c| self.first_seen[c.0 as usize]);
+        acc
+    }
 }

@@ -1,7 +1,7 @@
 //! RL problem specs (Definition 6): one per learned action and configuration, from the checked
 //! program, the chained tree and its ACCs. Serialised with serde (RON by default, or JSON).
 
-use crate::acc::acc_of;
+use crate::acc::AccTables;
 use crate::chain::Bt;
 use crate::ir::{CondId, PpoParams, Program};
 use serde::Serialize;
@@ -104,9 +104,14 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
     };
     let w = p.world;
     let mut out = Vec::new();
+    let tables = AccTables::new(bt, p);
     for l in &p.learned {
         let a = p.action(l.action);
-        let acc: Vec<CondSpec> = acc_of(bt, p, l.action).into_iter().map(cond).collect();
+        let acc: Vec<CondSpec> = tables
+            .acc_of(bt, p, l.action)
+            .into_iter()
+            .map(cond)
+            .collect();
         for c in &l.configs {
             out.push(RlSpec {
                 action: a.name.clone(),

@@ -454,6 +454,24 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
             .map(|o| (o.action.0, o.acc.into_iter().map(|c| c.0).collect()))
             .collect();
         assert_eq!(occ, t.accs(&want), "{src}");
+        // An action's ACCs from the graph (Definition 5's union, one table for every action) are
+        // the union of its occurrences' ACCs, less its preconditions.
+        let tables = btc::acc::AccTables::new(&bt, &p);
+        for a in 0..p.actions.len() as u32 {
+            let id = btc::ir::ActionId(a);
+            let mut from_graph: Vec<u32> = tables.acc_of(&bt, &p, id).iter().map(|c| c.0).collect();
+            from_graph.sort_unstable();
+            let pre: Vec<u32> = p.action(id).pre.iter().map(|(c, _)| c.0).collect();
+            let mut union: Vec<u32> = occ
+                .iter()
+                .filter(|(x, _)| *x == a)
+                .flat_map(|(_, acc)| acc.iter().copied())
+                .filter(|c| !pre.contains(c))
+                .collect();
+            union.sort_unstable();
+            union.dedup();
+            assert_eq!(from_graph, union, "action {a} of {src}");
+        }
         // The goals no action achieves are warned about, each once.
         let bare = t
             .goals
