@@ -192,6 +192,46 @@ fn judge(
     ))
 }
 
+/// Removes the temporary files a killed writer left in `dir` (`.NAME.tmpPID`, as
+/// [`crate::AtomicFile`] names them) whose NAME begins with one of `stems` and a dot: the caller
+/// holds the locks of those stems, so whoever wrote them is gone. Says what it removed on stderr;
+/// returns how many.
+pub fn remove_stale_temps(dir: &Path, stems: &[String]) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(rest) = name.strip_prefix('.') else {
+            continue;
+        };
+        let Some((target, pid)) = rest.rsplit_once(".tmp") else {
+            continue;
+        };
+        if pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+            continue;
+        }
+        let ours = stems.iter().any(|s| {
+            target.len() > s.len()
+                && target.starts_with(s.as_str())
+                && target.as_bytes()[s.len()] == b'.'
+        });
+        if ours
+            && e.file_type().is_ok_and(|t| t.is_file())
+            && std::fs::remove_file(e.path()).is_ok()
+        {
+            eprintln!(
+                "note: removed `{}`, left by a run that was stopped",
+                e.path().display()
+            );
+            removed += 1;
+        }
+    }
+    removed
+}
+
 impl OutLock {
     /// Takes the lock `name` in `dir`, taking over a stale one (saying why on stderr).
     pub fn take(dir: &Path, name: &str) -> Result<OutLock, String> {
@@ -361,6 +401,32 @@ fn process_start(pid: u32) -> Option<u64> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn only_the_held_stems_temporary_files_are_removed() {
+        let dir = std::env::temp_dir().join(format!("btc-stale-temps-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let files = [
+            (".chase_cow.nr_ee.r1.btp.tmp123", false),
+            (".chase_cow.nr_ee.r1.ckpt.tmp9", false),
+            (".chase_cow.nr_ee.r10.btp.tmp5", true),
+            (".chase_cow.nr_ee.r1.btp.tmp", true),
+            (".chase_cow.nr_ee.r1.btp.tmpx1", true),
+            ("chase_cow.nr_ee.r1.btp", true),
+            (".other.standard.csv.tmp7", true),
+        ];
+        for (f, _) in files {
+            std::fs::write(dir.join(f), b"x").unwrap();
+        }
+        assert_eq!(
+            remove_stale_temps(&dir, &["chase_cow.nr_ee.r1".to_string()]),
+            2
+        );
+        for (f, kept) in files {
+            assert_eq!(dir.join(f).exists(), kept, "{f}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     use super::*;
 
     fn me() -> Holder {

@@ -383,6 +383,22 @@ where
             OutLock::take(out, &format!("{stem}.lock"))
         })
         .collect::<Result<Vec<_>, _>>()?;
+    // With their locks held, the temporary files of these jobs (and, holding the folder, of the
+    // files kept from them) can only be a stopped run's.
+    let mut stems: Vec<String> = picked
+        .iter()
+        .map(|&j| {
+            let s = &pairs[all[j].pair].spec;
+            train::stem(&s.action, &s.config, all[j].restart)
+        })
+        .collect();
+    if _folder.is_some() {
+        stems.extend(picked.iter().map(|&j| {
+            let s = &pairs[all[j].pair].spec;
+            train::stem(&s.action, &s.config, None)
+        }));
+    }
+    super::lock::remove_stale_temps(out, &stems);
     let runs: Vec<&Run> = picked.iter().map(|&j| &all[j]).collect();
     progress.plan(
         &runs
