@@ -72,10 +72,10 @@ struct Scenario {
 impl btc::world::Scenario for Scenario {
     fn from_ron(text: &str) -> Result<Scenario, ScenarioError> {
         let s: Scenario = btc::world::parse_ron(text)?;
-        if s.period == 0 || s.on > s.period || s.sprinkler.0 > s.sprinkler.1 || s.max_steps == 0 {
+        if s.period == 0 || s.on > s.period || s.sprinkler.0 > s.sprinkler.1 {
             return Err(ScenarioError::range(
                 &[],
-                "need 0 < on <= period, an ordered sprinkler and max_steps > 0",
+                "need 0 < on <= period and an ordered sprinkler",
                 "the sprinkler is on for `on` ticks of every `period`",
             ));
         }
@@ -130,10 +130,7 @@ impl World for Line {
     type Skill = SkillRef;
     type Trace = (i32, bool);
 
-    fn vocabulary() -> &'static Vocabulary {
-        &VOCABULARY
-    }
-    fn layout(_: &Scenario) {}
+    fn layout(_: &'static Vocabulary, _: &Scenario) {}
     fn reset(scenario: &Scenario, _: &Arc<()>, seed: u64) -> Line {
         let mut rng = btc::rng::Rng::new(seed);
         let mut w = Line {
@@ -229,7 +226,7 @@ pub struct Demo {
 /// where btc looks for them), then compiles, runs and trains it.
 pub fn demo(dir: &Path) -> Result<Demo, String> {
     let mut worlds = Worlds::embedded();
-    worlds.register::<Line>()?;
+    worlds.register::<Line>(&VOCABULARY)?;
     let write = |rel: &str, text: &str| -> Result<PathBuf, String> {
         let path = dir.join(rel);
         std::fs::create_dir_all(path.parent().expect("a file in a folder"))

@@ -40,7 +40,8 @@ fn run() -> Result<(), String> {
         .ok_or_else(|| format!("no configuration `{}`", policy.meta.config))?
         .clone();
     let n = cfg.scenario.ok_or("the learn block names no scenario")?;
-    let scenario = btc::project::numbered_scenario(tree, "minecraft", n)?;
+    let scenario =
+        btc::project::numbered_scenario::<Minecraft>(tree, &btc::world::minecraft::VOCABULARY, n)?;
     let mission: Mission<Minecraft> = Mission::new(&p, &bt, scenario)?;
     let mut env = TrainEnv::new(&mission, action, cfg, seed)?;
     let mut rng = btc::rng::Rng::new(seed);

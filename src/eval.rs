@@ -520,7 +520,7 @@ pub fn evaluate<W: World>(
         episodes: o.episodes,
         seed: o.seed,
         rows,
-        outcome_heading: W::vocabulary().outcome_heading,
+        outcome_heading: p.world.outcome_heading,
     };
     Ok(Evaluation { report, notes })
 }
@@ -594,7 +594,7 @@ where
             episodes: o.episodes,
             seed: o.seed,
             rows: vec![tally.row(config)],
-            outcome_heading: W::vocabulary().outcome_heading,
+            outcome_heading: p.world.outcome_heading,
         },
         notes: Vec::new(),
     })
@@ -711,8 +711,7 @@ fn prepare<W: World>(
     o: &EvalOptions,
     outside: &[&str],
 ) -> Result<(Mission<W>, Selected), String> {
-    let world = W::vocabulary().name;
-    let scenario: W::Scenario = load_scenario(&scenario_path(tree, world, &o.scenario)?)?;
+    let scenario = load_scenario::<W>(p.world, &scenario_path(tree, p.world.name, &o.scenario)?)?;
     let selected = load_policies::<W>(p, bt, tree, &o.policies, &o.configs, outside)?;
     Ok((Mission::<W>::new(p, bt, scenario)?, selected))
 }
@@ -780,7 +779,7 @@ fn load_policies<W: World>(
             let scenario = match s.scenario {
                 Some(n) => {
                     if let Entry::Vacant(slot) = training.entry(n) {
-                        slot.insert(numbered_scenario(tree, W::vocabulary().name, n)?);
+                        slot.insert(numbered_scenario::<W>(tree, p.world, n)?);
                     }
                     training.get(&n).map(|s| s.contents())
                 }
@@ -791,7 +790,7 @@ fn load_policies<W: World>(
             set[a.0 as usize] = Some(policy::load_for(
                 dir,
                 s,
-                W::vocabulary().version,
+                p.world.version,
                 scenario.as_deref(),
                 &retrain,
             )?);

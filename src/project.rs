@@ -6,7 +6,7 @@
 use crate::diag::Diag;
 use crate::load::Loaded;
 use crate::syntax::ast::{Item, Setting, Value};
-use crate::world::{load_scenario, Scenario};
+use crate::world::{load_scenario, Vocabulary, World};
 use std::path::{Path, PathBuf};
 
 /// A tree's project folder: the folder above a `trees/` folder the tree is in (this repository's
@@ -40,8 +40,12 @@ pub fn scenario_path(tree: &Path, world: &str, arg: &str) -> Result<PathBuf, Str
 
 /// Scenario `n` of a tree of world `world` (a learn block's `scenario = n`), found as
 /// [`scenario_path`] finds it.
-pub fn numbered_scenario<S: Scenario>(tree: &Path, world: &str, n: u32) -> Result<S, String> {
-    load_scenario(&scenario_path(tree, world, &n.to_string())?)
+pub fn numbered_scenario<W: World>(
+    tree: &Path,
+    world: &'static Vocabulary,
+    n: u32,
+) -> Result<W::Scenario, String> {
+    load_scenario::<W>(world, &scenario_path(tree, world.name, &n.to_string())?)
 }
 
 /// Where a tree's policies live unless told otherwise: `policies/<tree name>` in its project

@@ -53,8 +53,25 @@ pub trait Driver: Send + Sync {
     ) -> Result<Box<dyn EpisodeEnv>, String>;
 }
 
-/// The driver of a world type.
-struct Of<W>(PhantomData<fn() -> W>);
+/// The driver of a world type registered with a vocabulary.
+struct Of<W> {
+    world: &'static Vocabulary,
+    of: PhantomData<fn() -> W>,
+}
+
+impl<W> Of<W> {
+    /// A tree checked against another registration's vocabulary cannot run here: its slots and
+    /// skills index another world's.
+    fn runs(&self, p: &Program) -> Result<(), String> {
+        if std::ptr::eq(p.world, self.world) {
+            return Ok(());
+        }
+        Err(format!(
+            "a tree of world `{}` cannot run in world `{}`",
+            p.world.name, self.world.name
+        ))
+    }
+}
 
 impl<W: World> Driver for Of<W>
 where
@@ -62,7 +79,7 @@ where
     crate::runtime::Mission<W>: Sync,
 {
     fn vocabulary(&self) -> &'static Vocabulary {
-        W::vocabulary()
+        self.world
     }
     fn evaluate(
         &self,
@@ -73,9 +90,11 @@ where
         render: Option<&mut Render>,
         trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String> {
+        self.runs(p)?;
         eval::evaluate::<W>(tree, p, bt, o, render, trace)
     }
     fn btlog(&self, tree: &Path, p: &Program, bt: &Bt, o: &EvalOptions) -> Result<Vec<u8>, String> {
+        self.runs(p)?;
         eval::btlog::<W>(tree, p, bt, o)
     }
     fn evaluate_external(
@@ -86,6 +105,7 @@ where
         o: &EvalOptions,
         policies: &[(&str, &dyn ExternalPolicy)],
     ) -> Result<Evaluation, String> {
+        self.runs(p)?;
         eval::evaluate_external::<W>(tree, p, bt, o, policies)
     }
     fn episode_env(
@@ -98,6 +118,7 @@ where
         scenario: Option<&str>,
         seed: u64,
     ) -> Result<Box<dyn EpisodeEnv>, String> {
+        self.runs(p)?;
         env::episode_env::<W>(tree, p, bt, action, config, scenario, seed)
             .map(|e| Box::new(e) as Box<dyn EpisodeEnv>)
     }
@@ -119,23 +140,34 @@ impl Worlds {
     /// The worlds btc embeds: `minecraft` and `warehouse`.
     pub fn embedded() -> Worlds {
         let mut w = Worlds::empty();
-        w.register::<minecraft::Minecraft>()
-            .and_then(|w| w.register::<warehouse::Warehouse>())
+        w.register::<minecraft::Minecraft>(&minecraft::VOCABULARY)
+            .and_then(|w| w.register::<warehouse::Warehouse>(&warehouse::VOCABULARY))
             .expect("the embedded worlds have distinct names");
         w
     }
 
-    /// Adds world `W` under its vocabulary's name; a name already taken is an error.
-    pub fn register<W: World>(&mut self) -> Result<&mut Worlds, String>
+    /// Adds world `W` as `world`, the vocabulary it hands the checker and the learner, under the
+    /// vocabulary's name. The vocabulary is checked first ([`Vocabulary::problems`]): one with
+    /// problems, or a name already taken, is refused with every problem listed.
+    pub fn register<W: World>(&mut self, world: &'static Vocabulary) -> Result<&mut Worlds, String>
     where
         W::Scenario: Sync,
         crate::runtime::Mission<W>: Sync,
     {
-        let name = W::vocabulary().name;
-        if self.get(name).is_some() {
-            return Err(format!("a world named `{name}` is registered already"));
+        let mut problems = world.problems();
+        if self.get(world.name).is_some() {
+            problems.push(format!(
+                "a world named `{}` is registered already",
+                world.name
+            ));
         }
-        self.drivers.push(Arc::new(Of::<W>(PhantomData)));
+        if !problems.is_empty() {
+            return Err(refused(world.name, &problems));
+        }
+        self.drivers.push(Arc::new(Of::<W> {
+            world,
+            of: PhantomData,
+        }));
         Ok(self)
     }
 
@@ -169,4 +201,18 @@ impl Worlds {
     pub fn names(&self) -> Vec<&'static str> {
         self.drivers.iter().map(|d| d.vocabulary().name).collect()
     }
+}
+
+/// A registration refused: each problem on a line of its own.
+fn refused(name: &str, problems: &[String]) -> String {
+    let mut out = format!(
+        "world `{name}` cannot be registered: its vocabulary has {} problem{}",
+        problems.len(),
+        if problems.len() == 1 { "" } else { "s" }
+    );
+    for p in problems {
+        out.push_str("\n  - ");
+        out.push_str(p);
+    }
+    out
 }

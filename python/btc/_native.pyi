@@ -2,7 +2,6 @@
 
 from typing import List, Optional, Sequence, Tuple
 
-MAX_PYTHON_WORLDS: int
 
 class Tree:
     @property

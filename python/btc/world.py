@@ -145,8 +145,8 @@ class World:
 
 
 def register_world(cls: type) -> type:
-    """Registers a `World` subclass under its vocabulary's name (once per process, at most
-    `btc._native.MAX_PYTHON_WORLDS` of them); usable as a class decorator."""
+    """Registers a `World` subclass under its vocabulary's name, once per process; usable as a
+    class decorator. A vocabulary with problems is refused with every problem listed."""
     if not isinstance(cls, type) or not issubclass(cls, World):
         raise TypeError("register_world takes a subclass of btc.World")
     if not isinstance(getattr(cls, "vocabulary", None), Vocabulary):

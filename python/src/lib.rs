@@ -649,6 +649,5 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::register_world, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::world_names, m)?)?;
-    m.add("MAX_PYTHON_WORLDS", pyworld::MAX_PYTHON_WORLDS)?;
     Ok(())
 }

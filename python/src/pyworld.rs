@@ -1,6 +1,7 @@
 //! Worlds written in Python: a class with a `vocabulary` and the methods of `btc.World`, behind
-//! btc's `World` trait. The trait's vocabulary is a function of the type, not of a value, so each
-//! registered class gets a type of its own, `PyWorld<K>` for a slot `K` of [`MAX_PYTHON_WORLDS`].
+//! btc's `World` trait. Every class is one type, [`PyWorld`], registered once per class with the
+//! vocabulary read from it; the registration a tree was checked against (its vocabulary, by
+//! address) finds the class again.
 
 use crate::{raise, WORLDS};
 use btc::world::{
@@ -9,32 +10,32 @@ use btc::world::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use std::sync::{Arc, OnceLock};
-
-/// How many Python worlds one process can register.
-pub const MAX_PYTHON_WORLDS: usize = 8;
+use std::sync::{Arc, RwLock};
 
 /// A registered class and the vocabulary read from it (leaked: it lives as long as the process,
 /// as the embedded worlds' static vocabularies do).
-struct Registered {
+pub struct Registered {
     vocab: &'static Vocabulary,
     class: Py<PyAny>,
 }
 
-static SLOTS: [OnceLock<Registered>; MAX_PYTHON_WORLDS] =
-    [const { OnceLock::new() }; MAX_PYTHON_WORLDS];
+/// Every class registered so far, in order.
+static REGISTERED: RwLock<Vec<&'static Registered>> = RwLock::new(Vec::new());
 
-fn slot(k: usize) -> &'static Registered {
-    SLOTS[k]
-        .get()
-        .expect("a PyWorld<K> is only built after slot K is registered")
+/// The class registered with vocabulary `v`, if `v` is a Python world's.
+fn registration(v: &Vocabulary) -> Option<&'static Registered> {
+    let all = REGISTERED.read().unwrap_or_else(|e| e.into_inner());
+    all.iter().copied().find(|r| std::ptr::eq(r.vocab, v))
+}
+
+/// The class of a registration the registry holds: only those are ever run.
+fn registered(v: &Vocabulary) -> &'static Registered {
+    registration(v).expect("a Python world runs only under its own registration")
 }
 
 /// Whether `v` is the vocabulary of a world written in Python.
 pub fn is_python(v: &Vocabulary) -> bool {
-    SLOTS
-        .iter()
-        .any(|s| s.get().is_some_and(|r| std::ptr::eq(r.vocab, v)))
+    registration(v).is_some()
 }
 
 fn leak(s: String) -> &'static str {
@@ -45,38 +46,9 @@ fn leak_all<T>(v: Vec<T>) -> &'static [T] {
     Box::leak(v.into_boxed_slice())
 }
 
-/// A name a `.bts` file can write: a letter or `_`, then letters, digits and `_`.
-fn check_identifier(what: &str, name: &str) -> Result<(), String> {
-    let mut chars = name.chars();
-    let ok = chars
-        .next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
-    if ok && btc::syntax::KEYWORDS.contains(&name) {
-        Err(format!(
-            "{what} `{name}` is a keyword of the .bts language ({}), which no name may be",
-            btc::syntax::KEYWORDS.join(", ")
-        ))
-    } else if ok {
-        Ok(())
-    } else {
-        Err(format!(
-            "{what} `{name}` is not a name a .bts file can write (a letter or `_`, then letters, digits and `_`)"
-        ))
-    }
-}
-
-fn unique<'a>(what: &str, names: impl IntoIterator<Item = &'a str>) -> Result<(), String> {
-    let mut seen = std::collections::HashSet::new();
-    for n in names {
-        if !seen.insert(n) {
-            return Err(format!("two {what}s are called `{n}`"));
-        }
-    }
-    Ok(())
-}
-
-/// The vocabulary a class declares (`btc.Vocabulary`), checked.
+/// The vocabulary a class declares (`btc.Vocabulary`), as read: what only Python can get wrong
+/// (a type or sign spelt otherwise, a noun list that is not there) is refused here; the rest is
+/// the registry's check ([`Vocabulary::problems`]).
 fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
     let text =
         |o: &Bound<'_, PyAny>, attr: &str| -> PyResult<String> { o.getattr(attr)?.extract() };
@@ -88,7 +60,6 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
         .map(|kv| kv.and_then(|kv| kv.extract()))
         .collect::<PyResult<_>>()?;
     let bad = |m: String| PyValueError::new_err(format!("world `{name}`: {m}"));
-    check_identifier("the world's name", &name).map_err(bad)?;
     let param = |p: Option<String>| -> Result<Param, String> {
         match p {
             None => Ok(Param::None),
@@ -99,20 +70,10 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
                 .ok_or_else(|| format!("no noun list `{kind}` in `nouns`")),
         }
     };
-    for (kind, names) in &nouns_py {
-        if names.is_empty() {
-            return Err(bad(format!("the noun list `{kind}` is empty")));
-        }
-        for n in names {
-            check_identifier(&format!("a {kind}"), n).map_err(bad)?;
-        }
-        unique(kind, names.iter().map(String::as_str)).map_err(bad)?;
-    }
     let mut sensors = Vec::new();
     for s in v.getattr("sensors")?.try_iter()? {
         let s = s?;
         let sname = text(&s, "name")?;
-        check_identifier("a sensor", &sname).map_err(bad)?;
         let ty = match text(&s, "type")?.as_str() {
             "num" => Ty::Num,
             "bool" => Ty::Bool,
@@ -129,47 +90,31 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
             doc: leak(text(&s, "doc")?),
         });
     }
-    unique("sensor", sensors.iter().map(|s| s.name)).map_err(bad)?;
     let mut skills = Vec::new();
     for s in v.getattr("skills")?.try_iter()? {
         let s = s?;
         let sname = text(&s, "name")?;
-        check_identifier("a skill", &sname).map_err(bad)?;
         skills.push(SkillSpec {
             name: leak(sname),
             param: param(s.getattr("param")?.extract()?).map_err(bad)?,
             doc: leak(text(&s, "doc")?),
         });
     }
-    unique("skill", skills.iter().map(|s| s.name)).map_err(bad)?;
     let primitives: Vec<String> = v.getattr("primitive_actions")?.extract()?;
-    if primitives.is_empty() || primitives.len() > 256 {
-        return Err(bad(format!(
-            "{} primitive actions: a policy's action space needs 1 to 256",
-            primitives.len()
-        )));
-    }
-    unique("primitive action", primitives.iter().map(String::as_str)).map_err(bad)?;
     let observation: Vec<String> = v.getattr("observation")?.extract()?;
-    if observation.is_empty() {
-        return Err(bad("the observation names no entries".into()));
-    }
     let mut outcomes = Vec::new();
     for o in v.getattr("outcomes")?.try_iter()? {
         let o = o?;
         let oname = text(&o, "name")?;
-        check_identifier("an outcome", &oname).map_err(bad)?;
         outcomes.push(OutcomeSpec {
             name: leak(oname),
             doc: leak(text(&o, "doc")?),
         });
     }
-    unique("outcome", outcomes.iter().map(|o| o.name)).map_err(bad)?;
     let mut rewards = Vec::new();
     for r in v.getattr("rewards")?.try_iter()? {
         let r = r?;
         let setting = text(&r, "setting")?;
-        check_identifier("a reward setting", &setting).map_err(bad)?;
         let sign = match text(&r, "sign")?.as_str() {
             "nonnegative" => Sign::NonNegative,
             "nonpositive" => Sign::NonPositive,
@@ -186,7 +131,6 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
             why: leak(text(&r, "why")?),
         });
     }
-    unique("reward setting", rewards.iter().map(|r| r.setting)).map_err(bad)?;
     let version = text(v, "version")?;
     let nouns = nouns_py
         .into_iter()
@@ -195,7 +139,7 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
             names: leak_all(names.into_iter().map(leak).collect()),
         })
         .collect();
-    let vocab = Vocabulary {
+    Ok(Vocabulary {
         name: leak(name.clone()),
         sensors: leak_all(sensors),
         skills: leak_all(skills),
@@ -207,11 +151,7 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
         outcome_heading: leak(text(v, "outcome_heading")?),
         rewards: leak_all(rewards),
         version: leak(version),
-    };
-    if vocab.slot_count() > u16::MAX as usize {
-        return Err(bad("more sensor slots than 65,535".into()));
-    }
-    Ok(vocab)
+    })
 }
 
 /// `btc.register_world(cls)`: makes `world NAME` in `.bts` files name the class.
@@ -225,36 +165,17 @@ pub fn register_world(class: Bound<'_, PyAny>) -> PyResult<()> {
             "a world named `{name}` is registered already (a process registers a world once)"
         )));
     }
-    let k = SLOTS
-        .iter()
-        .position(|s| s.get().is_none())
-        .ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "a process can register at most {MAX_PYTHON_WORLDS} Python worlds"
-            ))
-        })?;
     // The vocabulary's strings are leaked as they are read (a vocabulary lives as long as the
-    // process); a vocabulary refused halfway leaks what was read of it, a few hundred bytes.
+    // process); a vocabulary refused leaks what was read of it, a few hundred bytes.
     let vocab: &'static Vocabulary = Box::leak(Box::new(vocabulary_of(&declared)?));
-    let registered = Registered {
+    w.register::<PyWorld>(vocab)
+        .map_err(PyValueError::new_err)?;
+    let mut all = REGISTERED.write().unwrap_or_else(|e| e.into_inner());
+    all.push(Box::leak(Box::new(Registered {
         vocab,
         class: class.unbind(),
-    };
-    if SLOTS[k].set(registered).is_err() {
-        unreachable!("slots are only set with the registry's lock held");
-    }
-    let done = match k {
-        0 => w.register::<PyWorld<0>>(),
-        1 => w.register::<PyWorld<1>>(),
-        2 => w.register::<PyWorld<2>>(),
-        3 => w.register::<PyWorld<3>>(),
-        4 => w.register::<PyWorld<4>>(),
-        5 => w.register::<PyWorld<5>>(),
-        6 => w.register::<PyWorld<6>>(),
-        7 => w.register::<PyWorld<7>>(),
-        _ => unreachable!("MAX_PYTHON_WORLDS slots"),
-    };
-    done.map(|_| ()).map_err(PyValueError::new_err)
+    })));
+    Ok(())
 }
 
 /// The names of the worlds `.bts` files may name now.
@@ -267,7 +188,7 @@ pub fn world_names() -> Vec<&'static str> {
 /// class as a dict (`description` and the rest as written), and checked by the class's
 /// `check_scenario` when it has one.
 #[derive(Clone, Debug)]
-pub struct PyScenario<const K: usize> {
+pub struct PyScenario {
     name: String,
     max_steps: u32,
     /// The whole scenario as JSON, for the class.
@@ -276,8 +197,8 @@ pub struct PyScenario<const K: usize> {
     contents: String,
 }
 
-impl<const K: usize> Scenario for PyScenario<K> {
-    fn from_ron(text: &str) -> Result<PyScenario<K>, ScenarioError> {
+impl Scenario for PyScenario {
+    fn from_ron(text: &str) -> Result<PyScenario, ScenarioError> {
         use btc::world::{Key, Where};
         let value: ron::Value = btc::world::parse_ron(text)?;
         const SHAPE: &str =
@@ -330,9 +251,7 @@ impl<const K: usize> Scenario for PyScenario<K> {
                 ))
             }
         };
-        btc::world::check_max_steps(max_steps)?;
         let whole = serde_json::Value::Object(map.clone()).to_string();
-        check_scenario::<K>(text, &whole)?;
         map.remove("name");
         map.remove("description");
         Ok(PyScenario {
@@ -356,9 +275,9 @@ impl<const K: usize> Scenario for PyScenario<K> {
 /// The class's own check of a scenario (`check_scenario(dict)`, if it has one): what it raises
 /// is the scenario's error, at the field it names when it raises `btc.ScenarioError(message,
 /// field)`.
-fn check_scenario<const K: usize>(text: &str, json: &str) -> Result<(), ScenarioError> {
+fn check_scenario(r: &Registered, text: &str, json: &str) -> Result<(), ScenarioError> {
     use btc::world::Where;
-    let class = &slot(K).class;
+    let class = &r.class;
     Python::attach(|py| {
         let class = class.bind(py);
         if !class.hasattr("check_scenario")? {
@@ -385,7 +304,7 @@ fn check_scenario<const K: usize>(text: &str, json: &str) -> Result<(), Scenario
         hint: "a world's `check_scenario` raises an exception for a scenario it refuses".into(),
     })?
     .map_or(Ok(()), |(field, message, kind)| {
-        let name = slot(K).vocab.name;
+        let name = r.vocab.name;
         Err(ScenarioError {
             code: "S0010",
             message,
@@ -432,7 +351,8 @@ impl std::fmt::Debug for PyControl {
 }
 
 /// One episode of a Python world: the class's instance and what btc reads of it after each step.
-pub struct PyWorld<const K: usize> {
+pub struct PyWorld {
+    reg: &'static Registered,
     obj: Py<PyAny>,
     sensors: Vec<f64>,
     terms: Vec<f64>,
@@ -445,10 +365,17 @@ fn with_gil<T>(f: impl FnOnce(Python<'_>) -> PyResult<T>) -> T {
     Python::attach(f).unwrap_or_else(|e| raise(e))
 }
 
-impl<const K: usize> PyWorld<K> {
+/// What every episode of a Python world's scenario shares: the scenario as the dict each
+/// episode's instance is built from, and the class.
+pub struct PyLayout {
+    scenario: Py<PyAny>,
+    reg: &'static Registered,
+}
+
+impl PyWorld {
     /// Reads the sensors, the outcome and the reward terms after a reset or a step.
     fn read(&mut self, py: Python<'_>) -> PyResult<()> {
-        let v = slot(K).vocab;
+        let v = self.reg.vocab;
         let o = self.obj.bind(py);
         let sensors: Vec<f64> = o.call_method0("sensors")?.extract()?;
         if sensors.len() != v.slot_count() {
@@ -506,8 +433,8 @@ impl<const K: usize> PyWorld<K> {
     }
 
     /// The skill's name and argument, as the class's methods take them.
-    fn skill_args(s: SkillRef) -> (&'static str, Option<&'static str>) {
-        let v = slot(K).vocab;
+    fn skill_args(&self, s: SkillRef) -> (&'static str, Option<&'static str>) {
+        let v = self.reg.vocab;
         let spec = &v.skills[s.skill as usize];
         match spec.param {
             Param::None => (spec.name, None),
@@ -531,32 +458,39 @@ pub fn slot_names(v: &Vocabulary) -> Vec<String> {
         .collect()
 }
 
-impl<const K: usize> World for PyWorld<K> {
-    type Scenario = PyScenario<K>;
-    /// The scenario as the dict every episode's instance is built from.
-    type Layout = Py<PyAny>;
+impl World for PyWorld {
+    type Scenario = PyScenario;
+    type Layout = PyLayout;
     type Control = PyControl;
     type Skill = SkillRef;
     type Trace = serde_json::Value;
 
-    fn vocabulary() -> &'static Vocabulary {
-        slot(K).vocab
-    }
-    fn layout(scenario: &PyScenario<K>) -> Py<PyAny> {
+    fn layout(world: &'static Vocabulary, scenario: &PyScenario) -> PyLayout {
+        let reg = registered(world);
         with_gil(|py| {
-            Ok(py
+            let scenario = py
                 .import("json")?
                 .call_method1("loads", (scenario.json.as_str(),))?
-                .unbind())
+                .unbind();
+            Ok(PyLayout { scenario, reg })
         })
     }
-    fn reset(_: &PyScenario<K>, layout: &Arc<Py<PyAny>>, seed: u64) -> Self {
+    fn check_scenario(
+        world: &'static Vocabulary,
+        scenario: &PyScenario,
+        text: &str,
+    ) -> Result<(), ScenarioError> {
+        check_scenario(registered(world), text, &scenario.json)
+    }
+    fn reset(_: &PyScenario, layout: &Arc<PyLayout>, seed: u64) -> Self {
+        let reg = layout.reg;
         with_gil(|py| {
-            let obj = slot(K).class.call1(py, (layout.clone_ref(py), seed))?;
+            let obj = reg.class.call1(py, (layout.scenario.clone_ref(py), seed))?;
             let mut w = PyWorld {
+                reg,
                 obj,
                 sensors: Vec::new(),
-                terms: vec![0.0; slot(K).vocab.rewards.len()],
+                terms: vec![0.0; reg.vocab.rewards.len()],
                 outcome: None,
                 tick: 0,
             };
@@ -571,7 +505,7 @@ impl<const K: usize> World for PyWorld<K> {
         r
     }
     fn act(&mut self, skill: SkillRef) -> Act<PyControl> {
-        let (name, arg) = Self::skill_args(skill);
+        let (name, arg) = self.skill_args(skill);
         with_gil(|py| {
             let c: Option<i64> = self.obj.call_method1(py, "act", (name, arg))?.extract(py)?;
             Ok(match c {
@@ -587,7 +521,7 @@ impl<const K: usize> World for PyWorld<K> {
         PyControl(None)
     }
     fn observe(&self, about: SkillRef, out: &mut [f32]) {
-        let (name, arg) = Self::skill_args(about);
+        let (name, arg) = self.skill_args(about);
         let obs: Vec<f32> = with_gil(|py| {
             self.obj
                 .call_method1(py, "observe", (name, arg))?
@@ -596,7 +530,7 @@ impl<const K: usize> World for PyWorld<K> {
         if obs.len() != out.len() {
             raise(PyValueError::new_err(format!(
                 "world `{}`: `observe()` returned {} values, the observation has {}",
-                slot(K).vocab.name,
+                self.reg.vocab.name,
                 obs.len(),
                 out.len()
             )));
@@ -604,7 +538,7 @@ impl<const K: usize> World for PyWorld<K> {
         if let Some(i) = obs.iter().position(|x| !x.is_finite()) {
             raise(PyValueError::new_err(format!(
                 "world `{}`: `observe()` returned {} at index {i} of the observation at tick {}; observations must be finite numbers",
-                slot(K).vocab.name,
+                self.reg.vocab.name,
                 obs[i],
                 self.tick
             )));

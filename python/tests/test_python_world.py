@@ -89,6 +89,46 @@ def test_registration_is_checked(corridor):
         btc.register_world(world(vocab(sensors=[btc.Sensor("x"), btc.Sensor("x")])))
     with pytest.raises(TypeError):
         btc.register_world(object)
+    # Every problem at once, as the library's registry lists them.
+    with pytest.raises(ValueError) as e:
+        btc.register_world(
+            world(
+                vocab(
+                    name="tmp_many",
+                    sensors=[btc.Sensor("x"), btc.Sensor("x"), btc.Sensor("goal")],
+                    skills=[btc.Skill("bad name")],
+                    primitive_actions=[],
+                )
+            )
+        )
+    text = str(e.value)
+    assert text.startswith("world `tmp_many` cannot be registered: its vocabulary has 4 problems"), text
+    for want in ["a sensor `goal` is a keyword", "a skill `bad name` is not a name", "two sensors are called `x`", "0 primitive actions"]:
+        assert want in text, text
+    assert "tmp_many" not in btc.worlds(), "a refused world is not registered"
+
+
+def test_a_process_registers_any_number_of_worlds(repo, corridor, tmp_path):
+    """Twenty copies of the corridor under names of their own, each compiled and run: each tree
+    runs in its own registration, and all agree, since they are the same world."""
+    import dataclasses
+    import shutil
+
+    source = (repo / "python/examples/corridor.bts").read_text()
+    rows = []
+    for i in range(20):
+        name = f"corridor_copy{i}"
+        cls = type(f"Copy{i}", (corridor.Corridor,), {"vocabulary": dataclasses.replace(corridor.Corridor.vocabulary, name=name)})
+        btc.register_world(cls)
+        (tmp_path / f"{name}.bts").write_text(source.replace("world corridor", f"world {name}"))
+        (tmp_path / "scenarios" / name).mkdir(parents=True)
+        shutil.copy(repo / "python/examples/scenarios/corridor/1.ron", tmp_path / "scenarios" / name / "1.ron")
+    for i in range(20):
+        p = btc.compile(tmp_path / f"corridor_copy{i}.bts")
+        assert p.world == f"corridor_copy{i}"
+        rows.append(btc.run(p, 1, episodes=20, seed=3, config="scripted")[0])
+    assert all(r == rows[0] for r in rows), rows
+    assert {f"corridor_copy{i}" for i in range(20)} <= set(btc.worlds())
 
 
 class Faulty(btc.World):

@@ -121,9 +121,6 @@ impl<'m, W: World> TrainEnv<'m, W> {
         seed: u64,
         worlds: usize,
     ) -> Result<TrainEnv<'m, W>, String> {
-        if W::vocabulary().primitive_actions.len() > 256 {
-            return Err("a world with more than 256 primitive actions cannot be trained".into());
-        }
         let mut env = TrainEnv {
             run: Run::new(m, m.world(episode_seed(seed, worlds - 1))),
             action,
@@ -132,7 +129,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
             worlds,
             episode_steps: 0,
             reset_since_step: false,
-            terms: vec![0.0; W::vocabulary().rewards.len()],
+            terms: vec![0.0; m.world.rewards.len()],
             since_reset: Vec::new(),
             ended_at: None,
         };
@@ -149,7 +146,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
         seed: u64,
         point: &ResumePoint,
     ) -> Result<TrainEnv<'m, W>, String> {
-        let n = W::vocabulary().primitive_actions.len();
+        let n = m.world.primitive_actions.len();
         if point.worlds == 0 || point.actions.iter().any(|&a| a as usize >= n) {
             return Err(format!(
                 "a resume point in world {} with actions outside 0..{n}",
@@ -178,7 +175,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
 
     /// The observation the policy acts on now.
     pub fn observation(&self) -> Vec<f32> {
-        let mut o = vec![0.0; W::vocabulary().observation_size];
+        let mut o = vec![0.0; self.run.mission.world.observation_size];
         let skill = self.run.mission.skills[self.action.0 as usize];
         self.run.world.observe(skill, &mut o);
         o
@@ -316,10 +313,10 @@ impl<'m, W: World> TrainEnv<'m, W> {
 
 impl<W: World> Env for TrainEnv<'_, W> {
     fn obs_len(&self) -> usize {
-        W::vocabulary().observation_size
+        self.run.mission.world.observation_size
     }
     fn n_actions(&self) -> usize {
-        W::vocabulary().primitive_actions.len()
+        self.run.mission.world.primitive_actions.len()
     }
     fn observe(&self) -> Vec<f32> {
         self.observation()
@@ -395,10 +392,10 @@ where
     Mission<W>: Sync,
 {
     fn obs_len(&self) -> usize {
-        W::vocabulary().observation_size
+        self.mission.world.observation_size
     }
     fn n_actions(&self) -> usize {
-        W::vocabulary().primitive_actions.len()
+        self.mission.world.primitive_actions.len()
     }
     fn reset(&mut self, seed: Option<u64>) -> Result<Vec<f32>, String> {
         match seed {
@@ -466,12 +463,12 @@ where
             names.join(", ")
         )
     })?;
-    let world = W::vocabulary().name;
     let scenario: W::Scenario = match (scenario, cfg.scenario) {
-        (Some(s), _) => {
-            crate::world::load_scenario(&crate::project::scenario_path(tree, world, s)?)?
-        }
-        (None, Some(n)) => crate::project::numbered_scenario(tree, world, n)?,
+        (Some(s), _) => crate::world::load_scenario::<W>(
+            p.world,
+            &crate::project::scenario_path(tree, p.world.name, s)?,
+        )?,
+        (None, Some(n)) => crate::project::numbered_scenario::<W>(tree, p.world, n)?,
         (None, None) => {
             return Err(format!(
                 "the learn block gives `{action}` no `scenario = N` to train in: name a scenario"

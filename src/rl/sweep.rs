@@ -212,7 +212,23 @@ pub trait Sweep: Send + Sync {
     ) -> Result<TrainReport, String>;
 }
 
-struct Of<W>(std::marker::PhantomData<fn() -> W>);
+struct Of<W> {
+    world: &'static crate::world::Vocabulary,
+    of: std::marker::PhantomData<fn() -> W>,
+}
+
+impl<W> Of<W> {
+    /// See `registry::Of::runs`.
+    fn runs(&self, p: &Program) -> Result<(), String> {
+        if std::ptr::eq(p.world, self.world) {
+            return Ok(());
+        }
+        Err(format!(
+            "a tree of world `{}` cannot be trained in world `{}`",
+            p.world.name, self.world.name
+        ))
+    }
+}
 
 impl<W: World> Sweep for Of<W>
 where
@@ -225,6 +241,7 @@ where
         bt: &Bt,
         o: &TrainOptions,
     ) -> Result<Vec<PlannedJob>, String> {
+        self.runs(p)?;
         plan::<W>(tree, p, bt, o)
     }
     fn train(
@@ -235,6 +252,7 @@ where
         o: &TrainOptions,
         progress: &dyn Progress,
     ) -> Result<TrainReport, String> {
+        self.runs(p)?;
         train::<W>(tree, p, bt, o, progress)
     }
     fn merge(
@@ -245,6 +263,7 @@ where
         o: &TrainOptions,
         from: &[PathBuf],
     ) -> Result<TrainReport, String> {
+        self.runs(p)?;
         merge::<W>(tree, p, bt, o, from)
     }
 }
@@ -259,25 +278,38 @@ impl Trainers {
     /// Training for the worlds btc embeds: `minecraft` and `warehouse`.
     pub fn embedded() -> Trainers {
         let mut t = Trainers::empty();
-        t.register::<crate::world::minecraft::Minecraft>()
-            .and_then(|t| t.register::<crate::world::warehouse::Warehouse>())
+        t.register::<crate::world::minecraft::Minecraft>(&crate::world::minecraft::VOCABULARY)
+            .and_then(|t| {
+                t.register::<crate::world::warehouse::Warehouse>(
+                    &crate::world::warehouse::VOCABULARY,
+                )
+            })
             .expect("the embedded worlds have distinct names");
         t
     }
 
-    /// Adds training for world `W` under its vocabulary's name; a name already taken is an error.
-    pub fn register<W: World>(&mut self) -> Result<&mut Trainers, String>
+    /// Adds training for world `W`, registered as `world` (see [`crate::Worlds::register`]), under
+    /// its name; a name already taken is an error.
+    pub fn register<W: World>(
+        &mut self,
+        world: &'static crate::world::Vocabulary,
+    ) -> Result<&mut Trainers, String>
     where
         W::Scenario: Sync,
     {
-        let name = W::vocabulary().name;
+        let name = world.name;
         if self.by_name.iter().any(|(n, _)| *n == name) {
             return Err(format!(
                 "training for a world named `{name}` is registered already"
             ));
         }
-        self.by_name
-            .push((name, Box::new(Of::<W>(std::marker::PhantomData))));
+        self.by_name.push((
+            name,
+            Box::new(Of::<W> {
+                world,
+                of: std::marker::PhantomData,
+            }),
+        ));
         Ok(self)
     }
 
@@ -591,7 +623,7 @@ fn pairs<W: World>(
             )
         })?;
         if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n) {
-            let scenario = numbered_scenario(tree, W::vocabulary().name, n)?;
+            let scenario = numbered_scenario::<W>(tree, p.world, n)?;
             slot.insert(Mission::new(p, bt, scenario)?);
         }
         pairs.push(Pair {

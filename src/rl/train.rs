@@ -439,7 +439,7 @@ pub fn train<W: World>(
         let (seed, stem) = (job.seed, stem(action, config, job.restart));
         let n_actions = job.spec.action_space.discrete;
         let obs_len = job.spec.observation.size;
-        let version = W::vocabulary().version;
+        let version = job.mission.world.version;
         let fp = fingerprint(&job.spec, version, Some(&job.mission.scenario.contents()));
         let mut b = Books {
             fp,
@@ -572,7 +572,7 @@ pub fn held<W: World>(dir: &Path, job: &Job<W>, timesteps: u64) -> Result<Held, 
     let c = checkpoint_from_bytes(&path, &bytes)?;
     let fp = fingerprint(
         &job.spec,
-        W::vocabulary().version,
+        job.mission.world.version,
         Some(&job.mission.scenario.contents()),
     );
     if c.meta.fingerprint != fp || c.meta.seed != job.seed {

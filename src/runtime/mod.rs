@@ -12,7 +12,7 @@ use crate::chain::Bt;
 use crate::ir::{ActionId, CondId, Expr, Program};
 use crate::rng::Rng;
 use crate::tick::{FlatTree, Status, Ticker};
-use crate::world::{Act, World};
+use crate::world::{Act, Vocabulary, World};
 use policy::Policy;
 use std::sync::Arc;
 
@@ -33,19 +33,18 @@ pub struct Mission<W: World> {
     pub pre: Vec<Vec<CondId>>,
     pub scenario: W::Scenario,
     pub layout: Arc<W::Layout>,
+    /// The vocabulary the tree was checked against: the world's registration it runs in.
+    pub world: &'static Vocabulary,
+    /// The sensor frame's length: `world.slot_count()`.
+    slots: usize,
 }
 
 impl<W: World> Mission<W> {
     pub fn new(p: &Program, bt: &Bt, scenario: W::Scenario) -> Result<Mission<W>, String> {
-        let world = W::vocabulary().name;
-        if p.world.name != world {
-            return Err(format!(
-                "a tree of world `{}` cannot run in world `{world}`",
-                p.world.name
-            ));
-        }
-        let layout = Arc::new(W::layout(&scenario));
+        let layout = Arc::new(W::layout(p.world, &scenario));
         Ok(Mission {
+            world: p.world,
+            slots: p.world.slot_count(),
             tree: FlatTree::new(bt),
             conditions: p.conditions.iter().map(|c| c.expr.clone()).collect(),
             condition_names: p.conditions.iter().map(|c| c.name.clone()).collect(),
@@ -155,7 +154,7 @@ impl<W: World> Controller<W> for Learned<'_> {
         let skill = m.skills[action.0 as usize];
         match self.policies[action.0 as usize] {
             Some(p) => {
-                self.obs.resize(W::vocabulary().observation_size, 0.0);
+                self.obs.resize(m.world.observation_size, 0.0);
                 world.observe(skill, &mut self.obs);
                 let a = match self.pick {
                     Pick::Greedy => p.greedy(&self.obs),
@@ -196,7 +195,7 @@ impl<W: World> Controller<W> for External<'_> {
     fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
         match self.policies[action.0 as usize] {
             Some(p) => {
-                self.obs.resize(W::vocabulary().observation_size, 0.0);
+                self.obs.resize(m.world.observation_size, 0.0);
                 world.observe(m.skills[action.0 as usize], &mut self.obs);
                 Choice::Do(W::primitive(p.pick(&self.obs)))
             }
@@ -259,6 +258,16 @@ impl<'m, W: World> Run<'m, W> {
     pub fn decide(&mut self, ctl: &mut impl Controller<W>) -> Decision<W::Control> {
         self.frame.clear();
         self.frame.extend_from_slice(self.world.sensors());
+        // A frame of another length would be read at another world's slots: a bug in the world,
+        // named here rather than met as an index out of bounds somewhere in a condition.
+        assert_eq!(
+            self.frame.len(),
+            self.mission.slots,
+            "world `{}`: `sensors()` returned {} values, its vocabulary has {} slots",
+            self.mission.world.name,
+            self.frame.len(),
+            self.mission.slots
+        );
         let (m, world) = (self.mission, &mut self.world);
         let mut chosen = None;
         let root = self.ticker.tick(&m.tree, &m.conditions, &self.frame, |a| {

@@ -1,5 +1,5 @@
-//! Worlds behind one trait. A world declares its vocabulary (for the checker and the learner), reads
-//! its own scenario files, and simulates: reset from a scenario and a seed, fill the sensor slots,
+//! Worlds behind one trait. A world hands the registry its vocabulary (for the checker and the
+//! learner) as a value, reads its own scenario files, and simulates: reset from a scenario and a seed, fill the sensor slots,
 //! turn a skill into a control, give a learned action its observation, step. The runtime, the
 //! evaluation and the learner are generic over [`World`]; nothing here knows the `.bts` syntax.
 //! The registry module picks a world by name.
@@ -10,8 +10,8 @@ pub mod vocab;
 pub mod warehouse;
 
 pub use vocab::{
-    Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef, SkillSpec, Slot, Ty,
-    Vocabulary,
+    check_name, Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef, SkillSpec, Slot,
+    Ty, Vocabulary, MAX_PRIMITIVE_ACTIONS,
 };
 
 use std::path::Path;
@@ -36,17 +36,26 @@ pub trait Scenario: Clone + Send + Sync + Sized + 'static {
     /// description left out): part of a policy's fingerprint.
     fn contents(&self) -> String;
 
-    /// Reads and validates a scenario file: a regular file of at most [`MAX_SCENARIO_BYTES`].
+    /// Reads and validates a scenario file: a regular file of at most [`MAX_SCENARIO_BYTES`],
+    /// and its `max_steps` in range (the library checks that, not the world).
     fn load(path: &Path) -> Result<Self, String> {
         let text = read_scenario_file(path)?;
-        Self::from_ron(&text).map_err(|e| e.render(path, &text))
+        Self::from_text(&text).map_err(|e| e.render(path, &text))
+    }
+
+    /// [`Scenario::from_ron`], then the library's own checks.
+    fn from_text(text: &str) -> Result<Self, ScenarioError> {
+        let s = Self::from_ron(text)?;
+        check_max_steps(s.max_steps())?;
+        Ok(s)
     }
 }
 
 /// The longest evaluation episode a scenario may ask for, in any world.
 pub const MAX_EPISODE_STEPS: u32 = 1_000_000;
 
-/// A scenario's `max_steps` field, checked: 1 to [`MAX_EPISODE_STEPS`].
+/// A scenario's `max_steps` field, checked: 1 to [`MAX_EPISODE_STEPS`]. Every scenario read is
+/// checked so; a world need not.
 pub fn check_max_steps(max_steps: u32) -> Result<(), ScenarioError> {
     if (1..=MAX_EPISODE_STEPS).contains(&max_steps) {
         return Ok(());
@@ -76,9 +85,16 @@ fn read_scenario_file(path: &Path) -> Result<String, String> {
     String::from_utf8(bytes).map_err(|e| format!("scenario `{at}` is not UTF-8 text [S0004]: {e}"))
 }
 
-/// Reads a scenario file of any world.
-pub fn load_scenario<S: Scenario>(path: &Path) -> Result<S, String> {
-    S::load(path)
+/// Reads a scenario file for world `W` registered as `world`: [`Scenario::load`], then the
+/// registration's own check.
+pub fn load_scenario<W: World>(
+    world: &'static Vocabulary,
+    path: &Path,
+) -> Result<W::Scenario, String> {
+    let text = read_scenario_file(path)?;
+    W::Scenario::from_text(&text)
+        .and_then(|s| W::check_scenario(world, &s, &text).map(|()| s))
+        .map_err(|e| e.render(path, &text))
 }
 
 /// A step of the way from a scenario's top to one of its values.
@@ -333,11 +349,24 @@ pub trait World: Sized + Send + 'static {
     /// The world's part of a `--trace` line.
     type Trace: serde::Serialize;
 
-    fn vocabulary() -> &'static Vocabulary;
-    fn layout(scenario: &Self::Scenario) -> Self::Layout;
+    /// What every episode of the scenario shares. `world` is the vocabulary the world was
+    /// registered with: a type registered more than once (Python's worlds) tells its
+    /// registrations apart by it.
+    fn layout(world: &'static Vocabulary, scenario: &Self::Scenario) -> Self::Layout;
+    /// A registration's own check of a scenario it read, beyond [`Scenario::from_ron`]'s (a
+    /// Python class's `check_scenario`); `text` is the file's text, to point into.
+    fn check_scenario(
+        world: &'static Vocabulary,
+        scenario: &Self::Scenario,
+        text: &str,
+    ) -> Result<(), ScenarioError> {
+        let _ = (world, scenario, text);
+        Ok(())
+    }
     /// A fresh episode of the scenario, with its random starts drawn from `seed`.
     fn reset(scenario: &Self::Scenario, layout: &Arc<Self::Layout>, seed: u64) -> Self;
-    /// The sensor frame, laid out as the vocabulary's slots ([`Vocabulary::slot`]).
+    /// The sensor frame, laid out as the vocabulary's slots ([`Vocabulary::slot`]); the runtime
+    /// checks its length.
     fn sensors(&self) -> &[f64];
     fn skill(r: SkillRef) -> Self::Skill;
     /// This tick's control of a scripted skill. Skills may keep memory in the world (a waypoint).

@@ -110,7 +110,141 @@ pub struct SkillRef {
     pub arg: u16,
 }
 
+/// The most primitive actions a policy's Discrete action space may have (a policy file stores an
+/// action as one byte).
+pub const MAX_PRIMITIVE_ACTIONS: usize = 256;
+
+/// A name a `.bts` file can write: a letter or `_`, then letters, digits and `_`, and not one of
+/// the language's keywords.
+pub fn check_name(what: &str, name: &str) -> Result<(), String> {
+    let mut chars = name.chars();
+    let ok = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !ok {
+        Err(format!(
+            "{what} `{name}` is not a name a .bts file can write (a letter or `_`, then letters, digits and `_`)"
+        ))
+    } else if crate::syntax::KEYWORDS.contains(&name) {
+        Err(format!(
+            "{what} `{name}` is a keyword of the .bts language ({}), which no name may be",
+            crate::syntax::KEYWORDS.join(", ")
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 impl Vocabulary {
+    /// Every problem that makes the vocabulary unusable, in the order of its fields; empty when
+    /// there is none. The registry refuses a world whose vocabulary has any.
+    pub fn problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut name = |what: &str, n: &str| {
+            if let Err(e) = check_name(what, n) {
+                out.push(e);
+            }
+        };
+        name("the world's name", self.name);
+        for l in self.nouns {
+            name("a noun list", l.kind);
+            for n in l.names {
+                name(&format!("a {}", l.kind), n);
+            }
+        }
+        for s in self.sensors {
+            name("a sensor", s.name);
+        }
+        for s in self.skills {
+            name("a skill", s.name);
+        }
+        for o in self.outcomes {
+            name("an outcome", o.name);
+        }
+        for r in self.rewards {
+            name("a reward setting", r.setting);
+        }
+        let mut twice = |what: &str, names: &mut dyn Iterator<Item = &str>| {
+            let mut seen = std::collections::BTreeSet::new();
+            let mut reported = std::collections::BTreeSet::new();
+            for n in names {
+                if !seen.insert(n) && reported.insert(n) {
+                    out.push(format!("two {what}s are called `{n}`"));
+                }
+            }
+        };
+        twice("noun list", &mut self.nouns.iter().map(|l| l.kind));
+        for l in self.nouns {
+            twice(l.kind, &mut l.names.iter().copied());
+        }
+        twice("sensor", &mut self.sensors.iter().map(|s| s.name));
+        twice("skill", &mut self.skills.iter().map(|s| s.name));
+        twice(
+            "primitive action",
+            &mut self.primitive_actions.iter().copied(),
+        );
+        twice("outcome", &mut self.outcomes.iter().map(|o| o.name));
+        twice(
+            "reward setting",
+            &mut self.rewards.iter().map(|r| r.setting),
+        );
+        for l in self.nouns {
+            if l.names.is_empty() {
+                out.push(format!("the noun list `{}` is empty", l.kind));
+            }
+        }
+        let params = self
+            .sensors
+            .iter()
+            .map(|s| ("sensor", s.name, s.param))
+            .chain(self.skills.iter().map(|s| ("skill", s.name, s.param)));
+        for (what, n, p) in params {
+            if let Param::Noun(i) = p {
+                if i >= self.nouns.len() {
+                    out.push(format!(
+                        "{what} `{n}` takes noun list {i}, and there are {} noun lists",
+                        self.nouns.len()
+                    ));
+                }
+            }
+        }
+        let primitives = self.primitive_actions.len();
+        if !(1..=MAX_PRIMITIVE_ACTIONS).contains(&primitives) {
+            out.push(format!(
+                "{primitives} primitive actions: a policy's action space needs 1 to {MAX_PRIMITIVE_ACTIONS}"
+            ));
+        }
+        if self.observation_size == 0 {
+            out.push("the observation has no entries".into());
+        }
+        if self.skills.len() > u16::MAX as usize {
+            out.push(format!("{} skills: at most 65,535", self.skills.len()));
+        }
+        let widest = self.nouns.iter().map(|l| l.names.len()).max().unwrap_or(0);
+        if widest > u16::MAX as usize {
+            out.push(format!("a noun list of {widest} nouns: at most 65,535"));
+        }
+        if self
+            .nouns
+            .iter()
+            .all(|l| l.names.len() <= u16::MAX as usize)
+        {
+            let slots = self.sensors.iter().map(|s| match s.param {
+                Param::Noun(i) if i < self.nouns.len() => self.nouns[i].names.len(),
+                _ => 1,
+            });
+            let slots: usize = slots.sum();
+            if slots > u16::MAX as usize {
+                out.push(format!("{slots} sensor slots: at most 65,535"));
+            }
+        }
+        if self.version.is_empty() {
+            out.push("the version is empty: a policy's fingerprint names it".into());
+        }
+        out
+    }
+
     pub fn params(&self, p: Param) -> &'static [&'static str] {
         match p {
             Param::None => &[],

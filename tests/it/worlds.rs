@@ -12,7 +12,7 @@ fn worlds_register_by_name_once() {
     let mut w = Worlds::embedded();
     assert_eq!(w.names(), ["minecraft", "warehouse"]);
     let e = w
-        .register::<btc::world::warehouse::Warehouse>()
+        .register::<btc::world::warehouse::Warehouse>(&btc::world::warehouse::VOCABULARY)
         .err()
         .unwrap();
     assert!(e.contains("registered already"), "{e}");
@@ -72,5 +72,130 @@ fn a_trees_files_live_in_its_project_folder() {
     assert_eq!(
         default_policy_dir(Path::new("mine.bts")),
         Path::new("policies/mine")
+    );
+}
+
+/// A vocabulary with a problem in each of its fields, as a world author might write one.
+static BAD: btc::world::Vocabulary = {
+    use btc::world::{Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillSpec, Ty};
+    btc::world::Vocabulary {
+        name: "warehouse",
+        sensors: &[
+            SensorSpec {
+                name: "pos",
+                param: Param::None,
+                ty: Ty::Num,
+                doc: "",
+            },
+            SensorSpec {
+                name: "pos",
+                param: Param::Noun(3),
+                ty: Ty::Bool,
+                doc: "",
+            },
+            SensorSpec {
+                name: "goal",
+                param: Param::None,
+                ty: Ty::Bool,
+                doc: "",
+            },
+        ],
+        skills: &[SkillSpec {
+            name: "walk-on",
+            param: Param::Noun(0),
+            doc: "",
+        }],
+        nouns: &[Nouns {
+            kind: "thing",
+            names: &[],
+        }],
+        primitive_actions: &[],
+        observation: &[],
+        observation_size: 0,
+        outcomes: &[OutcomeSpec {
+            name: "2dead",
+            doc: "",
+        }],
+        outcome_heading: "deaths",
+        rewards: &[
+            RewardSpec {
+                setting: "m_x",
+                doc: "",
+                sign: Sign::NonNegative,
+                why: "",
+            },
+            RewardSpec {
+                setting: "m_x",
+                doc: "",
+                sign: Sign::NonPositive,
+                why: "",
+            },
+        ],
+        version: "",
+    }
+};
+
+#[test]
+fn the_registry_refuses_a_bad_vocabulary_with_every_problem_listed() {
+    let mut w = Worlds::embedded();
+    let e = w
+        .register::<btc::world::warehouse::Warehouse>(&BAD)
+        .err()
+        .unwrap();
+    let problems: Vec<&str> = e.lines().skip(1).collect();
+    let expected = [
+        "a sensor `goal` is a keyword of the .bts language",
+        "a skill `walk-on` is not a name a .bts file can write",
+        "an outcome `2dead` is not a name a .bts file can write",
+        "two sensors are called `pos`",
+        "two reward settings are called `m_x`",
+        "the noun list `thing` is empty",
+        "sensor `pos` takes noun list 3, and there are 1 noun lists",
+        "0 primitive actions: a policy's action space needs 1 to 256",
+        "the observation has no entries",
+        "the version is empty",
+        "a world named `warehouse` is registered already",
+    ];
+    assert_eq!(problems.len(), expected.len(), "{e}");
+    for (line, want) in problems.iter().zip(expected) {
+        assert!(line.contains(want), "`{line}` should say `{want}`:\n{e}");
+    }
+    assert!(
+        e.starts_with("world `warehouse` cannot be registered: its vocabulary has 11 problems"),
+        "{e}"
+    );
+    // Nothing was registered.
+    assert_eq!(w.names(), ["minecraft", "warehouse"]);
+}
+
+#[test]
+fn a_tree_runs_only_in_the_registration_it_was_checked_against() {
+    let worlds = Worlds::embedded();
+    let c = btc::compile_file_in(&worlds, std::path::Path::new("trees/warehouse.bts")).unwrap();
+    let (p, bt) = c.output.unwrap();
+    let minecraft = worlds.get("minecraft").unwrap();
+    let o = btc::eval::EvalOptions {
+        scenario: "1".into(),
+        episodes: 1,
+        seed: 0,
+        configs: btc::eval::Configs::All,
+        max_steps: None,
+        pick: btc::runtime::Pick::Greedy,
+        policies: "policies/warehouse".into(),
+    };
+    let e = minecraft
+        .evaluate(
+            std::path::Path::new("trees/warehouse.bts"),
+            &p,
+            &bt,
+            &o,
+            None,
+            None,
+        )
+        .err()
+        .unwrap();
+    assert_eq!(
+        e,
+        "a tree of world `warehouse` cannot run in world `minecraft`"
     );
 }

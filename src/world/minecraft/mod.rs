@@ -53,10 +53,7 @@ impl super::World for Minecraft {
     type Skill = Skill;
     type Trace = Trace;
 
-    fn vocabulary() -> &'static Vocabulary {
-        &VOCABULARY
-    }
-    fn layout(scenario: &Scenario) -> Arena {
+    fn layout(_: &'static Vocabulary, scenario: &Scenario) -> Arena {
         Arena::build(scenario)
     }
     fn reset(scenario: &Scenario, layout: &Arc<Arena>, seed: u64) -> Minecraft {

@@ -243,8 +243,7 @@ impl Scenario {
             range(&[F("trees"), I(i), F("x")], "tree x", t.x)?;
             range(&[F("trees"), I(i), F("z")], "tree z", t.z)?;
         }
-        self.check_room()?;
-        crate::world::check_max_steps(self.max_steps)
+        self.check_room()
     }
 
     /// Every entity's start range (agent, hostiles, cows, trees, in that order, as the episode

@@ -12,7 +12,7 @@ pub const ITEMS: &[&str] = &["sword", "food", "materials", "crafting_table"];
 const ENTITY: usize = 0;
 const ITEM: usize = 1;
 
-pub const VOCABULARY: Vocabulary = Vocabulary {
+pub static VOCABULARY: Vocabulary = Vocabulary {
     name: "minecraft",
     sensors: &[
         SensorSpec {

@@ -45,10 +45,7 @@ impl super::World for Warehouse {
     type Skill = Skill;
     type Trace = Trace;
 
-    fn vocabulary() -> &'static Vocabulary {
-        &VOCABULARY
-    }
-    fn layout(scenario: &Scenario) -> Layout {
+    fn layout(_: &'static Vocabulary, scenario: &Scenario) -> Layout {
         Layout::build(scenario)
     }
     fn reset(scenario: &Scenario, layout: &Arc<Layout>, seed: u64) -> Warehouse {

@@ -281,7 +281,7 @@ impl Scenario {
                 }
             }
         }
-        crate::world::check_max_steps(self.max_steps)
+        Ok(())
     }
 }
 

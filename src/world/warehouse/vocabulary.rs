@@ -8,7 +8,7 @@ use crate::world::vocab::{
 pub const PLACES: &[&str] = &["person", "package", "dock", "zone"];
 const PLACE: usize = 0;
 
-pub const VOCABULARY: Vocabulary = Vocabulary {
+pub static VOCABULARY: Vocabulary = Vocabulary {
     name: "warehouse",
     sensors: &[
         SensorSpec {
