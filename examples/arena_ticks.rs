@@ -29,7 +29,7 @@ fn run() -> Result<(), String> {
     };
     let c = btc::compile_file(Path::new(tree))?;
     if c.has_errors() {
-        return Err(c.render_diags(false));
+        return Err(c.render_diags(btc::diag::Paint::Plain));
     }
     let (p, bt) = c.output.expect("no errors, so a program");
     match p.world.name {

@@ -3,8 +3,8 @@
 //! compiles a `.bts` file against it, runs episodes, and (with the `torch` feature) trains the
 //! learned leaf for a few thousand steps. `cargo run --example line_world [DIR]`; a test runs it too.
 
-use btc::eval::{Configs, EvalOptions, Evaluation};
-use btc::runtime::Pick;
+use btc::eval::{EvalOptions, Evaluation};
+use btc::options::ScenarioRef;
 use btc::world::{
     Act, Nouns, OutcomeSpec, Param, RewardSpec, ScenarioError, SensorSpec, SkillRef, SkillSpec, Ty,
     Vocabulary, World,
@@ -238,7 +238,7 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
     write("scenarios/line/1.ron", SCENARIO)?;
     let c = btc::compile_file_in(&worlds, &tree)?;
     if c.has_errors() {
-        return Err(c.render_diags(false));
+        return Err(c.render_diags(btc::diag::Paint::Plain));
     }
     let (p, bt) = c.output.expect("no errors, so a program");
     let driver = worlds.of(&p)?;
@@ -249,7 +249,7 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
     let trained = {
         let options = btc::rl::sweep::TrainOptions {
             actions: Vec::new(),
-            configs: Configs::All,
+            configs: btc::eval::Configs::All,
             timesteps: None,
             seed: 0,
             out: policies.clone(),
@@ -262,15 +262,7 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
             btc::rl::sweep::train::<Line>(&tree, &p, &bt, &options, &btc::rl::sweep::Quiet)?;
         report.text().lines().map(str::to_string).collect()
     };
-    let options = EvalOptions {
-        scenario: "1".into(),
-        episodes: 200,
-        seed: 0,
-        configs: Configs::All,
-        max_steps: None,
-        pick: Pick::Sample,
-        policies,
-    };
+    let options = EvalOptions::new(ScenarioRef::Numbered(1), policies).episodes(200)?;
     let evaluation = driver.evaluate(&tree, &p, &bt, &options, None, None)?;
     Ok(Demo {
         evaluation,

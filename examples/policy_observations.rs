@@ -27,7 +27,7 @@ fn run() -> Result<(), String> {
     let tree = Path::new(tree);
     let c = btc::compile_file(tree)?;
     if c.has_errors() {
-        return Err(c.render_diags(false));
+        return Err(c.render_diags(btc::diag::Paint::Plain));
     }
     let (p, bt) = c.output.expect("no errors, so a program");
     let policy = Policy::load(Path::new(policy))?;

@@ -1,42 +1,52 @@
 #!/usr/bin/env bash
-# The README's commands, in the order a newcomer runs them, on this checkout: the set-up block
-# under "Build, test, run", then the "Other commands" block. Each line runs as written, except:
-#   - `scripts/test.sh` (the tests: .ci/run runs them itself);
+# The README's commands, in the order a newcomer runs them, on this checkout: every `sh` block, each
+# run as one script (so the tour's heredoc writes its file), with these changes:
+#   - `scripts/test.sh` (the tests: .ci/run runs them itself) is left out;
 #   - `some.bts` (a placeholder) becomes trees/minecraft.bts;
-#   - `train` lines get `--plan` (the helper is started and plans every job; training itself takes
-#     hours), and `cargo bench` gets `--no-run` (the benchmarks are built, not timed).
-# A command that fails fails the script, naming it.
+#   - a `train` line without `--timesteps` gets `--plan` (the helper is started and plans every job;
+#     training the shipped policies takes hours), and `cargo bench` gets `--no-run`.
+# What the tour writes (tour.bts, its policies, the pictures, the XML) is removed at the end.
+# A block that fails fails the script, naming the command.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v dot >/dev/null || { apt-get update -qq && apt-get install -y -qq graphviz >/dev/null; }
-# The shell blocks of the README up to its first `text` block (the language guide): the set-up
-# and the other commands.
-mapfile -t commands < <(awk '
-    /^```text/ { exit }
-    /^```sh/ { inside = 1; next }
-    /^```/ { inside = 0; next }
-    inside && NF { sub(/[[:space:]]+#.*$/, ""); print }
-' README.md)
-[ "${#commands[@]}" -ge 10 ] || { echo "FAIL: found ${#commands[@]} README commands" >&2; exit 1; }
 out=$(mktemp -d)
-trap 'rm -rf "$out" tree.svg' EXIT
+made=(tour.bts tour.svg tree.svg tree.xml policies/tour)
+for f in "${made[@]}"; do
+    [ ! -e "$f" ] || { echo "FAIL: $f is in the way of the README's tour; move it" >&2; exit 1; }
+done
+trap 'rm -rf "$out" "${made[@]}"' EXIT
+# Each block into a file of its own, its commands rewritten as above.
+awk -v out="$out" '
+    /^```sh/ { n++; inside = 1; file = sprintf("%s/block%02d.sh", out, n); next }
+    /^```/ { inside = 0; next }
+    !inside { next }
+    /^scripts\/test\.sh/ { next }
+    {
+        line = $0
+        gsub(/some\.bts/, "trees/minecraft.bts", line)
+        if (!heredoc) sub(/[[:space:]]+#.*$/, "", line)
+        if (line ~ /<<.EOF.$/) heredoc = 1
+        else if (line == "EOF") heredoc = 0
+        if (!heredoc && line ~ /scripts\/run\.sh train/ && line !~ /--timesteps/) line = line " --plan"
+        if (!heredoc && line ~ /^cargo bench/) line = line " --no-run"
+        print line >> file
+    }
+' README.md
+blocks=("$out"/block*.sh)
+[ "${#blocks[@]}" -ge 7 ] || { echo "FAIL: found ${#blocks[@]} README blocks" >&2; exit 1; }
 n=0
-for c in "${commands[@]}"; do
-    case $c in
-        scripts/test.sh*) echo "skip (run by .ci/run): $c"; continue ;;
-    esac
-    c=${c//some.bts/trees/minecraft.bts}
-    case $c in
-        *" train"*) c="$c --plan" ;;
-        "cargo bench"*) c="$c --no-run" ;;
-    esac
+for b in "${blocks[@]}"; do
     n=$((n + 1))
-    echo "README command $n: $c"
-    if ! bash -o pipefail -c "$c" >"$out/$n.out" 2>"$out/$n.err"; then
-        echo "FAIL: README command \`$c\`" >&2
+    echo "README block $n:"
+    sed 's/^/    /' "$b"
+    if ! bash -euo pipefail -x "$b" >"$out/$n.out" 2>"$out/$n.err"; then
+        echo "FAIL: README block $n" >&2
         tail -20 "$out/$n.err" >&2
         exit 1
     fi
 done
-[ -s tree.svg ] || { echo "FAIL: the README's dot command made no tree.svg" >&2; exit 1; }
-echo "all $n README commands ran"
+for f in tour.svg tree.svg tree.xml policies/tour/chase_cow.nr_ee.btp; do
+    [ -s "$f" ] || { echo "FAIL: the README's commands made no $f" >&2; exit 1; }
+done
+echo "all $n README blocks ran"

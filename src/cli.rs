@@ -1,8 +1,10 @@
 //! clap definitions, turned into checked configurations, and the library calls that do the work.
 
 use btc::chain::Bt;
+use btc::diag::Paint;
 use btc::eval::{self, Configs, EvalOptions};
 use btc::ir::Program;
+use btc::options::ScenarioRef;
 use btc::runtime::Pick;
 use btc::{emit, project, spec, Compilation, Worlds};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -64,16 +66,16 @@ struct RunArgs {
     file: PathBuf,
     /// Scenario number (`scenarios/N.ron` beside the tree's folder) or a scenario file.
     #[arg(long)]
-    scenario: String,
-    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..=1_000_000_000))]
-    episodes: u64,
+    scenario: ScenarioRef,
+    #[arg(long, default_value = "1000", value_parser = episodes)]
+    episodes: usize,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// A configuration name, or `all` (`scripted`: every action runs its skill).
     #[arg(long, default_value = "all")]
-    config: String,
+    config: Configs,
     /// Step limit per episode (default: the scenario's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    #[arg(long, value_parser = max_steps)]
     max_steps: Option<u32>,
     #[arg(long, value_enum, default_value_t = TableFormat::Text)]
     format: TableFormat,
@@ -108,7 +110,7 @@ pub(crate) struct TrainArgs {
     pub(crate) action: Vec<String>,
     /// A configuration name, or `all`.
     #[arg(long, default_value = "all")]
-    pub(crate) config: String,
+    pub(crate) config: Configs,
     /// Environment steps per policy (default: the learn block's `timesteps`).
     #[arg(long)]
     pub(crate) timesteps: Option<u64>,
@@ -221,14 +223,19 @@ pub(crate) fn eprint(text: &str) {
 
 /// What `btc train` does: in `btc`, hand the command line to the `btc-train` helper; in the
 /// helper, train.
-pub(crate) type Train = fn(TrainArgs, bool) -> Result<ExitCode, Stop>;
+pub(crate) type Train = fn(TrainArgs, Paint) -> Result<ExitCode, Stop>;
 
 pub(crate) fn run(train: Train) -> ExitCode {
     let cli = Cli::parse();
     let color = match cli.color {
-        Color::Always => true,
-        Color::Never => false,
-        Color::Auto => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+        Color::Always => Paint::Ansi,
+        Color::Never => Paint::Plain,
+        Color::Auto
+            if std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none() =>
+        {
+            Paint::Ansi
+        }
+        Color::Auto => Paint::Plain,
     };
     let result = match cli.command {
         Command::Compile(args) => compile(args, color),
@@ -262,7 +269,7 @@ pub(crate) struct Compiled {
 }
 
 /// Compiles and prints diagnostics; `None` when errors stopped compilation.
-pub(crate) fn compiled(file: &Path, color: bool) -> Result<Option<Compiled>, String> {
+pub(crate) fn compiled(file: &Path, color: Paint) -> Result<Option<Compiled>, String> {
     let c: Compilation = btc::compile_file(file)?;
     if !c.diags.is_empty() {
         eprint(&c.render_diags(color));
@@ -284,7 +291,7 @@ pub(crate) fn compiled(file: &Path, color: bool) -> Result<Option<Compiled>, Str
     }))
 }
 
-fn check(file: &Path, color: bool) -> Result<ExitCode, Stop> {
+fn check(file: &Path, color: Paint) -> Result<ExitCode, Stop> {
     Ok(match compiled(file, color)? {
         Some(_) => ExitCode::SUCCESS,
         None => ExitCode::FAILURE,
@@ -331,7 +338,7 @@ impl CompileArgs {
     }
 }
 
-fn compile(args: CompileArgs, color: bool) -> Result<ExitCode, Stop> {
+fn compile(args: CompileArgs, color: Paint) -> Result<ExitCode, Stop> {
     let cfg = args.config()?;
     let Some(Compiled {
         program: p,
@@ -444,7 +451,7 @@ fn same_place(a: &Path, b: &Path) -> bool {
 fn read_besides_sources(
     tree: &Path,
     p: &Program,
-    scenario: Option<&str>,
+    scenario: Option<&ScenarioRef>,
     policies: Option<&Path>,
 ) -> Vec<PathBuf> {
     let configs = p
@@ -453,8 +460,8 @@ fn read_besides_sources(
         .flat_map(|l| l.configs.iter().map(move |c| (p.action(l.action), c)));
     let numbered = configs.clone().filter_map(|(_, c)| c.scenario);
     let mut read: Vec<PathBuf> = numbered
-        .map(|n| n.to_string())
-        .chain(scenario.map(str::to_string))
+        .map(ScenarioRef::Numbered)
+        .chain(scenario.cloned())
         .filter_map(|n| project::scenario_path(tree, p.world.name, &n).ok())
         .collect();
     if let Some(dir) = policies {
@@ -505,36 +512,39 @@ fn same_file(_: &std::fs::Metadata, _: &Path) -> bool {
     false
 }
 
-/// `--config`: a name, or `all`.
-pub(crate) fn configs(arg: &str) -> Configs {
-    match arg {
-        "all" => Configs::All,
-        c => Configs::One(c.to_string()),
-    }
+/// `--episodes`, checked as the library checks it.
+fn episodes(arg: &str) -> Result<usize, String> {
+    let n: u64 = arg.parse().map_err(|e| format!("{e}"))?;
+    btc::options::check_episodes(n)
+}
+
+/// `--max-steps`, checked as the library checks it.
+fn max_steps(arg: &str) -> Result<u32, String> {
+    let n: u32 = arg.parse().map_err(|e| format!("{e}"))?;
+    btc::options::check_max_steps(n)
 }
 
 impl RunArgs {
-    fn options(&self) -> EvalOptions {
-        EvalOptions {
-            scenario: self.scenario.clone(),
-            episodes: self.episodes as usize,
-            seed: self.seed,
-            configs: configs(&self.config),
-            max_steps: self.max_steps,
-            pick: if self.greedy {
+    /// The run the flags ask for; its folder of policies found once, here.
+    fn options(&self) -> Result<EvalOptions, String> {
+        let policies = self
+            .policies
+            .clone()
+            .unwrap_or_else(|| project::default_policy_dir(&self.file));
+        Ok(EvalOptions::new(self.scenario.clone(), policies)
+            .episodes(self.episodes as u64)?
+            .seed(self.seed)
+            .configs(self.config.clone())
+            .max_steps(self.max_steps)?
+            .pick(if self.greedy {
                 Pick::Greedy
             } else {
                 Pick::Sample
-            },
-            policies: self
-                .policies
-                .clone()
-                .unwrap_or_else(|| project::default_policy_dir(&self.file)),
-        }
+            }))
     }
 }
 
-fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
+fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
     let Some(Compiled {
         program: p,
         bt,
@@ -551,19 +561,19 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
             )));
         }
     }
+    let options = args.options()?;
     let outs: Vec<&Path> = [&args.trace, &args.btlog]
         .into_iter()
         .flatten()
         .map(PathBuf::as_path)
         .collect();
     if !outs.is_empty() {
-        let options = args.options();
         let mut inputs = sources.clone();
         inputs.extend(read_besides_sources(
             &args.file,
             &p,
             Some(&args.scenario),
-            Some(&options.policies),
+            Some(options.policies()),
         ));
         outputs(&outs, &inputs)?;
     }
@@ -588,13 +598,13 @@ fn run_scenario(args: RunArgs, color: bool) -> Result<ExitCode, Stop> {
         &args.file,
         &p,
         &bt,
-        &args.options(),
+        &options,
         render,
         trace.as_mut().map(|t| t as &mut dyn Write),
     )?;
     shown?;
     if let Some(b) = &args.btlog {
-        let bytes = worlds.of(&p)?.btlog(&args.file, &p, &bt, &args.options())?;
+        let bytes = worlds.of(&p)?.btlog(&args.file, &p, &bt, &options)?;
         btc::atomic_write(b, &bytes)
             .map_err(|err| format!("cannot write `{}`: {err}", b.display()))?;
     }

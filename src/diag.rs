@@ -19,7 +19,7 @@ pub struct Label {
 #[derive(Clone, Debug)]
 pub struct Diag {
     pub severity: Severity,
-    /// Stable code, e.g. `E0040`. Listed in the README.
+    /// Stable code, e.g. `E0040`. Listed in docs/language.md.
     pub code: &'static str,
     pub message: String,
     pub primary: Label,
@@ -105,12 +105,19 @@ pub fn did_you_mean<'a>(
         .map(|(_, c)| c)
 }
 
-/// Renders diagnostics rustc-style. `color: false` gives plain text for snapshots and pipes.
+/// Whether rendered diagnostics carry terminal colours: `Plain` for snapshots, pipes and files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Paint {
+    Plain,
+    Ansi,
+}
+
+/// Renders diagnostics rustc-style, painted as `paint` says.
 /// At most this many diagnostics are shown: each one prints its source lines, so thousands of them
 /// would print without end; the rest are counted.
 pub const MAX_SHOWN: usize = 100;
 
-pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
+pub fn render(diags: &[Diag], sources: &Sources, paint: Paint) -> String {
     let mut out = Vec::new();
     // Errors first when some must go unshown: they are what stops the compilation.
     let (errors, warnings): (Vec<&Diag>, Vec<&Diag>) = diags.iter().partition(|d| d.is_error());
@@ -159,7 +166,7 @@ pub fn render(diags: &[Diag], sources: &Sources, color: bool) -> String {
             .with_message(&d.message)
             .with_config(
                 Config::default()
-                    .with_color(color)
+                    .with_color(paint == Paint::Ansi)
                     .with_index_type(IndexType::Byte),
             );
         let mut label = ALabel::new(primary).with_order(0);

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::hash_map::{Entry, HashMap};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Episode {
@@ -410,29 +410,8 @@ pub fn report_md(r: &Report) -> String {
     s
 }
 
-/// Which configurations to evaluate.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Configs {
-    /// `scripted` and every configuration whose policies are all trained.
-    All,
-    /// One configuration (`scripted`: every action on its skill), whose policies must all be trained.
-    One(String),
-}
-
-/// A checked `btc run`.
-#[derive(Clone, Debug)]
-pub struct EvalOptions {
-    /// A scenario number (see [`crate::project::scenario_path`]) or a scenario file.
-    pub scenario: String,
-    pub episodes: usize,
-    pub seed: u64,
-    pub configs: Configs,
-    /// Step limit per episode (default: the scenario's).
-    pub max_steps: Option<u32>,
-    pub pick: Pick,
-    /// The folder of trained policies.
-    pub policies: PathBuf,
-}
+pub use crate::options::{Configs, EvalOptions};
+use crate::options::{ALL, SCRIPTED};
 
 pub struct Evaluation {
     pub report: Report,
@@ -455,9 +434,6 @@ pub fn evaluate<W: World>(
     render: Option<&mut Render>,
     mut trace: Option<&mut dyn std::io::Write>,
 ) -> Result<Evaluation, String> {
-    if o.episodes == 0 {
-        return Err("`--episodes` must be at least 1".into());
-    }
     let (
         mission,
         Selected {
@@ -516,7 +492,7 @@ pub fn evaluate<W: World>(
         rows.push(tally.row(c));
     }
     let report = Report {
-        scenario: scenario_value(&o.scenario),
+        scenario: o.scenario.report_value(),
         episodes: o.episodes,
         seed: o.seed,
         rows,
@@ -541,9 +517,6 @@ pub fn evaluate_external<W: World>(
 where
     W::Scenario: Sync,
 {
-    if o.episodes == 0 {
-        return Err("`episodes` must be at least 1".into());
-    }
     let Configs::One(config) = &o.configs else {
         return Err("policies given from outside btc act in one configuration: name it".into());
     };
@@ -590,7 +563,7 @@ where
     )?;
     Ok(Evaluation {
         report: Report {
-            scenario: scenario_value(&o.scenario),
+            scenario: o.scenario.report_value(),
             episodes: o.episodes,
             seed: o.seed,
             rows: vec![tally.row(config)],
@@ -598,14 +571,6 @@ where
         },
         notes: Vec::new(),
     })
-}
-
-/// How a report names its scenario: the number, or the file as given.
-fn scenario_value(arg: &str) -> serde_json::Value {
-    match arg.parse::<u64>() {
-        Ok(n) => n.into(),
-        Err(_) => arg.into(),
-    }
 }
 
 /// One configuration's policies, by action id; `None` for `scripted`.
@@ -741,13 +706,14 @@ fn load_policies<W: World>(
             names.push(s.config.clone());
         }
     }
-    let wanted: Vec<String> = match which {
-        Configs::All => std::iter::once("scripted".to_string())
-            .chain(names.iter().cloned())
+    let wanted: Vec<Option<String>> = match which {
+        Configs::All => std::iter::once(None)
+            .chain(names.iter().cloned().map(Some))
             .collect(),
-        Configs::One(c) if c == "scripted" || names.contains(c) => vec![c.clone()],
+        Configs::Scripted => vec![None],
+        Configs::One(c) if names.contains(c) => vec![Some(c.clone())],
         Configs::One(c) => {
-            let mut all = vec!["scripted".to_string(), "all".to_string()];
+            let mut all = vec![SCRIPTED.to_string(), ALL.to_string()];
             all.extend(names.iter().cloned());
             return Err(format!(
                 "unknown configuration `{c}`: this tree has {}",
@@ -757,11 +723,11 @@ fn load_policies<W: World>(
     };
     let (mut configs, mut sets, mut notes) = (Vec::new(), Vec::new(), Vec::new());
     for c in wanted {
-        if c == "scripted" {
-            configs.push(c);
+        let Some(c) = c else {
+            configs.push(SCRIPTED.to_string());
             sets.push(None);
             continue;
-        }
+        };
         let mut set: Vec<Option<Policy>> = vec![None; p.actions.len()];
         let mut missing = Vec::new();
         for s in specs

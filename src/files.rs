@@ -1,6 +1,7 @@
-//! Reading the files btc reads, bounded: regular files only (a FIFO, a device or a folder could
-//! block for ever or never end), each kind of file at most its [`Kind::cap`] bytes, read without
-//! allocating past the cap. Every error names the file.
+//! The files btc reads and writes. Reads are bounded: regular files only (a FIFO, a device or a
+//! folder could block for ever or never end), each kind of file at most its [`Kind::cap`] bytes,
+//! read without allocating past the cap; every error names the file. Writes are atomic: a file
+//! is written beside its destination and renamed over it when whole.
 
 use std::io::Read;
 use std::path::Path;
@@ -141,5 +142,66 @@ fn file_type(meta: &std::fs::Metadata) -> &'static str {
         "a folder"
     } else {
         "not a plain file"
+    }
+}
+
+/// Writes a file atomically: readers see the old contents or the new, never a half-written file.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(bytes)?;
+    f.commit()
+}
+
+/// A file written beside its destination and renamed over it on [`AtomicFile::commit`]; dropped
+/// uncommitted, it is removed and the destination left as it was.
+pub struct AtomicFile {
+    tmp: std::path::PathBuf,
+    dest: std::path::PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl AtomicFile {
+    pub fn create(dest: &Path) -> std::io::Result<AtomicFile> {
+        let dir = dest
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+        let file = std::fs::File::create(&tmp)?;
+        Ok(AtomicFile {
+            tmp,
+            dest: dest.to_path_buf(),
+            file: Some(std::io::BufWriter::new(file)),
+        })
+    }
+
+    /// Flushes, syncs and renames the file over its destination.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let file = self.file.take().expect("committed once");
+        let f = file.into_inner().map_err(|e| e.into_error())?;
+        f.sync_all()?;
+        std::fs::rename(&self.tmp, &self.dest)
+    }
+}
+
+impl std::io::Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.file.as_mut().expect("not committed").write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.as_mut().expect("not committed").flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
     }
 }

@@ -12,6 +12,9 @@ pub struct Loaded {
     /// Files that could not be decoded are absent.
     pub files: Vec<(FileId, Ast)>,
     pub root: FileId,
+    /// Some import could not be loaded (E0020, E0021): names it would have defined are missing,
+    /// and the checker says nothing of them.
+    pub imports_failed: bool,
 }
 
 /// Loads the root file, given its contents, and its imports (read from disk, relative to `root`).
@@ -21,6 +24,7 @@ pub fn load_bytes(root: &Path, name: String, bytes: Vec<u8>) -> (Loaded, Vec<Dia
         files: Vec::new(),
         seen: Vec::new(),
         diags: Vec::new(),
+        imports_failed: false,
     };
     let root_id = l.file(root, name, bytes, &mut Vec::new());
     (
@@ -28,6 +32,7 @@ pub fn load_bytes(root: &Path, name: String, bytes: Vec<u8>) -> (Loaded, Vec<Dia
             sources: l.sources,
             files: l.files,
             root: root_id,
+            imports_failed: l.imports_failed,
         },
         l.diags,
     )
@@ -39,6 +44,7 @@ struct Loader {
     /// Canonical path of every file loaded, by id.
     seen: Vec<(PathBuf, FileId)>,
     diags: Vec<Diag>,
+    imports_failed: bool,
 }
 
 /// The largest source file read: a `.bts` file is text a person writes.
@@ -114,6 +120,7 @@ impl Loader {
                     .map(|(_, name)| name.clone())
                     .chain(std::iter::once(target.display().to_string()))
                     .collect();
+                self.imports_failed = true;
                 self.diags.push(
                     Diag::error("E0021", *span, format!("circular import of `{rel}`"))
                         .label("this import closes a cycle")
@@ -122,6 +129,7 @@ impl Loader {
             } else if self.seen.iter().any(|(p, _)| *p == canon) {
                 // Already loaded through another path: one copy is enough.
             } else if stack.len() > MAX_IMPORT_DEPTH {
+                self.imports_failed = true;
                 self.diags.push(
                     Diag::error("E0020", *span, format!("cannot import `{rel}`"))
                         .label(format!(
@@ -134,11 +142,14 @@ impl Loader {
                     Ok(bytes) => {
                         self.file(&target, target.display().to_string(), bytes, stack);
                     }
-                    Err(e) => self.diags.push(
-                        Diag::error("E0020", *span, format!("cannot import `{rel}`"))
-                            .label(format!("{}: {e}", target.display()))
-                            .hint("import paths are relative to the importing file"),
-                    ),
+                    Err(e) => {
+                        self.imports_failed = true;
+                        self.diags.push(
+                            Diag::error("E0020", *span, format!("cannot import `{rel}`"))
+                                .label(format!("{}: {e}", target.display()))
+                                .hint("import paths are relative to the importing file"),
+                        )
+                    }
                 }
             }
             stack.pop();

@@ -15,7 +15,7 @@ fn main() -> ExitCode {
 /// this process (as git and cargo run their external subcommands), so that only training maps
 /// libtorch. The helper finds libtorch through its rpath (the checkout's `libtorch/lib`, or
 /// `libtorch/lib` beside it) or `$LIBTORCH/lib`, which is put first on its `LD_LIBRARY_PATH`.
-fn exec_train_helper(_: TrainArgs, _: bool) -> Result<ExitCode, Stop> {
+fn exec_train_helper(_: TrainArgs, _: btc::diag::Paint) -> Result<ExitCode, Stop> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find the running btc: {e}"))?;
     let helper = exe.with_file_name(format!("btc-train{}", std::env::consts::EXE_SUFFIX));
     if !helper.is_file() {

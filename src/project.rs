@@ -5,6 +5,7 @@
 
 use crate::diag::Diag;
 use crate::load::Loaded;
+use crate::options::ScenarioRef;
 use crate::syntax::ast::{Item, Setting, Value};
 use crate::world::{load_scenario, Vocabulary, World};
 use std::path::{Path, PathBuf};
@@ -19,14 +20,15 @@ pub fn root(tree: &Path) -> PathBuf {
     }
 }
 
-/// Finds a scenario of a tree of world `world`: a number N names `scenarios/WORLD/N.ron`, else
-/// `scenarios/N.ron`, in the tree's project folder (then in the working directory); anything else
-/// is a path.
-pub fn scenario_path(tree: &Path, world: &str, arg: &str) -> Result<PathBuf, String> {
-    if arg.parse::<u32>().is_err() {
-        return Ok(PathBuf::from(arg));
-    }
-    let file = format!("{arg}.ron");
+/// Finds a scenario of a tree of world `world`: number N is `scenarios/WORLD/N.ron`, else
+/// `scenarios/N.ron`, in the tree's project folder (then in the working directory); a file is
+/// itself.
+pub fn scenario_path(tree: &Path, world: &str, arg: &ScenarioRef) -> Result<PathBuf, String> {
+    let n = match arg {
+        ScenarioRef::File(f) => return Ok(f.clone()),
+        ScenarioRef::Numbered(n) => n,
+    };
+    let file = format!("{n}.ron");
     let project = root(tree);
     std::iter::once(project.as_path())
         .chain(std::iter::once(Path::new("")))
@@ -35,7 +37,7 @@ pub fn scenario_path(tree: &Path, world: &str, arg: &str) -> Result<PathBuf, Str
             [s.join(world).join(&file), s.join(&file)]
         })
         .find(|p| p.exists())
-        .ok_or_else(|| format!("no scenario {arg}: looked for scenarios/{world}/{file} and scenarios/{file} in `{}` and in the working directory", Path::new(".").join(&project).display()))
+        .ok_or_else(|| format!("no scenario {n}: looked for scenarios/{world}/{file} and scenarios/{file} in `{}` and in the working directory", Path::new(".").join(&project).display()))
 }
 
 /// Scenario `n` of a tree of world `world` (a learn block's `scenario = n`), found as
@@ -45,7 +47,10 @@ pub fn numbered_scenario<W: World>(
     world: &'static Vocabulary,
     n: u32,
 ) -> Result<W::Scenario, String> {
-    load_scenario::<W>(world, &scenario_path(tree, world.name, &n.to_string())?)
+    load_scenario::<W>(
+        world,
+        &scenario_path(tree, world.name, &ScenarioRef::Numbered(n))?,
+    )
 }
 
 /// Where a tree's policies live unless told otherwise: `policies/<tree name>` in its project
@@ -77,7 +82,7 @@ pub fn check_learn_scenarios(tree: &Path, loaded: &Loaded, world: &str, diags: &
         if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) {
             continue;
         }
-        if let Err(why) = scenario_path(tree, world, &(n as u32).to_string()) {
+        if let Err(why) = scenario_path(tree, world, &ScenarioRef::Numbered(n as u32)) {
             diags.push(
                 Diag::error("E0087", s.value_span, format!("there is no scenario {n}"))
                     .label("training would look for this scenario")

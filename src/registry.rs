@@ -48,7 +48,7 @@ pub trait Driver: Send + Sync {
         bt: &Bt,
         action: &str,
         config: &str,
-        scenario: Option<&str>,
+        scenario: Option<&crate::options::ScenarioRef>,
         seed: u64,
     ) -> Result<Box<dyn EpisodeEnv>, String>;
 }
@@ -115,7 +115,7 @@ where
         bt: &Bt,
         action: &str,
         config: &str,
-        scenario: Option<&str>,
+        scenario: Option<&crate::options::ScenarioRef>,
         seed: u64,
     ) -> Result<Box<dyn EpisodeEnv>, String> {
         self.runs(p)?;

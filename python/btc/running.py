@@ -50,16 +50,16 @@ def run(
 
     `greedy` makes `.btp` policies take their most probable action instead of sampling.
     Configurations left out of `all` for want of trained policies are reported as warnings."""
-    if episodes < 1:
-        raise ValueError("`episodes` must be at least 1")
+    # Episodes, the step limit and the configuration are checked by the library, as for the CLI;
+    # a negative count cannot reach it (it is no unsigned number).
+    if episodes < 0:
+        raise ValueError(f"episodes must be between 1 and 1000000000, got {episodes}")
     if seed < 0:
         raise ValueError("`seed` must not be negative")
     p = _program(tree)
     folder = None
     callables = None
     if isinstance(policies, Mapping):
-        if config == "all":
-            raise ValueError("policies given as callables act in one configuration: name it with `config`")
         callables = []
         for name, f in policies.items():
             if not callable(f):

@@ -7,6 +7,7 @@ mod pyworld;
 use btc::chain::Bt;
 use btc::eval::{Configs, EvalOptions};
 use btc::ir::Program;
+use btc::options::ScenarioRef;
 use btc::rl::env::{EpisodeEnv, Step};
 use btc::runtime::{ExternalPolicy, Pick};
 use btc::Worlds;
@@ -204,7 +205,7 @@ fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String,
         let w = worlds();
         btc::compile_file_in(&w, &path).map_err(pyo3::exceptions::PyOSError::new_err)?
     };
-    let rendered = c.render_diags(false);
+    let rendered = c.render_diags(btc::diag::Paint::Plain);
     let diags: Vec<serde_json::Value> = c
         .diags
         .iter()
@@ -290,7 +291,7 @@ fn run(
     py: Python<'_>,
     tree: &Tree,
     scenario: String,
-    episodes: usize,
+    episodes: u64,
     seed: u64,
     config: String,
     max_steps: Option<u32>,
@@ -298,26 +299,14 @@ fn run(
     folder: Option<PathBuf>,
     callables: Option<Vec<(String, Py<PyAny>)>>,
 ) -> PyResult<String> {
-    if let Some(m) = max_steps {
-        if !(1..=btc::world::MAX_EPISODE_STEPS).contains(&m) {
-            return Err(PyValueError::new_err(format!(
-                "`max_steps` must be between 1 and {}",
-                btc::world::MAX_EPISODE_STEPS
-            )));
-        }
-    }
-    let o = EvalOptions {
-        scenario,
-        episodes,
-        seed,
-        configs: match config.as_str() {
-            "all" => Configs::All,
-            c => Configs::One(c.to_string()),
-        },
-        max_steps,
-        pick: if greedy { Pick::Greedy } else { Pick::Sample },
-        policies: folder.unwrap_or_else(|| btc::project::default_policy_dir(&tree.path)),
-    };
+    let policies = folder.unwrap_or_else(|| btc::project::default_policy_dir(&tree.path));
+    let o = EvalOptions::new(ScenarioRef::parse(&scenario), policies)
+        .episodes(episodes)
+        .and_then(|o| o.max_steps(max_steps))
+        .map_err(PyValueError::new_err)?
+        .seed(seed)
+        .configs(Configs::parse(&config))
+        .pick(if greedy { Pick::Greedy } else { Pick::Sample });
     // The registry's lock is not held while the world runs: a Python world may compile or register.
     let driver = worlds()
         .shared(&tree.program)
@@ -463,6 +452,7 @@ impl Envs {
         let driver = worlds()
             .shared(&tree.program)
             .map_err(PyValueError::new_err)?;
+        let scenario = scenario.as_deref().map(ScenarioRef::parse);
         let envs = guarded(|| {
             seeds
                 .iter()
@@ -473,7 +463,7 @@ impl Envs {
                         &tree.bt,
                         action,
                         config,
-                        scenario.as_deref(),
+                        scenario.as_ref(),
                         s,
                     )
                 })

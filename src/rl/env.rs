@@ -100,6 +100,16 @@ pub struct TrainEnv<'m, W: World> {
     ended_at: Option<Vec<f32>>,
 }
 
+/// What the world ticks on the way back to the learned action earn it.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Charge {
+    /// Nothing: a new episode begins there (after a reset, or one that ended).
+    Nothing,
+    /// The ticks of the repair its last step handed over (Definition 6's reward for each), until
+    /// the first new world: one long transition.
+    Handover,
+}
+
 /// Worlds started in a row without the learned action ever running: the scenario cannot train it.
 const MAX_IDLE_WORLDS: usize = 50;
 
@@ -133,7 +143,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
             since_reset: Vec::new(),
             ended_at: None,
         };
-        env.advance(false)?;
+        env.advance(Charge::Nothing)?;
         Ok(env)
     }
 
@@ -206,9 +216,10 @@ impl<'m, W: World> TrainEnv<'m, W> {
 
     /// Runs the tree (other actions on their scripted skills) until the learned action is the
     /// running leaf. A new world starts when the mission completes, the world reports an outcome,
-    /// or the scenario's step limit passes. With `charge`, returns the reward the world ticks on the
-    /// way earn the learned action (until the first new world); else 0.
-    fn advance(&mut self, mut charge: bool) -> Result<f64, String> {
+    /// or the scenario's step limit passes. With [`Charge::Handover`], returns the reward the world
+    /// ticks on the way earn the learned action (until the first new world); else 0.
+    fn advance(&mut self, charge: Charge) -> Result<f64, String> {
+        let mut charge = charge == Charge::Handover;
         let start_worlds = self.worlds;
         let mut reward = 0.0;
         loop {
@@ -257,7 +268,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
     pub fn next_world(&mut self) -> Result<(), String> {
         self.new_world();
         self.episode_steps = 0;
-        self.advance(false).map(|_| ())
+        self.advance(Charge::Nothing).map(|_| ())
     }
 
     /// Applies the policy's primitive action (an index into the Discrete action space).
@@ -291,7 +302,11 @@ impl<'m, W: World> TrainEnv<'m, W> {
                 self.new_world();
             }
         }
-        let handed_over = self.advance(!(terminated || truncated))?;
+        let handed_over = self.advance(if terminated || truncated {
+            Charge::Nothing
+        } else {
+            Charge::Handover
+        })?;
         reward += handed_over;
         // The world ended under other actions before the learned one ran again: the episode is over.
         let ended_between = !(terminated || truncated) && self.reset_since_step;
@@ -435,7 +450,7 @@ pub fn episode_env<W: World>(
     bt: &crate::chain::Bt,
     action: &str,
     config: &str,
-    scenario: Option<&str>,
+    scenario: Option<&crate::options::ScenarioRef>,
     seed: u64,
 ) -> Result<OwnedEnv<W>, String>
 where

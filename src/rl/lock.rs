@@ -193,7 +193,7 @@ fn judge(
 }
 
 /// Removes the temporary files a killed writer left in `dir` (`.NAME.tmpPID`, as
-/// [`crate::AtomicFile`] names them) whose NAME begins with one of `stems` and a dot: the caller
+/// [`crate::files::AtomicFile`] names them) whose NAME begins with one of `stems` and a dot: the caller
 /// holds the locks of those stems, so whoever wrote them is gone. Says what it removed on stderr;
 /// returns how many.
 pub fn remove_stale_temps(dir: &Path, stems: &[String]) -> usize {

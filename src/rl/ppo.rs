@@ -373,7 +373,9 @@ pub fn update_group(ppos: &mut [&mut Ppo], batches: Vec<Batch>) -> Vec<UpdateSta
                 adv: adv_e.narrow(1, s, len),
                 returns: ret_e.narrow(1, s, len),
             };
-            let (g, stats) = loss_gradient(&params, &mb, &p, last);
+            // The logs report the last epoch's losses: only its minibatches compute them.
+            let keep = if last { Stats::Kept } else { Stats::Skipped };
+            let (g, stats) = loss_gradient(&params, &mb, &p, keep);
             let steps: Vec<u64> = ppos
                 .iter_mut()
                 .map(|ppo| {
@@ -546,18 +548,26 @@ fn forward(params: &[Tensor], x: &Tensor, actions: i64) -> Forward {
     Forward { h1, h1r, h2, out }
 }
 
+/// Whether a minibatch's update also reports its losses.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Stats {
+    Kept,
+    Skipped,
+}
+
 /// The gradient `[K, P]` (each model's flat parameter layout) of each model's PPO loss
 /// `-mean(min(r*A, clip(r)*A)) - ent_coef * mean(entropy) + vf_coef * mean((R - V)^2)` on its
 /// minibatch, derived by hand: autograd's bookkeeping cost more than the arithmetic at these sizes,
 /// and the hand-derived backward pass is a dozen tensor operations. `loss_gradient_matches_autograd`
-/// checks it against libtorch's autograd. With `stats`, also the per-model means `[5, K]` of policy
-/// loss, value loss, entropy, approximate KL and clip fraction.
+/// checks it against libtorch's autograd. With [`Stats::Kept`], also the per-model means `[5, K]`
+/// of policy loss, value loss, entropy, approximate KL and clip fraction.
 fn loss_gradient(
     params: &[Tensor],
     mb: &Minibatch,
     p: &PpoParams,
-    stats: bool,
+    stats: Stats,
 ) -> (Tensor, Option<Tensor>) {
+    let stats = stats == Stats::Kept;
     let (k, b) = (mb.obs.size()[0], mb.obs.size()[1]);
     let a = mb.onehot.size()[2];
     let (h0, clip) = (H0 as i64, p.clip_range);
@@ -705,7 +715,7 @@ mod tests {
                 adv: t(uniform(&mut rng, k * b, -2.0, 2.0)),
                 returns: t(uniform(&mut rng, k * b, -3.0, 3.0)),
             };
-            let (explicit, _) = loss_gradient(&params, &mb, &p, false);
+            let (explicit, _) = loss_gradient(&params, &mb, &p, Stats::Skipped);
             let reference = autograd_gradient(&params, &mb, &p);
             let scale = reference.abs().max().double_value(&[]);
             let err = (&explicit - &reference).abs().max().double_value(&[]);

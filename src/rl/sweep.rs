@@ -538,7 +538,7 @@ pub fn merge<W: World>(
             if same_path(&src, &dst) {
                 continue;
             }
-            crate::atomic_write(&dst, &bytes)
+            crate::files::atomic_write(&dst, &bytes)
                 .map_err(|e| format!("cannot write `{}`: {e}", dst.display()))?;
         }
         summaries.push(sum);
@@ -582,19 +582,19 @@ fn pairs<W: World>(
             }
         ));
     }
+    if o.configs == Configs::Scripted {
+        return Err(format!(
+            "nothing to train in `{}`: every action runs its scripted skill; name a configuration of the learn block, or `all`",
+            crate::options::SCRIPTED
+        ));
+    }
     let specs: Vec<RlSpec> = all_specs
         .into_iter()
         .filter(|s| o.actions.is_empty() || o.actions.contains(&s.action))
-        .filter(|s| match &o.configs {
-            Configs::All => true,
-            Configs::One(c) => &s.config == c,
-        })
+        .filter(|s| o.configs.takes(&s.config))
         .collect();
     if specs.is_empty() {
-        let config = match &o.configs {
-            Configs::All => "all",
-            Configs::One(c) => c,
-        };
+        let config = o.configs.name();
         return Err(format!(
             "nothing to train: no learned action{} with configuration `{config}` in `{}`",
             if o.actions.is_empty() {
@@ -797,7 +797,7 @@ fn plot(p: &Program, done: &[(String, String, Summary)], out: &Path) -> Result<(
             .collect();
         let svg = super::plot::svg(&format!("Training results for {a}"), &series);
         let path = out.join(format!("{a}.svg"));
-        crate::atomic_write(&path, svg.as_bytes())
+        crate::files::atomic_write(&path, svg.as_bytes())
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     }
     Ok(())

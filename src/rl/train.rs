@@ -165,7 +165,8 @@ fn save_checkpoint(
         &header,
         model.theta.iter().chain(&model.m).chain(&model.v),
     );
-    crate::atomic_write(path, &bytes).map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+    crate::files::atomic_write(path, &bytes)
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
 }
 
 /// The episodes the mean training reward is taken over.
@@ -260,7 +261,7 @@ pub fn keep_best(
         (log_path(dir, &from), log_path(dir, &to), Kind::Log),
     ] {
         let bytes = files::read(&src, kind)?;
-        crate::atomic_write(&dst, &bytes)
+        crate::files::atomic_write(&dst, &bytes)
             .map_err(|e| format!("cannot write `{}`: {e}", dst.display()))?;
     }
     Ok(best)
@@ -370,7 +371,7 @@ impl Books {
                 text.push_str(&r.csv());
                 text.push('\n');
             }
-            crate::atomic_write(&self.log, text.as_bytes())
+            crate::files::atomic_write(&self.log, text.as_bytes())
                 .map_err(|e| format!("cannot write `{}`: {e}", self.log.display()))?;
             save_checkpoint(
                 &self.ckpt,

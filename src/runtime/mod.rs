@@ -119,15 +119,7 @@ impl<W: World> Controller<W> for Scripted {
     }
 }
 
-/// How a trained action picks its primitive from its policy.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Pick {
-    /// Sampled from the policy's distribution, as in training and as Stable-Baselines3's `predict`
-    /// does by default.
-    Sample,
-    /// The most probable (Definition 6's argmax).
-    Greedy,
-}
+pub use crate::options::Pick;
 
 /// Actions with a trained policy act on it; the rest run their skills.
 pub struct Learned<'p> {

@@ -206,7 +206,7 @@ impl Policy {
             std::fs::create_dir_all(d)
                 .map_err(|e| format!("cannot create `{}`: {e}", d.display()))?;
         }
-        crate::atomic_write(path, &self.to_bytes())
+        crate::files::atomic_write(path, &self.to_bytes())
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
     }
 }

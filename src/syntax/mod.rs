@@ -6,15 +6,4 @@ mod parse;
 
 pub use parse::{parse, MAX_NESTING};
 
-/// The grammar's keywords (`keyword` in `grammar/bts.pest`): no name may be one of them, so no
-/// world may call its sensors, skills or itself so (a test parses each as a name).
-pub const KEYWORDS: &[&str] = &[
-    "world",
-    "use",
-    "condition",
-    "action",
-    "goal",
-    "learn",
-    "true",
-    "false",
-];
+pub use crate::names::KEYWORDS;

@@ -116,7 +116,8 @@ fn syntax_error(
         "did you mean `==`? A single `=` gives a setting its value; conditions compare with `==`"
             .to_string()
     } else {
-        "items are `world`, `use`, `condition`, `action`, `goal` and `learn`; see the README's language reference".to_string()
+        "items are `world`, `use`, `condition`, `action`, `goal` and `learn`; see docs/language.md"
+            .to_string()
     };
     let d = Diag::error(
         "E0001",

@@ -10,8 +10,8 @@ pub mod vocab;
 pub mod warehouse;
 
 pub use vocab::{
-    check_name, Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef, SkillSpec, Slot,
-    Ty, Vocabulary, MAX_PRIMITIVE_ACTIONS,
+    Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef, SkillSpec, Slot, Ty,
+    Vocabulary, MAX_PRIMITIVE_ACTIONS,
 };
 
 use std::path::Path;

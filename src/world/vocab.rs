@@ -114,27 +114,7 @@ pub struct SkillRef {
 /// action as one byte).
 pub const MAX_PRIMITIVE_ACTIONS: usize = 256;
 
-/// A name a `.bts` file can write: a letter or `_`, then letters, digits and `_`, and not one of
-/// the language's keywords.
-pub fn check_name(what: &str, name: &str) -> Result<(), String> {
-    let mut chars = name.chars();
-    let ok = chars
-        .next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
-    if !ok {
-        Err(format!(
-            "{what} `{name}` is not a name a .bts file can write (a letter or `_`, then letters, digits and `_`)"
-        ))
-    } else if crate::syntax::KEYWORDS.contains(&name) {
-        Err(format!(
-            "{what} `{name}` is a keyword of the .bts language ({}), which no name may be",
-            crate::syntax::KEYWORDS.join(", ")
-        ))
-    } else {
-        Ok(())
-    }
-}
+use crate::names::check_name;
 
 impl Vocabulary {
     /// Every problem that makes the vocabulary unusable, in the order of its fields; empty when

@@ -16,12 +16,16 @@ fn valid_files() {
         "valid/*.bts",
         |path| {
             let c = compile_file(relative(path)).unwrap();
-            assert!(!c.has_errors(), "{}", c.render_diags(false));
+            assert!(
+                !c.has_errors(),
+                "{}",
+                c.render_diags(btc::diag::Paint::Plain)
+            );
             let (p, bt) = c.output.as_ref().unwrap();
             let specs = spec::specs(p, bt);
             let out = format!(
                 "--- diagnostics\n{}--- tree\n{}--- acc\n{}\n--- spec\n{}\n--- dot\n{}",
-                c.render_diags(false),
+                c.render_diags(btc::diag::Paint::Plain),
                 emit::text_tree(bt, p),
                 serde_json::to_string_pretty(&emit::acc_table(bt, p).unwrap()).unwrap(),
                 ron::ser::to_string_pretty(&specs, ron::ser::PrettyConfig::default()).unwrap(),
@@ -41,7 +45,7 @@ fn invalid_files() {
             let c = compile_file(relative(path)).unwrap();
             assert!(c.has_errors(), "expected errors in {}", path.display());
             assert!(c.output.is_none());
-            insta::assert_snapshot!(c.render_diags(false));
+            insta::assert_snapshot!(c.render_diags(btc::diag::Paint::Plain));
         }
     );
 }
@@ -49,7 +53,11 @@ fn invalid_files() {
 #[test]
 fn minecraft_accs_are_the_papers_table_3() {
     let c = compile_file(Path::new("trees/minecraft.bts")).unwrap();
-    assert!(c.diags.is_empty(), "{}", c.render_diags(false));
+    assert!(
+        c.diags.is_empty(),
+        "{}",
+        c.render_diags(btc::diag::Paint::Plain)
+    );
     let (p, bt) = c.output.unwrap();
     let table = emit::acc_table(&bt, &p).unwrap();
     let acc = |name: &str| -> Vec<&str> {
@@ -116,7 +124,11 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
     let nots = "!".repeat(10_000);
     let src = format!("world minecraft\ncondition wide = {chain}\ncondition neg = {nots}attacked\ngoal wide, neg\n");
     let c = compile_bytes(Path::new("wide.bts"), "wide.bts".into(), src.into_bytes());
-    assert!(!c.has_errors(), "{}", c.render_diags(false));
+    assert!(
+        !c.has_errors(),
+        "{}",
+        c.render_diags(btc::diag::Paint::Plain)
+    );
 }
 
 #[test]
@@ -135,7 +147,11 @@ fn every_error_is_reported_sorted_by_position() {
 fn shared_preconditions_do_not_blow_up() {
     let src = btc::bench_table(2_000, 4);
     let c = compile_bytes(Path::new("gen.bts"), "gen.bts".into(), src.into_bytes());
-    assert!(!c.has_errors(), "{}", c.render_diags(false));
+    assert!(
+        !c.has_errors(),
+        "{}",
+        c.render_diags(btc::diag::Paint::Plain)
+    );
     let (p, bt) = c.output.unwrap();
     // Every node is a condition check (<= one per condition), an action, or one of at most two
     // composites per action: linear in the table.
@@ -173,7 +189,11 @@ fn cyclic_chains_stay_polynomial_and_long_chains_cost_no_stack() {
     };
     for k in [5, 20, 60] {
         let c = compile_bytes(Path::new("c.bts"), "c.bts".into(), cyclic(k).into_bytes());
-        assert!(!c.has_errors(), "{}", c.render_diags(false));
+        assert!(
+            !c.has_errors(),
+            "{}",
+            c.render_diags(btc::diag::Paint::Plain)
+        );
         let (p, bt) = c.output.unwrap();
         let actions = bt
             .graph
@@ -204,7 +224,11 @@ fn cyclic_chains_stay_polynomial_and_long_chains_cost_no_stack() {
     }
     s += "goal y0\n";
     let c = compile_bytes(Path::new("l.bts"), "l.bts".into(), s.into_bytes());
-    assert!(!c.has_errors(), "{}", c.render_diags(false));
+    assert!(
+        !c.has_errors(),
+        "{}",
+        c.render_diags(btc::diag::Paint::Plain)
+    );
     let (p, bt) = c.output.unwrap();
     assert_eq!(btc::acc::occurrences(&bt, &p).unwrap().len(), n);
     // The text tree writes deep levels' depth as a number: its size stays linear.
@@ -229,7 +253,11 @@ fn a_ring_of_100_000_actions_compiles() {
         );
     }
     let c = compile_bytes(Path::new("ring.bts"), "ring.bts".into(), s.into_bytes());
-    assert!(!c.has_errors(), "{}", &c.render_diags(false)[..2000]);
+    assert!(
+        !c.has_errors(),
+        "{}",
+        &c.render_diags(btc::diag::Paint::Plain)[..2000]
+    );
     let cycles = c.diags.iter().filter(|d| d.code == "W0071").count();
     assert_eq!(cycles, 1);
     let (p, bt) = c.output.unwrap();
@@ -254,7 +282,7 @@ fn a_densely_cyclic_table_is_refused_with_e0086() {
     let c = compile_bytes(Path::new("d.bts"), "d.bts".into(), src.into_bytes());
     assert!(c.has_errors());
     assert!(c.output.is_none());
-    let text = c.render_diags(false);
+    let text = c.render_diags(btc::diag::Paint::Plain);
     assert!(
         text.contains("[E0086]") && text.contains("500000 nodes"),
         "{}",
@@ -439,7 +467,11 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
         };
         let src = t.source();
         let c = compile_bytes(Path::new("g.bts"), "g.bts".into(), src.clone().into_bytes());
-        assert!(!c.has_errors(), "{src}\n{}", c.render_diags(false));
+        assert!(
+            !c.has_errors(),
+            "{src}\n{}",
+            c.render_diags(btc::diag::Paint::Plain)
+        );
         let (p, bt) = c.output.unwrap();
         let mut budget = 20_000;
         let Some(got) = unfold(&bt, bt.root, &mut budget) else {
@@ -539,7 +571,11 @@ fn every_expression_is_exported_as_written_and_reparses_to_itself() {
     for file in &files {
         let c = compile_file(file).unwrap();
         let Some((p, bt)) = c.output.as_ref() else {
-            panic!("{}: {}", file.display(), c.render_diags(false))
+            panic!(
+                "{}: {}",
+                file.display(),
+                c.render_diags(btc::diag::Paint::Plain)
+            )
         };
         for cond in &p.conditions {
             let probe = format!(
@@ -556,7 +592,7 @@ fn every_expression_is_exported_as_written_and_reparses_to_itself() {
                     "`{}` of {} does not re-parse: {}",
                     cond.source,
                     file.display(),
-                    again.render_diags(false)
+                    again.render_diags(btc::diag::Paint::Plain)
                 )
             });
             assert_eq!(
@@ -624,5 +660,9 @@ fn every_keyword_is_refused_as_a_name() {
         "k.bts".into(),
         b"world minecraft\ncondition worldly = hunger < 5\n".to_vec(),
     );
-    assert!(!c.has_errors(), "{}", c.render_diags(false));
+    assert!(
+        !c.has_errors(),
+        "{}",
+        c.render_diags(btc::diag::Paint::Plain)
+    );
 }

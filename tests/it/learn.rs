@@ -913,15 +913,13 @@ fn external_policies_act_as_the_trained_ones_they_wrap() {
     let tree = Path::new("trees/minecraft.bts");
     let worlds = btc::Worlds::embedded();
     let driver = worlds.of(&p).unwrap();
-    let o = EvalOptions {
-        scenario: "2".into(),
-        episodes: 60,
-        seed: 5,
-        configs: Configs::One("nr_ee".into()),
-        max_steps: None,
-        pick: Pick::Greedy,
-        policies: "policies/minecraft".into(),
-    };
+    let scenario = btc::options::ScenarioRef::Numbered(2);
+    let o = EvalOptions::new(scenario.clone(), "policies/minecraft".into())
+        .episodes(60)
+        .unwrap()
+        .seed(5)
+        .configs(Configs::One("nr_ee".into()))
+        .pick(Pick::Greedy);
     let chase = Greedy(Policy::load(Path::new("policies/minecraft/chase_cow.nr_ee.btp")).unwrap());
     let outside = driver
         .evaluate_external(tree, &p, &bt, &o, &[("chase_cow", &chase)])
@@ -935,15 +933,14 @@ fn external_policies_act_as_the_trained_ones_they_wrap() {
             .unwrap()
     };
     assert!(err(&[("eat_cow", &chase)], &o).contains("not a learned action"));
-    let all = EvalOptions {
-        configs: Configs::All,
-        ..o.clone()
-    };
+    let all = o.clone().configs(Configs::All);
     assert!(err(&[("chase_cow", &chase)], &all).contains("one configuration"));
-    let elsewhere = EvalOptions {
-        policies: "target/no-such-folder".into(),
-        ..o
-    };
+    let elsewhere = EvalOptions::new(scenario, "target/no-such-folder".into())
+        .episodes(60)
+        .unwrap()
+        .seed(5)
+        .configs(Configs::One("nr_ee".into()))
+        .pick(Pick::Greedy);
     assert!(
         err(&[("chase_cow", &chase)], &elsewhere).contains("no trained policy for defeat_hostile")
     );

@@ -21,7 +21,11 @@ struct Setup {
 
 fn setup(src: &str) -> Setup {
     let c = btc::compile_bytes(Path::new("t.bts"), "t.bts".into(), src.as_bytes().to_vec());
-    assert!(!c.has_errors(), "{}", c.render_diags(false));
+    assert!(
+        !c.has_errors(),
+        "{}",
+        c.render_diags(btc::diag::Paint::Plain)
+    );
     let (p, bt) = c.output.unwrap();
     Setup {
         tree: FlatTree::new(&bt),

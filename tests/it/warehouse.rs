@@ -129,7 +129,11 @@ fn warehouse_scenarios_are_validated() {
 
 fn mission(n: u32) -> Mission<Warehouse> {
     let c = btc::compile_file(Path::new("trees/warehouse.bts")).unwrap();
-    assert!(!c.has_errors(), "{}", c.render_diags(false));
+    assert!(
+        !c.has_errors(),
+        "{}",
+        c.render_diags(btc::diag::Paint::Plain)
+    );
     let (p, bt) = c.output.unwrap();
     let s = Scenario::load(Path::new(&format!("scenarios/warehouse/{n}.ron"))).unwrap();
     Mission::new(&p, &bt, s).unwrap()

@@ -23,7 +23,7 @@ fn worlds_register_by_name_once() {
         "t.bts".into(),
         b"world minecraft\n".to_vec(),
     );
-    let text = c.render_diags(false);
+    let text = c.render_diags(btc::diag::Paint::Plain);
     assert!(
         text.contains("E0010") && text.contains("your-own-world"),
         "{text}"
@@ -174,15 +174,12 @@ fn a_tree_runs_only_in_the_registration_it_was_checked_against() {
     let c = btc::compile_file_in(&worlds, std::path::Path::new("trees/warehouse.bts")).unwrap();
     let (p, bt) = c.output.unwrap();
     let minecraft = worlds.get("minecraft").unwrap();
-    let o = btc::eval::EvalOptions {
-        scenario: "1".into(),
-        episodes: 1,
-        seed: 0,
-        configs: btc::eval::Configs::All,
-        max_steps: None,
-        pick: btc::runtime::Pick::Greedy,
-        policies: "policies/warehouse".into(),
-    };
+    let o = btc::eval::EvalOptions::new(
+        btc::options::ScenarioRef::Numbered(1),
+        "policies/warehouse".into(),
+    )
+    .episodes(1)
+    .unwrap();
     let e = minecraft
         .evaluate(
             std::path::Path::new("trees/warehouse.bts"),

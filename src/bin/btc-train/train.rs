@@ -1,6 +1,6 @@
 //! `btc train` itself: progress bars, the training driver's options, the summary.
 
-use crate::cli::{compiled, configs, print, Compiled, Stop, TrainArgs};
+use crate::cli::{compiled, print, Compiled, Stop, TrainArgs};
 use btc::project;
 use btc::rl::sweep::{Select, TrainOptions, Trainers};
 use std::io::IsTerminal;
@@ -172,14 +172,14 @@ fn shard_from_env(var: impl Fn(&str) -> Option<String>) -> Result<Select, String
 
 /// `btc train`: trains the tree's learned actions (or prints its plan, or merges its jobs) and
 /// prints the summary.
-pub(crate) fn train(args: TrainArgs, color: bool) -> Result<ExitCode, Stop> {
+pub(crate) fn train(args: TrainArgs, color: btc::diag::Paint) -> Result<ExitCode, Stop> {
     let task = args.task()?;
     let Some(Compiled { program: p, bt, .. }) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
     let options = TrainOptions {
         actions: args.action.clone(),
-        configs: configs(&args.config),
+        configs: args.config.clone(),
         timesteps: args.timesteps,
         seed: args.seed,
         out: args

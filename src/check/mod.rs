@@ -2,12 +2,14 @@
 //! the loaded files into an [`ir::Program`]. Each pass collects all of its errors.
 
 use crate::diag::{did_you_mean, Diag};
-use crate::ir::{self, ActionId, CondId, Learned, PpoParams, Program, RlConfig};
+use crate::ir::{self, ActionId, CondId, Learned, Program, RlConfig};
 use crate::load::Loaded;
 use crate::source::Span;
-use crate::syntax::ast::{self, Item, Setting, Settings, Value};
-use crate::world::{Param, Sign, SkillRef, Ty, Vocabulary};
+use crate::syntax::ast::{self, Item};
+use crate::world::{Param, SkillRef, Ty, Vocabulary};
 use std::collections::HashMap;
+
+mod settings;
 
 /// Checks the loaded files. `None` when errors leave no program to build (diagnostics say why).
 /// `worlds` are the vocabularies of the worlds a `world` line may name.
@@ -18,7 +20,7 @@ pub fn check(
 ) -> Option<Program> {
     let root_ast = &loaded.files.iter().find(|(id, _)| *id == loaded.root)?.1;
     let vocab = world_of(loaded, worlds, diags)?;
-    let imports_failed = diags.iter().any(|d| d.code == "E0020" || d.code == "E0021");
+    let imports_failed = loaded.imports_failed;
     let mut cx = Cx {
         vocab,
         imports_failed,
@@ -131,31 +133,57 @@ struct Cx<'a> {
     actions: HashMap<&'a str, (ActionId, Span)>,
 }
 
+/// What a name defines, for E0030.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Defined {
+    Condition,
+    Action,
+    Config,
+    LearnedAction,
+    Setting,
+}
+
+impl Defined {
+    fn noun(self) -> &'static str {
+        match self {
+            Defined::Condition => "condition",
+            Defined::Action => "action",
+            Defined::Config => "config",
+            Defined::LearnedAction => "learned action",
+            Defined::Setting => "setting",
+        }
+    }
+}
+
+/// E0030: `name` defined again, `first` where it was first.
+fn duplicate(what: Defined, name: &ast::Ident, first: Span) -> Diag {
+    let noun = what.noun();
+    let hint = match what {
+        Defined::Condition | Defined::Action => {
+            format!("rename one of them: {noun} names are unique across a tree and its imports")
+        }
+        Defined::Setting => "remove one of them: a setting is given once per block".to_string(),
+        Defined::Config | Defined::LearnedAction => {
+            format!("rename or remove one of them: {noun} names are unique within a `learn` block")
+        }
+    };
+    Diag::error(
+        "E0030",
+        name.span,
+        format!("duplicate {noun} `{}`", name.name),
+    )
+    .label("defined again here")
+    .secondary(first, "first defined here")
+    .hint(hint)
+}
+
 fn items(loaded: &Loaded) -> impl Iterator<Item = &Item> {
     loaded.files.iter().flat_map(|(_, a)| a.items.iter())
 }
 
 impl<'a> Cx<'a> {
-    fn duplicate(&mut self, what: &str, name: &ast::Ident, first: Span) {
-        let hint = match what {
-            "condition" | "action" => {
-                format!("rename one of them: {what} names are unique across a tree and its imports")
-            }
-            "setting" => "remove one of them: a setting is given once per block".to_string(),
-            _ => format!(
-                "rename or remove one of them: {what} names are unique within a `learn` block"
-            ),
-        };
-        self.diags.push(
-            Diag::error(
-                "E0030",
-                name.span,
-                format!("duplicate {what} `{}`", name.name),
-            )
-            .label("defined again here")
-            .secondary(first, "first defined here")
-            .hint(hint),
-        );
+    fn duplicate(&mut self, what: Defined, name: &ast::Ident, first: Span) {
+        self.diags.push(duplicate(what, name, first));
     }
 
     fn conditions(&mut self) -> Option<Vec<ir::Condition>> {
@@ -164,7 +192,7 @@ impl<'a> Cx<'a> {
         for item in items(self.loaded) {
             let Item::Condition(c) = item else { continue };
             if let Some(&(_, first)) = self.conds.get(c.name.name.as_str()) {
-                self.duplicate("condition", &c.name, first);
+                self.duplicate(Defined::Condition, &c.name, first);
                 ok = false;
                 continue;
             }
@@ -478,7 +506,7 @@ impl<'a> Cx<'a> {
         for item in items(self.loaded) {
             let Item::Action(a) = item else { continue };
             if let Some(&(_, first)) = self.actions.get(a.name.name.as_str()) {
-                self.duplicate("action", &a.name, first);
+                self.duplicate(Defined::Action, &a.name, first);
                 ok = false;
                 continue;
             }
@@ -671,17 +699,40 @@ impl<'a> Cx<'a> {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for block in blocks {
             let mut base = RlConfig::defaults("default", self.vocab);
-            ok &= self.apply(&block.settings, &mut base, true);
+            let checked = settings::check(self.vocab, &block.settings, self.diags);
+            ok &= checked.ok;
+            settings::apply(&mut base, &checked.assigns);
             let mut configs = Vec::new();
             let mut config_names: HashMap<&str, Span> = HashMap::new();
             for c in &block.configs {
-                if let Some(&first) = config_names.get(c.name.name.as_str()) {
-                    self.duplicate("config", &c.name, first);
+                let name = c.name.name.as_str();
+                if name == crate::options::ALL || name == crate::options::SCRIPTED {
+                    self.diags.push(
+                        Diag::error(
+                            "E0088",
+                            c.name.span,
+                            format!("a configuration cannot be called `{name}`"),
+                        )
+                        .label("a name `--config` reserves")
+                        .hint(format!(
+                            "`--config {}` runs every configuration and `--config {}` every action on its scripted skill; choose another name",
+                            crate::options::ALL,
+                            crate::options::SCRIPTED
+                        )),
+                    );
+                    ok = false;
+                    continue;
+                }
+                if let Some(&first) = config_names.get(name) {
+                    self.duplicate(Defined::Config, &c.name, first);
                     ok = false;
                     continue;
                 }
                 config_names.insert(&c.name.name, c.name.span);
-                configs.push(c);
+                // Checked once, here, for every action the configuration applies to.
+                let checked = settings::check(self.vocab, &c.settings, self.diags);
+                ok &= checked.ok;
+                configs.push((c, checked.assigns));
             }
             if block.actions.is_empty() {
                 ok = false;
@@ -693,7 +744,7 @@ impl<'a> Cx<'a> {
             }
             for la in &block.actions {
                 if let Some(&first) = seen.get(la.name.name.as_str()) {
-                    self.duplicate("learned action", &la.name, first);
+                    self.duplicate(Defined::LearnedAction, &la.name, first);
                     ok = false;
                     continue;
                 }
@@ -722,16 +773,17 @@ impl<'a> Cx<'a> {
                     continue;
                 };
                 let mut per_action = base.clone();
-                ok &= self.apply(&la.settings, &mut per_action, true);
+                let checked = settings::check(self.vocab, &la.settings, self.diags);
+                ok &= checked.ok;
+                settings::apply(&mut per_action, &checked.assigns);
                 let mut out = Vec::new();
                 if configs.is_empty() {
                     out.push(per_action);
                 } else {
-                    for c in &configs {
+                    for (c, assigns) in &configs {
                         let mut cfg = per_action.clone();
                         cfg.name = c.name.name.clone();
-                        // Reported once, below, not once per action.
-                        self.apply(&c.settings, &mut cfg, false);
+                        settings::apply(&mut cfg, assigns);
                         out.push(cfg);
                     }
                 }
@@ -762,237 +814,7 @@ impl<'a> Cx<'a> {
                     configs: out,
                 });
             }
-            for c in &configs {
-                let mut scratch = base.clone();
-                ok &= self.apply(&c.settings, &mut scratch, true);
-            }
         }
         ok.then_some(learned)
     }
-
-    /// Applies one scope's settings over `cfg`, reporting unknown keys, wrong types and invalid values.
-    /// With `report: false` nothing is reported: for settings already checked once.
-    fn apply(&mut self, s: &Settings, cfg: &mut RlConfig, report: bool) -> bool {
-        let mut ok = true;
-        let mut seen: HashMap<(&str, bool), Span> = HashMap::new();
-        for (setting, ppo) in
-            s.rl.iter()
-                .map(|x| (x, false))
-                .chain(s.ppo.iter().map(|x| (x, true)))
-        {
-            if let Some(&first) = seen.get(&(setting.key.name.as_str(), ppo)) {
-                if report {
-                    self.duplicate("setting", &setting.key, first);
-                }
-                ok = false;
-                continue;
-            }
-            seen.insert((&setting.key.name, ppo), setting.key.span);
-            if let Err(d) = set(cfg, self.vocab, setting, ppo) {
-                if report {
-                    self.diags.push(*d);
-                }
-                ok = false;
-            }
-        }
-        ok
-    }
-}
-
-const RL_KEYS: &[&str] = &[
-    "m_p",
-    "m_t",
-    "m_acc",
-    "end_on_acc",
-    "scenario",
-    "max_steps",
-    "timesteps",
-    "restarts",
-];
-const PPO_KEYS: &[&str] = &[
-    "learning_rate",
-    "n_steps",
-    "batch_size",
-    "n_epochs",
-    "gamma",
-    "gae_lambda",
-    "clip_range",
-    "ent_coef",
-    "vf_coef",
-    "max_grad_norm",
-    "adam_eps",
-    "reward_scale",
-];
-
-/// Applies one setting. The RL settings are `RL_KEYS` and the world's reward weights.
-fn set(cfg: &mut RlConfig, world: &Vocabulary, s: &Setting, ppo: bool) -> Result<(), Box<Diag>> {
-    let key = s.key.name.as_str();
-    let bad = |msg: String, hint: &str| {
-        Box::new(
-            Diag::error("E0081", s.value_span, format!("invalid value for `{key}`"))
-                .label(msg)
-                .secondary(s.key.span, "setting given here")
-                .hint(hint.to_string()),
-        )
-    };
-    let num = || match s.value {
-        Value::Number(v) if v.is_finite() => Ok(v),
-        Value::Number(_) => Err(bad(
-            "expected a finite number".into(),
-            "this number is too large to be a float (it reads as infinity)",
-        )),
-        _ => Err(bad(
-            "expected a number".into(),
-            "write a number, e.g. `-0.1`",
-        )),
-    };
-    let int = |lo: f64| -> Result<f64, Box<Diag>> {
-        let v = num()?;
-        if v.fract() != 0.0 || v < lo || v > 4e9 {
-            return Err(bad(
-                format!("expected a whole number >= {lo}"),
-                "write a whole number",
-            ));
-        }
-        Ok(v)
-    };
-    let frac = |lo_open: bool| -> Result<f64, Box<Diag>> {
-        let v = num()?;
-        if !(0.0..=1.0).contains(&v) || (lo_open && v == 0.0) {
-            return Err(bad(
-                "expected a number in (0, 1]".into(),
-                "discount-like factors lie between 0 and 1",
-            ));
-        }
-        Ok(v)
-    };
-    let positive = || -> Result<f64, Box<Diag>> {
-        let v = num()?;
-        if v <= 0.0 {
-            return Err(bad(
-                "must be > 0".into(),
-                "this rate or coefficient must be positive",
-            ));
-        }
-        Ok(v)
-    };
-    let nonneg = || -> Result<f64, Box<Diag>> {
-        let v = num()?;
-        if v < 0.0 {
-            return Err(bad(
-                "must be >= 0".into(),
-                "this coefficient cannot be negative",
-            ));
-        }
-        Ok(v)
-    };
-    let p: &mut PpoParams = &mut cfg.ppo;
-    match (ppo, key) {
-        (false, "m_p") => {
-            let v = num()?;
-            if v <= 0.0 {
-                return Err(bad(format!("M_p = {v} is not > 0"), "Definition 6 needs M_p > 0 > M_t and M_ACC <= 0: the postcondition must be rewarded"));
-            }
-            cfg.m_p = v;
-        }
-        (false, "m_t") => {
-            let v = num()?;
-            if v >= 0.0 {
-                return Err(bad(
-                    format!("M_t = {v} is not < 0"),
-                    "Definition 6 needs M_p > 0 > M_t: every step must cost something",
-                ));
-            }
-            cfg.m_t = v;
-        }
-        (false, "m_acc") => {
-            let v = num()?;
-            if v > 0.0 {
-                return Err(bad(
-                    format!("M_ACC = {v} is > 0"),
-                    "Definition 6 needs M_ACC <= 0: violating an ACC must not pay",
-                ));
-            }
-            cfg.m_acc = v;
-        }
-        (false, k) if world.reward(k).is_some() => {
-            let (i, term) = world.reward(k).expect("matched");
-            let v = num()?;
-            match term.sign {
-                Sign::NonNegative if v < 0.0 => {
-                    return Err(bad("must be >= 0".into(), term.why));
-                }
-                Sign::NonPositive if v > 0.0 => {
-                    return Err(bad(format!("{k} = {v} is > 0"), term.why));
-                }
-                _ => cfg.world_rewards[i] = v,
-            }
-        }
-        (false, "end_on_acc") => match s.value {
-            Value::Bool(b) => cfg.end_on_acc = b,
-            _ => {
-                return Err(bad(
-                    "expected `true` or `false`".into(),
-                    "end_on_acc is a flag",
-                ))
-            }
-        },
-        (false, "scenario") => cfg.scenario = Some(int(1.0)? as u32),
-        (false, "max_steps") => cfg.max_steps = int(1.0)? as u32,
-        (false, "timesteps") => cfg.timesteps = int(1.0)? as u64,
-        (false, "restarts") => {
-            let v = int(1.0)?;
-            if v > 100.0 {
-                return Err(bad(
-                    format!("{v} restarts"),
-                    "at most 100 restarts: each one is a whole training run",
-                ));
-            }
-            cfg.restarts = v as u32;
-        }
-        (true, "learning_rate") => p.learning_rate = positive()?,
-        (true, "n_steps") => p.n_steps = int(2.0)? as u32,
-        (true, "batch_size") => p.batch_size = int(2.0)? as u32,
-        (true, "n_epochs") => p.n_epochs = int(1.0)? as u32,
-        (true, "gamma") => p.gamma = frac(false)?,
-        (true, "gae_lambda") => p.gae_lambda = frac(false)?,
-        (true, "clip_range") => p.clip_range = positive()?,
-        (true, "ent_coef") => p.ent_coef = nonneg()?,
-        (true, "vf_coef") => p.vf_coef = nonneg()?,
-        (true, "max_grad_norm") => p.max_grad_norm = positive()?,
-        (true, "adam_eps") => p.adam_eps = positive()?,
-        (true, "reward_scale") => p.reward_scale = positive()?,
-        _ => {
-            let rl_keys: Vec<&str> = RL_KEYS
-                .iter()
-                .copied()
-                .chain(world.rewards.iter().map(|r| r.setting))
-                .collect();
-            let (keys, other) = if ppo {
-                (PPO_KEYS, rl_keys.as_slice())
-            } else {
-                (rl_keys.as_slice(), PPO_KEYS)
-            };
-            let mut d = Diag::error("E0080", s.key.span, format!("unknown setting `{key}`")).label(
-                if ppo {
-                    "not a PPO hyperparameter"
-                } else {
-                    "not an RL setting"
-                },
-            );
-            d = if other.contains(&key) {
-                d.hint(if ppo {
-                    format!("`{key}` is an RL setting: move it out of `ppo {{ }}`")
-                } else {
-                    format!("`{key}` is a PPO hyperparameter: put it inside `ppo {{ }}`")
-                })
-            } else if let Some(m) = did_you_mean(key, keys.iter().copied()) {
-                d.hint(format!("did you mean `{m}`?"))
-            } else {
-                d.hint(format!("the settings here are: {}", keys.join(", ")))
-            };
-            return Err(Box::new(d));
-        }
-    }
-    Ok(())
 }

@@ -1,0 +1,395 @@
+//! A learn block's settings: one table of every setting (the section it is written in, how its
+//! value is read, what it sets), checked once per scope into assignments that then apply to any
+//! number of configurations without failing.
+
+use crate::diag::{did_you_mean, Diag};
+use crate::ir::RlConfig;
+use crate::source::Span;
+use crate::syntax::ast::{Setting, Settings, Value};
+use crate::world::{Sign, Vocabulary};
+use std::collections::HashMap;
+
+/// Where a setting is written: in the block itself, or inside its `ppo { }`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Section {
+    Rl,
+    Ppo,
+}
+
+/// One setting btc knows: its key, its section, how its value is checked, and the field it sets.
+struct Key {
+    name: &'static str,
+    section: Section,
+    read: fn(&Setting) -> Result<f64, Box<Diag>>,
+    write: fn(&mut RlConfig, f64),
+}
+
+/// Every setting but the world's own reward weights, in the order messages list them.
+const KEYS: &[Key] = &[
+    Key {
+        name: "m_p",
+        section: Section::Rl,
+        read: m_p,
+        write: |c, v| c.m_p = v,
+    },
+    Key {
+        name: "m_t",
+        section: Section::Rl,
+        read: m_t,
+        write: |c, v| c.m_t = v,
+    },
+    Key {
+        name: "m_acc",
+        section: Section::Rl,
+        read: m_acc,
+        write: |c, v| c.m_acc = v,
+    },
+    Key {
+        name: "end_on_acc",
+        section: Section::Rl,
+        read: flag,
+        write: |c, v| c.end_on_acc = v != 0.0,
+    },
+    Key {
+        name: "scenario",
+        section: Section::Rl,
+        read: whole::<1>,
+        write: |c, v| c.scenario = Some(v as u32),
+    },
+    Key {
+        name: "max_steps",
+        section: Section::Rl,
+        read: whole::<1>,
+        write: |c, v| c.max_steps = v as u32,
+    },
+    Key {
+        name: "timesteps",
+        section: Section::Rl,
+        read: whole::<1>,
+        write: |c, v| c.timesteps = v as u64,
+    },
+    Key {
+        name: "restarts",
+        section: Section::Rl,
+        read: restarts,
+        write: |c, v| c.restarts = v as u32,
+    },
+    Key {
+        name: "learning_rate",
+        section: Section::Ppo,
+        read: positive,
+        write: |c, v| c.ppo.learning_rate = v,
+    },
+    Key {
+        name: "n_steps",
+        section: Section::Ppo,
+        read: whole::<2>,
+        write: |c, v| c.ppo.n_steps = v as u32,
+    },
+    Key {
+        name: "batch_size",
+        section: Section::Ppo,
+        read: whole::<2>,
+        write: |c, v| c.ppo.batch_size = v as u32,
+    },
+    Key {
+        name: "n_epochs",
+        section: Section::Ppo,
+        read: whole::<1>,
+        write: |c, v| c.ppo.n_epochs = v as u32,
+    },
+    Key {
+        name: "gamma",
+        section: Section::Ppo,
+        read: fraction,
+        write: |c, v| c.ppo.gamma = v,
+    },
+    Key {
+        name: "gae_lambda",
+        section: Section::Ppo,
+        read: fraction,
+        write: |c, v| c.ppo.gae_lambda = v,
+    },
+    Key {
+        name: "clip_range",
+        section: Section::Ppo,
+        read: positive,
+        write: |c, v| c.ppo.clip_range = v,
+    },
+    Key {
+        name: "ent_coef",
+        section: Section::Ppo,
+        read: nonnegative,
+        write: |c, v| c.ppo.ent_coef = v,
+    },
+    Key {
+        name: "vf_coef",
+        section: Section::Ppo,
+        read: nonnegative,
+        write: |c, v| c.ppo.vf_coef = v,
+    },
+    Key {
+        name: "max_grad_norm",
+        section: Section::Ppo,
+        read: positive,
+        write: |c, v| c.ppo.max_grad_norm = v,
+    },
+    Key {
+        name: "adam_eps",
+        section: Section::Ppo,
+        read: positive,
+        write: |c, v| c.ppo.adam_eps = v,
+    },
+    Key {
+        name: "reward_scale",
+        section: Section::Ppo,
+        read: positive,
+        write: |c, v| c.ppo.reward_scale = v,
+    },
+];
+
+/// A checked setting: what it sets, to what.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Assign {
+    Field(fn(&mut RlConfig, f64), f64),
+    /// The weight of the world's reward term of this index.
+    WorldReward(usize, f64),
+}
+
+/// The settings of one scope, checked: every valid one as an assignment, and whether all were
+/// valid. Each problem is pushed to `diags`.
+pub(super) struct Checked {
+    pub assigns: Vec<Assign>,
+    pub ok: bool,
+}
+
+/// Checks one scope's settings (the block's, an action's, a configuration's): unknown keys,
+/// values of the wrong type or range, and a key given twice.
+pub(super) fn check(world: &Vocabulary, s: &Settings, diags: &mut Vec<Diag>) -> Checked {
+    let mut out = Checked {
+        assigns: Vec::new(),
+        ok: true,
+    };
+    let mut seen: HashMap<(&str, Section), Span> = HashMap::new();
+    let written = s.rl.iter().map(|x| (x, Section::Rl));
+    for (setting, section) in written.chain(s.ppo.iter().map(|x| (x, Section::Ppo))) {
+        if let Some(&first) = seen.get(&(setting.key.name.as_str(), section)) {
+            diags.push(super::duplicate(
+                super::Defined::Setting,
+                &setting.key,
+                first,
+            ));
+            out.ok = false;
+            continue;
+        }
+        seen.insert((&setting.key.name, section), setting.key.span);
+        match assign(world, setting, section) {
+            Ok(a) => out.assigns.push(a),
+            Err(d) => {
+                diags.push(*d);
+                out.ok = false;
+            }
+        }
+    }
+    out
+}
+
+/// Applies checked settings, in order.
+pub(super) fn apply(cfg: &mut RlConfig, assigns: &[Assign]) {
+    for a in assigns {
+        match *a {
+            Assign::Field(write, v) => write(cfg, v),
+            Assign::WorldReward(i, v) => cfg.world_rewards[i] = v,
+        }
+    }
+}
+
+fn assign(world: &Vocabulary, s: &Setting, section: Section) -> Result<Assign, Box<Diag>> {
+    let name = s.key.name.as_str();
+    if let Some(k) = KEYS.iter().find(|k| k.name == name && k.section == section) {
+        return Ok(Assign::Field(k.write, (k.read)(s)?));
+    }
+    if let Some((i, term)) = world.reward(name).filter(|_| section == Section::Rl) {
+        let v = number(s)?;
+        return match term.sign {
+            Sign::NonNegative if v < 0.0 => Err(bad(s, "must be >= 0".into(), term.why)),
+            Sign::NonPositive if v > 0.0 => Err(bad(s, format!("{name} = {v} is > 0"), term.why)),
+            _ => Ok(Assign::WorldReward(i, v)),
+        };
+    }
+    Err(unknown(world, s, section))
+}
+
+fn keys(section: Section) -> impl Iterator<Item = &'static str> {
+    KEYS.iter()
+        .filter(move |k| k.section == section)
+        .map(|k| k.name)
+}
+
+/// E0080, with the setting's right section or the nearest name as the hint.
+fn unknown(world: &Vocabulary, s: &Setting, section: Section) -> Box<Diag> {
+    let key = s.key.name.as_str();
+    let rl: Vec<&str> = keys(Section::Rl)
+        .chain(world.rewards.iter().map(|r| r.setting))
+        .collect();
+    let ppo: Vec<&str> = keys(Section::Ppo).collect();
+    let (here, other) = match section {
+        Section::Ppo => (&ppo, &rl),
+        Section::Rl => (&rl, &ppo),
+    };
+    let d =
+        Diag::error("E0080", s.key.span, format!("unknown setting `{key}`")).label(match section {
+            Section::Ppo => "not a PPO hyperparameter",
+            Section::Rl => "not an RL setting",
+        });
+    Box::new(if other.contains(&key) {
+        d.hint(match section {
+            Section::Ppo => format!("`{key}` is an RL setting: move it out of `ppo {{ }}`"),
+            Section::Rl => format!("`{key}` is a PPO hyperparameter: put it inside `ppo {{ }}`"),
+        })
+    } else if let Some(m) = did_you_mean(key, here.iter().copied()) {
+        d.hint(format!("did you mean `{m}`?"))
+    } else {
+        d.hint(format!("the settings here are: {}", here.join(", ")))
+    })
+}
+
+/// E0081 at the setting's value.
+fn bad(s: &Setting, msg: String, hint: &str) -> Box<Diag> {
+    Box::new(
+        Diag::error(
+            "E0081",
+            s.value_span,
+            format!("invalid value for `{}`", s.key.name),
+        )
+        .label(msg)
+        .secondary(s.key.span, "setting given here")
+        .hint(hint.to_string()),
+    )
+}
+
+fn number(s: &Setting) -> Result<f64, Box<Diag>> {
+    match s.value {
+        Value::Number(v) if v.is_finite() => Ok(v),
+        Value::Number(_) => Err(bad(
+            s,
+            "expected a finite number".into(),
+            "this number is too large to be a float (it reads as infinity)",
+        )),
+        _ => Err(bad(
+            s,
+            "expected a number".into(),
+            "write a number, e.g. `-0.1`",
+        )),
+    }
+}
+
+/// A whole number of at least `LO` (and at most 4e9, which every count fits).
+fn whole<const LO: u32>(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = number(s)?;
+    let lo = LO as f64;
+    if v.fract() != 0.0 || v < lo || v > 4e9 {
+        return Err(bad(
+            s,
+            format!("expected a whole number >= {lo}"),
+            "write a whole number",
+        ));
+    }
+    Ok(v)
+}
+
+fn fraction(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = number(s)?;
+    if !(0.0..=1.0).contains(&v) {
+        return Err(bad(
+            s,
+            "expected a number in (0, 1]".into(),
+            "discount-like factors lie between 0 and 1",
+        ));
+    }
+    Ok(v)
+}
+
+fn positive(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = number(s)?;
+    if v <= 0.0 {
+        return Err(bad(
+            s,
+            "must be > 0".into(),
+            "this rate or coefficient must be positive",
+        ));
+    }
+    Ok(v)
+}
+
+fn nonnegative(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = number(s)?;
+    if v < 0.0 {
+        return Err(bad(
+            s,
+            "must be >= 0".into(),
+            "this coefficient cannot be negative",
+        ));
+    }
+    Ok(v)
+}
+
+fn m_p(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = number(s)?;
+    if v <= 0.0 {
+        return Err(bad(
+            s,
+            format!("M_p = {v} is not > 0"),
+            "Definition 6 needs M_p > 0 > M_t and M_ACC <= 0: the postcondition must be rewarded",
+        ));
+    }
+    Ok(v)
+}
+
+fn m_t(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = number(s)?;
+    if v >= 0.0 {
+        return Err(bad(
+            s,
+            format!("M_t = {v} is not < 0"),
+            "Definition 6 needs M_p > 0 > M_t: every step must cost something",
+        ));
+    }
+    Ok(v)
+}
+
+fn m_acc(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = number(s)?;
+    if v > 0.0 {
+        return Err(bad(
+            s,
+            format!("M_ACC = {v} is > 0"),
+            "Definition 6 needs M_ACC <= 0: violating an ACC must not pay",
+        ));
+    }
+    Ok(v)
+}
+
+/// `true` or `false`, as 1 or 0.
+fn flag(s: &Setting) -> Result<f64, Box<Diag>> {
+    match s.value {
+        Value::Bool(b) => Ok(b as u8 as f64),
+        _ => Err(bad(
+            s,
+            "expected `true` or `false`".into(),
+            "end_on_acc is a flag",
+        )),
+    }
+}
+
+fn restarts(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = whole::<1>(s)?;
+    if v > 100.0 {
+        return Err(bad(
+            s,
+            format!("{v} restarts"),
+            "at most 100 restarts: each one is a whole training run",
+        ));
+    }
+    Ok(v)
+}

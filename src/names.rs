@@ -1,0 +1,37 @@
+//! What a name in a `.bts` file may be: the one rule the parser, the checker and every world's
+//! vocabulary share.
+
+/// The grammar's keywords (`keyword` in `grammar/bts.pest`): no name may be one of them, so no
+/// world may call its sensors, skills or itself so (a test parses each as a name).
+pub const KEYWORDS: &[&str] = &[
+    "world",
+    "use",
+    "condition",
+    "action",
+    "goal",
+    "learn",
+    "true",
+    "false",
+];
+
+/// A name a `.bts` file can write: a letter or `_`, then letters, digits and `_`, and not one of
+/// the language's keywords. `what` says what it names, for the message.
+pub fn check_name(what: &str, name: &str) -> Result<(), String> {
+    let mut chars = name.chars();
+    let ok = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !ok {
+        Err(format!(
+            "{what} `{name}` is not a name a .bts file can write (a letter or `_`, then letters, digits and `_`)"
+        ))
+    } else if KEYWORDS.contains(&name) {
+        Err(format!(
+            "{what} `{name}` is a keyword of the .bts language ({}), which no name may be",
+            KEYWORDS.join(", ")
+        ))
+    } else {
+        Ok(())
+    }
+}

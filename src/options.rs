@@ -1,0 +1,200 @@
+//! What a command asks for, as types, parsed once where it comes in (the CLI's flags, the Python
+//! binding's arguments) and checked in the library's words, so that no string or number is
+//! interpreted twice further in.
+
+use std::path::PathBuf;
+
+/// How a trained action picks its primitive from its policy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pick {
+    /// Sampled from the policy's distribution, as in training and as Stable-Baselines3's `predict`
+    /// does by default.
+    Sample,
+    /// The most probable (Definition 6's argmax).
+    Greedy,
+}
+
+/// The name `--config` gives every configuration at once.
+pub const ALL: &str = "all";
+/// The name of the configuration in which every action runs its scripted skill.
+pub const SCRIPTED: &str = "scripted";
+
+/// Which configurations a command takes: every one, the scripted skills alone, or one of the
+/// tree's learn-block configurations by name. Learn blocks cannot name a configuration `all` or
+/// `scripted` (E0088), so the three never overlap.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Configs {
+    All,
+    Scripted,
+    One(String),
+}
+
+impl Configs {
+    /// `--config NAME` and Python's `config=`.
+    pub fn parse(arg: &str) -> Configs {
+        match arg {
+            ALL => Configs::All,
+            SCRIPTED => Configs::Scripted,
+            c => Configs::One(c.to_string()),
+        }
+    }
+
+    /// The name as written.
+    pub fn name(&self) -> &str {
+        match self {
+            Configs::All => ALL,
+            Configs::Scripted => SCRIPTED,
+            Configs::One(c) => c,
+        }
+    }
+
+    /// Whether the learn-block configuration `config` is among these.
+    pub fn takes(&self, config: &str) -> bool {
+        match self {
+            Configs::All => true,
+            Configs::Scripted => false,
+            Configs::One(c) => c == config,
+        }
+    }
+}
+
+impl std::str::FromStr for Configs {
+    type Err = std::convert::Infallible;
+    fn from_str(arg: &str) -> Result<Configs, Self::Err> {
+        Ok(Configs::parse(arg))
+    }
+}
+
+/// A scenario as a command names it: a number (`scenarios/WORLD/N.ron` or `scenarios/N.ron` in the
+/// tree's project folder, as `project::scenario_path` finds it) or a file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ScenarioRef {
+    Numbered(u32),
+    File(PathBuf),
+}
+
+impl ScenarioRef {
+    /// `--scenario ARG`: a whole number names a numbered scenario, anything else a file.
+    pub fn parse(arg: &str) -> ScenarioRef {
+        match arg.parse::<u32>() {
+            Ok(n) => ScenarioRef::Numbered(n),
+            Err(_) => ScenarioRef::File(PathBuf::from(arg)),
+        }
+    }
+
+    /// How a report names it: the number, or the file as given.
+    pub fn report_value(&self) -> serde_json::Value {
+        match self {
+            ScenarioRef::Numbered(n) => (*n).into(),
+            ScenarioRef::File(f) => f.display().to_string().into(),
+        }
+    }
+}
+
+impl std::str::FromStr for ScenarioRef {
+    type Err = std::convert::Infallible;
+    fn from_str(arg: &str) -> Result<ScenarioRef, Self::Err> {
+        Ok(ScenarioRef::parse(arg))
+    }
+}
+
+impl std::fmt::Display for ScenarioRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            ScenarioRef::Numbered(n) => write!(f, "{n}"),
+            ScenarioRef::File(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
+/// The most episodes one evaluation runs.
+pub const MAX_EPISODES: u64 = 1_000_000_000;
+
+/// An evaluation's episode count: 1 to [`MAX_EPISODES`].
+pub fn check_episodes(n: u64) -> Result<usize, String> {
+    if (1..=MAX_EPISODES).contains(&n) {
+        Ok(n as usize)
+    } else {
+        Err(format!(
+            "episodes must be between 1 and {MAX_EPISODES}, got {n}"
+        ))
+    }
+}
+
+/// An evaluation's step limit per episode: 1 to [`crate::world::MAX_EPISODE_STEPS`], as a
+/// scenario's `max_steps` is.
+pub fn check_max_steps(m: u32) -> Result<u32, String> {
+    let most = crate::world::MAX_EPISODE_STEPS;
+    if (1..=most).contains(&m) {
+        Ok(m)
+    } else {
+        Err(format!(
+            "a step limit must be between 1 and {most}, got {m}"
+        ))
+    }
+}
+
+/// A checked `btc run`: built with [`EvalOptions::new`], each limit checked by its setter.
+#[derive(Clone, Debug)]
+pub struct EvalOptions {
+    pub(crate) scenario: ScenarioRef,
+    pub(crate) episodes: usize,
+    pub(crate) seed: u64,
+    pub(crate) configs: Configs,
+    /// Step limit per episode (default: the scenario's).
+    pub(crate) max_steps: Option<u32>,
+    pub(crate) pick: Pick,
+    /// The folder of trained policies.
+    pub(crate) policies: PathBuf,
+}
+
+impl EvalOptions {
+    /// 1,000 episodes of `scenario` from seed 0, every configuration, with the policies in
+    /// `policies`, sampled, each episode to the scenario's own step limit.
+    pub fn new(scenario: ScenarioRef, policies: PathBuf) -> EvalOptions {
+        EvalOptions {
+            scenario,
+            episodes: 1000,
+            seed: 0,
+            configs: Configs::All,
+            max_steps: None,
+            pick: Pick::Sample,
+            policies,
+        }
+    }
+
+    /// 1 to [`MAX_EPISODES`] episodes ([`check_episodes`]).
+    pub fn episodes(mut self, n: u64) -> Result<EvalOptions, String> {
+        self.episodes = check_episodes(n)?;
+        Ok(self)
+    }
+
+    /// A step limit per episode ([`check_max_steps`]; `None`: the scenario's).
+    pub fn max_steps(mut self, m: Option<u32>) -> Result<EvalOptions, String> {
+        self.max_steps = m.map(check_max_steps).transpose()?;
+        Ok(self)
+    }
+
+    pub fn seed(mut self, seed: u64) -> EvalOptions {
+        self.seed = seed;
+        self
+    }
+
+    pub fn configs(mut self, configs: Configs) -> EvalOptions {
+        self.configs = configs;
+        self
+    }
+
+    pub fn pick(mut self, pick: Pick) -> EvalOptions {
+        self.pick = pick;
+        self
+    }
+
+    pub fn scenario(&self) -> &ScenarioRef {
+        &self.scenario
+    }
+
+    pub fn policies(&self) -> &std::path::Path {
+        &self.policies
+    }
+}

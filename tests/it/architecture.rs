@@ -1,0 +1,212 @@
+//! The invariants ARCHITECTURE.md states that a reading of the source can check: the modules'
+//! layers (no `crate::` path from a module to one above it, so no cycle), no world named past the
+//! checker, no `bool` parameter choosing behaviour.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The library's modules, bottom layer first: a module may use only modules of lower layers.
+/// ARCHITECTURE.md draws the same picture.
+const LAYERS: &[&[&str]] = &[
+    &["files", "rng", "source", "interrupt", "names"],
+    &["diag", "gen"],
+    &["world", "syntax"],
+    &["options", "ir", "load"],
+    &["chain", "project", "check"],
+    &["acc"],
+    &["spec", "tick", "emit"],
+    &["runtime"],
+    &["eval"],
+    &["rl"],
+    &["registry"],
+];
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|e| e == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// The library's files by module (its first path component under `src/`), the binaries' left out.
+fn modules() -> BTreeMap<String, Vec<PathBuf>> {
+    let mut files = Vec::new();
+    rust_files(Path::new("src"), &mut files);
+    let mut by = BTreeMap::<String, Vec<PathBuf>>::new();
+    for f in files {
+        let rel = f.strip_prefix("src").unwrap();
+        let first = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy();
+        let module = first.trim_end_matches(".rs").to_string();
+        if ["bin", "main", "cli", "lib"].contains(&module.as_str()) {
+            continue;
+        }
+        by.entry(module).or_default().push(f);
+    }
+    by
+}
+
+/// The file's code: comments (doc comments among them) and string literals removed.
+fn code(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut out = String::new();
+    for line in text.lines() {
+        let mut kept = String::new();
+        let mut in_str = false;
+        let mut chars = line.chars().peekable();
+        while let Some(c) = chars.next() {
+            match c {
+                '"' => in_str = !in_str,
+                '\\' if in_str => {
+                    chars.next();
+                }
+                '/' if !in_str && chars.peek() == Some(&'/') => break,
+                _ if in_str => {}
+                _ => kept.push(c),
+            }
+        }
+        out.push_str(&kept);
+        out.push('\n');
+    }
+    out
+}
+
+fn layer(module: &str) -> usize {
+    LAYERS
+        .iter()
+        .position(|l| l.contains(&module))
+        .unwrap_or_else(|| {
+            panic!("module `{module}` is in no layer of LAYERS: add it (and to ARCHITECTURE.md)")
+        })
+}
+
+#[test]
+fn no_module_uses_one_above_it() {
+    let mut up = Vec::new();
+    for (module, files) in modules() {
+        let mine = layer(&module);
+        for f in files {
+            let code = code(&f);
+            for (i, _) in code.match_indices("crate::") {
+                let used: String = code[i + 7..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect();
+                if used == module || used.is_empty() {
+                    continue;
+                }
+                // A path to the crate's root (`crate::Worlds`) is a re-export of some module.
+                if used.chars().next().is_some_and(|c| c.is_ascii_uppercase()) {
+                    up.push(format!(
+                        "{}: `crate::{used}` (use the module it is from)",
+                        f.display()
+                    ));
+                    continue;
+                }
+                if layer(&used) >= mine {
+                    up.push(format!("{}: `{module}` uses `{used}`", f.display()));
+                }
+            }
+        }
+    }
+    up.sort();
+    up.dedup();
+    assert!(
+        up.is_empty(),
+        "arrows up a layer or across one:\n{}",
+        up.join("\n")
+    );
+}
+
+#[test]
+fn no_world_is_named_past_the_checker() {
+    let past = [
+        "check", "chain", "acc", "spec", "tick", "runtime", "eval", "rl", "emit",
+    ];
+    let mut named = Vec::new();
+    for (module, files) in modules() {
+        if !past.contains(&module.as_str()) {
+            continue;
+        }
+        for f in files {
+            for (n, line) in code(&f).lines().enumerate() {
+                // Training's registry of the embedded worlds names them, as the run registry does.
+                let registers = f.ends_with("rl/sweep.rs") && line.contains("crate::world::");
+                let words = line.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'));
+                if !registers
+                    && words
+                        .into_iter()
+                        .any(|w| w == "minecraft" || w == "warehouse")
+                {
+                    named.push(format!("{}:{}: {}", f.display(), n + 1, line.trim()));
+                }
+            }
+        }
+    }
+    assert!(
+        named.is_empty(),
+        "world names past the checker:\n{}",
+        named.join("\n")
+    );
+}
+
+/// Where a `bool` parameter is the edge's own: Python's keyword argument, turned into a type at
+/// once.
+const EDGE_BOOLS: &[(&str, &str)] = &[("python/src/lib.rs", "greedy")];
+
+#[test]
+fn no_function_takes_a_bool_that_chooses_what_it_does() {
+    let mut files = Vec::new();
+    rust_files(Path::new("src"), &mut files);
+    rust_files(Path::new("python/src"), &mut files);
+    let mut found = Vec::new();
+    for f in files {
+        let code = code(&f);
+        for (i, _) in code.match_indices("fn ") {
+            let Some(open) = code[i..].find('(').map(|o| i + o) else {
+                continue;
+            };
+            // The parameter list: up to the parenthesis that closes it.
+            let mut depth = 0;
+            let mut close = open;
+            for (j, c) in code[open..].char_indices() {
+                match c {
+                    '(' => depth += 1,
+                    ')' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            close = open + j;
+                            break;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            let params = &code[open + 1..close];
+            for p in params.split(',') {
+                if let Some((name, ty)) = p.split_once(':') {
+                    let edge = EDGE_BOOLS
+                        .iter()
+                        .any(|(file, n)| f.ends_with(file) && name.trim() == *n);
+                    if ty.trim() == "bool" && !edge {
+                        let line = code[..i].matches('\n').count() + 1;
+                        found.push(format!("{}:{line}: `{}: bool`", f.display(), name.trim()));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "bool parameters (an enum says which):\n{}",
+        found.join("\n")
+    );
+}
