@@ -6,8 +6,7 @@
 use btc::eval::{EvalOptions, Evaluation};
 use btc::options::ScenarioRef;
 use btc::world::{
-    Act, Nouns, OutcomeSpec, Param, RewardSpec, ScenarioError, SensorSpec, SkillRef, SkillSpec, Ty,
-    Vocabulary, World,
+    Act, Param, ScenarioError, SensorSpec, SkillRef, SkillSpec, Ty, Vocabulary, World,
 };
 use btc::Worlds;
 use std::path::{Path, PathBuf};
@@ -46,13 +45,13 @@ static VOCABULARY: Vocabulary = Vocabulary {
             doc: "a step away from home",
         },
     ],
-    nouns: &[] as &[Nouns],
+    nouns: &[],
     primitive_actions: &["back", "stay", "walk"],
     observation: &["pos/20", "sprinkler on (0/1)", "under the sprinkler (0/1)"],
     observation_size: 3,
-    outcomes: &[] as &[OutcomeSpec],
+    outcomes: &[],
     outcome_heading: "failed",
-    rewards: &[] as &[RewardSpec],
+    rewards: &[],
     version: "line-1",
 };
 
@@ -179,10 +178,6 @@ impl World for Line {
     fn tick(&self) -> u32 {
         self.tick
     }
-    fn outcome(&self) -> Option<usize> {
-        None
-    }
-    fn reward_terms(&self, _: &mut [f64]) {}
     fn trace(&self) -> (i32, bool) {
         (self.pos, self.sensors[1] != 0.0)
     }
@@ -236,12 +231,8 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
     };
     let tree = write("trees/line.bts", TREE)?;
     write("scenarios/line/1.ron", SCENARIO)?;
-    let c = btc::compile_file_in(&worlds, &tree)?;
-    if c.has_errors() {
-        return Err(c.render_diags(btc::diag::Paint::Plain));
-    }
-    let (p, bt) = c.output.expect("no errors, so a program");
-    let driver = worlds.of(&p)?;
+    let tree = btc::compile_file_in(&worlds, &tree)?.into_compiled(&tree)?;
+    let driver = worlds.of(&tree.program)?;
     let policies = dir.join("policies/line");
     #[cfg(not(feature = "torch"))]
     let trained = Vec::new();
@@ -258,12 +249,11 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
             start: btc::rl::train::Start::Fresh,
             select: btc::rl::sweep::Select::All,
         };
-        let report =
-            btc::rl::sweep::train::<Line>(&tree, &p, &bt, &options, &btc::rl::sweep::Quiet)?;
+        let report = btc::rl::sweep::train::<Line>(&tree, &options, &btc::rl::sweep::Quiet)?;
         report.text().lines().map(str::to_string).collect()
     };
     let options = EvalOptions::new(ScenarioRef::Numbered(1), policies).episodes(200)?;
-    let evaluation = driver.evaluate(&tree, &p, &bt, &options, None, None)?;
+    let evaluation = driver.evaluate(&tree, &options, None, None)?;
     Ok(Demo {
         evaluation,
         trained,

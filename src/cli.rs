@@ -1,6 +1,5 @@
 //! clap definitions, turned into checked configurations, and the library calls that do the work.
 
-use btc::chain::Bt;
 use btc::diag::Paint;
 use btc::eval::{self, Configs, EvalOptions};
 use btc::ir::Program;
@@ -263,8 +262,7 @@ pub(crate) fn run(train: Train) -> ExitCode {
 
 /// A compiled tree and the files it was read from.
 pub(crate) struct Compiled {
-    pub(crate) program: Program,
-    pub(crate) bt: Bt,
+    pub(crate) tree: btc::Compiled,
     pub(crate) sources: Vec<PathBuf>,
 }
 
@@ -285,8 +283,11 @@ pub(crate) fn compiled(file: &Path, color: Paint) -> Result<Option<Compiled>, St
     }
     let sources = c.sources.iter().map(|(_, f)| f.path.clone()).collect();
     Ok(c.output.map(|(program, bt)| Compiled {
-        program,
-        bt,
+        tree: btc::Compiled {
+            path: file.to_path_buf(),
+            program,
+            bt,
+        },
         sources,
     }))
 }
@@ -340,17 +341,13 @@ impl CompileArgs {
 
 fn compile(args: CompileArgs, color: Paint) -> Result<ExitCode, Stop> {
     let cfg = args.config()?;
-    let Some(Compiled {
-        program: p,
-        bt,
-        sources,
-    }) = compiled(&args.file, color)?
-    else {
+    let Some(Compiled { tree, sources }) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
+    let (p, bt) = (&tree.program, &tree.bt);
     if let Some(out) = &args.output {
         let mut inputs = sources.clone();
-        inputs.extend(read_besides_sources(&args.file, &p, None, None));
+        inputs.extend(read_besides_sources(&args.file, p, None, None));
         outputs(&[out], &inputs)?;
     }
     let text = match cfg.emit {
@@ -370,24 +367,24 @@ fn compile(args: CompileArgs, color: Paint) -> Result<ExitCode, Stop> {
                     }
                 })?),
             };
-            emit::dot(&bt, &p, focus)
+            emit::dot(bt, p, focus)
         }
         Emit::Tree => match cfg.format {
             Format::Json => {
-                serde_json::to_string(&emit::tree_json(&bt, &p)).map_err(|e| e.to_string())? + "\n"
+                serde_json::to_string(&emit::tree_json(bt, p)).map_err(|e| e.to_string())? + "\n"
             }
-            _ => emit::text_tree(&bt, &p),
+            _ => emit::text_tree(bt, p),
         },
-        Emit::Btcpp => emit::btcpp(&bt, &p)?,
+        Emit::Btcpp => emit::btcpp(bt, p)?,
         Emit::Acc => {
-            let t = emit::acc_table(&bt, &p)?;
+            let t = emit::acc_table(bt, p)?;
             match cfg.format {
                 Format::Json => serde_json::to_string(&t).map_err(|e| e.to_string())? + "\n",
                 _ => emit::acc_text(&t),
             }
         }
         Emit::Spec => {
-            let s = spec::specs(&p, &bt);
+            let s = spec::specs(p, bt);
             match cfg.format {
                 Format::Json => serde_json::to_string_pretty(&s).map_err(|e| e.to_string())? + "\n",
                 _ => {
@@ -545,14 +542,10 @@ impl RunArgs {
 }
 
 fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
-    let Some(Compiled {
-        program: p,
-        bt,
-        sources,
-    }) = compiled(&args.file, color)?
-    else {
+    let Some(Compiled { tree, sources }) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
+    let p = &tree.program;
     if let Some(b) = &args.btlog {
         if b.extension().is_none_or(|e| e != "btlog") {
             return Err(Stop::Error(format!(
@@ -571,7 +564,7 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         let mut inputs = sources.clone();
         inputs.extend(read_besides_sources(
             &args.file,
-            &p,
+            p,
             Some(&args.scenario),
             Some(options.policies()),
         ));
@@ -594,17 +587,15 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         ),
         None => None,
     };
-    let e = worlds.of(&p)?.evaluate(
-        &args.file,
-        &p,
-        &bt,
+    let e = worlds.of(p)?.evaluate(
+        &tree,
         &options,
         render,
         trace.as_mut().map(|t| t as &mut dyn Write),
     )?;
     shown?;
     if let Some(b) = &args.btlog {
-        let bytes = worlds.of(&p)?.btlog(&args.file, &p, &bt, &options)?;
+        let bytes = worlds.of(p)?.btlog(&tree, &options)?;
         btc::atomic_write(b, &bytes)
             .map_err(|err| format!("cannot write `{}`: {err}", b.display()))?;
     }

@@ -2,7 +2,8 @@
 //! ACC violations, violation steps, time to completion, success and terminal outcomes (deaths).
 
 use crate::chain::Bt;
-use crate::ir::{CondId, Program};
+use crate::compiled::Compiled;
+use crate::ir::{ActionId, CondId, Program};
 use crate::project::{numbered_scenario, scenario_path};
 use crate::rng::episode_seed;
 use crate::runtime::policy::{self, Policy};
@@ -50,9 +51,53 @@ struct Violation<'a> {
     of: &'a str,
 }
 
+/// What one tick did, as the trace and the Groot2 replay record it: the tick's number, the
+/// root's status, the action that ran and its control, the conditions the tick evaluated (in
+/// definition order), the open ACC violations (each with the action whose ACC it is) and the
+/// world's own part.
+pub struct Tick<T> {
+    pub t: u32,
+    pub root: Status,
+    pub action: Option<ActionId>,
+    pub control: Option<String>,
+    pub conditions: Vec<(CondId, bool)>,
+    pub open: Vec<(CondId, ActionId)>,
+    pub world: T,
+}
+
+impl<T: Serialize> Tick<T> {
+    /// The tick as one `--trace` line (with its newline), names spelt out.
+    fn write_line<W: World>(&self, m: &Mission<W>, config: &str, episode: usize, out: &mut String) {
+        let name = |c: CondId| m.condition_names[c.0 as usize].as_str();
+        let line = TraceLine {
+            config,
+            episode,
+            t: self.t,
+            root: self.root,
+            action: self.action.map(|a| m.action_name(a)),
+            control: self.control.clone(),
+            conditions: self.conditions.iter().map(|&(c, v)| (name(c), v)).collect(),
+            acc_violations: self
+                .open
+                .iter()
+                .map(|&(c, a)| Violation {
+                    acc: name(c),
+                    of: m.action_name(a),
+                })
+                .collect(),
+            world: &self.world,
+        };
+        out.push_str(&serde_json::to_string(&line).expect("trace lines serialise"));
+        out.push('\n');
+    }
+}
+
 /// Called before each tick's control is applied, with the world and the action about to run
 /// (for `--render`).
 pub type OnFrame<'a, W> = dyn FnMut(&W, Option<&str>) + 'a;
+
+/// Called with each tick's record, for a trace or a replay.
+pub type OnTick<'a, W> = dyn FnMut(Tick<<W as World>::Trace>) + 'a;
 
 /// Runs one episode. An ACC violation begins at the first tick at which an ACC of the action that
 /// just ran is false, and lasts until every violated ACC holds again.
@@ -61,7 +106,7 @@ pub fn run_episode<W: World>(
     world: W,
     ctl: &mut impl Controller<W>,
     max_steps: u32,
-    mut trace: Option<(&mut String, usize, &str)>,
+    mut on_tick: Option<&mut OnTick<W>>,
     mut on_frame: Option<&mut OnFrame<W>>,
 ) -> Episode {
     let mut run = Run::new(m, world);
@@ -70,32 +115,19 @@ pub fn run_episode<W: World>(
         let d = run.decide(ctl);
         let ran = d.chosen.and_then(|(a, c)| c.map(|c| (a, c)));
         let action = d.chosen.map(|(a, _)| m.action_name(a));
-        if let Some((buf, episode, config)) = trace.as_mut() {
-            let line = TraceLine {
-                config,
-                episode: *episode,
+        if let Some(record) = on_tick.as_mut() {
+            record(Tick {
                 t,
                 root: d.root,
-                action,
+                action: d.chosen.map(|(a, _)| a),
                 control: ran.map(|(_, c)| format!("{c:?}")),
-                conditions: (0..m.conditions.len())
-                    .filter_map(|i| {
-                        run.evaluated(CondId(i as u32))
-                            .map(|v| (m.condition_names[i].as_str(), v))
-                    })
+                conditions: (0..m.conditions.len() as u32)
+                    .map(CondId)
+                    .filter_map(|c| run.evaluated(c).map(|v| (c, v)))
                     .collect(),
-                acc_violations: run
-                    .open_violations()
-                    .iter()
-                    .map(|&(c, a)| Violation {
-                        acc: m.condition_names[c.0 as usize].as_str(),
-                        of: m.action_name(a),
-                    })
-                    .collect(),
+                open: run.open_violations().to_vec(),
                 world: run.world.trace(),
-            };
-            buf.push_str(&serde_json::to_string(&line).expect("trace lines serialise"));
-            buf.push('\n');
+            });
         }
         if let Some(f) = on_frame.as_mut() {
             f(&run.world, action);
@@ -275,14 +307,13 @@ where
             // The controller's own randomness is drawn apart from the world's.
             let mut ctl = make(episode_seed(seed ^ 0xC0FFEE, i));
             let mut buf = String::new();
-            let ep = run_episode(
-                m,
-                world,
-                &mut ctl,
-                max_steps,
-                trace.map(|config| (&mut buf, i, config)),
-                None,
-            );
+            let mut line = |tick: Tick<W::Trace>| {
+                if let Some(config) = trace {
+                    tick.write_line(m, config, i, &mut buf)
+                }
+            };
+            let record: Option<&mut OnTick<W>> = trace.is_some().then_some(&mut line);
+            let ep = run_episode(m, world, &mut ctl, max_steps, record, None);
             (ep, buf)
         })
         .collect();
@@ -427,13 +458,12 @@ pub type Render<'a> = dyn FnMut(&str) + 'a;
 /// `render`, the first configuration's first episode is shown frame by frame first; with `trace`,
 /// one JSON line per tick of every episode is written there, configuration by configuration.
 pub fn evaluate<W: World>(
-    tree: &Path,
-    p: &Program,
-    bt: &Bt,
+    c: &Compiled,
     o: &EvalOptions,
     render: Option<&mut Render>,
     mut trace: Option<&mut dyn std::io::Write>,
 ) -> Result<Evaluation, String> {
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
     let (
         mission,
         Selected {
@@ -508,15 +538,14 @@ pub fn evaluate<W: World>(
 /// state of their own (a random generator) runs this on a one-thread pool to keep the order of
 /// their calls fixed.
 pub fn evaluate_external<W: World>(
-    tree: &Path,
-    p: &Program,
-    bt: &Bt,
+    c: &Compiled,
     o: &EvalOptions,
     policies: &[(&str, &dyn ExternalPolicy)],
 ) -> Result<Evaluation, String>
 where
     W::Scenario: Sync,
 {
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
     let Configs::One(config) = &o.configs else {
         return Err("policies given from outside btc act in one configuration: name it".into());
     };
@@ -584,31 +613,32 @@ type PolicySet = Option<Vec<Option<Policy>>>;
 /// (48-bit microseconds since the start, 16-bit uid, status 0 idle, 1 running, 2 success,
 /// 3 failure), all little-endian. Tick `t` is at `t` milliseconds. It is episode 0 of the first
 /// configuration the options select, replayed from its trace, so it is the trace's episode.
-pub fn btlog<W: World>(
-    tree: &Path,
-    p: &Program,
-    bt: &Bt,
-    o: &EvalOptions,
-) -> Result<Vec<u8>, String>
+pub fn btlog<W: World>(c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>
 where
     W::Scenario: Sync,
 {
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
     let xml = crate::emit::btlog_xml(bt, p)?;
-    let (
-        mission,
-        Selected {
-            configs, policies, ..
-        },
-    ) = prepare::<W>(tree, p, bt, o, &[])?;
+    let (mission, Selected { policies, .. }) = prepare::<W>(tree, p, bt, o, &[])?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
-    let config = configs[0].as_str();
-    let (_, lines) = match &policies[0] {
-        None => run_range(&mission, 0..1, o.seed, max_steps, Some(config), &|_| {
-            Scripted
-        }),
-        Some(ps) => run_range(&mission, 0..1, o.seed, max_steps, Some(config), &|seed| {
-            Learned::new(ps.iter().map(Option::as_ref).collect(), o.pick, seed)
-        }),
+    // Episode 0 of the first configuration, drawn as `evaluate` draws it.
+    let world = mission.world(episode_seed(o.seed, 0));
+    let ctl_seed = episode_seed(o.seed ^ 0xC0FFEE, 0);
+    let mut ticks: Vec<Tick<W::Trace>> = Vec::new();
+    let mut keep = |t: Tick<W::Trace>| ticks.push(t);
+    match &policies[0] {
+        None => run_episode(
+            &mission,
+            world,
+            &mut Scripted,
+            max_steps,
+            Some(&mut keep),
+            None,
+        ),
+        Some(ps) => {
+            let mut ctl = Learned::new(ps.iter().map(Option::as_ref).collect(), o.pick, ctl_seed);
+            run_episode(&mission, world, &mut ctl, max_steps, Some(&mut keep), None)
+        }
     };
     if crate::interrupt::requested() {
         return Err(crate::interrupt::MESSAGE.to_string());
@@ -621,17 +651,12 @@ where
     out.extend_from_slice(xml.as_bytes());
     out.extend_from_slice(&0i64.to_le_bytes());
     let mut was = vec![0u8; sizes[0] as usize];
-    for line in lines.lines() {
-        let v: serde_json::Value = serde_json::from_str(line).expect("trace lines parse");
+    for tick in &ticks {
         let mut values = vec![None; p.conditions.len()];
-        for pair in v["conditions"].as_array().into_iter().flatten() {
-            if let (Some(name), Some(b)) = (pair[0].as_str(), pair[1].as_bool()) {
-                if let Some(i) = mission.condition_names.iter().position(|c| c == name) {
-                    values[i] = Some(b);
-                }
-            }
+        for &(c, v) in &tick.conditions {
+            values[c.0 as usize] = Some(v);
         }
-        let ran = v["action"].as_str().and_then(|a| p.action_by_name(a));
+        let ran = tick.action;
         let unrecorded = std::cell::Cell::new(false);
         let statuses = mission.tree.unfolded_statuses(
             &sizes,
@@ -647,7 +672,7 @@ where
             !unrecorded.get(),
             "a replayed tick reaches only conditions its tick evaluated"
         );
-        let micros = v["t"].as_u64().expect("ticks are numbered") * 1000;
+        let micros = tick.t as u64 * 1000;
         for (i, st) in statuses.iter().enumerate() {
             let code = match st {
                 None => 0,

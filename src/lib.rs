@@ -10,6 +10,7 @@
 pub mod acc;
 pub mod chain;
 pub mod check;
+pub mod compiled;
 pub mod diag;
 pub mod emit;
 pub mod eval;
@@ -31,6 +32,7 @@ pub mod syntax;
 pub mod tick;
 pub mod world;
 
+pub use compiled::Compiled;
 pub use files::{atomic_write, AtomicFile};
 pub use gen::bench_table;
 pub use registry::Worlds;
@@ -51,6 +53,18 @@ impl Compilation {
 
     pub fn render_diags(&self, paint: diag::Paint) -> String {
         diag::render(&self.diags, &self.sources, paint)
+    }
+
+    /// The compiled tree of the file at `path`, or the rendered diagnostics that stopped it.
+    pub fn into_compiled(self, path: &Path) -> Result<Compiled, String> {
+        match self.output {
+            Some((program, bt)) => Ok(Compiled {
+                path: path.to_path_buf(),
+                program,
+                bt,
+            }),
+            None => Err(diag::render(&self.diags, &self.sources, diag::Paint::Plain)),
+        }
     }
 }
 

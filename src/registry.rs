@@ -5,14 +5,13 @@
 //! of its own, [`crate::rl::sweep::Trainers`], so that a binary that only compiles and runs links
 //! no libtorch.
 
-use crate::chain::Bt;
+use crate::compiled::Compiled;
 use crate::eval::{self, EvalOptions, Evaluation, Render};
 use crate::ir::Program;
 use crate::rl::env::{self, EpisodeEnv};
 use crate::runtime::ExternalPolicy;
 use crate::world::{minecraft, warehouse, Vocabulary, World};
 use std::marker::PhantomData;
-use std::path::Path;
 use std::sync::Arc;
 
 /// What the library does with a compiled tree in one world.
@@ -21,31 +20,24 @@ pub trait Driver: Send + Sync {
     /// `btc run`: see [`eval::evaluate`].
     fn evaluate(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         o: &EvalOptions,
         render: Option<&mut Render>,
         trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String>;
     /// `btc run --btlog`: see [`eval::btlog`].
-    fn btlog(&self, tree: &Path, p: &Program, bt: &Bt, o: &EvalOptions) -> Result<Vec<u8>, String>;
+    fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>;
     /// One configuration with policies from outside btc: see [`eval::evaluate_external`].
     fn evaluate_external(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         o: &EvalOptions,
         policies: &[(&str, &dyn ExternalPolicy)],
     ) -> Result<Evaluation, String>;
     /// A learned action's training environment: see [`env::episode_env`].
-    #[allow(clippy::too_many_arguments)]
     fn episode_env(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         action: &str,
         config: &str,
         scenario: Option<&crate::options::ScenarioRef>,
@@ -83,43 +75,37 @@ where
     }
     fn evaluate(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         o: &EvalOptions,
         render: Option<&mut Render>,
         trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String> {
-        self.runs(p)?;
-        eval::evaluate::<W>(tree, p, bt, o, render, trace)
+        self.runs(&c.program)?;
+        eval::evaluate::<W>(c, o, render, trace)
     }
-    fn btlog(&self, tree: &Path, p: &Program, bt: &Bt, o: &EvalOptions) -> Result<Vec<u8>, String> {
-        self.runs(p)?;
-        eval::btlog::<W>(tree, p, bt, o)
+    fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String> {
+        self.runs(&c.program)?;
+        eval::btlog::<W>(c, o)
     }
     fn evaluate_external(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         o: &EvalOptions,
         policies: &[(&str, &dyn ExternalPolicy)],
     ) -> Result<Evaluation, String> {
-        self.runs(p)?;
-        eval::evaluate_external::<W>(tree, p, bt, o, policies)
+        self.runs(&c.program)?;
+        eval::evaluate_external::<W>(c, o, policies)
     }
     fn episode_env(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         action: &str,
         config: &str,
         scenario: Option<&crate::options::ScenarioRef>,
         seed: u64,
     ) -> Result<Box<dyn EpisodeEnv>, String> {
-        self.runs(p)?;
-        env::episode_env::<W>(tree, p, bt, action, config, scenario, seed)
+        self.runs(&c.program)?;
+        env::episode_env::<W>(c, action, config, scenario, seed)
             .map(|e| Box::new(e) as Box<dyn EpisodeEnv>)
     }
 }

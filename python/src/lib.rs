@@ -123,9 +123,7 @@ fn detached<T: Send>(
 /// (scenarios and policies are found beside it).
 #[pyclass(frozen, module = "btc._native")]
 struct Tree {
-    path: PathBuf,
-    program: Program,
-    bt: Bt,
+    tree: btc::Compiled,
     digest: String,
 }
 
@@ -133,11 +131,11 @@ struct Tree {
 impl Tree {
     #[getter]
     fn path(&self) -> PathBuf {
-        self.path.clone()
+        self.tree.path.clone()
     }
     #[getter]
     fn world(&self) -> &'static str {
-        self.program.world.name
+        self.tree.program.world.name
     }
     /// A fingerprint of every source file the compilation read (their texts, in load order;
     /// FNV-1a, 64 bits, hex): a pickled program compares it when it is compiled again.
@@ -147,7 +145,7 @@ impl Tree {
     }
     /// The program as JSON: see `btc.Program`.
     fn program_json(&self) -> PyResult<String> {
-        program_json(&self.program, &self.bt).map_err(PyValueError::new_err)
+        program_json(&self.tree.program, &self.tree.bt).map_err(PyValueError::new_err)
     }
 }
 
@@ -244,9 +242,7 @@ fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String,
         Some((program, bt)) if !c.has_errors() => Some(Py::new(
             py,
             Tree {
-                path,
-                program,
-                bt,
+                tree: btc::Compiled { path, program, bt },
                 digest,
             },
         )?),
@@ -299,7 +295,7 @@ fn run(
     folder: Option<PathBuf>,
     callables: Option<Vec<(String, Py<PyAny>)>>,
 ) -> PyResult<String> {
-    let policies = folder.unwrap_or_else(|| btc::project::default_policy_dir(&tree.path));
+    let policies = folder.unwrap_or_else(|| btc::project::default_policy_dir(&tree.tree.path));
     let o = EvalOptions::new(ScenarioRef::parse(&scenario), policies)
         .episodes(episodes)
         .and_then(|o| o.max_steps(max_steps))
@@ -309,18 +305,16 @@ fn run(
         .pick(if greedy { Pick::Greedy } else { Pick::Sample });
     // The registry's lock is not held while the world runs: a Python world may compile or register.
     let driver = worlds()
-        .shared(&tree.program)
+        .shared(&tree.tree.program)
         .map_err(PyValueError::new_err)?;
-    let n_actions = tree.program.world.primitive_actions.len();
-    let threads = if pyworld::is_python(tree.program.world) {
+    let n_actions = tree.tree.program.world.primitive_actions.len();
+    let threads = if pyworld::is_python(tree.tree.program.world) {
         Threads::One
     } else {
         Threads::All
     };
     let e = match callables {
-        None => detached(py, threads, || {
-            driver.evaluate(&tree.path, &tree.program, &tree.bt, &o, None, None)
-        })?,
+        None => detached(py, threads, || driver.evaluate(&tree.tree, &o, None, None))?,
         Some(cs) => {
             let policies: Vec<(String, PyPolicy)> = cs
                 .into_iter()
@@ -331,7 +325,7 @@ fn run(
                 .map(|(n, p)| (n.as_str(), p as &dyn ExternalPolicy))
                 .collect();
             detached(py, Threads::One, || {
-                driver.evaluate_external(&tree.path, &tree.program, &tree.bt, &o, &refs)
+                driver.evaluate_external(&tree.tree, &o, &refs)
             })?
         }
     };
@@ -450,23 +444,13 @@ impl Envs {
             return Err(PyValueError::new_err("at least one environment"));
         }
         let driver = worlds()
-            .shared(&tree.program)
+            .shared(&tree.tree.program)
             .map_err(PyValueError::new_err)?;
         let scenario = scenario.as_deref().map(ScenarioRef::parse);
         let envs = guarded(|| {
             seeds
                 .iter()
-                .map(|&s| {
-                    driver.episode_env(
-                        &tree.path,
-                        &tree.program,
-                        &tree.bt,
-                        action,
-                        config,
-                        scenario.as_ref(),
-                        s,
-                    )
-                })
+                .map(|&s| driver.episode_env(&tree.tree, action, config, scenario.as_ref(), s))
                 .collect::<Result<Vec<_>, String>>()
         })?;
         let (obs_len, n_actions) = (envs[0].obs_len(), envs[0].n_actions());

@@ -445,9 +445,7 @@ where
 /// `scenario` (a number or a file, as `btc run --scenario` takes; default the learn block's
 /// `scenario = N`), its worlds drawn from `seed`.
 pub fn episode_env<W: World>(
-    tree: &std::path::Path,
-    p: &crate::ir::Program,
-    bt: &crate::chain::Bt,
+    c: &crate::compiled::Compiled,
     action: &str,
     config: &str,
     scenario: Option<&crate::options::ScenarioRef>,
@@ -456,6 +454,7 @@ pub fn episode_env<W: World>(
 where
     Mission<W>: Sync,
 {
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
     let learned: Vec<&str> = p
         .learned
         .iter()

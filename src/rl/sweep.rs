@@ -8,6 +8,7 @@
 use super::lock::OutLock;
 use super::train::{self, Job, LogRow, Summary};
 use crate::chain::Bt;
+use crate::compiled::Compiled;
 use crate::eval::Configs;
 use crate::ir::Program;
 use crate::project::numbered_scenario;
@@ -187,26 +188,16 @@ pub struct Trainers {
 /// A world's sweep, behind an object so that the registry holds worlds of any type: see [`plan`],
 /// [`train`] and [`merge`].
 pub trait Sweep: Send + Sync {
-    fn plan(
-        &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
-        o: &TrainOptions,
-    ) -> Result<Vec<PlannedJob>, String>;
+    fn plan(&self, c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>, String>;
     fn train(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         o: &TrainOptions,
         progress: &dyn Progress,
     ) -> Result<TrainReport, String>;
     fn merge(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         o: &TrainOptions,
         from: &[PathBuf],
     ) -> Result<TrainReport, String>;
@@ -234,37 +225,27 @@ impl<W: World> Sweep for Of<W>
 where
     W::Scenario: Sync,
 {
-    fn plan(
-        &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
-        o: &TrainOptions,
-    ) -> Result<Vec<PlannedJob>, String> {
-        self.runs(p)?;
-        plan::<W>(tree, p, bt, o)
+    fn plan(&self, c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>, String> {
+        self.runs(&c.program)?;
+        plan::<W>(c, o)
     }
     fn train(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         o: &TrainOptions,
         progress: &dyn Progress,
     ) -> Result<TrainReport, String> {
-        self.runs(p)?;
-        train::<W>(tree, p, bt, o, progress)
+        self.runs(&c.program)?;
+        train::<W>(c, o, progress)
     }
     fn merge(
         &self,
-        tree: &Path,
-        p: &Program,
-        bt: &Bt,
+        c: &Compiled,
         o: &TrainOptions,
         from: &[PathBuf],
     ) -> Result<TrainReport, String> {
-        self.runs(p)?;
-        merge::<W>(tree, p, bt, o, from)
+        self.runs(&c.program)?;
+        merge::<W>(c, o, from)
     }
 }
 
@@ -345,12 +326,8 @@ struct Run {
 
 /// Every job of the sweep the options describe, in the fixed order that `--job K` and `--shard`
 /// count in: pairs as the specs list them, restarts in order.
-pub fn plan<W: World>(
-    tree: &Path,
-    p: &Program,
-    bt: &Bt,
-    o: &TrainOptions,
-) -> Result<Vec<PlannedJob>, String> {
+pub fn plan<W: World>(c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>, String> {
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
     let (pairs, _) = pairs::<W>(tree, p, bt, o)?;
     Ok(runs(&pairs, o)?
         .iter()
@@ -378,15 +355,14 @@ pub fn plan<W: World>(
 /// found: [`crate::project`]): the jobs `o.select` picks; with all of them, then keeps the best
 /// restarts and draws the curves.
 pub fn train<W: World>(
-    tree: &Path,
-    p: &Program,
-    bt: &Bt,
+    c: &Compiled,
     o: &TrainOptions,
     progress: &dyn Progress,
 ) -> Result<TrainReport, String>
 where
     W::Scenario: Sync,
 {
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
     let (pairs, missions) = pairs::<W>(tree, p, bt, o)?;
     let out = &o.out;
     let all = runs(&pairs, o)?;
@@ -468,12 +444,11 @@ where
 /// written; a missing folder, a damaged or inconsistent file, or a job no folder holds is an error
 /// naming it, and then nothing is written.
 pub fn merge<W: World>(
-    tree: &Path,
-    p: &Program,
-    bt: &Bt,
+    c: &Compiled,
     o: &TrainOptions,
     from: &[PathBuf],
 ) -> Result<TrainReport, String> {
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
     for dir in from {
         if !dir.is_dir() {
             return Err(format!(

@@ -371,23 +371,33 @@ pub trait World: Sized + Send + 'static {
     fn skill(r: SkillRef) -> Self::Skill;
     /// This tick's control of a scripted skill. Skills may keep memory in the world (a waypoint).
     fn act(&mut self, skill: Self::Skill) -> Act<Self::Control>;
-    /// Primitive `i` of the policies' Discrete action space (`vocabulary().primitive_actions`).
+    /// Primitive `i` of the policies' Discrete action space (the vocabulary's `primitive_actions`).
     fn primitive(i: usize) -> Self::Control;
     /// The control of a tick in which no action runs.
     fn idle() -> Self::Control;
-    /// A learned action's observation (`vocabulary().observation_size` floats); `about` is the
+    /// A learned action's observation (the vocabulary's `observation_size` floats); `about` is the
     /// action's skill, whose argument says what the action is about.
     fn observe(&self, about: Self::Skill, out: &mut [f32]);
     fn step(&mut self, control: Self::Control);
     /// Ticks since the episode began.
     fn tick(&self) -> u32;
-    /// The terminal outcome the episode ended in (an index into `vocabulary().outcomes`), if any.
-    fn outcome(&self) -> Option<usize>;
-    /// The amounts of `vocabulary().rewards` the last step earned, in that order.
-    fn reward_terms(&self, out: &mut [f64]);
+    /// The terminal outcome the episode ended in (an index into the vocabulary's `outcomes`), if
+    /// any; a world without outcomes need not say.
+    fn outcome(&self) -> Option<usize> {
+        None
+    }
+    /// The amounts of the vocabulary's `rewards` the last step earned, in that order; a world
+    /// without reward terms need not say.
+    fn reward_terms(&self, out: &mut [f64]) {
+        let _ = out;
+    }
     fn trace(&self) -> Self::Trace;
-    /// The world as text, for `--render`.
-    fn render(&self) -> String;
+    /// The world as text, for `--render` (nothing, unless the world draws itself).
+    fn render(&self) -> String {
+        String::new()
+    }
     /// One line of the agent's state under a rendered frame.
-    fn status(&self) -> String;
+    fn status(&self) -> String {
+        String::new()
+    }
 }

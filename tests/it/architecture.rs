@@ -13,7 +13,7 @@ const LAYERS: &[&[&str]] = &[
     &["world", "syntax"],
     &["options", "ir", "load"],
     &["chain", "project", "check"],
-    &["acc"],
+    &["acc", "compiled"],
     &["spec", "tick", "emit"],
     &["runtime"],
     &["eval"],

@@ -847,17 +847,22 @@ mod torch {
 #[test]
 fn an_episode_env_is_the_training_env_one_episode_at_a_time() {
     let (p, bt) = minecraft();
-    let tree = Path::new("trees/minecraft.bts");
+    let tree = btc::Compiled {
+        path: "trees/minecraft.bts".into(),
+        program: p,
+        bt,
+    };
+    let p = &tree.program;
     let worlds = btc::Worlds::embedded();
-    let driver = worlds.of(&p).unwrap();
+    let driver = worlds.of(p).unwrap();
     let make = |seed| {
         driver
-            .episode_env(tree, &p, &bt, "chase_cow", "nr_ee", None, seed)
+            .episode_env(&tree, "chase_cow", "nr_ee", None, seed)
             .unwrap()
     };
     let (m, _, _) = mission(2);
     let chase = p.action_by_name("chase_cow").unwrap();
-    let mut reference = TrainEnv::new(&m, chase, cfg(&p, chase, "nr_ee"), 7).unwrap();
+    let mut reference = TrainEnv::new(&m, chase, cfg(p, chase, "nr_ee"), 7).unwrap();
     let mut env = make(3);
     assert_eq!(env.reset(Some(7)).unwrap(), reference.observe());
     let mut rng = btc::rng::Rng::new(1);
@@ -882,14 +887,14 @@ fn an_episode_env_is_the_training_env_one_episode_at_a_time() {
         "{ends} ends, {final_obs} with a final observation"
     );
     // A reset mid-episode starts the next world; a seeded one, always the same world.
-    let first = reference_first(&m, &p, chase);
+    let first = reference_first(&m, p, chase);
     env.step(0).unwrap();
     assert_ne!(env.reset(None).unwrap(), first);
     assert_eq!(make(9).reset(Some(7)).unwrap(), first);
     assert_eq!(env.reset(Some(7)).unwrap(), first);
     assert!(env.step(6).is_err(), "outside the action space");
     assert!(driver
-        .episode_env(tree, &p, &bt, "eat_cow", "nr_ee", None, 0)
+        .episode_env(&tree, "eat_cow", "nr_ee", None, 0)
         .is_err());
 }
 
@@ -910,9 +915,14 @@ fn external_policies_act_as_the_trained_ones_they_wrap() {
         }
     }
     let (p, bt) = minecraft();
-    let tree = Path::new("trees/minecraft.bts");
+    let tree = btc::Compiled {
+        path: "trees/minecraft.bts".into(),
+        program: p,
+        bt,
+    };
+    let p = &tree.program;
     let worlds = btc::Worlds::embedded();
-    let driver = worlds.of(&p).unwrap();
+    let driver = worlds.of(p).unwrap();
     let scenario = btc::options::ScenarioRef::Numbered(2);
     let o = EvalOptions::new(scenario.clone(), "policies/minecraft".into())
         .episodes(60)
@@ -922,15 +932,12 @@ fn external_policies_act_as_the_trained_ones_they_wrap() {
         .pick(Pick::Greedy);
     let chase = Greedy(Policy::load(Path::new("policies/minecraft/chase_cow.nr_ee.btp")).unwrap());
     let outside = driver
-        .evaluate_external(tree, &p, &bt, &o, &[("chase_cow", &chase)])
+        .evaluate_external(&tree, &o, &[("chase_cow", &chase)])
         .unwrap();
-    let inside = driver.evaluate(tree, &p, &bt, &o, None, None).unwrap();
+    let inside = driver.evaluate(&tree, &o, None, None).unwrap();
     assert_eq!(outside.report.rows, inside.report.rows);
     let err = |policies: &[(&str, &dyn ExternalPolicy)], o: &EvalOptions| {
-        driver
-            .evaluate_external(tree, &p, &bt, o, policies)
-            .err()
-            .unwrap()
+        driver.evaluate_external(&tree, o, policies).err().unwrap()
     };
     assert!(err(&[("eat_cow", &chase)], &o).contains("not a learned action"));
     let all = o.clone().configs(Configs::All);

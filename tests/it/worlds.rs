@@ -171,8 +171,11 @@ fn the_registry_refuses_a_bad_vocabulary_with_every_problem_listed() {
 #[test]
 fn a_tree_runs_only_in_the_registration_it_was_checked_against() {
     let worlds = Worlds::embedded();
-    let c = btc::compile_file_in(&worlds, std::path::Path::new("trees/warehouse.bts")).unwrap();
-    let (p, bt) = c.output.unwrap();
+    let path = std::path::Path::new("trees/warehouse.bts");
+    let tree = btc::compile_file_in(&worlds, path)
+        .unwrap()
+        .into_compiled(path)
+        .unwrap();
     let minecraft = worlds.get("minecraft").unwrap();
     let o = btc::eval::EvalOptions::new(
         btc::options::ScenarioRef::Numbered(1),
@@ -180,17 +183,7 @@ fn a_tree_runs_only_in_the_registration_it_was_checked_against() {
     )
     .episodes(1)
     .unwrap();
-    let e = minecraft
-        .evaluate(
-            std::path::Path::new("trees/warehouse.bts"),
-            &p,
-            &bt,
-            &o,
-            None,
-            None,
-        )
-        .err()
-        .unwrap();
+    let e = minecraft.evaluate(&tree, &o, None, None).err().unwrap();
     assert_eq!(
         e,
         "a tree of world `warehouse` cannot run in world `minecraft`"

@@ -174,7 +174,7 @@ fn shard_from_env(var: impl Fn(&str) -> Option<String>) -> Result<Select, String
 /// prints the summary.
 pub(crate) fn train(args: TrainArgs, color: btc::diag::Paint) -> Result<ExitCode, Stop> {
     let task = args.task()?;
-    let Some(Compiled { program: p, bt, .. }) = compiled(&args.file, color)? else {
+    let Some(Compiled { tree, .. }) = compiled(&args.file, color)? else {
         return Ok(ExitCode::FAILURE);
     };
     let options = TrainOptions {
@@ -198,18 +198,18 @@ pub(crate) fn train(args: TrainArgs, color: btc::diag::Paint) -> Result<ExitCode
         select: Select::All,
     };
     let trainers = Trainers::embedded();
-    let sweep = trainers.of(&p)?;
+    let sweep = trainers.of(&tree.program)?;
     let report = match task {
         Task::Plan => {
             let mut text = String::new();
-            for job in sweep.plan(&args.file, &p, &bt, &options)? {
+            for job in sweep.plan(&tree, &options)? {
                 text.push_str(&serde_json::to_string(&job).map_err(|e| e.to_string())?);
                 text.push('\n');
             }
             print(&text)?;
             return Ok(ExitCode::SUCCESS);
         }
-        Task::Merge(from) => sweep.merge(&args.file, &p, &bt, &options, &from)?,
+        Task::Merge(from) => sweep.merge(&tree, &options, &from)?,
         Task::Train(select) => {
             let options = TrainOptions { select, ..options };
             let bars = Bars {
@@ -219,7 +219,7 @@ pub(crate) fn train(args: TrainArgs, color: btc::diag::Paint) -> Result<ExitCode
                 terminal: std::io::stdout().is_terminal(),
                 failed: std::sync::Mutex::new(None),
             };
-            let report = sweep.train(&args.file, &p, &bt, &options, &bars)?;
+            let report = sweep.train(&tree, &options, &bars)?;
             if let Some(stop) = bars
                 .failed
                 .into_inner()
