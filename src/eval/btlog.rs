@@ -1,0 +1,95 @@
+//! A Groot2 replay of one episode (`btc run --btlog`).
+
+use super::episode::{run_episode, Tick};
+use super::policies::Selected;
+use super::{prepare, EvalOptions};
+use crate::compiled::Compiled;
+use crate::rng::episode_seed;
+use crate::runtime::{Learned, Scripted};
+use crate::tick::Status;
+use crate::world::{Scenario, World};
+
+/// One episode as a Groot2 replay, in BehaviorTree.CPP's `FileLogger2` format: the magic
+/// `BTCPP4-FileLogger2`, protocol byte 1, the tree's XML ([`crate::emit::btlog_xml`], nodes
+/// numbered by `_uid`) after its length (int32), the start time (int64 microseconds, here 0, so
+/// that the file is the same bytes every run), then a 9-byte record per node status change
+/// (48-bit microseconds since the start, 16-bit uid, status 0 idle, 1 running, 2 success,
+/// 3 failure), all little-endian. Tick `t` is at `t` milliseconds. It is episode 0 of the first
+/// configuration the options select, replayed from its trace, so it is the trace's episode.
+pub fn btlog<W: World>(c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>
+where
+    W::Scenario: Sync,
+{
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
+    let xml = crate::emit::btlog_xml(bt, p)?;
+    let (mission, Selected { policies, .. }) = prepare::<W>(tree, p, bt, o, &[])?;
+    let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
+    // Episode 0 of the first configuration, drawn as `evaluate` draws it.
+    let world = mission.world(episode_seed(o.seed, 0));
+    let ctl_seed = episode_seed(o.seed ^ 0xC0FFEE, 0);
+    let mut ticks: Vec<Tick<W::Trace>> = Vec::new();
+    let mut keep = |t: Tick<W::Trace>| ticks.push(t);
+    match &policies[0] {
+        None => run_episode(
+            &mission,
+            world,
+            &mut Scripted,
+            max_steps,
+            Some(&mut keep),
+            None,
+        ),
+        Some(ps) => {
+            let mut ctl = Learned::new(ps.iter().map(Option::as_ref).collect(), o.pick, ctl_seed);
+            run_episode(&mission, world, &mut ctl, max_steps, Some(&mut keep), None)
+        }
+    };
+    if crate::interrupt::requested() {
+        return Err(crate::interrupt::MESSAGE.to_string());
+    }
+    let sizes = mission.tree.unfolded_sizes(crate::emit::MAX_UNFOLDED + 1);
+    let mut out = Vec::new();
+    out.extend_from_slice(b"BTCPP4-FileLogger2");
+    out.push(1);
+    out.extend_from_slice(&(xml.len() as i32).to_le_bytes());
+    out.extend_from_slice(xml.as_bytes());
+    out.extend_from_slice(&0i64.to_le_bytes());
+    let mut was = vec![0u8; sizes[0] as usize];
+    for tick in &ticks {
+        let mut values = vec![None; p.conditions.len()];
+        for &(c, v) in &tick.conditions {
+            values[c.0 as usize] = Some(v);
+        }
+        let ran = tick.action;
+        let unrecorded = std::cell::Cell::new(false);
+        let statuses = mission.tree.unfolded_statuses(
+            &sizes,
+            |c| {
+                values[c.0 as usize].unwrap_or_else(|| {
+                    unrecorded.set(true);
+                    false
+                })
+            },
+            ran,
+        );
+        assert!(
+            !unrecorded.get(),
+            "a replayed tick reaches only conditions its tick evaluated"
+        );
+        let micros = tick.t as u64 * 1000;
+        for (i, st) in statuses.iter().enumerate() {
+            let code = match st {
+                None => 0,
+                Some(Status::Running) => 1,
+                Some(Status::Success) => 2,
+                Some(Status::Failure) => 3,
+            };
+            if code != was[i] {
+                was[i] = code;
+                out.extend_from_slice(&micros.to_le_bytes()[..6]);
+                out.extend_from_slice(&((i + 1) as u16).to_le_bytes());
+                out.push(code);
+            }
+        }
+    }
+    Ok(out)
+}

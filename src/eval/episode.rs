@@ -1,0 +1,254 @@
+//! One episode of a compiled tree in a world, tick by tick, and many of them in parallel: what
+//! each tick did (`Tick`, the trace line it becomes) and how the episode ended (`Episode`).
+
+use super::tally::Tally;
+use crate::ir::{ActionId, CondId};
+use crate::rng::episode_seed;
+use crate::runtime::{Controller, Mission, Run};
+use crate::tick::Status;
+use crate::world::World;
+use rayon::prelude::*;
+use serde::Serialize;
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Episode {
+    pub steps: u32,
+    pub success: bool,
+    /// The episode ended in one of the world's terminal outcomes (minecraft's death).
+    pub died: bool,
+    /// At least one ACC violation happened.
+    pub violated: bool,
+    /// Ticks spent with an ACC violated.
+    pub violation_steps: u32,
+}
+
+#[derive(Serialize)]
+struct TraceLine<'a, T: Serialize> {
+    /// The configuration the episode runs in (`scripted`, or a learn block's).
+    config: &'a str,
+    episode: usize,
+    t: u32,
+    root: Status,
+    action: Option<&'a str>,
+    control: Option<String>,
+    conditions: Vec<(&'a str, bool)>,
+    acc_violations: Vec<Violation<'a>>,
+    #[serde(flatten)]
+    world: T,
+}
+
+/// An open ACC violation in a trace line: the condition, and the action whose ACC it is (the one
+/// that ran when it turned false).
+#[derive(Serialize)]
+struct Violation<'a> {
+    acc: &'a str,
+    of: &'a str,
+}
+
+/// What one tick did, as the trace and the Groot2 replay record it: the tick's number, the
+/// root's status, the action that ran and its control, the conditions the tick evaluated (in
+/// definition order), the open ACC violations (each with the action whose ACC it is) and the
+/// world's own part.
+pub struct Tick<T> {
+    pub t: u32,
+    pub root: Status,
+    pub action: Option<ActionId>,
+    pub control: Option<String>,
+    pub conditions: Vec<(CondId, bool)>,
+    pub open: Vec<(CondId, ActionId)>,
+    pub world: T,
+}
+
+impl<T: Serialize> Tick<T> {
+    /// The tick as one `--trace` line (with its newline), names spelt out.
+    fn write_line<W: World>(&self, m: &Mission<W>, config: &str, episode: usize, out: &mut String) {
+        let name = |c: CondId| m.condition_names[c.0 as usize].as_str();
+        let line = TraceLine {
+            config,
+            episode,
+            t: self.t,
+            root: self.root,
+            action: self.action.map(|a| m.action_name(a)),
+            control: self.control.clone(),
+            conditions: self.conditions.iter().map(|&(c, v)| (name(c), v)).collect(),
+            acc_violations: self
+                .open
+                .iter()
+                .map(|&(c, a)| Violation {
+                    acc: name(c),
+                    of: m.action_name(a),
+                })
+                .collect(),
+            world: &self.world,
+        };
+        out.push_str(&serde_json::to_string(&line).expect("trace lines serialise"));
+        out.push('\n');
+    }
+}
+
+/// Called before each tick's control is applied, with the world and the action about to run
+/// (for `--render`).
+pub type OnFrame<'a, W> = dyn FnMut(&W, Option<&str>) + 'a;
+
+/// Called with each tick's record, for a trace or a replay.
+pub type OnTick<'a, W> = dyn FnMut(Tick<<W as World>::Trace>) + 'a;
+
+/// Runs one episode. An ACC violation begins at the first tick at which an ACC of the action that
+/// just ran is false, and lasts until every violated ACC holds again.
+pub fn run_episode<W: World>(
+    m: &Mission<W>,
+    world: W,
+    ctl: &mut impl Controller<W>,
+    max_steps: u32,
+    mut on_tick: Option<&mut OnTick<W>>,
+    mut on_frame: Option<&mut OnFrame<W>>,
+) -> Episode {
+    let mut run = Run::new(m, world);
+    let mut ep = Episode::default();
+    for t in 0..=max_steps {
+        let d = run.decide(ctl);
+        let ran = d.chosen.and_then(|(a, c)| c.map(|c| (a, c)));
+        let action = d.chosen.map(|(a, _)| m.action_name(a));
+        if let Some(record) = on_tick.as_mut() {
+            record(Tick {
+                t,
+                root: d.root,
+                action: d.chosen.map(|(a, _)| a),
+                control: ran.map(|(_, c)| format!("{c:?}")),
+                conditions: (0..m.conditions.len() as u32)
+                    .map(CondId)
+                    .filter_map(|c| run.evaluated(c).map(|v| (c, v)))
+                    .collect(),
+                open: run.open_violations().to_vec(),
+                world: run.world.trace(),
+            });
+        }
+        if let Some(f) = on_frame.as_mut() {
+            f(&run.world, action);
+        }
+        if d.root == Status::Success {
+            ep.success = true;
+            ep.steps = t;
+            return ep;
+        }
+        if t == max_steps || (t % INTERRUPT_TICKS == 0 && crate::interrupt::requested()) {
+            break;
+        }
+        let s = run.step(ran);
+        ep.violated |= s.violation_began;
+        if s.violating {
+            ep.violation_steps += 1;
+        }
+        if run.world.outcome().is_some() {
+            ep.died = true;
+            ep.steps = t + 1;
+            return ep;
+        }
+    }
+    ep.steps = max_steps;
+    ep
+}
+
+/// Runs `episodes` episodes in parallel; results are in episode order whatever the thread count.
+/// `make` builds each episode's controller from a seed of its own.
+/// With `trace` (the configuration's name, which each line carries), each episode's trace lines
+/// are returned too, in order.
+pub fn run_many<W: World, C: Controller<W>>(
+    m: &Mission<W>,
+    episodes: usize,
+    seed: u64,
+    max_steps: u32,
+    trace: Option<&str>,
+    make: impl Fn(u64) -> C + Sync,
+) -> (Vec<Episode>, String)
+where
+    W::Scenario: Sync,
+{
+    run_range(m, 0..episodes, seed, max_steps, trace, &make)
+}
+
+/// Episodes `range` of a run seeded `seed`, in parallel, in order.
+pub(super) fn run_range<W: World, C: Controller<W>>(
+    m: &Mission<W>,
+    range: std::ops::Range<usize>,
+    seed: u64,
+    max_steps: u32,
+    trace: Option<&str>,
+    make: &(impl Fn(u64) -> C + Sync),
+) -> (Vec<Episode>, String)
+where
+    W::Scenario: Sync,
+{
+    let results: Vec<(Episode, String)> = range
+        .into_par_iter()
+        .map(|i| {
+            if crate::interrupt::requested() {
+                return (Episode::default(), String::new());
+            }
+            let world = m.world(episode_seed(seed, i));
+            // The controller's own randomness is drawn apart from the world's.
+            let mut ctl = make(episode_seed(seed ^ 0xC0FFEE, i));
+            let mut buf = String::new();
+            let mut line = |tick: Tick<W::Trace>| {
+                if let Some(config) = trace {
+                    tick.write_line(m, config, i, &mut buf)
+                }
+            };
+            let record: Option<&mut OnTick<W>> = trace.is_some().then_some(&mut line);
+            let ep = run_episode(m, world, &mut ctl, max_steps, record, None);
+            (ep, buf)
+        })
+        .collect();
+    let mut all = String::new();
+    let eps = results
+        .into_iter()
+        .map(|(e, t)| {
+            all.push_str(&t);
+            e
+        })
+        .collect();
+    (eps, all)
+}
+
+/// An episode looks for a request to stop every this many ticks.
+const INTERRUPT_TICKS: u32 = 4096;
+
+/// Episodes are run this many at a time: memory stays bounded however many are asked for.
+const CHUNK: usize = 4096;
+
+/// Runs `episodes` episodes, a chunk at a time, and tallies them; trace lines go to `trace` as each
+/// chunk finishes, in episode order.
+pub(super) fn tally_many<W: World, C: Controller<W>>(
+    m: &Mission<W>,
+    config: &str,
+    episodes: usize,
+    seed: u64,
+    max_steps: u32,
+    trace: &mut Option<&mut dyn std::io::Write>,
+    make: impl Fn(u64) -> C + Sync,
+) -> Result<Tally, String>
+where
+    W::Scenario: Sync,
+{
+    let mut t = Tally::default();
+    for start in (0..episodes).step_by(CHUNK) {
+        let range = start..(start + CHUNK).min(episodes);
+        let (eps, lines) = run_range(
+            m,
+            range,
+            seed,
+            max_steps,
+            trace.is_some().then_some(config),
+            &make,
+        );
+        if crate::interrupt::requested() {
+            return Err(crate::interrupt::MESSAGE.to_string());
+        }
+        eps.iter().for_each(|e| t.add(e));
+        if let Some(w) = trace.as_mut() {
+            w.write_all(lines.as_bytes())
+                .map_err(|e| format!("cannot write the trace: {e}"))?;
+        }
+    }
+    Ok(t)
+}

@@ -1,0 +1,200 @@
+//! Evaluation: episodes of a compiled tree in a world, and the paper's metrics (Tables 5 and 6):
+//! ACC violations, violation steps, time to completion, success and terminal outcomes (deaths).
+
+mod btlog;
+mod episode;
+mod policies;
+mod report;
+mod tally;
+
+pub use btlog::btlog;
+pub use episode::{run_episode, run_many, Episode, OnFrame, OnTick, Tick};
+pub use report::{report_md, report_text, Report};
+pub use tally::{summarise, Row, Tally};
+
+use crate::chain::Bt;
+use crate::compiled::Compiled;
+use crate::ir::Program;
+use crate::project::scenario_path;
+use crate::rng::episode_seed;
+use crate::runtime::policy::Policy;
+use crate::runtime::{External, ExternalPolicy, Learned, Mission, Pick, Scripted};
+use crate::world::{load_scenario, Scenario, World};
+use episode::tally_many;
+use policies::{load_policies, Selected};
+use std::path::Path;
+
+pub use crate::options::{Configs, EvalOptions};
+
+pub struct Evaluation {
+    pub report: Report,
+    /// What the user should know: configurations left out for want of policies.
+    pub notes: Vec<String>,
+}
+
+/// Shows one rendered frame: the world as text with a status line under it.
+pub type Render<'a> = dyn FnMut(&str) + 'a;
+
+/// Evaluates a compiled tree in world `W`: each configuration asked for, with its trained policies,
+/// over the same episodes, run a chunk at a time (memory stays bounded however many). With
+/// `render`, the first configuration's first episode is shown frame by frame first; with `trace`,
+/// one JSON line per tick of every episode is written there, configuration by configuration.
+pub fn evaluate<W: World>(
+    c: &Compiled,
+    o: &EvalOptions,
+    render: Option<&mut Render>,
+    mut trace: Option<&mut dyn std::io::Write>,
+) -> Result<Evaluation, String> {
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
+    let (
+        mission,
+        Selected {
+            configs,
+            policies,
+            notes,
+        },
+    ) = prepare::<W>(tree, p, bt, o, &[])?;
+    let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
+    fn learned(ps: &[Option<Policy>], pick: Pick, seed: u64) -> Learned<'_> {
+        Learned::new(ps.iter().map(Option::as_ref).collect(), pick, seed)
+    }
+    if let Some(show) = render {
+        let world = mission.world(episode_seed(o.seed, 0));
+        let mut frame = |w: &W, action: Option<&str>| {
+            show(&format!(
+                "{}{} t={} action={} {}",
+                w.render(),
+                configs[0],
+                w.tick(),
+                action.unwrap_or("-"),
+                w.status()
+            ))
+        };
+        let ctl_seed = episode_seed(o.seed ^ 0xC0FFEE, 0);
+        match &policies[0] {
+            None => run_episode(
+                &mission,
+                world,
+                &mut Scripted,
+                max_steps,
+                None,
+                Some(&mut frame),
+            ),
+            Some(ps) => run_episode(
+                &mission,
+                world,
+                &mut learned(ps, o.pick, ctl_seed),
+                max_steps,
+                None,
+                Some(&mut frame),
+            ),
+        };
+    }
+    let mut rows = Vec::new();
+    for (c, pols) in configs.iter().zip(&policies) {
+        let sink = &mut trace;
+        let tally = match pols {
+            None => tally_many(&mission, c, o.episodes, o.seed, max_steps, sink, |_| {
+                Scripted
+            })?,
+            Some(ps) => tally_many(&mission, c, o.episodes, o.seed, max_steps, sink, |seed| {
+                learned(ps, o.pick, seed)
+            })?,
+        };
+        rows.push(tally.row(c));
+    }
+    let report = Report {
+        scenario: o.scenario.report_value(),
+        episodes: o.episodes,
+        seed: o.seed,
+        rows,
+        outcome_heading: p.world.outcome_heading,
+    };
+    Ok(Evaluation { report, notes })
+}
+
+/// Evaluates one configuration in which the learned actions named in `policies` act on those
+/// policies from outside btc (a Python callable), and the configuration's other learned actions
+/// on their trained `.btp` files from `o.policies`, picked as `o.pick` says. `o.configs` must name
+/// the configuration. Episodes run on rayon's pool as `evaluate`'s do: a caller whose policies keep
+/// state of their own (a random generator) runs this on a one-thread pool to keep the order of
+/// their calls fixed.
+pub fn evaluate_external<W: World>(
+    c: &Compiled,
+    o: &EvalOptions,
+    policies: &[(&str, &dyn ExternalPolicy)],
+) -> Result<Evaluation, String>
+where
+    W::Scenario: Sync,
+{
+    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
+    let Configs::One(config) = &o.configs else {
+        return Err("policies given from outside btc act in one configuration: name it".into());
+    };
+    let specs = crate::spec::specs(p, bt).specs;
+    let learned: Vec<&str> = specs
+        .iter()
+        .filter(|s| &s.config == config)
+        .map(|s| s.action.as_str())
+        .collect();
+    if learned.is_empty() {
+        // An unknown configuration is the error to report (`scripted` has no learned actions).
+        prepare::<W>(tree, p, bt, o, &[])?;
+    }
+    let mut external: Vec<Option<&dyn ExternalPolicy>> = vec![None; p.actions.len()];
+    for (name, policy) in policies {
+        match p.action_by_name(name).filter(|_| learned.contains(name)) {
+            Some(a) => external[a.0 as usize] = Some(*policy),
+            None => {
+                return Err(format!(
+                    "`{name}` is not a learned action of configuration `{config}`; its learned actions are: {}",
+                    learned.join(", ")
+                ))
+            }
+        }
+    }
+    let outside: Vec<&str> = policies.iter().map(|(n, _)| *n).collect();
+    let (mission, selected) = prepare::<W>(tree, p, bt, o, &outside)?;
+    let trained = (selected.policies.into_iter().next().flatten())
+        .unwrap_or_else(|| vec![None; p.actions.len()]);
+    let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
+    let tally = tally_many(
+        &mission,
+        config,
+        o.episodes,
+        o.seed,
+        max_steps,
+        &mut None,
+        |seed| {
+            External::new(
+                external.clone(),
+                Learned::new(trained.iter().map(Option::as_ref).collect(), o.pick, seed),
+            )
+        },
+    )?;
+    Ok(Evaluation {
+        report: Report {
+            scenario: o.scenario.report_value(),
+            episodes: o.episodes,
+            seed: o.seed,
+            rows: vec![tally.row(config)],
+            outcome_heading: p.world.outcome_heading,
+        },
+        notes: Vec::new(),
+    })
+}
+
+/// What `evaluate`, `evaluate_external` and `btlog` run: the tree in the scenario the options
+/// name, and the configurations they select with their policies (but those of the actions named
+/// in `outside`).
+fn prepare<W: World>(
+    tree: &Path,
+    p: &Program,
+    bt: &Bt,
+    o: &EvalOptions,
+    outside: &[&str],
+) -> Result<(Mission<W>, Selected), String> {
+    let scenario = load_scenario::<W>(p.world, &scenario_path(tree, p.world.name, &o.scenario)?)?;
+    let selected = load_policies::<W>(p, bt, tree, &o.policies, &o.configs, outside)?;
+    Ok((Mission::<W>::new(p, bt, scenario)?, selected))
+}

@@ -1,0 +1,128 @@
+//! Which configurations to evaluate, and each one's policies: found, checked against the tree's
+//! specs and the scenario they trained in, or left out with a note.
+
+use crate::chain::Bt;
+use crate::ir::Program;
+use crate::options::{Configs, ALL, SCRIPTED};
+use crate::project::numbered_scenario;
+use crate::runtime::policy::{self, Policy};
+use crate::world::{Scenario, World};
+use std::collections::hash_map::{Entry, HashMap};
+use std::path::Path;
+
+/// One configuration's policies, by action id; `None` for `scripted`.
+pub(super) type PolicySet = Option<Vec<Option<Policy>>>;
+
+pub(super) struct Selected {
+    pub(super) configs: Vec<String>,
+    pub(super) policies: Vec<PolicySet>,
+    pub(super) notes: Vec<String>,
+}
+
+/// The configurations to evaluate and, for learned ones, each action's policy (by action id),
+/// but for the actions named in `outside`, whose policies the caller has. A policy trained for
+/// another spec or in another version of its training scenario is always refused.
+pub(super) fn load_policies<W: World>(
+    p: &Program,
+    bt: &Bt,
+    tree: &Path,
+    dir: &Path,
+    which: &Configs,
+    outside: &[&str],
+) -> Result<Selected, String> {
+    let specs = crate::spec::specs(p, bt).specs;
+    let mut training: HashMap<u32, W::Scenario> = HashMap::new();
+    let mut names: Vec<String> = Vec::new();
+    for s in &specs {
+        if !names.contains(&s.config) {
+            names.push(s.config.clone());
+        }
+    }
+    let wanted: Vec<Option<String>> = match which {
+        Configs::All => std::iter::once(None)
+            .chain(names.iter().cloned().map(Some))
+            .collect(),
+        Configs::Scripted => vec![None],
+        Configs::One(c) if names.contains(c) => vec![Some(c.clone())],
+        Configs::One(c) => {
+            let mut all = vec![SCRIPTED.to_string(), ALL.to_string()];
+            all.extend(names.iter().cloned());
+            return Err(format!(
+                "unknown configuration `{c}`: this tree has {}",
+                all.join(", ")
+            ));
+        }
+    };
+    let (mut configs, mut sets, mut notes) = (Vec::new(), Vec::new(), Vec::new());
+    for c in wanted {
+        let Some(c) = c else {
+            configs.push(SCRIPTED.to_string());
+            sets.push(None);
+            continue;
+        };
+        let mut set: Vec<Option<Policy>> = vec![None; p.actions.len()];
+        let mut missing = Vec::new();
+        for s in specs
+            .iter()
+            .filter(|s| s.config == c && !outside.contains(&s.action.as_str()))
+        {
+            let path = policy::policy_path(dir, &s.action, &s.config);
+            if !path.exists() {
+                missing.push(s.action.clone());
+                continue;
+            }
+            let a = p
+                .action_by_name(&s.action)
+                .expect("specs name actions of the program");
+            let scenario = match s.scenario {
+                Some(n) => {
+                    if let Entry::Vacant(slot) = training.entry(n) {
+                        slot.insert(numbered_scenario::<W>(tree, p.world, n)?);
+                    }
+                    training.get(&n).map(|s| s.contents())
+                }
+                None => None,
+            };
+            let retrain =
+                retrain_command(tree, dir, &format!(" --action {} --config {c}", s.action));
+            set[a.0 as usize] = Some(policy::load_for(
+                dir,
+                s,
+                p.world.version,
+                scenario.as_deref(),
+                &retrain,
+            )?);
+        }
+        if !missing.is_empty() {
+            let msg = format!(
+                "no trained policy for {} in configuration `{c}` under `{}`; train with: {}",
+                missing.join(", "),
+                dir.display(),
+                retrain_command(tree, dir, &format!(" --config {c}"))
+            );
+            if *which == Configs::All {
+                notes.push(msg);
+                continue;
+            }
+            return Err(msg);
+        }
+        configs.push(c);
+        sets.push(Some(set));
+    }
+    Ok(Selected {
+        configs,
+        policies: sets,
+        notes,
+    })
+}
+
+/// The `btc train` command that trains `tree`'s policies into `dir`, with `what` (e.g.
+/// ` --config nr_ee`) selecting which.
+fn retrain_command(tree: &Path, dir: &Path, what: &str) -> String {
+    let out = if dir == crate::project::default_policy_dir(tree) {
+        String::new()
+    } else {
+        format!(" --out {}", dir.display())
+    };
+    format!("btc train {}{what}{out}", tree.display())
+}

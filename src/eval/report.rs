@@ -1,0 +1,75 @@
+//! The evaluation table, as text, Markdown or JSON.
+
+use super::tally::Row;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+#[derive(Serialize)]
+pub struct Report {
+    /// The scenario's number, or its file name when given as a path.
+    pub scenario: serde_json::Value,
+    pub episodes: usize,
+    pub seed: u64,
+    pub rows: Vec<Row>,
+    /// What the world calls episodes that ended in an outcome (the `death_pct` column).
+    #[serde(skip)]
+    pub outcome_heading: &'static str,
+}
+
+pub fn report_text(r: &Report) -> String {
+    let mut s = format!(
+        "scenario {}: {} episodes, seed {}\n",
+        r.scenario, r.episodes, r.seed
+    );
+    let _ = writeln!(
+        s,
+        "{:<12} {:>13} {:>18} {:>20} {:>8} {:>7}",
+        "config",
+        "ACC viol. %",
+        "viol. steps (SD)",
+        "completion (SD)",
+        "success",
+        r.outcome_heading
+    );
+    for row in &r.rows {
+        let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
+        let completion = if row.completion_steps_mean.is_some() {
+            format!("{cm:>10.1} ({csd:>6.1})")
+        } else {
+            format!("{:>10} {:>8}", "-", "")
+        };
+        let _ = writeln!(
+            s,
+            "{:<12} {vp:>12.1}% {vm:>9.1} ({vsd:>6.1}) {completion} {ok:>7.1}% {dead:>6.1}%",
+            row.config
+        );
+    }
+    s
+}
+
+pub fn report_md(r: &Report) -> String {
+    let mut s = format!(
+        "Scenario {} ({} episodes, seed {})\n\n",
+        r.scenario, r.episodes, r.seed
+    );
+    let mut heading = r.outcome_heading.to_string();
+    if let Some(first) = heading.get_mut(..1) {
+        first.make_ascii_uppercase();
+    }
+    let _ = writeln!(s, "| Configuration | ACC violations (% episodes) | ACC violation steps, mean | SD | Time to completion, mean | SD | Success % | {heading} % |");
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for row in &r.rows {
+        let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
+        let completion = if row.completion_steps_mean.is_some() {
+            format!("{cm:.1} | {csd:.1}")
+        } else {
+            "- | -".to_string()
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {vp:.1}% | {vm:.1} | {vsd:.1} | {completion} | {ok:.1}% | {dead:.1}% |",
+            row.config
+        );
+    }
+    s
+}
