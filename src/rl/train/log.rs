@@ -1,0 +1,163 @@
+//! A run's training log: one CSV row per rollout, and the check that a finished run's log is
+//! the one its checkpoint was written with.
+
+use super::LearnerState;
+use crate::files::{self, Kind};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LogRow {
+    pub rollout: u64,
+    pub timesteps: u64,
+    pub episodes: u64,
+    pub ep_rew_mean: f64,
+    pub ep_len_mean: f64,
+    pub policy_loss: f64,
+    pub value_loss: f64,
+    pub entropy: f64,
+    pub approx_kl: f64,
+    pub clip_fraction: f64,
+    pub steps_per_s: f64,
+}
+
+/// The log's columns: everything in a row but its wall-clock speed, so that a run's log is the same
+/// bytes however fast the machine (and an interrupted run's, resumed, the uninterrupted run's).
+pub const CSV_HEADER: &str =
+    "rollout,timesteps,episodes,ep_rew_mean,ep_len_mean,policy_loss,value_loss,entropy,approx_kl,clip_fraction";
+
+impl LogRow {
+    pub(super) fn csv(&self) -> String {
+        format!(
+            "{},{},{},{:.4},{:.2},{:.6},{:.4},{:.5},{:.6},{:.5}",
+            self.rollout,
+            self.timesteps,
+            self.episodes,
+            self.ep_rew_mean,
+            self.ep_len_mean,
+            self.policy_loss,
+            self.value_loss,
+            self.entropy,
+            self.approx_kl,
+            self.clip_fraction,
+        )
+    }
+
+    /// A row of a log; logs of earlier versions had an 11th column, the steps per second.
+    pub(super) fn parse(line: &str) -> Option<LogRow> {
+        let f: Vec<f64> = line
+            .split(',')
+            .map(|x| x.parse().ok())
+            .collect::<Option<_>>()?;
+        (f.len() == 10 || f.len() == 11).then(|| LogRow {
+            rollout: f[0] as u64,
+            timesteps: f[1] as u64,
+            episodes: f[2] as u64,
+            ep_rew_mean: f[3],
+            ep_len_mean: f[4],
+            policy_loss: f[5],
+            value_loss: f[6],
+            entropy: f[7],
+            approx_kl: f[8],
+            clip_fraction: f[9],
+            steps_per_s: f.get(10).copied().unwrap_or(0.0),
+        })
+    }
+
+    /// Every figure of the row is a number (not NaN or infinite).
+    pub(super) fn finite(&self) -> bool {
+        [
+            self.ep_rew_mean,
+            self.ep_len_mean,
+            self.policy_loss,
+            self.value_loss,
+            self.entropy,
+            self.approx_kl,
+            self.clip_fraction,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
+    }
+}
+
+pub fn read_log(path: &Path) -> Vec<LogRow> {
+    files::read(path, Kind::Log)
+        .ok()
+        .and_then(|b| String::from_utf8(b).ok())
+        .map(|t| t.lines().skip(1).filter_map(LogRow::parse).collect())
+        .unwrap_or_default()
+}
+
+pub fn log_path(dir: &Path, stem: &str) -> PathBuf {
+    dir.join(format!("{stem}.csv"))
+}
+
+/// A finished run's log against its checkpoint: the header, one row per rollout in order, each
+/// line as the run writes it, the last at the checkpoint's steps and episodes, and the best mean
+/// reward among its rows.
+pub(super) fn check_log(path: &Path, text: &[u8], st: &LearnerState) -> Result<(), String> {
+    let bad = |what: String| {
+        Err(format!(
+            "`{}` is not the log its run's checkpoint was written with: {what}",
+            path.display()
+        ))
+    };
+    let Ok(text) = std::str::from_utf8(text) else {
+        return bad("it is not text".into());
+    };
+    let mut lines = text.split_terminator('\n');
+    if lines.next() != Some(CSV_HEADER) {
+        return bad("its first line is not the log's header".into());
+    }
+    let mut rows = 0u64;
+    let mut last: Option<LogRow> = None;
+    let mut best: Option<f64> = None;
+    for (i, line) in lines.enumerate() {
+        // Logs from before 2026-12-15 end their rows with the steps per second.
+        let row = LogRow::parse(line).filter(|r| {
+            let csv = r.csv();
+            line == csv
+                || line
+                    .strip_prefix(&csv)
+                    .is_some_and(|speed| speed.starts_with(','))
+        });
+        let Some(row) = row else {
+            return bad(format!("line {} is not a row as btc writes them", i + 2));
+        };
+        if row.rollout != i as u64 + 1 {
+            return bad(format!(
+                "line {} is rollout {}, not {}",
+                i + 2,
+                row.rollout,
+                i + 1
+            ));
+        }
+        if row.episodes > 0 && best.is_none_or(|b| row.ep_rew_mean > b) {
+            best = Some(row.ep_rew_mean);
+        }
+        rows += 1;
+        last = Some(row);
+    }
+    if rows != st.rollouts {
+        return bad(format!(
+            "{rows} rows, the checkpoint was written after {} rollouts",
+            st.rollouts
+        ));
+    }
+    if let Some(l) = &last {
+        if l.timesteps != st.done {
+            return bad(format!(
+                "its last row is at {} steps, the checkpoint at {}",
+                l.timesteps, st.done
+            ));
+        }
+    }
+    let shown = |b: Option<f64>| b.map(|b| format!("{b:.4}"));
+    if shown(best) != shown(st.best) {
+        return bad(format!(
+            "its best mean reward is {}, the checkpoint's {}",
+            shown(best).unwrap_or_else(|| "none".into()),
+            shown(st.best).unwrap_or_else(|| "none".into())
+        ));
+    }
+    Ok(())
+}
