@@ -146,17 +146,22 @@ impl AccTables {
     pub fn acc_of(&self, bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
         use petgraph::visit::EdgeRef;
         use petgraph::Direction;
-        // Per node reached from below: the highest child index reached, +1.
+        // Per node reached from below: the highest child index reached, +1. Action nodes are
+        // leaves, so a node is first reached once, when its entry is made: then its parents wait.
         let mut reached: HashMap<NodeId, u32> = HashMap::new();
         let mut stack: Vec<NodeId> = self.action_nodes[action.0 as usize].clone();
-        let mut seen: std::collections::HashSet<NodeId> = stack.iter().copied().collect();
         while let Some(n) = stack.pop() {
             for e in bt.graph.edges_directed(n, Direction::Incoming) {
-                let parent = e.source();
-                let r = reached.entry(parent).or_insert(0);
-                *r = (*r).max(*e.weight() + 1);
-                if seen.insert(parent) {
-                    stack.push(parent);
+                let (parent, here) = (e.source(), *e.weight() + 1);
+                match reached.entry(parent) {
+                    std::collections::hash_map::Entry::Vacant(v) => {
+                        v.insert(here);
+                        stack.push(parent);
+                    }
+                    std::collections::hash_map::Entry::Occupied(mut o) => {
+                        let r = o.get_mut();
+                        *r = (*r).max(here);
+                    }
                 }
             }
         }

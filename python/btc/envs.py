@@ -183,8 +183,13 @@ class VecEnv(gym.vector.VectorEnv):
         observations (where each step left its environment before any autoreset: the ended
         episode's last observation, else the same row as the observations). The arrays are
         overwritten by the next step."""
+        return self._step_checked(integer_actions(actions, self.num_envs, self.single_action_space.n))
+
+    def _step_checked(self, actions: np.ndarray):
+        """`step_arrays` for actions `integer_actions` has checked already (the SB3 `VecEnv`
+        checks them in `step_async`, where SB3 expects the error)."""
         b = self._b
-        b.actions[:] = integer_actions(actions, self.num_envs, self.single_action_space.n)
+        b.actions[:] = actions
         self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
         return b.obs, b.rewards, b.flags, b.final_obs, b.actions
 

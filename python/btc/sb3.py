@@ -53,7 +53,7 @@ class VecEnv(_SB3VecEnv):
         self._actions = integer_actions(actions, self.num_envs, self.btc.single_action_space.n)
 
     def step_wait(self):
-        obs, rewards, flags, final_obs, _ = self.btc.step_arrays(self._actions)
+        obs, rewards, flags, final_obs, _ = self.btc._step_checked(self._actions)
         terminated = flags[:, 0].astype(bool)
         truncated = flags[:, 1].astype(bool)
         dones = terminated | truncated

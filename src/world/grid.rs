@@ -518,3 +518,31 @@ mod tests {
         assert!(checked[0] > 300 && checked[1] > 300, "{checked:?}");
     }
 }
+
+/// The cells something stands on, marked for the length of one search and cleared after it, so
+/// that a search asks "is anyone there?" of a grid rather than of a list. Kept between searches,
+/// it allocates only when the grid grows.
+#[derive(Clone, Debug, Default)]
+pub struct Occupancy {
+    marked: Vec<bool>,
+}
+
+impl Occupancy {
+    /// Runs `f` with `cells` (indices into a grid of `len` cells) marked, and clears them after.
+    pub fn with<R>(
+        &mut self,
+        len: usize,
+        cells: impl Iterator<Item = usize> + Clone,
+        f: impl FnOnce(&[bool]) -> R,
+    ) -> R {
+        self.marked.resize(len, false);
+        for i in cells.clone() {
+            self.marked[i] = true;
+        }
+        let r = f(&self.marked);
+        for i in cells {
+            self.marked[i] = false;
+        }
+        r
+    }
+}

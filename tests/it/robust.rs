@@ -195,19 +195,10 @@ fn entities_are_never_placed_on_one_another() {
                 let e = r.expect_err(at);
                 assert_eq!(e.code, "S0010", "{e}");
                 assert!(e.message.contains("stand on one another"), "{e}");
-                let path = match &e.at {
-                    btc::world::Where::Path(p) => p
-                        .iter()
-                        .map(|k| format!("{k:?}"))
-                        .collect::<Vec<_>>()
-                        .join("."),
-                    other => panic!("{other:?}"),
-                };
                 let (field, index) = at.split_once('.').unwrap();
-                assert!(
-                    path.contains(field) && path.contains(index),
-                    "{path} for {at}"
-                );
+                use btc::world::{Key, Where};
+                let want = Where::Path(vec![Key::Field(field), Key::Index(index.parse().unwrap())]);
+                assert_eq!(e.at, want, "{e} for {at}");
             }
             None => {
                 let s = r.unwrap();

@@ -4,7 +4,7 @@ use super::arena::Arena;
 use super::rules::*;
 use super::scenario::{Facing, Range, Scenario};
 use crate::rng::Rng;
-use crate::world::grid::{Dir, Pos, Router};
+use crate::world::grid::{Dir, Occupancy, Pos, Router};
 use std::sync::Arc;
 
 #[derive(Clone, Debug)]
@@ -58,7 +58,7 @@ pub struct Minecraft {
     router: Router,
     /// Per arena cell, whether an entity stands there, while a search runs (else all false): one
     /// lookup instead of a scan of every entity for each cell the search enters.
-    occupied: Vec<bool>,
+    occupied: Occupancy,
 }
 
 impl Minecraft {
@@ -145,7 +145,7 @@ impl Minecraft {
             damage_dealt: 0.0,
             sensors: vec![0.0; super::vocabulary::VOCABULARY.slot_count()],
             router: Router::default(),
-            occupied: Vec::new(),
+            occupied: Occupancy::default(),
         };
         w.separate(scenario);
         w.sense();
@@ -382,7 +382,7 @@ impl Minecraft {
     }
 
     /// The arena index of every entity's cell.
-    fn entity_cells(&self) -> impl Iterator<Item = usize> + '_ {
+    fn entity_cells(&self) -> impl Iterator<Item = usize> + Clone + '_ {
         let a = &self.arena;
         self.hostiles
             .iter()
@@ -396,15 +396,8 @@ impl Minecraft {
     pub(super) fn route<R>(&mut self, f: impl FnOnce(&Minecraft, &[bool], &mut Router) -> R) -> R {
         let mut router = std::mem::take(&mut self.router);
         let mut occupied = std::mem::take(&mut self.occupied);
-        let a = &self.arena;
-        occupied.resize(a.tiles.len(), false);
-        for i in self.entity_cells() {
-            occupied[i] = true;
-        }
-        let r = f(self, &occupied, &mut router);
-        for i in self.entity_cells() {
-            occupied[i] = false;
-        }
+        let cells = self.arena.tiles.len();
+        let r = occupied.with(cells, self.entity_cells(), |o| f(self, o, &mut router));
         self.occupied = occupied;
         self.router = router;
         r

@@ -5,7 +5,7 @@ use super::layout::Layout;
 use super::rules::*;
 use super::scenario::{Range, Scenario};
 use crate::rng::Rng;
-use crate::world::grid::{Pos, Router};
+use crate::world::grid::{Occupancy, Pos, Router};
 use std::sync::Arc;
 
 /// A person walking their route back and forth.
@@ -63,7 +63,7 @@ pub struct Warehouse {
     /// Reused search buffers.
     pub(super) router: Router,
     /// Per floor cell, whether a person stands there, while a search runs (else all false).
-    pub(super) people_at: Vec<bool>,
+    pub(super) people_at: Occupancy,
 }
 
 fn draw(rng: &mut Rng, x: Range, z: Range) -> Pos {
@@ -127,7 +127,7 @@ impl Warehouse {
             outcome: None,
             sensors: vec![0.0; super::vocabulary::VOCABULARY.slot_count()],
             router: Router::default(),
-            people_at: Vec::new(),
+            people_at: Occupancy::default(),
         };
         w.sense();
         w

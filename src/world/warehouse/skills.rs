@@ -86,31 +86,26 @@ fn go_to(w: &mut Warehouse, place: Place) -> Act {
     let mut router = std::mem::take(&mut w.router);
     let mut people_at = std::mem::take(&mut w.people_at);
     let l = &*w.layout;
-    people_at.resize(l.cells(), false);
-    let people: Vec<usize> = w.people.iter().map(|h| l.idx(h.pos())).collect();
-    for &i in &people {
-        people_at[i] = true;
-    }
-    let free = |q: Pos| l.tile(q) != Tile::Blocked && !people_at[l.idx(q)];
-    let descent = router.descent(l, &goals, me, |q| q == me || free(q));
-    let goal = goals
-        .iter()
-        .min_by_key(|g| g.manhattan(me))
-        .copied()
-        .unwrap_or(me);
-    let prefer_x = (goal.x - me.x).abs() >= (goal.z - me.z).abs();
-    let act = descent.map_or(Act::Fail, |descent| {
-        Dir::ALL
-            .into_iter()
-            .zip(descent.downhill)
-            .filter(|&(d, down)| down && free(me.step(d)))
-            .map(|(d, _)| d)
-            .max_by_key(|d| (matches!(d, Dir::East | Dir::West) == prefer_x) as u8)
-            .map_or(Act::Fail, |d| Act::Do(Control::Move(d)))
+    let people = w.people.iter().map(|h| l.idx(h.pos()));
+    let act = people_at.with(l.cells(), people, |people_at| {
+        let free = |q: Pos| l.tile(q) != Tile::Blocked && !people_at[l.idx(q)];
+        let descent = router.descent(l, &goals, me, |q| q == me || free(q));
+        let goal = goals
+            .iter()
+            .min_by_key(|g| g.manhattan(me))
+            .copied()
+            .unwrap_or(me);
+        let prefer_x = (goal.x - me.x).abs() >= (goal.z - me.z).abs();
+        descent.map_or(Act::Fail, |descent| {
+            Dir::ALL
+                .into_iter()
+                .zip(descent.downhill)
+                .filter(|&(d, down)| down && free(me.step(d)))
+                .map(|(d, _)| d)
+                .max_by_key(|d| (matches!(d, Dir::East | Dir::West) == prefer_x) as u8)
+                .map_or(Act::Fail, |d| Act::Do(Control::Move(d)))
+        })
     });
-    for &i in &people {
-        people_at[i] = false;
-    }
     w.people_at = people_at;
     w.router = router;
     act
