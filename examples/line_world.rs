@@ -155,9 +155,11 @@ impl World for Line {
             _ => Act::Fail,
         }
     }
-    fn primitive(i: usize) -> Control {
-        [Control::Back, Control::Stay, Control::Walk][i]
-    }
+    const PRIMITIVES: &'static [(&'static str, Control)] = &[
+        ("back", Control::Back),
+        ("stay", Control::Stay),
+        ("walk", Control::Walk),
+    ];
     fn idle() -> Control {
         Control::Stay
     }

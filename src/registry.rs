@@ -140,7 +140,7 @@ impl Worlds {
         W::Scenario: Sync,
         crate::runtime::Mission<W>: Sync,
     {
-        let mut problems = world.problems();
+        let mut problems = crate::world::registration_problems::<W>(world);
         if self.get(world.name).is_some() {
             problems.push(format!(
                 "a world named `{}` is registered already",
@@ -148,7 +148,7 @@ impl Worlds {
             ));
         }
         if !problems.is_empty() {
-            return Err(refused(world.name, &problems));
+            return Err(crate::world::refused(world.name, &problems));
         }
         self.drivers.push(Arc::new(Of::<W> {
             world,
@@ -187,18 +187,4 @@ impl Worlds {
     pub fn names(&self) -> Vec<&'static str> {
         self.drivers.iter().map(|d| d.vocabulary().name).collect()
     }
-}
-
-/// A registration refused: each problem on a line of its own.
-fn refused(name: &str, problems: &[String]) -> String {
-    let mut out = format!(
-        "world `{name}` cannot be registered: its vocabulary has {} problem{}",
-        problems.len(),
-        if problems.len() == 1 { "" } else { "s" }
-    );
-    for p in problems {
-        out.push_str("\n  - ");
-        out.push_str(p);
-    }
-    out
 }

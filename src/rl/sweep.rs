@@ -279,10 +279,14 @@ impl Trainers {
         W::Scenario: Sync,
     {
         let name = world.name;
+        let mut problems = crate::world::registration_problems::<W>(world);
         if self.by_name.iter().any(|(n, _)| *n == name) {
-            return Err(format!(
+            problems.push(format!(
                 "training for a world named `{name}` is registered already"
             ));
+        }
+        if !problems.is_empty() {
+            return Err(crate::world::refused(name, &problems));
         }
         self.by_name.push((
             name,

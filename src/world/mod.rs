@@ -85,6 +85,42 @@ fn read_scenario_file(path: &Path) -> Result<String, String> {
     String::from_utf8(bytes).map_err(|e| format!("scenario `{at}` is not UTF-8 text [S0004]: {e}"))
 }
 
+/// Every problem that keeps world `W` from registering with vocabulary `world`: the vocabulary's
+/// own ([`Vocabulary::problems`]), then a disagreement with `W`'s primitives.
+pub fn registration_problems<W: World>(world: &Vocabulary) -> Vec<String> {
+    let mut problems = world.problems();
+    problems.extend(primitives_disagree::<W>(world));
+    problems
+}
+
+/// A registration refused: each problem on a line of its own.
+pub fn refused(name: &str, problems: &[String]) -> String {
+    let mut out = format!(
+        "world `{name}` cannot be registered: its vocabulary has {} problem{}",
+        problems.len(),
+        if problems.len() == 1 { "" } else { "s" }
+    );
+    for p in problems {
+        out.push_str("\n  - ");
+        out.push_str(p);
+    }
+    out
+}
+
+/// What is wrong between `W`'s [`World::PRIMITIVES`] and the primitive actions of `world`, the
+/// vocabulary it is registered with; `None` when they agree (or `W` has no table).
+fn primitives_disagree<W: World>(world: &Vocabulary) -> Option<String> {
+    let names: Vec<&str> = W::PRIMITIVES.iter().map(|(n, _)| *n).collect();
+    if names.is_empty() || names == world.primitive_actions {
+        return None;
+    }
+    Some(format!(
+        "the world's primitives are {} and its vocabulary lists {}: they must be the same, in one order",
+        names.join(", "),
+        world.primitive_actions.join(", ")
+    ))
+}
+
 /// Reads a scenario file for world `W` registered as `world`: [`Scenario::load`], then the
 /// registration's own check.
 pub fn load_scenario<W: World>(
@@ -371,8 +407,15 @@ pub trait World: Sized + Send + 'static {
     fn skill(r: SkillRef) -> Self::Skill;
     /// This tick's control of a scripted skill. Skills may keep memory in the world (a waypoint).
     fn act(&mut self, skill: Self::Skill) -> Act<Self::Control>;
-    /// Primitive `i` of the policies' Discrete action space (the vocabulary's `primitive_actions`).
-    fn primitive(i: usize) -> Self::Control;
+    /// The policies' Discrete action space: each primitive's name, as the vocabulary's
+    /// `primitive_actions` lists it, and its control, in that order. The registry refuses a world
+    /// whose table and vocabulary disagree, so neither can drift from the other. A world whose
+    /// primitives come with its registration (Python's) leaves it empty and writes `primitive`.
+    const PRIMITIVES: &'static [(&'static str, Self::Control)] = &[];
+    /// Primitive `i` of the policies' Discrete action space: by default, `PRIMITIVES[i]`'s.
+    fn primitive(i: usize) -> Self::Control {
+        Self::PRIMITIVES[i].1
+    }
     /// The control of a tick in which no action runs.
     fn idle() -> Self::Control;
     /// A learned action's observation (the vocabulary's `observation_size` floats); `about` is the

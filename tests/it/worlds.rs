@@ -154,6 +154,7 @@ fn the_registry_refuses_a_bad_vocabulary_with_every_problem_listed() {
         "0 primitive actions: a policy's action space needs 1 to 256",
         "the observation has no entries",
         "the version is empty",
+        "the world's primitives are north, east, south, west, stay and its vocabulary lists ",
         "a world named `warehouse` is registered already",
     ];
     assert_eq!(problems.len(), expected.len(), "{e}");
@@ -161,7 +162,7 @@ fn the_registry_refuses_a_bad_vocabulary_with_every_problem_listed() {
         assert!(line.contains(want), "`{line}` should say `{want}`:\n{e}");
     }
     assert!(
-        e.starts_with("world `warehouse` cannot be registered: its vocabulary has 11 problems"),
+        e.starts_with("world `warehouse` cannot be registered: its vocabulary has 12 problems"),
         "{e}"
     );
     // Nothing was registered.
@@ -188,4 +189,38 @@ fn a_tree_runs_only_in_the_registration_it_was_checked_against() {
         e,
         "a tree of world `warehouse` cannot run in world `minecraft`"
     );
+}
+
+#[test]
+fn a_world_whose_primitives_disagree_with_its_vocabulary_is_refused() {
+    use btc::world::warehouse::{Warehouse, VOCABULARY as W};
+    // The warehouse's vocabulary under another name, with two primitives swapped.
+    let swapped: &'static btc::world::Vocabulary = Box::leak(Box::new(btc::world::Vocabulary {
+        name: "warehouse_swapped",
+        sensors: W.sensors,
+        skills: W.skills,
+        nouns: W.nouns,
+        primitive_actions: &["east", "north", "south", "west", "stay"],
+        observation: W.observation,
+        observation_size: W.observation_size,
+        outcomes: W.outcomes,
+        outcome_heading: W.outcome_heading,
+        rewards: W.rewards,
+        version: W.version,
+    }));
+    let e = Worlds::empty()
+        .register::<Warehouse>(swapped)
+        .err()
+        .unwrap();
+    assert!(
+        e.contains("the world's primitives are north, east, south, west, stay and its vocabulary lists east, north, south, west, stay"),
+        "{e}"
+    );
+    // In the right order it registers.
+    let right: &'static btc::world::Vocabulary = Box::leak(Box::new(btc::world::Vocabulary {
+        name: "warehouse_again",
+        primitive_actions: W.primitive_actions,
+        ..*swapped
+    }));
+    assert!(Worlds::empty().register::<Warehouse>(right).is_ok());
 }

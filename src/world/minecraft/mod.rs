@@ -70,9 +70,14 @@ impl super::World for Minecraft {
     fn act(&mut self, skill: Skill) -> Act {
         skill.act(self)
     }
-    fn primitive(i: usize) -> Control {
-        Control::PRIMITIVES[i]
-    }
+    const PRIMITIVES: &'static [(&'static str, Control)] = &[
+        ("turn_left", Control::TurnLeft),
+        ("turn_right", Control::TurnRight),
+        ("move_forward", Control::Forward),
+        ("move_backward", Control::Backward),
+        ("stay", Control::Stay),
+        ("attack", Control::Attack),
+    ];
     fn idle() -> Control {
         Control::Stay
     }

@@ -55,18 +55,6 @@ pub enum Control {
     Gather,
 }
 
-impl Control {
-    /// The policies' Discrete(6) action space, in the vocabulary's order.
-    pub const PRIMITIVES: [Control; 6] = [
-        Control::TurnLeft,
-        Control::TurnRight,
-        Control::Forward,
-        Control::Backward,
-        Control::Stay,
-        Control::Attack,
-    ];
-}
-
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Item {
     Sword,

@@ -21,6 +21,7 @@ pub use skills::{Act, Skill};
 pub use vocabulary::VOCABULARY;
 
 use super::vocab::Vocabulary;
+use crate::world::grid::Dir;
 use std::sync::Arc;
 
 /// The warehouse's part of a trace line.
@@ -61,9 +62,13 @@ impl super::World for Warehouse {
     fn act(&mut self, skill: Skill) -> Act {
         skill.act(self)
     }
-    fn primitive(i: usize) -> Control {
-        Control::PRIMITIVES[i]
-    }
+    const PRIMITIVES: &'static [(&'static str, Control)] = &[
+        ("north", Control::Move(Dir::North)),
+        ("east", Control::Move(Dir::East)),
+        ("south", Control::Move(Dir::South)),
+        ("west", Control::Move(Dir::West)),
+        ("stay", Control::Stay),
+    ];
     fn idle() -> Control {
         Control::Stay
     }

@@ -40,17 +40,6 @@ pub enum Control {
     Charge,
 }
 
-impl Control {
-    /// The policies' Discrete(5) action space, in the vocabulary's order.
-    pub const PRIMITIVES: [Control; 5] = [
-        Control::Move(Dir::North),
-        Control::Move(Dir::East),
-        Control::Move(Dir::South),
-        Control::Move(Dir::West),
-        Control::Stay,
-    ];
-}
-
 /// The places sensors and skills take, in the vocabulary's order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Place {
