@@ -1,11 +1,9 @@
 //! A Groot2 replay of one episode (`btc run --btlog`).
 
-use super::episode::{run_episode, Tick};
+use super::episode::{first_episode, Tick};
 use super::policies::Selected;
 use super::{prepare, EvalOptions};
 use crate::compiled::Compiled;
-use crate::rng::episode_seed;
-use crate::runtime::{Learned, Scripted};
 use crate::tick::Status;
 use crate::world::{Scenario, World};
 
@@ -24,25 +22,18 @@ where
     let xml = crate::emit::btlog_xml(bt, p)?;
     let (mission, Selected { policies, .. }) = prepare::<W>(tree, p, bt, o, &[])?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
-    // Episode 0 of the first configuration, drawn as `evaluate` draws it.
-    let world = mission.world(episode_seed(o.seed, 0));
-    let ctl_seed = episode_seed(o.seed ^ 0xC0FFEE, 0);
     let mut ticks: Vec<Tick<W::Trace>> = Vec::new();
     let mut keep = |t: Tick<W::Trace>| ticks.push(t);
-    match &policies[0] {
-        None => run_episode(
-            &mission,
-            world,
-            &mut Scripted,
-            max_steps,
-            Some(&mut keep),
-            None,
-        ),
-        Some(ps) => {
-            let mut ctl = Learned::new(ps.iter().map(Option::as_ref).collect(), o.pick, ctl_seed);
-            run_episode(&mission, world, &mut ctl, max_steps, Some(&mut keep), None)
-        }
-    };
+    let first = policies[0].as_deref();
+    first_episode(
+        &mission,
+        first,
+        o.pick,
+        o.seed,
+        max_steps,
+        Some(&mut keep),
+        None,
+    );
     if crate::interrupt::requested() {
         return Err(crate::interrupt::MESSAGE.to_string());
     }

@@ -4,7 +4,8 @@
 use super::tally::Tally;
 use crate::ir::{ActionId, CondId};
 use crate::rng::episode_seed;
-use crate::runtime::{Controller, Mission, Run};
+use crate::runtime::policy::Policy;
+use crate::runtime::{Controller, Learned, Mission, Pick, Run, Scripted};
 use crate::tick::Status;
 use crate::world::World;
 use rayon::prelude::*;
@@ -187,7 +188,7 @@ where
             }
             let world = m.world(episode_seed(seed, i));
             // The controller's own randomness is drawn apart from the world's.
-            let mut ctl = make(episode_seed(seed ^ 0xC0FFEE, i));
+            let mut ctl = make(controller_seed(seed, i));
             let mut buf = String::new();
             let mut line = |tick: Tick<W::Trace>| {
                 if let Some(config) = trace {
@@ -251,4 +252,31 @@ where
         }
     }
     Ok(t)
+}
+
+/// The seed of episode `i`'s controller: its own randomness is drawn apart from the world's.
+fn controller_seed(seed: u64, i: usize) -> u64 {
+    episode_seed(seed ^ 0xC0FFEE, i)
+}
+
+/// Episode 0 of a configuration (`policies`: by action id, `None` for `scripted`), drawn as every
+/// run draws it: for `--render` and for a replay.
+pub(super) fn first_episode<W: World>(
+    m: &Mission<W>,
+    policies: Option<&[Option<Policy>]>,
+    pick: Pick,
+    seed: u64,
+    max_steps: u32,
+    on_tick: Option<&mut OnTick<W>>,
+    on_frame: Option<&mut OnFrame<W>>,
+) -> Episode {
+    let world = m.world(episode_seed(seed, 0));
+    match policies {
+        None => run_episode(m, world, &mut Scripted, max_steps, on_tick, on_frame),
+        Some(ps) => {
+            let pols = ps.iter().map(Option::as_ref).collect();
+            let mut ctl = Learned::new(pols, pick, controller_seed(seed, 0));
+            run_episode(m, world, &mut ctl, max_steps, on_tick, on_frame)
+        }
+    }
 }

@@ -16,11 +16,10 @@ use crate::chain::Bt;
 use crate::compiled::Compiled;
 use crate::ir::Program;
 use crate::project::scenario_path;
-use crate::rng::episode_seed;
 use crate::runtime::policy::Policy;
 use crate::runtime::{External, ExternalPolicy, Learned, Mission, Pick, Scripted};
 use crate::world::{load_scenario, Scenario, World};
-use episode::tally_many;
+use episode::{first_episode, tally_many};
 use policies::{load_policies, Selected};
 use std::path::Path;
 
@@ -59,7 +58,6 @@ pub fn evaluate<W: World>(
         Learned::new(ps.iter().map(Option::as_ref).collect(), pick, seed)
     }
     if let Some(show) = render {
-        let world = mission.world(episode_seed(o.seed, 0));
         let mut frame = |w: &W, action: Option<&str>| {
             show(&format!(
                 "{}{} t={} action={} {}",
@@ -70,25 +68,16 @@ pub fn evaluate<W: World>(
                 w.status()
             ))
         };
-        let ctl_seed = episode_seed(o.seed ^ 0xC0FFEE, 0);
-        match &policies[0] {
-            None => run_episode(
-                &mission,
-                world,
-                &mut Scripted,
-                max_steps,
-                None,
-                Some(&mut frame),
-            ),
-            Some(ps) => run_episode(
-                &mission,
-                world,
-                &mut learned(ps, o.pick, ctl_seed),
-                max_steps,
-                None,
-                Some(&mut frame),
-            ),
-        };
+        let first = policies[0].as_deref();
+        first_episode(
+            &mission,
+            first,
+            o.pick,
+            o.seed,
+            max_steps,
+            None,
+            Some(&mut frame),
+        );
     }
     let mut rows = Vec::new();
     for (c, pols) in configs.iter().zip(&policies) {
