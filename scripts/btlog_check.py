@@ -14,6 +14,7 @@ import os
 import struct
 import sys
 import tempfile
+import time
 import xml.etree.ElementTree as ET
 
 import behaviortreepy as bt
@@ -94,7 +95,14 @@ def main():
         for line in first:
             now.update(c=dict(line["conditions"]), a=line["action"])
             tree.tick_exactly_once()
-        logger.flush()
+        # The logger's own thread writes the file, a batch every 10 ms, and its destructor drops
+        # the batch not yet written; `flush()` from here would race that thread (CI once read a
+        # record torn in half). So: wait until the file stops growing, then destroy the logger,
+        # which joins the thread and closes the file.
+        size, deadline = -1, time.monotonic() + 5
+        while os.path.getsize(theirs) != size and time.monotonic() < deadline:
+            size = os.path.getsize(theirs)
+            time.sleep(0.05)
         del logger
         their_xml, _, their_records = read(theirs)
     their_nodes = uids(their_xml)
