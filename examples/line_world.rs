@@ -6,7 +6,7 @@
 use btc::eval::{EvalOptions, Evaluation};
 use btc::options::ScenarioRef;
 use btc::world::{
-    Act, Param, ScenarioError, SensorSpec, SkillRef, SkillSpec, Ty, Vocabulary, World,
+    Act, Param, ScenarioError, SensorSpec, SkillEntry, SkillSpec, Ty, Vocabulary, World,
 };
 use btc::Worlds;
 use std::path::{Path, PathBuf};
@@ -98,6 +98,12 @@ enum Control {
     Walk,
 }
 
+#[derive(Clone, Copy)]
+enum Skill {
+    Walk,
+    Back,
+}
+
 struct Line {
     scenario: Scenario,
     pos: i32,
@@ -126,7 +132,7 @@ impl World for Line {
     type Scenario = Scenario;
     type Layout = ();
     type Control = Control;
-    type Skill = SkillRef;
+    type Skill = Skill;
     type Trace = (i32, bool);
 
     fn layout(_: &'static Vocabulary, _: &Scenario) {}
@@ -145,13 +151,12 @@ impl World for Line {
     fn sensors(&self) -> &[f64] {
         &self.sensors
     }
-    fn skill(r: SkillRef) -> SkillRef {
-        r
-    }
-    fn act(&mut self, skill: SkillRef) -> Act<Control> {
-        match skill.skill {
-            0 if self.pos < LENGTH => Act::Do(Control::Walk),
-            1 if self.pos > 0 => Act::Do(Control::Back),
+    const SKILLS: &'static [SkillEntry<Skill>] =
+        &[("walk", |_| Skill::Walk), ("back", |_| Skill::Back)];
+    fn act(&mut self, skill: Skill) -> Act<Control> {
+        match skill {
+            Skill::Walk if self.pos < LENGTH => Act::Do(Control::Walk),
+            Skill::Back if self.pos > 0 => Act::Do(Control::Back),
             _ => Act::Fail,
         }
     }
@@ -163,7 +168,7 @@ impl World for Line {
     fn idle() -> Control {
         Control::Stay
     }
-    fn observe(&self, _: SkillRef, out: &mut [f32]) {
+    fn observe(&self, _: Skill, out: &mut [f32]) {
         out[0] = self.pos as f32 / LENGTH as f32;
         out[1] = self.sprinkler_on() as u8 as f32;
         out[2] = self.under() as u8 as f32;
@@ -176,9 +181,6 @@ impl World for Line {
         };
         self.tick += 1;
         self.sense();
-    }
-    fn tick(&self) -> u32 {
-        self.tick
     }
     fn trace(&self) -> (i32, bool) {
         (self.pos, self.sensors[1] != 0.0)

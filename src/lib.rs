@@ -14,6 +14,7 @@ pub mod compiled;
 pub mod diag;
 pub mod emit;
 pub mod eval;
+pub mod factory;
 pub mod files;
 pub mod gen;
 pub mod interrupt;

@@ -552,9 +552,6 @@ impl World for PyWorld {
             self.read(py)
         })
     }
-    fn tick(&self) -> u32 {
-        self.tick
-    }
     fn outcome(&self) -> Option<usize> {
         self.outcome
     }

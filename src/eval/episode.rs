@@ -87,9 +87,9 @@ impl<T: Serialize> Tick<T> {
     }
 }
 
-/// Called before each tick's control is applied, with the world and the action about to run
-/// (for `--render`).
-pub type OnFrame<'a, W> = dyn FnMut(&W, Option<&str>) + 'a;
+/// Called before each tick's control is applied, with the world, the ticks since the episode
+/// began and the action about to run (for `--render`).
+pub type OnFrame<'a, W> = dyn FnMut(&W, u32, Option<&str>) + 'a;
 
 /// Called with each tick's record, for a trace or a replay.
 pub type OnTick<'a, W> = dyn FnMut(Tick<<W as World>::Trace>) + 'a;
@@ -125,7 +125,7 @@ pub fn run_episode<W: World>(
             });
         }
         if let Some(f) = on_frame.as_mut() {
-            f(&run.world, action);
+            f(&run.world, run.ticks(), action);
         }
         if d.root == Status::Success {
             ep.success = true;

@@ -58,12 +58,12 @@ pub fn evaluate<W: World>(
         Learned::new(ps.iter().map(Option::as_ref).collect(), pick, seed)
     }
     if let Some(show) = render {
-        let mut frame = |w: &W, action: Option<&str>| {
+        let mut frame = |w: &W, t: u32, action: Option<&str>| {
             show(&format!(
                 "{}{} t={} action={} {}",
                 w.render(),
                 configs[0],
-                w.tick(),
+                t,
                 action.unwrap_or("-"),
                 w.status()
             ))

@@ -178,6 +178,11 @@ impl<'m, W: World> TrainEnv<'m, W> {
         &self.run.world
     }
 
+    /// World steps since the episode began.
+    pub fn ticks(&self) -> u32 {
+        self.run.ticks()
+    }
+
     /// The world, to stage a situation (tests).
     pub fn world_mut(&mut self) -> &mut W {
         &mut self.run.world
@@ -211,7 +216,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
 
     fn episode_over(&self) -> bool {
         self.run.world.outcome().is_some()
-            || self.run.world.tick() >= self.run.mission.scenario.max_steps()
+            || self.run.ticks() >= self.run.mission.scenario.max_steps()
     }
 
     /// Runs the tree (other actions on their scripted skills) until the learned action is the
@@ -292,7 +297,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
         self.add_world_reward(&mut reward);
         let cfg = &self.cfg;
         let terminated = post || ended || (cfg.end_on_acc && acc_violated);
-        let out_of_time = self.run.world.tick() >= self.run.mission.scenario.max_steps();
+        let out_of_time = self.run.ticks() >= self.run.mission.scenario.max_steps();
         let truncated = !terminated && (self.episode_steps >= cfg.max_steps || out_of_time);
         let final_obs = (terminated || truncated).then(|| self.observation());
         if terminated || truncated {
@@ -437,7 +442,7 @@ where
     }
     fn render(&self) -> String {
         let w = self.env.world();
-        format!("{}t={} {}\n", w.render(), w.tick(), w.status())
+        format!("{}t={} {}\n", w.render(), self.env.ticks(), w.status())
     }
 }
 

@@ -10,6 +10,7 @@ use super::train::{self, Job, LogRow, Summary};
 use crate::chain::Bt;
 use crate::compiled::Compiled;
 use crate::eval::Configs;
+use crate::factory::{Of, Register, Registered, Registry, Use};
 use crate::ir::Program;
 use crate::project::numbered_scenario;
 use crate::runtime::Mission;
@@ -178,16 +179,13 @@ impl TrainReport {
     }
 }
 
-/// Training, per world, registered by name as [`crate::Worlds`] registers running: what `btc-train`
-/// hands a compiled tree to. Apart from `Worlds` so that nothing in `btc` (which compiles and runs)
-/// refers to libtorch, and the linker leaves it out of that binary.
-pub struct Trainers {
-    by_name: Vec<(&'static str, Box<dyn Sweep>)>,
-}
+/// Training, per world: the same [`Registry`] as [`crate::Worlds`], of [`Sweep`]s, which is what
+/// `btc-train` hands a compiled tree to (see [`crate::factory`] for why it is a registry apart).
+pub type Trainers = Registry<dyn Sweep>;
 
 /// A world's sweep, behind an object so that the registry holds worlds of any type: see [`plan`],
 /// [`train`] and [`merge`].
-pub trait Sweep: Send + Sync {
+pub trait Sweep: Registered + Send + Sync {
     fn plan(&self, c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>, String>;
     fn train(
         &self,
@@ -203,30 +201,9 @@ pub trait Sweep: Send + Sync {
     ) -> Result<TrainReport, String>;
 }
 
-struct Of<W> {
-    world: &'static crate::world::Vocabulary,
-    of: std::marker::PhantomData<fn() -> W>,
-}
-
-impl<W> Of<W> {
-    /// See `registry::Of::runs`.
-    fn runs(&self, p: &Program) -> Result<(), String> {
-        if std::ptr::eq(p.world, self.world) {
-            return Ok(());
-        }
-        Err(format!(
-            "a tree of world `{}` cannot be trained in world `{}`",
-            p.world.name, self.world.name
-        ))
-    }
-}
-
-impl<W: World> Sweep for Of<W>
-where
-    W::Scenario: Sync,
-{
+impl<W: World> Sweep for Of<W> {
     fn plan(&self, c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>, String> {
-        self.runs(&c.program)?;
+        self.admits(&c.program, Use::Train)?;
         plan::<W>(c, o)
     }
     fn train(
@@ -235,7 +212,7 @@ where
         o: &TrainOptions,
         progress: &dyn Progress,
     ) -> Result<TrainReport, String> {
-        self.runs(&c.program)?;
+        self.admits(&c.program, Use::Train)?;
         train::<W>(c, o, progress)
     }
     fn merge(
@@ -244,68 +221,34 @@ where
         o: &TrainOptions,
         from: &[PathBuf],
     ) -> Result<TrainReport, String> {
-        self.runs(&c.program)?;
+        self.admits(&c.program, Use::Train)?;
         merge::<W>(c, o, from)
     }
 }
 
+impl Register for Trainers {
+    fn register<W: World>(
+        &mut self,
+        world: &'static crate::world::Vocabulary,
+    ) -> Result<&mut Trainers, String> {
+        Trainers::register::<W>(self, world)
+    }
+}
+
 impl Trainers {
-    pub fn empty() -> Trainers {
-        Trainers {
-            by_name: Vec::new(),
-        }
-    }
-
-    /// Training for the worlds btc embeds: `minecraft` and `warehouse`.
-    pub fn embedded() -> Trainers {
-        let mut t = Trainers::empty();
-        t.register::<crate::world::minecraft::Minecraft>(&crate::world::minecraft::VOCABULARY)
-            .and_then(|t| {
-                t.register::<crate::world::warehouse::Warehouse>(
-                    &crate::world::warehouse::VOCABULARY,
-                )
-            })
-            .expect("the embedded worlds have distinct names");
-        t
-    }
-
-    /// Adds training for world `W`, registered as `world` (see [`crate::Worlds::register`]), under
-    /// its name; a name already taken is an error.
+    /// Adds training for world `W`, registered as `world` (see [`crate::Worlds::register`]).
     pub fn register<W: World>(
         &mut self,
         world: &'static crate::world::Vocabulary,
-    ) -> Result<&mut Trainers, String>
-    where
-        W::Scenario: Sync,
-    {
-        let name = world.name;
-        let mut problems = crate::world::registration_problems::<W>(world);
-        if self.by_name.iter().any(|(n, _)| *n == name) {
-            problems.push(format!(
-                "training for a world named `{name}` is registered already"
-            ));
-        }
-        if !problems.is_empty() {
-            return Err(crate::world::refused(name, &problems));
-        }
-        self.by_name.push((
-            name,
-            Box::new(Of::<W> {
-                world,
-                of: std::marker::PhantomData,
-            }),
-        ));
-        Ok(self)
+    ) -> Result<&mut Trainers, String> {
+        self.add::<W>(world, std::sync::Arc::new(Of::<W>::new(world)))
     }
 
-    /// The sweep of the world a compiled program targets.
-    pub fn of(&self, p: &Program) -> Result<&dyn Sweep, String> {
-        let name = p.world.name;
-        self.by_name
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, s)| s.as_ref())
-            .ok_or_else(|| format!("world `{name}` has no training registered"))
+    /// Training for the worlds btc embeds: see [`crate::factory::embedded`].
+    pub fn embedded() -> Trainers {
+        let mut t = Trainers::empty();
+        crate::factory::embedded(&mut t);
+        t
     }
 }
 

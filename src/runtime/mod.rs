@@ -217,6 +217,8 @@ pub struct Stepped {
 pub struct Run<'m, W: World> {
     pub mission: &'m Mission<W>,
     pub world: W,
+    /// World steps since the episode began: the runtime counts them, so no world need.
+    ticks: u32,
     ticker: Ticker,
     /// The sensor frame conditions read this tick: skills may change the world's memory as the tick
     /// runs (explore's waypoint), so conditions read a copy.
@@ -233,6 +235,7 @@ impl<'m, W: World> Run<'m, W> {
         Run {
             mission,
             world,
+            ticks: 0,
             ticker: Ticker::new(),
             frame: Vec::new(),
             open: Vec::new(),
@@ -243,7 +246,13 @@ impl<'m, W: World> Run<'m, W> {
     /// Starts another episode in `world`.
     pub fn restart(&mut self, world: W) {
         self.world = world;
+        self.ticks = 0;
         self.open.clear();
+    }
+
+    /// World steps since the episode began.
+    pub fn ticks(&self) -> u32 {
+        self.ticks
     }
 
     /// Ticks the tree once from the root, asking `ctl` for each action the tick reaches.
@@ -292,6 +301,7 @@ impl<'m, W: World> Run<'m, W> {
     /// false after the step opens one; an open one closes when its condition holds again.
     pub fn step(&mut self, ran: Option<(ActionId, W::Control)>) -> Stepped {
         self.world.step(ran.map_or_else(W::idle, |(_, c)| c));
+        self.ticks += 1;
         let m = self.mission;
         let s = self.world.sensors();
         self.open

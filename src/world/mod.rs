@@ -90,6 +90,7 @@ fn read_scenario_file(path: &Path) -> Result<String, String> {
 pub fn registration_problems<W: World>(world: &Vocabulary) -> Vec<String> {
     let mut problems = world.problems();
     problems.extend(primitives_disagree::<W>(world));
+    problems.extend(skills_disagree::<W>(world));
     problems
 }
 
@@ -118,6 +119,21 @@ fn primitives_disagree<W: World>(world: &Vocabulary) -> Option<String> {
         "the world's primitives are {} and its vocabulary lists {}: they must be the same, in one order",
         names.join(", "),
         world.primitive_actions.join(", ")
+    ))
+}
+
+/// What is wrong between `W`'s [`World::SKILLS`] and the skills of `world`; `None` when they
+/// agree (or `W` has no table).
+fn skills_disagree<W: World>(world: &Vocabulary) -> Option<String> {
+    let table: Vec<&str> = W::SKILLS.iter().map(|(n, _)| *n).collect();
+    let listed: Vec<&str> = world.skills.iter().map(|s| s.name).collect();
+    if table.is_empty() || table == listed {
+        return None;
+    }
+    Some(format!(
+        "the world's skills are {} and its vocabulary lists {}: they must be the same, in one order",
+        table.join(", "),
+        listed.join(", ")
     ))
 }
 
@@ -371,6 +387,9 @@ fn locate(text: &str, keys: &[Key]) -> usize {
     best_at
 }
 
+/// A row of [`World::SKILLS`]: a skill's name and how a call's argument makes the skill.
+pub type SkillEntry<S> = (&'static str, fn(arg: u16) -> S);
+
 /// A simulated world. One value is one episode's state; everything random in it flows from the
 /// seed it was reset with.
 pub trait World: Sized + Send + 'static {
@@ -404,7 +423,16 @@ pub trait World: Sized + Send + 'static {
     /// The sensor frame, laid out as the vocabulary's slots ([`Vocabulary::slot`]); the runtime
     /// checks its length.
     fn sensors(&self) -> &[f64];
-    fn skill(r: SkillRef) -> Self::Skill;
+    /// The world's skills: each skill's name, as the vocabulary's `skills` lists it, and the
+    /// skill a call of it is, given the call's argument (an index into the parameter's noun list;
+    /// 0 without one), in that order. The registry refuses a world whose table and vocabulary
+    /// disagree. A world whose skills come with its registration (Python's) leaves it empty and
+    /// writes `skill`.
+    const SKILLS: &'static [SkillEntry<Self::Skill>] = &[];
+    /// The skill a checked call is: by default, from [`World::SKILLS`].
+    fn skill(r: SkillRef) -> Self::Skill {
+        (Self::SKILLS[r.skill as usize].1)(r.arg)
+    }
     /// This tick's control of a scripted skill. Skills may keep memory in the world (a waypoint).
     fn act(&mut self, skill: Self::Skill) -> Act<Self::Control>;
     /// The policies' Discrete action space: each primitive's name, as the vocabulary's
@@ -422,8 +450,6 @@ pub trait World: Sized + Send + 'static {
     /// action's skill, whose argument says what the action is about.
     fn observe(&self, about: Self::Skill, out: &mut [f32]);
     fn step(&mut self, control: Self::Control);
-    /// Ticks since the episode began.
-    fn tick(&self) -> u32;
     /// The terminal outcome the episode ended in (an index into the vocabulary's `outcomes`), if
     /// any; a world without outcomes need not say.
     fn outcome(&self) -> Option<usize> {

@@ -12,7 +12,7 @@ const LAYERS: &[&[&str]] = &[
     &["diag", "gen"],
     &["world", "syntax"],
     &["options", "ir", "load"],
-    &["chain", "project", "check"],
+    &["chain", "project", "check", "factory"],
     &["acc", "compiled"],
     &["spec", "tick", "emit"],
     &["runtime"],
@@ -138,13 +138,10 @@ fn no_world_is_named_past_the_checker() {
         }
         for f in files {
             for (n, line) in code(&f).lines().enumerate() {
-                // Training's registry of the embedded worlds names them, as the run registry does.
-                let registers = f.ends_with("rl/sweep.rs") && line.contains("crate::world::");
                 let words = line.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'));
-                if !registers
-                    && words
-                        .into_iter()
-                        .any(|w| w == "minecraft" || w == "warehouse")
+                if words
+                    .into_iter()
+                    .any(|w| w == "minecraft" || w == "warehouse")
                 {
                     named.push(format!("{}:{}: {}", f.display(), n + 1, line.trim()));
                 }

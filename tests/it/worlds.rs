@@ -155,6 +155,7 @@ fn the_registry_refuses_a_bad_vocabulary_with_every_problem_listed() {
         "the observation has no entries",
         "the version is empty",
         "the world's primitives are north, east, south, west, stay and its vocabulary lists ",
+        "the world's skills are go_to, back_off, pick, drop, charge, wait and its vocabulary lists walk-on",
         "a world named `warehouse` is registered already",
     ];
     assert_eq!(problems.len(), expected.len(), "{e}");
@@ -162,7 +163,7 @@ fn the_registry_refuses_a_bad_vocabulary_with_every_problem_listed() {
         assert!(line.contains(want), "`{line}` should say `{want}`:\n{e}");
     }
     assert!(
-        e.starts_with("world `warehouse` cannot be registered: its vocabulary has 12 problems"),
+        e.starts_with("world `warehouse` cannot be registered: its vocabulary has 13 problems"),
         "{e}"
     );
     // Nothing was registered.
@@ -223,4 +224,34 @@ fn a_world_whose_primitives_disagree_with_its_vocabulary_is_refused() {
         ..*swapped
     }));
     assert!(Worlds::empty().register::<Warehouse>(right).is_ok());
+}
+
+#[test]
+fn a_world_whose_skills_disagree_with_its_vocabulary_is_refused() {
+    use btc::world::warehouse::{Warehouse, VOCABULARY as W};
+    // The warehouse's skills with the first two swapped: a call of `go_to` would back off.
+    let mut skills: Vec<btc::world::SkillSpec> = W
+        .skills
+        .iter()
+        .map(|s| btc::world::SkillSpec {
+            name: s.name,
+            param: s.param,
+            doc: s.doc,
+        })
+        .collect();
+    skills.swap(0, 1);
+    let swapped: &'static btc::world::Vocabulary = Box::leak(Box::new(btc::world::Vocabulary {
+        name: "warehouse_skills_swapped",
+        skills: Box::leak(skills.into_boxed_slice()),
+        ..W
+    }));
+    let e = Worlds::empty()
+        .register::<Warehouse>(swapped)
+        .err()
+        .unwrap();
+    assert!(
+        e.contains("the world's skills are go_to, back_off, pick, drop, charge, wait and its vocabulary lists back_off, go_to, pick, drop, charge, wait"),
+        "{e}"
+    );
+    assert_eq!(e.lines().count(), 2, "one problem: {e}");
 }

@@ -63,9 +63,7 @@ impl super::World for Minecraft {
     fn sensors(&self) -> &[f64] {
         &self.sensors
     }
-    fn skill(r: super::SkillRef) -> Skill {
-        Skill::from_ref(r)
-    }
+    const SKILLS: &'static [super::SkillEntry<Skill>] = Skill::TABLE;
     #[inline]
     fn act(&mut self, skill: Skill) -> Act {
         skill.act(self)
@@ -87,9 +85,6 @@ impl super::World for Minecraft {
     #[inline]
     fn step(&mut self, control: Control) {
         self.advance(control)
-    }
-    fn tick(&self) -> u32 {
-        self.tick
     }
     fn outcome(&self) -> Option<usize> {
         self.outcome.map(|o| o as usize)

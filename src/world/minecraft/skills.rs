@@ -28,21 +28,25 @@ const ITEMS: [Item; 4] = [
     Item::CraftingTable,
 ];
 
+/// The entity a checked call's argument names (an index into the vocabulary's entities).
+fn kind(arg: u16) -> Kind {
+    Kind::ALL[arg as usize]
+}
+
 impl Skill {
-    /// Decodes a checked skill reference (indices into the vocabulary's skill and parameter lists).
-    pub fn from_ref(r: crate::world::SkillRef) -> Skill {
-        let kind = Kind::ALL[r.arg as usize % Kind::ALL.len()];
-        match r.skill {
-            0 => Skill::Flee(kind),
-            1 => Skill::Fight(kind),
-            2 => Skill::Approach(kind),
-            3 => Skill::Explore,
-            4 => Skill::Pick(kind),
-            5 => Skill::Eat,
-            6 => Skill::Craft(ITEMS[r.arg as usize % ITEMS.len()]),
-            _ => Skill::Gather(kind),
-        }
-    }
+    /// Each skill by the vocabulary's name for it, in the vocabulary's order ([`World::SKILLS`]).
+    ///
+    /// [`World::SKILLS`]: crate::world::World::SKILLS
+    pub const TABLE: &'static [crate::world::SkillEntry<Skill>] = &[
+        ("flee", |a| Skill::Flee(kind(a))),
+        ("fight", |a| Skill::Fight(kind(a))),
+        ("approach", |a| Skill::Approach(kind(a))),
+        ("explore", |_| Skill::Explore),
+        ("pick", |a| Skill::Pick(kind(a))),
+        ("eat", |_| Skill::Eat),
+        ("craft", |a| Skill::Craft(ITEMS[a as usize])),
+        ("gather", |a| Skill::Gather(kind(a))),
+    ];
 
     /// The entity kind the skill is about, for a learned policy's observation.
     pub fn target(self) -> Kind {

@@ -56,9 +56,7 @@ impl super::World for Warehouse {
     fn sensors(&self) -> &[f64] {
         &self.sensors
     }
-    fn skill(r: super::SkillRef) -> Skill {
-        Skill::from_ref(r)
-    }
+    const SKILLS: &'static [super::SkillEntry<Skill>] = Skill::TABLE;
     fn act(&mut self, skill: Skill) -> Act {
         skill.act(self)
     }
@@ -77,9 +75,6 @@ impl super::World for Warehouse {
     }
     fn step(&mut self, control: Control) {
         self.advance(control)
-    }
-    fn tick(&self) -> u32 {
-        self.tick
     }
     fn outcome(&self) -> Option<usize> {
         self.outcome.map(|o| o as usize)

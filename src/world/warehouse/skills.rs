@@ -19,19 +19,23 @@ pub enum Skill {
     Wait,
 }
 
+/// The place a checked call's argument names (an index into the vocabulary's places).
+fn place(arg: u16) -> Place {
+    Place::ALL[arg as usize]
+}
+
 impl Skill {
-    /// Decodes a checked skill reference (indices into the vocabulary's skill and place lists).
-    pub fn from_ref(r: crate::world::SkillRef) -> Skill {
-        let place = Place::ALL[r.arg as usize % Place::ALL.len()];
-        match r.skill {
-            0 => Skill::GoTo(place),
-            1 => Skill::BackOff(place),
-            2 => Skill::Pick,
-            3 => Skill::Drop,
-            4 => Skill::Charge,
-            _ => Skill::Wait,
-        }
-    }
+    /// Each skill by the vocabulary's name for it, in the vocabulary's order ([`World::SKILLS`]).
+    ///
+    /// [`World::SKILLS`]: crate::world::World::SKILLS
+    pub const TABLE: &'static [crate::world::SkillEntry<Skill>] = &[
+        ("go_to", |a| Skill::GoTo(place(a))),
+        ("back_off", |a| Skill::BackOff(place(a))),
+        ("pick", |_| Skill::Pick),
+        ("drop", |_| Skill::Drop),
+        ("charge", |_| Skill::Charge),
+        ("wait", |_| Skill::Wait),
+    ];
 
     /// The place the skill is about, for a learned policy's observation.
     pub fn target(self) -> Place {
