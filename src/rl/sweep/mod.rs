@@ -10,15 +10,19 @@ use super::train::{self, Job, LogRow, Summary};
 use crate::chain::Bt;
 use crate::compiled::Compiled;
 use crate::eval::Configs;
-use crate::factory::{Of, Register, Registered, Registry, Use};
 use crate::ir::Program;
 use crate::project::numbered_scenario;
 use crate::runtime::Mission;
 use crate::spec::{self, RlSpec};
 use crate::world::World;
 use std::collections::HashMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+mod report;
+mod trainers;
+
+pub use report::{Progress, Quiet, RunInfo, TrainReport};
+pub use trainers::{Sweep, Trainers};
 
 /// A checked `btc train`.
 #[derive(Clone, Debug)]
@@ -79,177 +83,6 @@ pub struct PlannedJob {
     pub policy: PathBuf,
     pub log: PathBuf,
     pub checkpoint: PathBuf,
-}
-
-/// One training run of the sweep, as progress reports name it.
-#[derive(Clone, Debug)]
-pub struct RunInfo {
-    /// `ACTION/CONFIG`, or `ACTION/CONFIG.rN` for restart N.
-    pub name: String,
-    pub timesteps: u64,
-}
-
-/// Told how the sweep goes; lanes report from their own threads.
-pub trait Progress: Sync {
-    /// The runs, before any starts, and the lanes they train in.
-    fn plan(&self, runs: &[RunInfo], lanes: usize);
-    /// Run `run` has done `done` steps; `row` is its last rollout's log row.
-    fn rollout(&self, run: usize, done: u64, row: &LogRow);
-    fn finished(&self, run: usize);
-}
-
-/// Reports nothing.
-pub struct Quiet;
-
-impl Progress for Quiet {
-    fn plan(&self, _: &[RunInfo], _: usize) {}
-    fn rollout(&self, _: usize, _: u64, _: &LogRow) {}
-    fn finished(&self, _: usize) {}
-}
-
-/// What a sweep trained.
-pub struct TrainReport {
-    /// (action, configuration as run: `CONFIG`, `CONFIG.rN` or `CONFIG.rN (kept)`, summary), in run order.
-    pub runs: Vec<(String, String, Summary)>,
-    pub out: PathBuf,
-}
-
-impl TrainReport {
-    /// Runs in which no episode finished, so that they wrote no policy, as `ACTION/CONFIG`.
-    pub fn unfinished(&self) -> Vec<String> {
-        self.runs
-            .iter()
-            .filter(|(_, _, s)| s.best_mean_reward.is_none())
-            .map(|(a, c, _)| format!("{a}/{c}"))
-            .collect()
-    }
-}
-
-impl TrainReport {
-    /// The summary table `btc train` prints (80 columns), with a line for each resumed run.
-    pub fn text(&self) -> String {
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "{:<15} {:<21} {:>9} {:>8} {:>11} {:>8}",
-            "action", "config", "timesteps", "episodes", "best reward", "steps/s"
-        );
-        // A merge gathers jobs trained elsewhere: their speed was not measured here.
-        let speed = |x: f64| {
-            if x.is_finite() {
-                format!("{x:.0}")
-            } else {
-                "-".to_string()
-            }
-        };
-        for (a, c, r) in &self.runs {
-            let best = r
-                .best_mean_reward
-                .map_or("-".to_string(), |b| format!("{b:.1}"));
-            let _ = writeln!(
-                s,
-                "{a:<15} {c:<21} {:>9} {:>8} {best:>11} {:>8}",
-                r.timesteps,
-                r.episodes,
-                speed(r.steps_per_s)
-            );
-        }
-        let _ = writeln!(
-            s,
-            "{:<15} {:<21} {:>9} {:>8} {:>11} {:>8}",
-            "all",
-            "",
-            self.runs
-                .iter()
-                .map(|(_, _, r)| r.timesteps - r.resumed_from)
-                .sum::<u64>(),
-            self.runs.iter().map(|(_, _, r)| r.episodes).sum::<u64>(),
-            "",
-            speed(self.runs.iter().map(|(_, _, r)| r.steps_per_s).sum::<f64>())
-        );
-        for (a, c, r) in &self.runs {
-            if r.resumed_from == r.timesteps {
-                let _ = writeln!(s, "{a}/{c}: done already; --fresh starts over");
-            } else if r.resumed_from > 0 {
-                let _ = writeln!(s, "{a}/{c}: resumed at {} steps", r.resumed_from);
-            }
-        }
-        let _ = writeln!(s, "policies, logs and plots in {}", self.out.display());
-        s
-    }
-}
-
-/// Training, per world: the same [`Registry`] as [`crate::Worlds`], of [`Sweep`]s, which is what
-/// `btc-train` hands a compiled tree to (see [`crate::factory`] for why it is a registry apart).
-pub type Trainers = Registry<dyn Sweep>;
-
-/// A world's sweep, behind an object so that the registry holds worlds of any type: see [`plan`],
-/// [`train`] and [`merge`].
-pub trait Sweep: Registered + Send + Sync {
-    fn plan(&self, c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>, String>;
-    fn train(
-        &self,
-        c: &Compiled,
-        o: &TrainOptions,
-        progress: &dyn Progress,
-    ) -> Result<TrainReport, String>;
-    fn merge(
-        &self,
-        c: &Compiled,
-        o: &TrainOptions,
-        from: &[PathBuf],
-    ) -> Result<TrainReport, String>;
-}
-
-impl<W: World> Sweep for Of<W> {
-    fn plan(&self, c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>, String> {
-        self.admits(&c.program, Use::Train)?;
-        plan::<W>(c, o)
-    }
-    fn train(
-        &self,
-        c: &Compiled,
-        o: &TrainOptions,
-        progress: &dyn Progress,
-    ) -> Result<TrainReport, String> {
-        self.admits(&c.program, Use::Train)?;
-        train::<W>(c, o, progress)
-    }
-    fn merge(
-        &self,
-        c: &Compiled,
-        o: &TrainOptions,
-        from: &[PathBuf],
-    ) -> Result<TrainReport, String> {
-        self.admits(&c.program, Use::Train)?;
-        merge::<W>(c, o, from)
-    }
-}
-
-impl Register for Trainers {
-    fn register<W: World>(
-        &mut self,
-        world: &'static crate::world::Vocabulary,
-    ) -> Result<&mut Trainers, String> {
-        Trainers::register::<W>(self, world)
-    }
-}
-
-impl Trainers {
-    /// Adds training for world `W`, registered as `world` (see [`crate::Worlds::register`]).
-    pub fn register<W: World>(
-        &mut self,
-        world: &'static crate::world::Vocabulary,
-    ) -> Result<&mut Trainers, String> {
-        self.add::<W>(world, std::sync::Arc::new(Of::<W>::new(world)))
-    }
-
-    /// Training for the worlds btc embeds: see [`crate::factory::embedded`].
-    pub fn embedded() -> Trainers {
-        let mut t = Trainers::empty();
-        crate::factory::embedded(&mut t);
-        t
-    }
 }
 
 /// One (action, configuration) to train: its scenario, action, settings and spec.
