@@ -511,7 +511,7 @@ fn same_file(_: &std::fs::Metadata, _: &Path) -> bool {
 
 /// `--episodes`, checked as the library checks it.
 fn episodes(arg: &str) -> Result<usize, String> {
-    let n: u64 = arg.parse().map_err(|e| format!("{e}"))?;
+    let n: i64 = arg.parse().map_err(|e| format!("{e}"))?;
     btc::options::check_episodes(n)
 }
 
@@ -529,7 +529,7 @@ impl RunArgs {
             .clone()
             .unwrap_or_else(|| project::default_policy_dir(&self.file));
         Ok(EvalOptions::new(self.scenario.clone(), policies)
-            .episodes(self.episodes as u64)?
+            .episodes(self.episodes as i64)?
             .seed(self.seed)
             .configs(self.config.clone())
             .max_steps(self.max_steps)?

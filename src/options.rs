@@ -110,9 +110,10 @@ impl std::fmt::Display for ScenarioRef {
 /// The most episodes one evaluation runs.
 pub const MAX_EPISODES: u64 = 1_000_000_000;
 
-/// An evaluation's episode count: 1 to [`MAX_EPISODES`].
-pub fn check_episodes(n: u64) -> Result<usize, String> {
-    if (1..=MAX_EPISODES).contains(&n) {
+/// An evaluation's episode count as written (any sign, so that every edge refuses a negative one
+/// in these words): 1 to [`MAX_EPISODES`].
+pub fn check_episodes(n: i64) -> Result<usize, String> {
+    if (1..=MAX_EPISODES as i64).contains(&n) {
         Ok(n as usize)
     } else {
         Err(format!(
@@ -164,7 +165,7 @@ impl EvalOptions {
     }
 
     /// 1 to [`MAX_EPISODES`] episodes ([`check_episodes`]).
-    pub fn episodes(mut self, n: u64) -> Result<EvalOptions, String> {
+    pub fn episodes(mut self, n: i64) -> Result<EvalOptions, String> {
         self.episodes = check_episodes(n)?;
         Ok(self)
     }

@@ -50,10 +50,7 @@ def run(
 
     `greedy` makes `.btp` policies take their most probable action instead of sampling.
     Configurations left out of `all` for want of trained policies are reported as warnings."""
-    # Episodes, the step limit and the configuration are checked by the library, as for the CLI;
-    # a negative count cannot reach it (it is no unsigned number).
-    if episodes < 0:
-        raise ValueError(f"episodes must be between 1 and 1000000000, got {episodes}")
+    # Episodes, the step limit and the configuration are checked by the library, as for the CLI.
     if seed < 0:
         raise ValueError("`seed` must not be negative")
     p = _program(tree)

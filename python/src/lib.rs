@@ -287,7 +287,7 @@ fn run(
     py: Python<'_>,
     tree: &Tree,
     scenario: String,
-    episodes: u64,
+    episodes: i64,
     seed: u64,
     config: String,
     max_steps: Option<u32>,

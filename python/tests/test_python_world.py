@@ -102,7 +102,7 @@ def test_registration_is_checked(corridor):
             )
         )
     text = str(e.value)
-    assert text.startswith("world `tmp_many` cannot be registered: its vocabulary has 4 problems"), text
+    assert text.startswith("world `tmp_many` cannot be registered: 4 problems"), text
     for want in ["a sensor `goal` is a keyword", "a skill `bad name` is not a name", "two sensors are called `x`", "0 primitive actions"]:
         assert want in text, text
     assert "tmp_many" not in btc.worlds(), "a refused world is not registered"

@@ -83,8 +83,10 @@ def test_missing_policies_are_warnings_or_errors(repo, tmp_path):
         btc.run(repo / "trees/minecraft.bts", 1, episodes=10, config="nr_ee", policies=tmp_path)
     with pytest.raises(ValueError, match="unknown configuration"):
         btc.run(repo / "trees/minecraft.bts", 1, episodes=10, config="nope")
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="episodes must be between 1 and 1000000000, got 0"):
         btc.run(repo / "trees/minecraft.bts", 1, episodes=0)
+    with pytest.raises(ValueError, match="episodes must be between 1 and 1000000000, got -3"):
+        btc.run(repo / "trees/minecraft.bts", 1, episodes=-3)
 
 
 @pytest.mark.parametrize("threads", ["embedded", "python"])

@@ -94,10 +94,10 @@ pub fn registration_problems<W: World>(world: &Vocabulary) -> Vec<String> {
     problems
 }
 
-/// A registration refused: each problem on a line of its own.
+/// A registration refused: each problem (of its vocabulary, or a name taken) on a line of its own.
 pub fn refused(name: &str, problems: &[String]) -> String {
     let mut out = format!(
-        "world `{name}` cannot be registered: its vocabulary has {} problem{}",
+        "world `{name}` cannot be registered: {} problem{}",
         problems.len(),
         if problems.len() == 1 { "" } else { "s" }
     );

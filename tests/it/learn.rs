@@ -17,6 +17,14 @@ fn minecraft() -> (btc::ir::Program, btc::chain::Bt) {
     c.output.unwrap()
 }
 
+fn compiled_minecraft() -> btc::Compiled {
+    let path = Path::new("trees/minecraft.bts");
+    btc::compile_file(path)
+        .unwrap()
+        .into_compiled(path)
+        .unwrap()
+}
+
 fn scenario(n: u32) -> Scenario {
     Scenario::load(Path::new(&format!("scenarios/{n}.ron"))).unwrap()
 }
@@ -846,12 +854,7 @@ mod torch {
 
 #[test]
 fn an_episode_env_is_the_training_env_one_episode_at_a_time() {
-    let (p, bt) = minecraft();
-    let tree = btc::Compiled {
-        path: "trees/minecraft.bts".into(),
-        program: p,
-        bt,
-    };
+    let tree = compiled_minecraft();
     let p = &tree.program;
     let worlds = btc::Worlds::embedded();
     let driver = worlds.of(p).unwrap();
@@ -914,12 +917,7 @@ fn external_policies_act_as_the_trained_ones_they_wrap() {
             self.0.greedy(obs)
         }
     }
-    let (p, bt) = minecraft();
-    let tree = btc::Compiled {
-        path: "trees/minecraft.bts".into(),
-        program: p,
-        bt,
-    };
+    let tree = compiled_minecraft();
     let p = &tree.program;
     let worlds = btc::Worlds::embedded();
     let driver = worlds.of(p).unwrap();

@@ -261,6 +261,13 @@ fn run_validates_episodes_and_steps_and_shows_no_completion_without_success() {
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains("invalid value"), "{err}");
     }
+    // A negative count is refused in the library's words, as Python's is.
+    let (code, _, err) = run(btc().args(["run", "--scenario", "2", "--episodes=-3"]));
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("episodes must be between 1 and 1000000000, got -3"),
+        "{err}"
+    );
     // Two steps are too few to finish: no completion time, not "0.0 (0.0)".
     let (code, out, err) = run(btc().args([
         "run",

@@ -163,7 +163,7 @@ fn the_registry_refuses_a_bad_vocabulary_with_every_problem_listed() {
         assert!(line.contains(want), "`{line}` should say `{want}`:\n{e}");
     }
     assert!(
-        e.starts_with("world `warehouse` cannot be registered: its vocabulary has 13 problems"),
+        e.starts_with("world `warehouse` cannot be registered: 13 problems"),
         "{e}"
     );
     // Nothing was registered.
