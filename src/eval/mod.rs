@@ -5,7 +5,7 @@ mod btlog;
 mod episode;
 mod policies;
 mod report;
-mod tally;
+pub mod tally;
 
 pub use btlog::btlog;
 pub use episode::{run_episode, run_many, Episode, OnFrame, OnTick, Tick};

@@ -23,7 +23,7 @@ pub fn report_text(r: &Report) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<12} {:>13} {:>18} {:>20} {:>8} {:>7}",
+        "{:<12} {:>13} {:>22} {:>22} {:>11} {:>10}",
         "config",
         "ACC viol. %",
         "viol. steps (SD)",
@@ -34,14 +34,24 @@ pub fn report_text(r: &Report) -> String {
     for row in &r.rows {
         let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
         let completion = if row.completion_steps_mean.is_some() {
-            format!("{cm:>10.1} ({csd:>6.1})")
+            format!("{cm:>13.1} ({csd:>6.1})")
         } else {
-            format!("{:>10} {:>8}", "-", "")
+            format!("{:>13} {:>8}", "-", "")
         };
         let _ = writeln!(
             s,
-            "{:<12} {vp:>12.1}% {vm:>9.1} ({vsd:>6.1}) {completion} {ok:>7.1}% {dead:>6.1}%",
+            "{:<12} {vp:>12.1}% {vm:>13.1} ({vsd:>6.1}) {completion} {ok:>10.1}% {dead:>9.1}%",
             row.config
+        );
+        // The 95% intervals on a line of their own, each ending under its figure.
+        let [cv, cvm, ccm, cok, cdead] = row.intervals().map(|c| match c {
+            Some([lo, hi]) => format!("{lo:.1}-{hi:.1}"),
+            None => "-".to_string(),
+        });
+        let _ = writeln!(
+            s,
+            "{:<12} {cv:>13} {cvm:>13}{:9} {ccm:>13}{:9} {cok:>11} {cdead:>10}",
+            "  95% CI", "", ""
         );
     }
     s
@@ -56,18 +66,23 @@ pub fn report_md(r: &Report) -> String {
     if let Some(first) = heading.get_mut(..1) {
         first.make_ascii_uppercase();
     }
+    s.push_str("Each figure with its 95% interval: Wilson for the percentages, Student's t for the means.\n\n");
     let _ = writeln!(s, "| Configuration | ACC violations (% episodes) | ACC violation steps, mean | SD | Time to completion, mean | SD | Success % | {heading} % |");
     s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for row in &r.rows {
         let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
+        let [cv, cvm, ccm, cok, cdead] = row.intervals().map(|c| match c {
+            Some([lo, hi]) => format!(" ({lo:.1}-{hi:.1})"),
+            None => String::new(),
+        });
         let completion = if row.completion_steps_mean.is_some() {
-            format!("{cm:.1} | {csd:.1}")
+            format!("{cm:.1}{ccm} | {csd:.1}")
         } else {
             "- | -".to_string()
         };
         let _ = writeln!(
             s,
-            "| {} | {vp:.1}% | {vm:.1} | {vsd:.1} | {completion} | {ok:.1}% | {dead:.1}% |",
+            "| {} | {vp:.1}%{cv} | {vm:.1}{cvm} | {vsd:.1} | {completion} | {ok:.1}%{cok} | {dead:.1}%{cdead} |",
             row.config
         );
     }

@@ -16,9 +16,29 @@ pub struct Row {
     pub completion_steps_sd: Option<f64>,
     pub success_pct: f64,
     pub death_pct: f64,
+    /// 95% intervals of the figures above, each `[lo, hi]`: Wilson score intervals for the
+    /// percentages, Student's t intervals for the means, cut at 0 (`None`, JSON `null`, with fewer
+    /// than two episodes to take a mean over).
+    pub violation_episodes_pct_ci95: [f64; 2],
+    pub violation_steps_mean_ci95: Option<[f64; 2]>,
+    pub completion_steps_mean_ci95: Option<[f64; 2]>,
+    pub success_pct_ci95: [f64; 2],
+    pub death_pct_ci95: [f64; 2],
 }
 
 impl Row {
+    /// The 95% intervals in table order, beside [`Row::figures`]: violation %, violation steps
+    /// mean, completion mean, success %, deaths %.
+    pub(super) fn intervals(&self) -> [Option<[f64; 2]>; 5] {
+        [
+            Some(self.violation_episodes_pct_ci95),
+            self.violation_steps_mean_ci95,
+            self.completion_steps_mean_ci95,
+            Some(self.success_pct_ci95),
+            Some(self.death_pct_ci95),
+        ]
+    }
+
     /// The figures in table order: violation %, violation steps mean and SD, completion mean and SD,
     /// success %, deaths %.
     pub(super) fn figures(&self) -> [f64; 7] {
@@ -48,6 +68,20 @@ impl Moments {
         self.n += 1;
         self.sum += x as u128;
         self.sum_sq += (x as u128) * (x as u128);
+    }
+
+    /// The 95% Student's t interval of the mean, from the sample standard deviation, cut at 0;
+    /// `None` with fewer than two values.
+    fn mean_ci95(&self) -> Option<[f64; 2]> {
+        if self.n < 2 {
+            return None;
+        }
+        let n = self.n as u128;
+        let mean = self.sum as f64 / self.n as f64;
+        let var = (n * self.sum_sq - self.sum * self.sum) as f64 / (n * (n - 1)) as f64;
+        let half = t975(self.n - 1) * (var / self.n as f64).sqrt();
+        // Steps are never negative: the interval is cut at 0 rather than reach below it.
+        Some([(mean - half).max(0.0), mean + half])
     }
 
     /// Mean and (population) standard deviation; `None` without values.
@@ -89,6 +123,8 @@ impl Tally {
     pub fn row(&self, config: &str) -> Row {
         let n = self.episodes.max(1) as f64;
         let pct = |k: u64| r3(100.0 * k as f64 / n);
+        let wilson = |k: u64| wilson95(k, self.episodes).map(r3);
+        let mean_ci = |m: &Moments| m.mean_ci95().map(|c| c.map(r3));
         let (vm, vsd) = self.violation_steps.mean_sd().unwrap_or((0.0, 0.0));
         let completion = self.completion.mean_sd();
         Row {
@@ -100,8 +136,55 @@ impl Tally {
             completion_steps_sd: completion.map(|c| r3(c.1)),
             success_pct: pct(self.succeeded),
             death_pct: pct(self.died),
+            violation_episodes_pct_ci95: wilson(self.violated),
+            violation_steps_mean_ci95: mean_ci(&self.violation_steps),
+            completion_steps_mean_ci95: mean_ci(&self.completion),
+            success_pct_ci95: wilson(self.succeeded),
+            death_pct_ci95: wilson(self.died),
         }
     }
+}
+
+/// The normal quantile of 0.975.
+const Z975: f64 = 1.959_963_984_540_054;
+
+/// The 95% Wilson score interval of `k` successes in `n` trials, in percent (`[0, 100]` without
+/// trials). Unlike the normal approximation it stays inside 0..100 and is not empty at 0 or n.
+pub fn wilson95(k: u64, n: u64) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 100.0];
+    }
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = Z975 * Z975;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = Z975 / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    [
+        100.0 * (centre - half).max(0.0),
+        100.0 * (centre + half).min(1.0),
+    ]
+}
+
+/// Student's t quantile of 0.975 with `df` degrees of freedom: a table to 4 decimals up to 30,
+/// then the Cornish-Fisher expansion in 1/df about the normal quantile (within 1e-5 of the true
+/// value from 31 up).
+pub fn t975(df: u64) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281, 2.2010,
+        2.1788, 2.1604, 2.1448, 2.1314, 2.1199, 2.1098, 2.1009, 2.0930, 2.0860, 2.0796, 2.0739,
+        2.0687, 2.0639, 2.0595, 2.0555, 2.0518, 2.0484, 2.0452, 2.0423,
+    ];
+    if (1..=30).contains(&df) {
+        return TABLE[df as usize - 1];
+    }
+    let (z, d) = (Z975, df.max(1) as f64);
+    let z3 = z.powi(3);
+    let z5 = z.powi(5);
+    let z7 = z.powi(7);
+    z + (z3 + z) / (4.0 * d)
+        + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * d * d)
+        + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * d * d * d)
 }
 
 /// Rounds to 3 decimals so that printed figures do not depend on summation noise.

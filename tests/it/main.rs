@@ -3,6 +3,7 @@
 mod architecture;
 mod cli;
 mod compiler;
+mod intervals;
 mod learn;
 mod robust;
 mod sweep;
