@@ -256,7 +256,13 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
         let report = btc::rl::sweep::train::<Line>(&tree, &options, &btc::rl::sweep::Quiet)?;
         report.text().lines().map(str::to_string).collect()
     };
-    let options = EvalOptions::new(ScenarioRef::Numbered(1), policies).episodes(200)?;
+    let places = btc::project::places(
+        &tree.path,
+        &tree.program,
+        &ScenarioRef::Numbered(1),
+        Some(policies),
+    )?;
+    let options = EvalOptions::new(places).episodes(200)?;
     let evaluation = driver.evaluate(&tree, &options, None, None)?;
     Ok(Demo {
         evaluation,

@@ -347,7 +347,7 @@ fn compile(args: CompileArgs, color: Paint) -> Result<ExitCode, Stop> {
     let (p, bt) = (&tree.program, &tree.bt);
     if let Some(out) = &args.output {
         let mut inputs = sources.clone();
-        inputs.extend(read_besides_sources(&args.file, p, None, None));
+        inputs.extend(learn_scenarios(&args.file, p));
         outputs(&[out], &inputs)?;
     }
     let text = match cfg.emit {
@@ -443,26 +443,27 @@ fn same_place(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// The files a run or a compilation of a tree reads besides its sources: the scenarios its learn
-/// blocks train in and the one given (`scenario`), and its learned actions' policies in `policies`.
-fn read_besides_sources(
-    tree: &Path,
-    p: &Program,
-    scenario: Option<&ScenarioRef>,
-    policies: Option<&Path>,
-) -> Vec<PathBuf> {
-    let configs = p
-        .learned
+/// The scenarios a compilation reads besides the sources: those its learn blocks train in.
+fn learn_scenarios(tree: &Path, p: &Program) -> Vec<PathBuf> {
+    p.learned
         .iter()
-        .flat_map(|l| l.configs.iter().map(move |c| (p.action(l.action), c)));
-    let numbered = configs.clone().filter_map(|(_, c)| c.scenario);
-    let mut read: Vec<PathBuf> = numbered
-        .map(ScenarioRef::Numbered)
-        .chain(scenario.cloned())
-        .filter_map(|n| project::scenario_path(tree, p.world.name, &n).ok())
-        .collect();
-    if let Some(dir) = policies {
-        read.extend(configs.map(|(a, c)| btc::runtime::policy::policy_path(dir, &a.name, &c.name)));
+        .flat_map(|l| l.configs.iter().filter_map(|c| c.scenario))
+        .filter_map(|n| project::scenario_path(tree, p.world.name, &ScenarioRef::Numbered(n)).ok())
+        .collect()
+}
+
+/// The files `btc run` reads besides the sources: its scenario, the learn blocks' scenarios and
+/// every policy file it may load.
+fn read_by_run(p: &Program, places: &btc::options::Places) -> Vec<PathBuf> {
+    let mut read = vec![places.scenario_file.clone()];
+    read.extend(places.training.values().flatten().cloned());
+    for l in &p.learned {
+        let a = p.action(l.action);
+        read.extend(
+            l.configs
+                .iter()
+                .map(|c| btc::runtime::policy::policy_path(&places.policies, &a.name, &c.name)),
+        );
     }
     read
 }
@@ -522,13 +523,10 @@ fn max_steps(arg: &str) -> Result<u32, String> {
 }
 
 impl RunArgs {
-    /// The run the flags ask for; its folder of policies found once, here.
-    fn options(&self) -> Result<EvalOptions, String> {
-        let policies = self
-            .policies
-            .clone()
-            .unwrap_or_else(|| project::default_policy_dir(&self.file));
-        Ok(EvalOptions::new(self.scenario.clone(), policies)
+    /// The run the flags ask for, with every file it reads found once, here.
+    fn options(&self, p: &Program) -> Result<EvalOptions, String> {
+        let places = project::places(&self.file, p, &self.scenario, self.policies.clone())?;
+        Ok(EvalOptions::new(places)
             .episodes(self.episodes as i64)?
             .seed(self.seed)
             .configs(self.config.clone())
@@ -554,7 +552,7 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
             )));
         }
     }
-    let options = args.options()?;
+    let options = args.options(p)?;
     let outs: Vec<&Path> = [&args.trace, &args.btlog]
         .into_iter()
         .flatten()
@@ -562,12 +560,7 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         .collect();
     if !outs.is_empty() {
         let mut inputs = sources.clone();
-        inputs.extend(read_besides_sources(
-            &args.file,
-            p,
-            Some(&args.scenario),
-            Some(options.policies()),
-        ));
+        inputs.extend(read_by_run(p, options.places()));
         outputs(&outs, &inputs)?;
     }
     let worlds = Worlds::embedded();

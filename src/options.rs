@@ -2,7 +2,8 @@
 //! binding's arguments) and checked in the library's words, so that no string or number is
 //! interpreted twice further in.
 
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 /// How a trained action picks its primitive from its policy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -135,32 +136,65 @@ pub fn check_max_steps(m: u32) -> Result<u32, String> {
     }
 }
 
+/// Where a run's files are, found once where the command comes in (`project::places`), before
+/// the run starts: nothing past it looks a file up by the project's conventions.
+#[derive(Clone, Debug)]
+pub struct Places {
+    /// The scenario as the command named it (for the report).
+    pub scenario: ScenarioRef,
+    /// The file that scenario is.
+    pub scenario_file: PathBuf,
+    /// Each learn block's `scenario = N`, by N: the file its policies were trained in, or why
+    /// there is none.
+    pub training: BTreeMap<u32, Result<PathBuf, String>>,
+    /// The folder of trained policies.
+    pub policies: PathBuf,
+    /// How a hint names retraining this tree's policies into that folder.
+    pub retrain: Retrain,
+}
+
+/// `btc train TREE … [--out DIR]`: the command that trains a tree's policies into a folder.
+#[derive(Clone, Debug)]
+pub struct Retrain {
+    pub tree: PathBuf,
+    /// `None` where the folder is the tree's default.
+    pub out: Option<PathBuf>,
+}
+
+impl Retrain {
+    /// The command, with `what` (e.g. ` --config nr_ee`) selecting which policies.
+    pub fn command(&self, what: &str) -> String {
+        let out = match &self.out {
+            Some(dir) => format!(" --out {}", dir.display()),
+            None => String::new(),
+        };
+        format!("btc train {}{what}{out}", self.tree.display())
+    }
+}
+
 /// A checked `btc run`: built with [`EvalOptions::new`], each limit checked by its setter.
 #[derive(Clone, Debug)]
 pub struct EvalOptions {
-    pub(crate) scenario: ScenarioRef,
+    pub(crate) places: Places,
     pub(crate) episodes: usize,
     pub(crate) seed: u64,
     pub(crate) configs: Configs,
     /// Step limit per episode (default: the scenario's).
     pub(crate) max_steps: Option<u32>,
     pub(crate) pick: Pick,
-    /// The folder of trained policies.
-    pub(crate) policies: PathBuf,
 }
 
 impl EvalOptions {
-    /// 1,000 episodes of `scenario` from seed 0, every configuration, with the policies in
-    /// `policies`, sampled, each episode to the scenario's own step limit.
-    pub fn new(scenario: ScenarioRef, policies: PathBuf) -> EvalOptions {
+    /// 1,000 episodes of the scenario `places` names from seed 0, every configuration, with the
+    /// policies in its folder, sampled, each episode to the scenario's own step limit.
+    pub fn new(places: Places) -> EvalOptions {
         EvalOptions {
-            scenario,
+            places,
             episodes: 1000,
             seed: 0,
             configs: Configs::All,
             max_steps: None,
             pick: Pick::Sample,
-            policies,
         }
     }
 
@@ -192,10 +226,14 @@ impl EvalOptions {
     }
 
     pub fn scenario(&self) -> &ScenarioRef {
-        &self.scenario
+        &self.places.scenario
     }
 
-    pub fn policies(&self) -> &std::path::Path {
-        &self.policies
+    pub fn policies(&self) -> &Path {
+        &self.places.policies
+    }
+
+    pub fn places(&self) -> &Places {
+        &self.places
     }
 }

@@ -4,8 +4,9 @@
 //! learn block's `scenario = N` here, so it can run and train a tree without the binary.
 
 use crate::diag::Diag;
+use crate::ir::Program;
 use crate::load::Loaded;
-use crate::options::ScenarioRef;
+use crate::options::{Places, Retrain, ScenarioRef};
 use crate::syntax::ast::{Item, Setting, Value};
 use crate::world::{load_scenario, Vocabulary, World};
 use std::path::{Path, PathBuf};
@@ -62,6 +63,40 @@ pub fn default_policy_dir(tree: &Path) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     root(tree).join("policies").join(stem)
+}
+
+/// The files a run of `tree` (checked into `p`) reads, found once: `scenario` as
+/// [`scenario_path`] finds it, each learn block's `scenario = N` the same way, and the folder of
+/// policies (`None`: [`default_policy_dir`]).
+pub fn places(
+    tree: &Path,
+    p: &Program,
+    scenario: &ScenarioRef,
+    policies: Option<PathBuf>,
+) -> Result<Places, String> {
+    let scenario_file = scenario_path(tree, p.world.name, scenario)?;
+    let training = p
+        .learned
+        .iter()
+        .flat_map(|l| l.configs.iter().filter_map(|c| c.scenario))
+        .map(|n| {
+            let file = scenario_path(tree, p.world.name, &ScenarioRef::Numbered(n));
+            (n, file)
+        })
+        .collect();
+    let default = default_policy_dir(tree);
+    let policies = policies.unwrap_or_else(|| default.clone());
+    let out = (policies != default).then(|| policies.clone());
+    Ok(Places {
+        scenario: scenario.clone(),
+        scenario_file,
+        training,
+        policies,
+        retrain: Retrain {
+            tree: tree.to_path_buf(),
+            out,
+        },
+    })
 }
 
 /// Every `scenario = N` of the tree's `learn` blocks names a scenario that is there (E0087 at the

@@ -295,9 +295,10 @@ fn run(
     folder: Option<PathBuf>,
     callables: Option<Vec<(String, Py<PyAny>)>>,
 ) -> PyResult<String> {
-    let policies = folder.unwrap_or_else(|| btc::project::default_policy_dir(&tree.tree.path));
-    let o = EvalOptions::new(ScenarioRef::parse(&scenario), policies)
-        .episodes(episodes)
+    let t = &tree.tree;
+    let o = btc::project::places(&t.path, &t.program, &ScenarioRef::parse(&scenario), folder)
+        .map(EvalOptions::new)
+        .and_then(|o| o.episodes(episodes))
         .and_then(|o| o.max_steps(max_steps))
         .map_err(PyValueError::new_err)?
         .seed(seed)

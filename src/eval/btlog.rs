@@ -18,9 +18,9 @@ pub fn btlog<W: World>(c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>
 where
     W::Scenario: Sync,
 {
-    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
+    let (p, bt) = (&c.program, &c.bt);
     let xml = crate::emit::btlog_xml(bt, p)?;
-    let (mission, Selected { policies, .. }) = prepare::<W>(tree, p, bt, o, &[])?;
+    let (mission, Selected { policies, .. }) = prepare::<W>(p, bt, o, &[])?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     let mut ticks: Vec<Tick<W::Trace>> = Vec::new();
     let mut keep = |t: Tick<W::Trace>| ticks.push(t);

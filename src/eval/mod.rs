@@ -15,13 +15,11 @@ pub use tally::{summarise, Row, Tally};
 use crate::chain::Bt;
 use crate::compiled::Compiled;
 use crate::ir::Program;
-use crate::project::scenario_path;
 use crate::runtime::policy::Policy;
 use crate::runtime::{External, ExternalPolicy, Learned, Mission, Pick, Scripted};
 use crate::world::{load_scenario, Scenario, World};
 use episode::{first_episode, tally_many};
 use policies::{load_policies, Selected};
-use std::path::Path;
 
 pub use crate::options::{Configs, EvalOptions};
 
@@ -44,7 +42,7 @@ pub fn evaluate<W: World>(
     render: Option<&mut Render>,
     mut trace: Option<&mut dyn std::io::Write>,
 ) -> Result<Evaluation, String> {
-    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
+    let (p, bt) = (&c.program, &c.bt);
     let (
         mission,
         Selected {
@@ -52,7 +50,7 @@ pub fn evaluate<W: World>(
             policies,
             notes,
         },
-    ) = prepare::<W>(tree, p, bt, o, &[])?;
+    ) = prepare::<W>(p, bt, o, &[])?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     fn learned(ps: &[Option<Policy>], pick: Pick, seed: u64) -> Learned<'_> {
         Learned::new(ps.iter().map(Option::as_ref).collect(), pick, seed)
@@ -93,7 +91,7 @@ pub fn evaluate<W: World>(
         rows.push(tally.row(c));
     }
     let report = Report {
-        scenario: o.scenario.report_value(),
+        scenario: o.scenario().report_value(),
         episodes: o.episodes,
         seed: o.seed,
         rows,
@@ -116,7 +114,7 @@ pub fn evaluate_external<W: World>(
 where
     W::Scenario: Sync,
 {
-    let (tree, p, bt) = (c.path.as_path(), &c.program, &c.bt);
+    let (p, bt) = (&c.program, &c.bt);
     let Configs::One(config) = &o.configs else {
         return Err("policies given from outside btc act in one configuration: name it".into());
     };
@@ -128,7 +126,7 @@ where
         .collect();
     if learned.is_empty() {
         // An unknown configuration is the error to report (`scripted` has no learned actions).
-        prepare::<W>(tree, p, bt, o, &[])?;
+        prepare::<W>(p, bt, o, &[])?;
     }
     let mut external: Vec<Option<&dyn ExternalPolicy>> = vec![None; p.actions.len()];
     for (name, policy) in policies {
@@ -143,7 +141,7 @@ where
         }
     }
     let outside: Vec<&str> = policies.iter().map(|(n, _)| *n).collect();
-    let (mission, selected) = prepare::<W>(tree, p, bt, o, &outside)?;
+    let (mission, selected) = prepare::<W>(p, bt, o, &outside)?;
     let trained = (selected.policies.into_iter().next().flatten())
         .unwrap_or_else(|| vec![None; p.actions.len()]);
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
@@ -163,7 +161,7 @@ where
     )?;
     Ok(Evaluation {
         report: Report {
-            scenario: o.scenario.report_value(),
+            scenario: o.scenario().report_value(),
             episodes: o.episodes,
             seed: o.seed,
             rows: vec![tally.row(config)],
@@ -177,13 +175,12 @@ where
 /// name, and the configurations they select with their policies (but those of the actions named
 /// in `outside`).
 fn prepare<W: World>(
-    tree: &Path,
     p: &Program,
     bt: &Bt,
     o: &EvalOptions,
     outside: &[&str],
 ) -> Result<(Mission<W>, Selected), String> {
-    let scenario = load_scenario::<W>(p.world, &scenario_path(tree, p.world.name, &o.scenario)?)?;
-    let selected = load_policies::<W>(p, bt, tree, &o.policies, &o.configs, outside)?;
+    let scenario = load_scenario::<W>(p.world, &o.places.scenario_file)?;
+    let selected = load_policies::<W>(p, bt, &o.places, &o.configs, outside)?;
     Ok((Mission::<W>::new(p, bt, scenario)?, selected))
 }

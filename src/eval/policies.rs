@@ -3,12 +3,10 @@
 
 use crate::chain::Bt;
 use crate::ir::Program;
-use crate::options::{Configs, ALL, SCRIPTED};
-use crate::project::numbered_scenario;
+use crate::options::{Configs, Places, ALL, SCRIPTED};
 use crate::runtime::policy::{self, Policy};
-use crate::world::{Scenario, World};
+use crate::world::{load_scenario, Scenario, World};
 use std::collections::hash_map::{Entry, HashMap};
-use std::path::Path;
 
 /// One configuration's policies, by action id; `None` for `scripted`.
 pub(super) type PolicySet = Option<Vec<Option<Policy>>>;
@@ -25,11 +23,11 @@ pub(super) struct Selected {
 pub(super) fn load_policies<W: World>(
     p: &Program,
     bt: &Bt,
-    tree: &Path,
-    dir: &Path,
+    places: &Places,
     which: &Configs,
     outside: &[&str],
 ) -> Result<Selected, String> {
+    let dir = places.policies.as_path();
     let specs = crate::spec::specs(p, bt).specs;
     let mut training: HashMap<u32, W::Scenario> = HashMap::new();
     let mut names: Vec<String> = Vec::new();
@@ -77,14 +75,20 @@ pub(super) fn load_policies<W: World>(
             let scenario = match s.scenario {
                 Some(n) => {
                     if let Entry::Vacant(slot) = training.entry(n) {
-                        slot.insert(numbered_scenario::<W>(tree, p.world, n)?);
+                        let file = match places.training.get(&n) {
+                            Some(Ok(file)) => file,
+                            Some(Err(e)) => return Err(e.clone()),
+                            None => return Err(format!("no scenario {n} was looked for")),
+                        };
+                        slot.insert(load_scenario::<W>(p.world, file)?);
                     }
                     training.get(&n).map(|s| s.contents())
                 }
                 None => None,
             };
-            let retrain =
-                retrain_command(tree, dir, &format!(" --action {} --config {c}", s.action));
+            let retrain = places
+                .retrain
+                .command(&format!(" --action {} --config {c}", s.action));
             set[a.0 as usize] = Some(policy::load_for(
                 dir,
                 s,
@@ -98,7 +102,7 @@ pub(super) fn load_policies<W: World>(
                 "no trained policy for {} in configuration `{c}` under `{}`; train with: {}",
                 missing.join(", "),
                 dir.display(),
-                retrain_command(tree, dir, &format!(" --config {c}"))
+                places.retrain.command(&format!(" --config {c}"))
             );
             if *which == Configs::All {
                 notes.push(msg);
@@ -114,15 +118,4 @@ pub(super) fn load_policies<W: World>(
         policies: sets,
         notes,
     })
-}
-
-/// The `btc train` command that trains `tree`'s policies into `dir`, with `what` (e.g.
-/// ` --config nr_ee`) selecting which.
-fn retrain_command(tree: &Path, dir: &Path, what: &str) -> String {
-    let out = if dir == crate::project::default_policy_dir(tree) {
-        String::new()
-    } else {
-        format!(" --out {}", dir.display())
-    };
-    format!("btc train {}{what}{out}", tree.display())
 }

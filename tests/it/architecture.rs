@@ -126,6 +126,24 @@ fn no_module_uses_one_above_it() {
     );
 }
 
+/// The modules `btc run` passes through once its options are built: the files they read were
+/// found at the edge (`project::places`), so none of them looks one up by convention.
+#[test]
+fn the_run_path_never_goes_back_to_the_project() {
+    let mut found = Vec::new();
+    for (module, files) in modules() {
+        if !["eval", "runtime", "tick", "registry"].contains(&module.as_str()) {
+            continue;
+        }
+        for f in files {
+            if code(&f).contains("crate::project") {
+                found.push(f.display().to_string());
+            }
+        }
+    }
+    assert!(found.is_empty(), "the run path asks `project`: {found:?}");
+}
+
 #[test]
 fn no_world_is_named_past_the_checker() {
     let past = [

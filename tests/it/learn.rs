@@ -922,7 +922,9 @@ fn external_policies_act_as_the_trained_ones_they_wrap() {
     let worlds = btc::Worlds::embedded();
     let driver = worlds.of(p).unwrap();
     let scenario = btc::options::ScenarioRef::Numbered(2);
-    let o = EvalOptions::new(scenario.clone(), "policies/minecraft".into())
+    let places =
+        |dir: &str| btc::project::places(&tree.path, p, &scenario, Some(dir.into())).unwrap();
+    let o = EvalOptions::new(places("policies/minecraft"))
         .episodes(60)
         .unwrap()
         .seed(5)
@@ -940,7 +942,7 @@ fn external_policies_act_as_the_trained_ones_they_wrap() {
     assert!(err(&[("eat_cow", &chase)], &o).contains("not a learned action"));
     let all = o.clone().configs(Configs::All);
     assert!(err(&[("chase_cow", &chase)], &all).contains("one configuration"));
-    let elsewhere = EvalOptions::new(scenario, "target/no-such-folder".into())
+    let elsewhere = EvalOptions::new(places("target/no-such-folder"))
         .episodes(60)
         .unwrap()
         .seed(5)

@@ -179,12 +179,14 @@ fn a_tree_runs_only_in_the_registration_it_was_checked_against() {
         .into_compiled(path)
         .unwrap();
     let minecraft = worlds.get("minecraft").unwrap();
-    let o = btc::eval::EvalOptions::new(
-        btc::options::ScenarioRef::Numbered(1),
-        "policies/warehouse".into(),
+    let places = btc::project::places(
+        path,
+        &tree.program,
+        &btc::options::ScenarioRef::Numbered(1),
+        None,
     )
-    .episodes(1)
     .unwrap();
+    let o = btc::eval::EvalOptions::new(places).episodes(1).unwrap();
     let e = minecraft.evaluate(&tree, &o, None, None).err().unwrap();
     assert_eq!(
         e,
