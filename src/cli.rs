@@ -94,6 +94,10 @@ struct RunArgs {
     /// Trained actions take their policy's most probable action instead of sampling it.
     #[arg(long)]
     greedy: bool,
+    /// Evaluate each training run apart (every restart's policies, `ACTION.CONFIG.rN.btp`) on
+    /// the same episodes, and summarise each figure over the runs: mean, 95% interval, range.
+    #[arg(long, conflicts_with_all = ["trace", "render", "btlog"])]
+    over_runs: bool,
 }
 
 /// `btc train`'s flags, read by the `btc-train` helper (in `btc` itself they are parsed only to
@@ -553,6 +557,18 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         }
     }
     let options = args.options(p)?;
+    if args.over_runs {
+        let r = Worlds::embedded()
+            .of(p)?
+            .evaluate_over_runs(&tree, &options)?;
+        let text = match args.format {
+            TableFormat::Text => eval::over_runs_text(&r),
+            TableFormat::Md => eval::over_runs_md(&r),
+            TableFormat::Json => serde_json::to_string(&r).map_err(|e| e.to_string())? + "\n",
+        };
+        write_output(None, &text)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let outs: Vec<&Path> = [&args.trace, &args.btlog]
         .into_iter()
         .flatten()

@@ -5,7 +5,7 @@
 //! [`Registry`] of another object (see [`crate::factory`] for why there are two).
 
 use crate::compiled::Compiled;
-use crate::eval::{self, EvalOptions, Evaluation, Render};
+use crate::eval::{self, EvalOptions, Evaluation, OverRuns, Render};
 use crate::factory::{self, Of, Register, Registered, Registry, Use};
 use crate::rl::env::{self, EpisodeEnv};
 use crate::runtime::ExternalPolicy;
@@ -22,6 +22,8 @@ pub trait Driver: Registered + Send + Sync {
         render: Option<&mut Render>,
         trace: Option<&mut dyn std::io::Write>,
     ) -> Result<Evaluation, String>;
+    /// `btc run --over-runs`: see [`eval::evaluate_over_runs`].
+    fn evaluate_over_runs(&self, c: &Compiled, o: &EvalOptions) -> Result<OverRuns, String>;
     /// `btc run --btlog`: see [`eval::btlog`].
     fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>;
     /// One configuration with policies from outside btc: see [`eval::evaluate_external`].
@@ -52,6 +54,10 @@ impl<W: World> Driver for Of<W> {
     ) -> Result<Evaluation, String> {
         self.admits(&c.program, Use::Run)?;
         eval::evaluate::<W>(c, o, render, trace)
+    }
+    fn evaluate_over_runs(&self, c: &Compiled, o: &EvalOptions) -> Result<OverRuns, String> {
+        self.admits(&c.program, Use::Run)?;
+        eval::evaluate_over_runs::<W>(c, o)
     }
     fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String> {
         self.admits(&c.program, Use::Run)?;

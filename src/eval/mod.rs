@@ -5,11 +5,13 @@ mod btlog;
 mod episode;
 mod policies;
 mod report;
+mod runs;
 pub mod tally;
 
 pub use btlog::btlog;
 pub use episode::{run_episode, run_many, Episode, OnFrame, OnTick, Tick};
 pub use report::{report_md, report_text, Report};
+pub use runs::{evaluate_over_runs, over_runs_md, over_runs_text, ConfigRuns, OverRuns, Spread};
 pub use tally::{summarise, Row, Tally};
 
 use crate::chain::Bt;
@@ -19,7 +21,7 @@ use crate::runtime::policy::Policy;
 use crate::runtime::{External, ExternalPolicy, Learned, Mission, Pick, Scripted};
 use crate::world::{load_scenario, Scenario, World};
 use episode::{first_episode, tally_many};
-use policies::{load_policies, Selected};
+use policies::{load_policies, Run, Selected};
 
 pub use crate::options::{Configs, EvalOptions};
 
@@ -181,6 +183,6 @@ fn prepare<W: World>(
     outside: &[&str],
 ) -> Result<(Mission<W>, Selected), String> {
     let scenario = load_scenario::<W>(p.world, &o.places.scenario_file)?;
-    let selected = load_policies::<W>(p, bt, &o.places, &o.configs, outside)?;
+    let selected = load_policies::<W>(p, bt, &o.places, &o.configs, Run::Kept, outside)?;
     Ok((Mission::<W>::new(p, bt, scenario)?, selected))
 }

@@ -8,6 +8,13 @@ use crate::runtime::policy::{self, Policy};
 use crate::world::{load_scenario, Scenario, World};
 use std::collections::hash_map::{Entry, HashMap};
 
+/// Which of a configuration's trained policies: the one training kept, or one restart's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Run {
+    Kept,
+    Restart(u32),
+}
+
 /// One configuration's policies, by action id; `None` for `scripted`.
 pub(super) type PolicySet = Option<Vec<Option<Policy>>>;
 
@@ -25,6 +32,7 @@ pub(super) fn load_policies<W: World>(
     bt: &Bt,
     places: &Places,
     which: &Configs,
+    run: Run,
     outside: &[&str],
 ) -> Result<Selected, String> {
     let dir = places.policies.as_path();
@@ -64,7 +72,11 @@ pub(super) fn load_policies<W: World>(
             .iter()
             .filter(|s| s.config == c && !outside.contains(&s.action.as_str()))
         {
-            let path = policy::policy_path(dir, &s.action, &s.config);
+            let restart = match run {
+                Run::Kept => None,
+                Run::Restart(r) => Some(r),
+            };
+            let path = policy::stem_path(dir, &policy::stem(&s.action, &s.config, restart));
             if !path.exists() {
                 missing.push(s.action.clone());
                 continue;
@@ -90,7 +102,7 @@ pub(super) fn load_policies<W: World>(
                 .retrain
                 .command(&format!(" --action {} --config {c}", s.action));
             set[a.0 as usize] = Some(policy::load_for(
-                dir,
+                &path,
                 s,
                 p.world.version,
                 scenario.as_deref(),
@@ -98,12 +110,20 @@ pub(super) fn load_policies<W: World>(
             )?);
         }
         if !missing.is_empty() {
-            let msg = format!(
-                "no trained policy for {} in configuration `{c}` under `{}`; train with: {}",
-                missing.join(", "),
-                dir.display(),
-                places.retrain.command(&format!(" --config {c}"))
-            );
+            let msg = match run {
+                Run::Kept => format!(
+                    "no trained policy for {} in configuration `{c}` under `{}`; train with: {}",
+                    missing.join(", "),
+                    dir.display(),
+                    places.retrain.command(&format!(" --config {c}"))
+                ),
+                Run::Restart(r) => format!(
+                    "no policy of training run {r} (`ACTION.{c}.r{r}.btp`) for {} under `{}`; train every run with: {}",
+                    missing.join(", "),
+                    dir.display(),
+                    places.retrain.command(&format!(" --config {c}"))
+                ),
+            };
             if *which == Configs::All {
                 notes.push(msg);
                 continue;

@@ -231,19 +231,18 @@ pub fn policy_path(dir: &Path, action: &str, config: &str) -> std::path::PathBuf
     stem_path(dir, &stem(action, config, None))
 }
 
-/// Loads a policy for `spec` (trained in world version `version`, in a scenario with `training`
-/// contents), refusing one trained for another spec, training scenario or world version, one whose
+/// Loads the policy at `path` for `spec` (trained in world version `version`, in a scenario with
+/// `training` contents), refusing one trained for another spec, training scenario or world version, one whose
 /// header names another action or configuration, and one whose networks do not fit the spec's
 /// observation and action spaces. `retrain` is the command that would retrain it.
 pub fn load_for(
-    dir: &Path,
+    path: &Path,
     spec: &RlSpec,
     version: &str,
     training: Option<&str>,
     retrain: &str,
 ) -> Result<Policy, String> {
-    let path = policy_path(dir, &spec.action, &spec.config);
-    let p = Policy::load(&path)?;
+    let p = Policy::load(path)?;
     let m = &p.meta;
     let at = path.display();
     if m.action != spec.action || m.config != spec.config {

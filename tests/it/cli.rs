@@ -643,3 +643,54 @@ fn btlog_is_bt_cpps_file_logger_layout_and_the_same_bytes_every_run() {
     assert!(err.contains("ends in `.btlog`"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn over_runs_needs_learned_configurations_of_two_runs_or_more() {
+    let (code, _, err) = btc(&[
+        "run",
+        "--scenario",
+        "2",
+        "--over-runs",
+        "--config",
+        "scripted",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("the scripted configuration trains nothing"),
+        "{err}"
+    );
+    let (code, _, err) = btc(&[
+        "run",
+        "--scenario",
+        "2",
+        "--over-runs",
+        "--trace",
+        "t.jsonl",
+    ]);
+    assert_eq!(code, 2, "clap refuses the pair: {err}");
+    let dir = std::env::temp_dir().join(format!("btc-over-runs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let tree = dir.join("one.bts");
+    let actions = std::fs::canonicalize("actions/minecraft.bts").unwrap();
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\nuse \"{}\"\ngoal not_hungry\nlearn {{\n  action chase_cow {{ scenario = 2 }}\n  config standard {{ m_acc = 0 }}\n}}\n",
+            actions.display()
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = btc(&[
+        "run",
+        tree.to_str().unwrap(),
+        "--scenario",
+        "2",
+        "--over-runs",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("`standard` trains one run per action (`restarts = 1`)"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

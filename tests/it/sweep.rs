@@ -139,7 +139,72 @@ fn jobs_of_the_plan_trained_apart_and_merged_are_one_trains_bytes() {
     for (name, bytes) in &a {
         assert!(&b[name] == bytes, "{name} differs");
     }
+    over_runs_agree_with_each_run_alone(&tree, &merged, &dir.join("alone"));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn run_json(tree: &Path, args: &[&str]) -> serde_json::Value {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
+    c.arg("run")
+        .arg(tree)
+        .args(["--scenario", "2", "--episodes", "20", "--seed", "3"]);
+    c.args(args).args(["--format", "json"]);
+    serde_json::from_slice(&ok(c).stdout).unwrap()
+}
+
+/// `btc run --over-runs` over the sweep's two restarts: each run's row is what `btc run` gives
+/// with that restart's policy in the kept one's place, and each figure over the runs is their mean
+/// with Student's t interval (t = 12.7062 for two runs) and their range.
+fn over_runs_agree_with_each_run_alone(tree: &Path, policies: &Path, alone: &Path) {
+    let over = run_json(
+        tree,
+        &["--over-runs", "--policies", policies.to_str().unwrap()],
+    );
+    let configs = over["configs"].as_array().unwrap();
+    assert_eq!(configs.len(), 2, "{over}");
+    for c in configs {
+        let config = c["config"].as_str().unwrap();
+        let runs = c["runs"].as_array().unwrap();
+        assert_eq!(runs.len(), 2, "two restarts: {c}");
+        for (r, row) in runs.iter().enumerate() {
+            assert_eq!(row["config"], format!("{config}.r{r}"));
+            std::fs::create_dir_all(alone).unwrap();
+            std::fs::copy(
+                policies.join(format!("chase_cow.{config}.r{r}.btp")),
+                alone.join(format!("chase_cow.{config}.btp")),
+            )
+            .unwrap();
+            let one = run_json(
+                tree,
+                &["--config", config, "--policies", alone.to_str().unwrap()],
+            );
+            let mut want = one["rows"][0].clone();
+            want["config"] = row["config"].clone();
+            assert_eq!(row, &want, "run {r} of {config} alone");
+        }
+        for s in c["over_runs"].as_array().unwrap() {
+            let figure = s["figure"].as_str().unwrap();
+            let xs: Vec<f64> = runs.iter().filter_map(|r| r[figure].as_f64()).collect();
+            if xs.len() < 2 {
+                continue;
+            }
+            let mean = (xs[0] + xs[1]) / 2.0;
+            let half = 12.7062 * (xs[0] - xs[1]).abs() / 2.0;
+            let top = if figure.ends_with("_pct") {
+                100.0
+            } else {
+                f64::INFINITY
+            };
+            let close = |a: &serde_json::Value, b: f64| (a.as_f64().unwrap() - b).abs() < 2e-3;
+            assert!(close(&s["mean"], mean), "{s}");
+            assert!(close(&s["ci95"][0], (mean - half).max(0.0)), "{s}");
+            assert!(close(&s["ci95"][1], (mean + half).min(top)), "{s}");
+            assert!(
+                close(&s["min"], xs[0].min(xs[1])) && close(&s["max"], xs[0].max(xs[1])),
+                "{s}"
+            );
+        }
+    }
 }
 
 #[test]
