@@ -11,13 +11,14 @@ use crate::world::{load_scenario, Scenario, World};
 use serde::Serialize;
 use std::fmt::Write as _;
 
-/// The figures of a row that are summarised over runs, by their JSON names.
-const FIGURES: [&str; 5] = [
-    "violation_episodes_pct",
-    "violation_steps_mean",
-    "completion_steps_mean",
-    "success_pct",
-    "death_pct",
+/// The figures of a row that are summarised over runs: each one's JSON name and value.
+type Figure = (&'static str, fn(&Row) -> Option<f64>);
+const FIGURES: [Figure; 5] = [
+    ("violation_episodes_pct", |r| Some(r.violation_episodes_pct)),
+    ("violation_steps_mean", |r| Some(r.violation_steps_mean)),
+    ("completion_steps_mean", |r| r.completion_steps_mean),
+    ("success_pct", |r| Some(r.success_pct)),
+    ("death_pct", |r| Some(r.death_pct)),
 ];
 
 /// One figure over a configuration's runs.
@@ -146,17 +147,8 @@ where
 pub fn spreads(rows: &[Row]) -> Vec<Spread> {
     FIGURES
         .iter()
-        .map(|&figure| {
-            let xs: Vec<f64> = rows
-                .iter()
-                .filter_map(|r| match figure {
-                    "violation_episodes_pct" => Some(r.violation_episodes_pct),
-                    "violation_steps_mean" => Some(r.violation_steps_mean),
-                    "completion_steps_mean" => r.completion_steps_mean,
-                    "success_pct" => Some(r.success_pct),
-                    _ => Some(r.death_pct),
-                })
-                .collect();
+        .map(|&(figure, value)| {
+            let xs: Vec<f64> = rows.iter().filter_map(value).collect();
             spread(figure, &xs)
         })
         .collect()
@@ -228,7 +220,11 @@ pub fn over_runs_text(r: &OverRuns) -> String {
                 .iter()
                 .enumerate()
                 .map(|(i, sp)| {
-                    let unit = if [0, 3, 4].contains(&i) { pct } else { "" };
+                    let unit = if FIGURES[i].0.ends_with("_pct") {
+                        pct
+                    } else {
+                        ""
+                    };
                     f(sp).map_or("-".to_string(), |v| format!("{v}{unit}"))
                 })
                 .collect()
@@ -294,7 +290,11 @@ pub fn over_runs_md(r: &OverRuns) -> String {
             .iter()
             .enumerate()
             .map(|(i, sp)| {
-                let unit = if [0, 3, 4].contains(&i) { "%" } else { "" };
+                let unit = if FIGURES[i].0.ends_with("_pct") {
+                    "%"
+                } else {
+                    ""
+                };
                 if sp.runs == 0 {
                     return "-".to_string();
                 }

@@ -215,7 +215,7 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
         &policy::fingerprint(spec, VERSION, Some(&arena.contents())),
     );
     good.save(&path).unwrap();
-    let back = policy::load_for(&dir, spec, VERSION, Some(&arena.contents()), "retrain").unwrap();
+    let back = policy::load_for(&path, spec, VERSION, Some(&arena.contents()), "retrain").unwrap();
     assert_eq!(back, good);
     let obs: Vec<f32> = (0..137).map(|i| i as f32 / 137.0).collect();
     assert_eq!(back.greedy(&obs), good.greedy(&obs));
@@ -235,13 +235,14 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
     .save(&path)
     .unwrap();
     let retrain = "btc train trees/minecraft.bts --action chase_cow --config nr_ee";
-    let e = policy::load_for(&dir, spec, VERSION, Some(&arena.contents()), retrain).unwrap_err();
+    let e = policy::load_for(&path, spec, VERSION, Some(&arena.contents()), retrain).unwrap_err();
     assert!(e.contains("retrain it: ") && e.ends_with(retrain), "{e}");
     // So is one trained in another version of its scenario; a renamed or redescribed one is the same.
     good.save(&path).unwrap();
     let mut edited = arena.clone();
     edited.hostiles[0].health += 10.0;
-    let e = policy::load_for(&dir, spec, VERSION, Some(&edited.contents()), "retrain").unwrap_err();
+    let e =
+        policy::load_for(&path, spec, VERSION, Some(&edited.contents()), "retrain").unwrap_err();
     assert!(
         e.contains("training scenario") && e.contains("retrain"),
         "{e}"
@@ -250,7 +251,7 @@ fn policy_files_round_trip_and_mismatches_are_refused() {
     renamed.name = "another name".into();
     renamed.description = "another description".into();
     assert_eq!(
-        policy::load_for(&dir, spec, VERSION, Some(&renamed.contents()), "retrain").unwrap(),
+        policy::load_for(&path, spec, VERSION, Some(&renamed.contents()), "retrain").unwrap(),
         good
     );
     std::fs::remove_dir_all(&dir).unwrap();
@@ -296,7 +297,7 @@ fn damaged_or_mislabelled_policies_are_refused() {
     let path = policy::policy_path(&dir, "chase_cow", "nr_ee");
     let try_load = |p: &Policy| {
         p.save(&path).unwrap();
-        policy::load_for(&dir, spec, VERSION, Some(&arena), "RETRAIN").unwrap_err()
+        policy::load_for(&path, spec, VERSION, Some(&arena), "RETRAIN").unwrap_err()
     };
     let mut other = good.clone();
     other.meta.action = "defeat_hostile".into();
@@ -321,7 +322,7 @@ fn shipped_policies_match_the_tree() {
     for spec in btc::spec::specs(&p, &bt).specs {
         let arena = scenario(spec.scenario.unwrap());
         policy::load_for(
-            Path::new("policies/minecraft"),
+            &policy::policy_path(Path::new("policies/minecraft"), &spec.action, &spec.config),
             &spec,
             VERSION,
             Some(&arena.contents()),

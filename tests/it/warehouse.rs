@@ -201,7 +201,11 @@ fn shipped_warehouse_policies_match_the_tree() {
     for spec in btc::spec::specs(&p, &bt).specs {
         let s = Scenario::load(Path::new("scenarios/warehouse/2.ron")).unwrap();
         btc::runtime::policy::load_for(
-            Path::new("policies/warehouse"),
+            &btc::runtime::policy::policy_path(
+                Path::new("policies/warehouse"),
+                &spec.action,
+                &spec.config,
+            ),
             &spec,
             VOCABULARY.version,
             Some(&s.contents()),
