@@ -84,3 +84,36 @@ def run(
     for note in out["notes"]:
         warnings.warn(note, stacklevel=2)
     return out["report"]["rows"]
+
+
+def run_over_runs(
+    tree: Union[Program, PathLike],
+    scenario: Union[int, PathLike],
+    episodes: int = 1000,
+    seed: int = 0,
+    config: str = "all",
+    policies: Optional[PathLike] = None,
+    max_steps: Optional[int] = None,
+    greedy: bool = False,
+) -> Dict[str, Any]:
+    """Evaluates each learned configuration once per training run (every restart's policies,
+    `ACTION.CONFIG.rN.btp` in `policies`, default the tree's folder) on the same episodes, as
+    `btc run --over-runs --format json` does, and returns what it prints: per configuration its
+    `runs` (one row each, as `run` returns them) and `over_runs` (each figure's `mean`, `ci95`,
+    `min` and `max` over the runs)."""
+    if seed < 0:
+        raise ValueError("`seed` must not be negative")
+    p = _program(tree)
+    folder = None if policies is None else os.fspath(policies)
+    return json.loads(
+        _native.run_over_runs(
+            p._native,
+            str(scenario) if isinstance(scenario, int) else os.fspath(scenario),
+            episodes,
+            seed,
+            config,
+            max_steps,
+            greedy,
+            folder,
+        )
+    )

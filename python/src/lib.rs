@@ -340,6 +340,40 @@ fn run(
     ))
 }
 
+/// `btc.run_over_runs`: what `btc run --over-runs --format json` prints, as JSON text.
+#[pyfunction]
+#[pyo3(signature = (tree, scenario, episodes, seed, config, max_steps, greedy, folder))]
+#[allow(clippy::too_many_arguments)]
+fn run_over_runs(
+    py: Python<'_>,
+    tree: &Tree,
+    scenario: String,
+    episodes: i64,
+    seed: u64,
+    config: String,
+    max_steps: Option<u32>,
+    greedy: bool,
+    folder: Option<PathBuf>,
+) -> PyResult<String> {
+    let t = &tree.tree;
+    let o = btc::project::places(&t.path, &t.program, &ScenarioRef::parse(&scenario), folder)
+        .map(EvalOptions::new)
+        .and_then(|o| o.episodes(episodes))
+        .and_then(|o| o.max_steps(max_steps))
+        .map_err(PyValueError::new_err)?
+        .seed(seed)
+        .configs(Configs::parse(&config))
+        .pick(if greedy { Pick::Greedy } else { Pick::Sample });
+    let driver = worlds().shared(&t.program).map_err(PyValueError::new_err)?;
+    let threads = if pyworld::is_python(t.program.world) {
+        Threads::One
+    } else {
+        Threads::All
+    };
+    let r = detached(py, threads, || driver.evaluate_over_runs(t, &o))?;
+    serde_json::to_string(&r).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
 /// Environments of one learned action, stepped together in Rust: `step` writes every env's
 /// results into the caller's buffers. An env whose episode ended has already moved on to its
 /// next episode (its row of `obs` is that episode's first; `final_obs` holds where it ended).
@@ -622,6 +656,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Policy>()?;
     m.add_function(wrap_pyfunction!(compile, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(run_over_runs, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::register_world, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::world_names, m)?)?;
     Ok(())

@@ -112,3 +112,28 @@ def test_ctrl_c_ends_a_run_promptly(repo, corridor, threads):
     assert took < 6.0, f"{took:.1f} s"
     # The request is forgotten: the next run gives its result.
     assert btc.run(repo / "trees/minecraft.bts", 1, episodes=3, config="scripted")
+
+
+def test_run_over_runs_gives_each_training_run_on_the_same_episodes(repo, tmp_path):
+    """Each run's row is what `btc.run` gives with that restart's policies in the kept ones'
+    place; each figure over the runs is their mean, with its range."""
+    import shutil
+
+    tree = repo / "trees/minecraft.bts"
+    out = btc.run_over_runs(tree, 2, episodes=20, seed=4, config="nr_ee")
+    assert out["episodes"] == 20 and out["seed"] == 4
+    [c] = out["configs"]
+    assert c["config"] == "nr_ee"
+    assert [r["config"] for r in c["runs"]] == ["nr_ee.r0", "nr_ee.r1", "nr_ee.r2"]
+    for r, row in enumerate(c["runs"]):
+        for action in ("chase_cow", "defeat_hostile"):
+            shutil.copy(repo / f"policies/minecraft/{action}.nr_ee.r{r}.btp", tmp_path / f"{action}.nr_ee.btp")
+        [alone] = btc.run(tree, 2, episodes=20, seed=4, config="nr_ee", policies=tmp_path)
+        assert {**alone, "config": row["config"]} == row
+    for s in c["over_runs"]:
+        xs = [r[s["figure"]] for r in c["runs"] if r[s["figure"]] is not None]
+        assert s["runs"] == len(xs)
+        assert abs(s["mean"] - sum(xs) / len(xs)) < 2e-3, s
+        assert s["min"] == min(xs) and s["max"] == max(xs), s
+    with pytest.raises(ValueError, match="the scripted configuration trains nothing"):
+        btc.run_over_runs(tree, 2, episodes=20, config="scripted")
