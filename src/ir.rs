@@ -151,6 +151,18 @@ pub struct RlConfig {
     /// Training runs from different seeds; the one with the best mean training reward is kept.
     pub restarts: u32,
     pub ppo: PpoParams,
+    /// `shaping = EXPR`: a potential over the sensors added to the reward as `gamma * phi(s') -
+    /// phi(s)` (Ng, Harada and Russell 1999); `None` unless set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shaping: Option<Shaping>,
+}
+
+/// A checked `shaping = EXPR`: the potential, and its text as written.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Shaping {
+    #[serde(skip)]
+    pub expr: Expr,
+    pub source: String,
 }
 
 impl RlConfig {
@@ -167,6 +179,7 @@ impl RlConfig {
             timesteps: 2_000_000,
             restarts: 1,
             ppo: PpoParams::default(),
+            shaping: None,
         }
     }
 }

@@ -80,6 +80,11 @@ pub struct RlSpec {
     pub postcondition: Vec<CondSpec>,
     pub acc: Vec<CondSpec>,
     pub reward: Reward,
+    /// `shaping = EXPR` as written: after each step the reward gains `gamma * phi(s') - phi(s)`,
+    /// with `phi` this expression over the sensors and 0 at a terminal state. Left out when unset,
+    /// so specs (and fingerprints) without it are as they were.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shaping: Option<String>,
     pub termination: Termination,
     pub scenario: Option<u32>,
     pub timesteps: u64,
@@ -130,6 +135,7 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
                         .map(|(r, v)| (r.setting, *v))
                         .collect(),
                 },
+                shaping: c.shaping.as_ref().map(|s| s.source.clone()),
                 termination: Termination {
                     on_postcondition: true,
                     on_death: true,

@@ -3,9 +3,10 @@
 
 use super::{settings, Cx, Defined};
 use crate::diag::{did_you_mean, Diag};
-use crate::ir::{Learned, RlConfig};
+use crate::ir::{Learned, RlConfig, Shaping};
 use crate::source::Span;
 use crate::syntax::ast::{self, Item};
+use crate::world::Ty;
 use std::collections::HashMap;
 
 impl<'a> Cx<'a> {
@@ -26,6 +27,11 @@ impl<'a> Cx<'a> {
             let checked = settings::check(self.vocab, &block.settings, self.diags);
             ok &= checked.ok;
             settings::apply(&mut base, &checked.assigns);
+            let (shaping, fine) = self.shaping(&block.settings);
+            ok &= fine;
+            if shaping.is_some() {
+                base.shaping = shaping;
+            }
             let mut configs = Vec::new();
             let mut config_names: HashMap<&str, Span> = HashMap::new();
             for c in &block.configs {
@@ -56,7 +62,9 @@ impl<'a> Cx<'a> {
                 // Checked once, here, for every action the configuration applies to.
                 let checked = settings::check(self.vocab, &c.settings, self.diags);
                 ok &= checked.ok;
-                configs.push((c, checked.assigns));
+                let (shaping, fine) = self.shaping(&c.settings);
+                ok &= fine;
+                configs.push((c, checked.assigns, shaping));
             }
             if block.actions.is_empty() {
                 ok = false;
@@ -100,14 +108,22 @@ impl<'a> Cx<'a> {
                 let checked = settings::check(self.vocab, &la.settings, self.diags);
                 ok &= checked.ok;
                 settings::apply(&mut per_action, &checked.assigns);
+                let (shaping, fine) = self.shaping(&la.settings);
+                ok &= fine;
+                if shaping.is_some() {
+                    per_action.shaping = shaping;
+                }
                 let mut out = Vec::new();
                 if configs.is_empty() {
                     out.push(per_action);
                 } else {
-                    for (c, assigns) in &configs {
+                    for (c, assigns, shaping) in &configs {
                         let mut cfg = per_action.clone();
                         cfg.name = c.name.name.clone();
                         settings::apply(&mut cfg, assigns);
+                        if shaping.is_some() {
+                            cfg.shaping = shaping.clone();
+                        }
                         out.push(cfg);
                     }
                 }
@@ -140,5 +156,42 @@ impl<'a> Cx<'a> {
             }
         }
         ok.then_some(learned)
+    }
+
+    /// A scope's `shaping = EXPR`, checked as a condition's expression is and required to be a
+    /// number; given twice in one scope is E0030. The second value is whether it checked.
+    fn shaping(&mut self, s: &ast::Settings) -> (Option<Shaping>, bool) {
+        let mut ok = true;
+        if let [first, again, ..] = s.shaping.as_slice() {
+            let key = ast::Ident {
+                name: "shaping".into(),
+                span: again.span,
+            };
+            self.duplicate(Defined::Setting, &key, first.span);
+            ok = false;
+        }
+        let Some(sh) = s.shaping.first() else {
+            return (None, ok);
+        };
+        let source = self.loaded.sources.get(sh.written.file).text[sh.written.range()]
+            .trim_end()
+            .to_string();
+        match self.expr(&sh.expr) {
+            Some((expr, Ty::Num)) => (Some(Shaping { expr, source }), ok),
+            Some((_, Ty::Bool)) => {
+                self.diags.push(
+                    Diag::error(
+                        "E0050",
+                        sh.written,
+                        "`shaping` is a truth value, not a number",
+                    )
+                    .label("this expression is true or false")
+                    .secondary(sh.span, "a potential must be a number")
+                    .hint("write a number over the sensors, e.g. `shaping = -dist(cow)`"),
+                );
+                (None, false)
+            }
+            None => (None, false),
+        }
     }
 }

@@ -214,6 +214,16 @@ impl<'m, W: World> TrainEnv<'m, W> {
         }
     }
 
+    /// The shaping potential of the world now (0 without `shaping`): potential-based shaping
+    /// adds `gamma * phi(s') - phi(s)` to each of the learner's transitions, which leaves the RL
+    /// problem's optimal policies as they were (Ng, Harada and Russell 1999).
+    fn potential(&self) -> f64 {
+        self.cfg
+            .shaping
+            .as_ref()
+            .map_or(0.0, |s| s.expr.eval(self.run.world.sensors()))
+    }
+
     fn episode_over(&self) -> bool {
         self.run.world.outcome().is_some()
             || self.run.ticks() >= self.run.mission.scenario.max_steps()
@@ -278,6 +288,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
 
     /// Applies the policy's primitive action (an index into the Discrete action space).
     fn step_action(&mut self, action: usize) -> Result<Step, String> {
+        let phi_before = self.potential();
         self.reset_since_step = false;
         // Primitive action spaces are small (the vocabulary has a handful); u8 holds them.
         self.since_reset.push(action as u8);
@@ -300,6 +311,9 @@ impl<'m, W: World> TrainEnv<'m, W> {
         let out_of_time = self.run.ticks() >= self.run.mission.scenario.max_steps();
         let truncated = !terminated && (self.episode_steps >= cfg.max_steps || out_of_time);
         let final_obs = (terminated || truncated).then(|| self.observation());
+        // Where the learner's transition ends: a terminal state has potential 0; a truncated
+        // episode ends here; otherwise at the next decision, after the handover below.
+        let phi_end = if terminated { 0.0 } else { self.potential() };
         if terminated || truncated {
             self.episode_steps = 0;
             if ended || post || out_of_time {
@@ -318,6 +332,16 @@ impl<'m, W: World> TrainEnv<'m, W> {
         let ended_at = self.ended_at.take();
         if ended_between {
             self.episode_steps = 0;
+        }
+        if self.cfg.shaping.is_some() {
+            let phi_next = if terminated || truncated {
+                phi_end
+            } else if ended_between {
+                0.0
+            } else {
+                self.potential()
+            };
+            reward += self.cfg.ppo.gamma * phi_next - phi_before;
         }
         Ok(Step {
             reward: reward as f32,

@@ -130,11 +130,23 @@ pub struct Setting {
     pub value_span: Span,
 }
 
-/// Settings of one scope; `ppo { … }` keys are kept apart from the RL ones.
+/// `shaping = EXPR` in a learn block: a potential over the world's sensors.
+#[derive(Debug)]
+pub struct Shaping {
+    /// The whole setting, from `shaping`.
+    pub span: Span,
+    pub expr: Expr,
+    /// The expression as written, for the spec.
+    pub written: Span,
+}
+
+/// Settings of one scope; `ppo { … }` keys are kept apart from the RL ones, and `shaping`, an
+/// expression rather than a value, from both.
 #[derive(Debug, Default)]
 pub struct Settings {
     pub rl: Vec<Setting>,
     pub ppo: Vec<Setting>,
+    pub shaping: Vec<Shaping>,
 }
 
 #[derive(Debug)]

@@ -178,6 +178,7 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::ppo_block => "`ppo {`",
         Rule::config_block => "`config NAME {`",
         Rule::setting => "a setting `name = value`",
+        Rule::shaping => "`shaping = EXPR`",
         Rule::expr | Rule::and_expr | Rule::cmp_expr | Rule::sum_expr | Rule::unary => {
             "an expression"
         }
@@ -334,19 +335,7 @@ impl Cx {
             Rule::condition_decl => {
                 let mut it = pair.into_inner();
                 let name = self.ident(it.next().unwrap());
-                let pair = it.next().unwrap();
-                let whole = pair.as_span();
-                let expr = self.expr(pair);
-                // The expression as written: from its first character (a parenthesis, perhaps) to
-                // the last parenthesis closing after its last operand. The pair's own span runs on
-                // over the whitespace and comments after it.
-                let last = expr.span().end as usize - self.base;
-                let tail = closing_parens(&whole.get_input()[last..whole.end()]);
-                let written = Span::new(
-                    self.file,
-                    self.base + whole.start(),
-                    self.base + last + tail,
-                );
+                let (expr, written) = self.written_expr(it.next().unwrap());
                 Item::Condition(ConditionDecl {
                     name,
                     expr,
@@ -420,10 +409,36 @@ impl Cx {
         }
     }
 
+    /// An expression and where it is as written: from its first character (a parenthesis,
+    /// perhaps) to the last parenthesis closing after its last operand. The pair's own span runs
+    /// on over the whitespace and comments after it.
+    fn written_expr(&self, pair: Pair<Rule>) -> (Expr, Span) {
+        let whole = pair.as_span();
+        let expr = self.expr(pair);
+        let last = expr.span().end as usize - self.base;
+        let tail = closing_parens(&whole.get_input()[last..whole.end()]);
+        let written = Span::new(
+            self.file,
+            self.base + whole.start(),
+            self.base + last + tail,
+        );
+        (expr, written)
+    }
+
     fn settings_into<'a>(&self, pairs: impl Iterator<Item = Pair<'a, Rule>>, into: &mut Settings) {
         for p in pairs {
             match p.as_rule() {
                 Rule::setting => into.rl.push(self.setting(p)),
+                Rule::shaping => {
+                    let start = p.as_span().start();
+                    let (expr, written) = self.written_expr(p.into_inner().next().unwrap());
+                    let span = Span::new(self.file, self.base + start, written.end as usize);
+                    into.shaping.push(Shaping {
+                        span,
+                        expr,
+                        written,
+                    });
+                }
                 Rule::ppo_block => into.ppo.extend(p.into_inner().map(|s| self.setting(s))),
                 r => unreachable!("setting {r:?}"),
             }

@@ -953,3 +953,67 @@ fn external_policies_act_as_the_trained_ones_they_wrap() {
         err(&[("chase_cow", &chase)], &elsewhere).contains("no trained policy for defeat_hostile")
     );
 }
+
+/// `shaping = -dist(cow)` adds `gamma * phi(s') - phi(s)` to each of the learner's transitions, with
+/// `phi(s')` the potential where the learner acts next, and 0 at a terminal state; the world runs
+/// the same with and without it.
+#[test]
+fn shaping_adds_the_potential_difference_to_each_transition() {
+    let dir = std::env::temp_dir().join(format!("btc-shaping-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let tree = dir.join("shaped.bts");
+    let actions = std::fs::canonicalize("actions/minecraft.bts").unwrap();
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\nuse \"{}\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n\
+             learn {{\n  action chase_cow {{ scenario = 2  shaping = -dist(cow) }}\n  config standard {{ m_acc = 0 }}\n}}\n",
+            actions.display()
+        ),
+    )
+    .unwrap();
+    let c = btc::compile_file(&tree).unwrap();
+    let (p, bt) = c.output.unwrap();
+    let m = Mission::<Minecraft>::new(&p, &bt, scenario(2)).unwrap();
+    let chase = p.action_by_name("chase_cow").unwrap();
+    let shaped = cfg(&p, chase, "standard");
+    assert_eq!(shaped.shaping.as_ref().unwrap().source, "-dist(cow)");
+    let mut plain = shaped.clone();
+    plain.shaping = None;
+    let (sensor, _) = VOCABULARY.sensor("dist").unwrap();
+    let cow = 2; // `entity`: fire, hostile, cow, ...
+    let slot = VOCABULARY.slot(sensor, cow).0 as usize;
+    let phi = |env: &TrainEnv<Minecraft>| -btc::world::World::sensors(env.world())[slot];
+    let gamma = shaped.ppo.gamma;
+    let mut a = TrainEnv::new(&m, chase, shaped, 9).unwrap();
+    let mut b = TrainEnv::new(&m, chase, plain, 9).unwrap();
+    let (mut checked, mut ends) = (0, 0);
+    for k in 0..400 {
+        if k % 50 == 49 {
+            // The cow next to the agent: this step reaches the postcondition, a terminal state.
+            for env in [&mut a, &mut b] {
+                let me = env.world().agent.pos;
+                env.world_mut().cows[0].pos = Pos::new(me.x + 1, me.z);
+            }
+        }
+        let before = phi(&a);
+        let action = [2, 0, 2, 1, 2, 2, 3][k % 7];
+        let (sa, sb) = (a.step(action).unwrap(), b.step(action).unwrap());
+        assert_eq!(sa.obs, sb.obs, "the same world either way");
+        assert_eq!((sa.terminated, sa.truncated), (sb.terminated, sb.truncated));
+        if sa.truncated {
+            continue;
+        }
+        let next = if sa.terminated { 0.0 } else { phi(&a) };
+        ends += sa.terminated as u32;
+        let want = sb.reward as f64 + gamma * next - before;
+        assert!(
+            (sa.reward as f64 - want).abs() < 1e-3,
+            "step {k}: {} != {want}",
+            sa.reward
+        );
+        checked += 1;
+    }
+    assert!(checked > 300 && ends > 0, "{checked} steps, {ends} ends");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
