@@ -41,13 +41,7 @@ impl Bt {
 
     /// Children in tick order.
     pub fn children(&self, n: NodeId) -> Vec<NodeId> {
-        let mut es: Vec<(u32, NodeId)> = self
-            .graph
-            .edges_directed(n, Direction::Outgoing)
-            .map(|e| (*e.weight(), e.target()))
-            .collect();
-        es.sort_unstable();
-        es.into_iter().map(|(_, t)| t).collect()
+        children_in(&self.graph, n)
     }
 
     /// Nodes in depth-first, left-to-right order, each once (a shared subtree at its first use).
@@ -66,6 +60,15 @@ impl Bt {
     }
 }
 
+fn children_in(graph: &DiGraph<Node, u32>, n: NodeId) -> Vec<NodeId> {
+    let mut es: Vec<(u32, NodeId)> = graph
+        .edges_directed(n, Direction::Outgoing)
+        .map(|e| (*e.weight(), e.target()))
+        .collect();
+    es.sort_unstable();
+    es.into_iter().map(|(_, t)| t).collect()
+}
+
 /// The most nodes backward chaining builds: past this, a table is refused with E0086 rather than
 /// run out of memory (a node is a few dozen bytes; the shipped trees have about 40).
 pub const MAX_NODES: usize = 500_000;
@@ -76,6 +79,10 @@ pub const MAX_WORK: usize = 100_000_000;
 
 /// At most this many chaining cycles are reported one by one (W0071); further cuts are counted.
 pub const MAX_CYCLE_REPORTS: usize = 100;
+
+/// The most nodes visited, over a whole table, while looking for the cycles a reused expansion cuts
+/// under a new path (see `Chainer::walk_reused`); past it, cuts are counted and no longer listed.
+pub const MAX_CYCLE_WALK: usize = 1_000_000;
 
 /// Builds the backward-chained tree of `p`'s goals. Warns about goals no action achieves and cycles;
 /// a tree past [`MAX_NODES`] is an error (E0086), and the tree returned is then incomplete.
@@ -111,7 +118,10 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
         path: Vec::new(),
         frames: Vec::new(),
         cycles: HashSet::new(),
-        unreported_cuts: 0,
+        cuts_in: HashMap::new(),
+        cuts: 0,
+        unlisted: false,
+        walk_left: MAX_CYCLE_WALK,
         work: 0,
         too_big: false,
         diags,
@@ -150,7 +160,7 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
             break;
         }
     }
-    if ch.unreported_cuts > 0 {
+    if ch.unlisted {
         let span = p
             .goals
             .first()
@@ -160,12 +170,15 @@ pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
                 "W0071",
                 span,
                 format!(
-                    "{} more chaining cuts, past the first {MAX_CYCLE_REPORTS} cycles reported",
-                    ch.unreported_cuts
+                    "chaining cut cycles {} times in all; only the {} above are listed",
+                    ch.cuts,
+                    ch.cycles.len()
                 ),
             )
             .label("chaining these goals cut more cycles")
-            .hint("the table is densely cyclic; the cycles above show its shape"),
+            .hint(format!(
+                "the table is densely cyclic; at most {MAX_CYCLE_REPORTS} cycles are listed, and the cycles above show its shape"
+            )),
         );
     }
     Bt {
@@ -249,6 +262,8 @@ struct Frame {
     /// The achiever being added, and with preconditions its Sequence, action and next precondition.
     k: usize,
     seq: Option<(NodeId, NodeId, usize)>,
+    /// Cuts in the tree this expansion unfolds into, so far.
+    cuts: u64,
 }
 
 struct Chainer<'a> {
@@ -278,9 +293,15 @@ struct Chainer<'a> {
     path: Vec<(CondId, Option<ActionId>)>,
     /// The expansions in progress, innermost last (explicit, so depth costs no stack).
     frames: Vec<Frame>,
+    /// The cycles reported, each as its conditions from the least one.
     cycles: HashSet<Vec<CondId>>,
-    /// Cuts past `MAX_CYCLE_REPORTS` cycles, not reported one by one.
-    unreported_cuts: usize,
+    /// Per finished expansion with cuts in its unfolding, how many (a reuse unfolds them again).
+    cuts_in: HashMap<NodeId, u64>,
+    /// Cuts in the whole unfolded tree.
+    cuts: u64,
+    /// Some cut's cycle was not looked at: past `MAX_CYCLE_REPORTS` or `MAX_CYCLE_WALK`.
+    unlisted: bool,
+    walk_left: usize,
     /// Path conditions looked at so far (see `MAX_WORK`).
     work: usize,
     /// Past `MAX_NODES`: chaining stops.
@@ -331,6 +352,7 @@ impl Chainer<'_> {
             return Started::Done(self.leaf(c));
         }
         if let Some(pos) = self.on_path[c.0 as usize].checked_sub(1) {
+            self.count_cuts(1);
             self.report_cycle(pos as usize, c, used_at);
             return Started::Done(self.leaf(c));
         }
@@ -348,6 +370,7 @@ impl Chainer<'_> {
             (c, 0, 0, 0)
         };
         if let Some(&n) = self.memo.get(&key) {
+            self.reuse(n);
             return Started::Done(n);
         }
         let fb = self.add(Node::Fallback);
@@ -359,6 +382,7 @@ impl Chainer<'_> {
             fb,
             k: 0,
             seq: None,
+            cuts: 0,
         });
         Started::Pushed
     }
@@ -411,9 +435,13 @@ impl Chainer<'_> {
         if !self.too_big {
             self.memo.insert(done.key, done.fb);
         }
+        if done.cuts > 0 {
+            self.cuts_in.insert(done.fb, done.cuts);
+        }
         let Some(parent) = self.frames.last_mut() else {
             return Some(done.fb);
         };
+        parent.cuts = parent.cuts.saturating_add(done.cuts);
         let (seq, act, i) = parent.seq.expect("a parent waits on a precondition");
         self.graph.add_edge(seq, done.fb, i as u32);
         parent.seq = Some((seq, act, i + 1));
@@ -436,9 +464,92 @@ impl Chainer<'_> {
         *sums = (sums.0 - 1, sums.1.wrapping_sub(s1), sums.2.wrapping_sub(s2));
     }
 
+    /// Counts `n` cuts in the innermost expansion and the whole tree.
+    fn count_cuts(&mut self, n: u64) {
+        self.cuts = self.cuts.saturating_add(n);
+        if let Some(top) = self.frames.last_mut() {
+            top.cuts = top.cuts.saturating_add(n);
+        }
+    }
+
+    /// A built expansion used again: its cuts are the same conditions (the memo's key), but each
+    /// one's cycle runs through the new path above, so it is a cycle of its own to report.
+    fn reuse(&mut self, n: NodeId) {
+        let Some(&cuts) = self.cuts_in.get(&n) else {
+            return;
+        };
+        self.count_cuts(cuts);
+        // Above no path, a reused expansion's cycles all lie inside it, and are reported already.
+        if !self.path.is_empty() {
+            self.walk_reused(n);
+        }
+    }
+
+    /// Reports the cycles cut inside the built expansion `root` as seen from the current path: its
+    /// unfolding walked on an explicit stack, into the expansions that hold cuts only, on the path
+    /// as chaining would have it.
+    fn walk_reused(&mut self, root: NodeId) {
+        enum Step {
+            Expansion(NodeId),
+            Pre(NodeId, Span),
+            Push(CondId, ActionId),
+            Pop,
+        }
+        let base = self.path.len();
+        let mut todo = vec![Step::Expansion(root)];
+        while let Some(step) = todo.pop() {
+            if self.cycles.len() >= MAX_CYCLE_REPORTS || self.walk_left == 0 {
+                self.unlisted = true;
+                break;
+            }
+            self.walk_left -= 1;
+            match step {
+                Step::Expansion(fb) => {
+                    if !self.cuts_in.contains_key(&fb) {
+                        continue;
+                    }
+                    let kids = children_in(&self.graph, fb);
+                    let Node::Condition(c) = self.graph[kids[0]] else {
+                        unreachable!("an expansion's first child is its condition's check")
+                    };
+                    for &branch in kids[1..].iter().rev() {
+                        if self.graph[branch] != Node::Sequence {
+                            continue;
+                        }
+                        let seq = children_in(&self.graph, branch);
+                        let Some(&last) = seq.last() else { continue };
+                        let Node::Action(a) = self.graph[last] else {
+                            unreachable!("an achiever's Sequence ends in its action")
+                        };
+                        todo.push(Step::Pop);
+                        for (i, &pre) in seq[..seq.len() - 1].iter().enumerate().rev() {
+                            todo.push(Step::Pre(pre, self.p.action(a).pre[i].1));
+                        }
+                        todo.push(Step::Push(c, a));
+                    }
+                }
+                Step::Pre(n, used_at) => match self.graph[n] {
+                    Node::Fallback => todo.push(Step::Expansion(n)),
+                    // A condition with achievers stays a check under a Sequence only where cut.
+                    Node::Condition(q) if !self.achievers[q.0 as usize].is_empty() => {
+                        if let Some(pos) = self.on_path[q.0 as usize].checked_sub(1) {
+                            self.report_cycle(pos as usize, q, used_at);
+                        }
+                    }
+                    _ => {}
+                },
+                Step::Push(c, a) => self.push_path(c, a),
+                Step::Pop => self.pop_path(),
+            }
+        }
+        while self.path.len() > base {
+            self.pop_path();
+        }
+    }
+
     fn report_cycle(&mut self, from: usize, c: CondId, used_at: Span) {
         if self.cycles.len() >= MAX_CYCLE_REPORTS {
-            self.unreported_cuts += 1;
+            self.unlisted = true;
             return;
         }
         let mut key: Vec<CondId> = self.path[from..].iter().map(|(x, _)| *x).collect();

@@ -1,6 +1,7 @@
 //! Snapshot tests over `tests/data/{valid,invalid}/*.bts` and the minecraft tree's ACCs.
 
 use btc::{compile_bytes, compile_file, emit, spec};
+use std::collections::HashSet;
 use std::path::Path;
 
 /// The path relative to the package root, so snapshots do not depend on where the clone lives.
@@ -235,6 +236,61 @@ fn cyclic_chains_stay_polynomial_and_long_chains_cost_no_stack() {
     assert!(btc::emit::text_tree(&bt, &p).len() < 400 * n);
 }
 
+/// Past the first cycles listed, W0071 counts every cut of the unfolded tree, reused expansions'
+/// included: a ring where each action needs the next two conditions cuts 177 times, on 123
+/// distinct cycles (both counted here by unfolding it as Algorithm 1 does).
+#[test]
+fn cycles_past_the_listed_ones_are_counted() {
+    let n = 10;
+    let mut s = String::from("world minecraft\n");
+    for i in 0..n {
+        s += &format!("condition c{i} = hunger > {i}\n");
+    }
+    for i in 0..n {
+        s += &format!(
+            "action a{i} {{ pre: c{}, c{}  post: c{i}  run: explore() }}\n",
+            (i + 1) % n,
+            (i + 2) % n
+        );
+    }
+    s += "goal c0\n";
+    fn unfold(
+        n: usize,
+        c: usize,
+        path: &mut Vec<usize>,
+        cuts: &mut u64,
+        cycles: &mut HashSet<Vec<usize>>,
+    ) {
+        if let Some(from) = path.iter().position(|&x| x == c) {
+            *cuts += 1;
+            let mut cycle = path[from..].to_vec();
+            let least = (0..cycle.len()).min_by_key(|&i| cycle[i]).unwrap();
+            cycle.rotate_left(least);
+            cycles.insert(cycle);
+            return;
+        }
+        path.push(c);
+        unfold(n, (c + 1) % n, path, cuts, cycles);
+        unfold(n, (c + 2) % n, path, cuts, cycles);
+        path.pop();
+    }
+    let (mut cuts, mut cycles) = (0, HashSet::new());
+    unfold(n, 0, &mut Vec::new(), &mut cuts, &mut cycles);
+    assert!(cycles.len() > btc::chain::MAX_CYCLE_REPORTS);
+    let c = compile_bytes(Path::new("r.bts"), "r.bts".into(), s.into_bytes());
+    let w0071: Vec<&str> = c
+        .diags
+        .iter()
+        .filter(|d| d.code == "W0071")
+        .map(|d| d.message.as_str())
+        .collect();
+    assert_eq!(w0071.len(), btc::chain::MAX_CYCLE_REPORTS + 1);
+    assert_eq!(
+        w0071.last().unwrap(),
+        &format!("chaining cut cycles {cuts} times in all; only the 100 above are listed")
+    );
+}
+
 /// A ring of 100,000 actions (each needs the next one's postcondition) chains into one path of
 /// 400,001 nodes, under the stated node bound: it compiles, with its one cycle reported. Its
 /// expansions' keys cost the same however long the path above them.
@@ -354,6 +410,42 @@ impl Table {
             }
         }
         Plain::Fallback(options)
+    }
+
+    /// The cycles Algorithm 1 cuts while unfolding, each as its conditions from the least one.
+    fn cycles(&self) -> std::collections::BTreeSet<Vec<u32>> {
+        fn walk(
+            t: &Table,
+            c: u32,
+            path: &mut Vec<u32>,
+            out: &mut std::collections::BTreeSet<Vec<u32>>,
+        ) {
+            let achievers: Vec<usize> = (0..t.actions.len())
+                .filter(|&a| t.actions[a].1.contains(&c))
+                .collect();
+            if achievers.is_empty() {
+                return;
+            }
+            if let Some(from) = path.iter().position(|&x| x == c) {
+                let mut cycle = path[from..].to_vec();
+                let least = (0..cycle.len()).min_by_key(|&i| cycle[i]).unwrap();
+                cycle.rotate_left(least);
+                out.insert(cycle);
+                return;
+            }
+            for a in achievers {
+                path.push(c);
+                for &q in &t.actions[a].0 {
+                    walk(t, q, path, out);
+                }
+                path.pop();
+            }
+        }
+        let mut out = std::collections::BTreeSet::new();
+        for &g in &self.goals {
+            walk(self, g, &mut Vec::new(), &mut out);
+        }
+        out
     }
 
     fn tree(&self) -> Plain {
@@ -512,8 +604,29 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
             .count();
         let w0070 = c.diags.iter().filter(|d| d.code == "W0070").count();
         assert_eq!(w0070, bare, "{src}");
+        // Every cycle the unfolding cuts is reported once, reused expansions' included.
+        let reported: Vec<Vec<u32>> = c
+            .diags
+            .iter()
+            .filter(|d| d.code == "W0071")
+            .map(|d| {
+                let text = d.message.strip_prefix("chaining cycle: ").unwrap();
+                let mut cycle: Vec<u32> = text
+                    .split(" -> ")
+                    .filter(|x| !x.starts_with('['))
+                    .map(|x| x.strip_prefix('c').unwrap().parse().unwrap())
+                    .collect();
+                assert_eq!(cycle.pop(), cycle.first().copied(), "{text}");
+                let least = (0..cycle.len()).min_by_key(|&i| cycle[i]).unwrap();
+                cycle.rotate_left(least);
+                cycle
+            })
+            .collect();
+        let set: std::collections::BTreeSet<Vec<u32>> = reported.iter().cloned().collect();
+        assert_eq!(set.len(), reported.len(), "a cycle reported twice: {src}");
+        assert_eq!(set, t.cycles(), "{src}");
         compared += 1;
-        cyclic += c.diags.iter().any(|d| d.code == "W0071") as u32;
+        cyclic += !set.is_empty() as u32;
     }
     assert!(
         compared > 2500 && cyclic > 300,
