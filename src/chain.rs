@@ -9,7 +9,7 @@
 //! polynomial where rebuilding per use was exponential. Expansion runs on an explicit stack, so a
 //! long chain costs no call depth.
 
-use crate::diag::Diag;
+use crate::diag::{Diag, Diags};
 use crate::ir::{ActionId, CondId, Program};
 use crate::source::Span;
 use petgraph::graph::{DiGraph, NodeIndex};
@@ -86,7 +86,7 @@ pub const MAX_CYCLE_WALK: usize = 1_000_000;
 
 /// Builds the backward-chained tree of `p`'s goals. Warns about goals no action achieves and cycles;
 /// a tree past [`MAX_NODES`] is an error (E0086), and the tree returned is then incomplete.
-pub fn backchain(p: &Program, diags: &mut Vec<Diag>) -> Bt {
+pub fn backchain(p: &Program, diags: &mut Diags) -> Bt {
     let mut achievers = vec![Vec::new(); p.conditions.len()];
     for (i, a) in p.actions.iter().enumerate() {
         for c in &a.post {
@@ -306,7 +306,7 @@ struct Chainer<'a> {
     work: usize,
     /// Past `MAX_NODES`: chaining stops.
     too_big: bool,
-    diags: &'a mut Vec<Diag>,
+    diags: &'a mut Diags,
 }
 
 /// What starting an expansion gave: a node at once, or a frame pushed to build it.

@@ -276,7 +276,7 @@ pub(crate) fn compiled(file: &Path, color: Paint) -> Result<Option<Compiled>, St
     if !c.diags.is_empty() {
         eprint(&c.render_diags(color));
     }
-    let errors = c.diags.iter().filter(|d| d.is_error()).count();
+    let errors = c.errors();
     if errors > 0 {
         eprint(&format!(
             "error: could not compile `{}` ({errors} error{})\n",

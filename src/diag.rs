@@ -71,17 +71,136 @@ impl Diag {
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }
+
+    /// Where it sorts: by place, errors before warnings at one place.
+    fn order(&self) -> (Span, Severity, &'static str) {
+        (self.primary.span, self.severity, self.code)
+    }
 }
 
 /// Sorts diagnostics by where they point (file, then offset), errors before warnings at one place.
 pub fn sort(diags: &mut [Diag]) {
-    diags.sort_by(|a, b| {
-        (a.primary.span, a.severity, a.code).cmp(&(b.primary.span, b.severity, b.code))
-    });
+    diags.sort_by_key(Diag::order);
 }
 
 pub fn has_errors(diags: &[Diag]) -> bool {
     diags.iter().any(Diag::is_error)
+}
+
+/// Diagnostics as a compilation collects them: every one counted, and of each severity only the
+/// [`MAX_SHOWN`] first by place kept, since [`render`] shows no others. A file of a million
+/// mistakes costs a count past those, not a million diagnostics (see [`Diags::push_with`]).
+#[derive(Debug, Default)]
+pub struct Diags {
+    kept: Vec<Diag>,
+    errors: Tally,
+    warnings: Tally,
+}
+
+/// One severity's diagnostics: how many are kept and counted only, and past which place a new
+/// one cannot be among the kept (known once some were let go).
+#[derive(Debug, Default)]
+struct Tally {
+    kept: usize,
+    unkept: usize,
+    bar: Option<(Span, &'static str)>,
+}
+
+/// Diagnostics counted and not kept, by severity.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Unkept {
+    pub errors: usize,
+    pub warnings: usize,
+}
+
+impl Diags {
+    pub fn push(&mut self, d: Diag) {
+        let (severity, code, span) = (d.severity, d.code, d.primary.span);
+        self.push_with(severity, code, span, || d);
+    }
+
+    /// Counts a diagnostic, and builds it (with `make`) only where it may be shown.
+    pub fn push_with(
+        &mut self,
+        severity: Severity,
+        code: &'static str,
+        span: Span,
+        make: impl FnOnce() -> Diag,
+    ) {
+        let tally = self.tally(severity);
+        if tally.bar.is_some_and(|bar| (span, code) >= bar) {
+            tally.unkept += 1;
+            return;
+        }
+        tally.kept += 1;
+        let full = tally.kept >= 2 * MAX_SHOWN;
+        let d = make();
+        debug_assert_eq!((d.severity, d.code, d.primary.span), (severity, code, span));
+        self.kept.push(d);
+        if full {
+            self.prune(severity);
+        }
+    }
+
+    fn tally(&mut self, severity: Severity) -> &mut Tally {
+        match severity {
+            Severity::Error => &mut self.errors,
+            Severity::Warning => &mut self.warnings,
+        }
+    }
+
+    /// Keeps `severity`'s first [`MAX_SHOWN`] by place (the order [`render`] sorts them in).
+    fn prune(&mut self, severity: Severity) {
+        self.kept.sort_by_key(Diag::order);
+        let mut seen = 0;
+        let mut bar = None;
+        self.kept.retain(|d| {
+            if d.severity != severity {
+                return true;
+            }
+            seen += 1;
+            if seen == MAX_SHOWN {
+                bar = Some((d.primary.span, d.code));
+            }
+            seen <= MAX_SHOWN
+        });
+        let tally = self.tally(severity);
+        tally.unkept += tally.kept - MAX_SHOWN;
+        tally.kept = MAX_SHOWN;
+        tally.bar = bar;
+    }
+
+    pub fn has_errors(&self) -> bool {
+        self.errors.kept + self.errors.unkept > 0
+    }
+
+    /// Every diagnostic pushed, kept or not.
+    pub fn count(&self) -> usize {
+        self.kept.len() + self.errors.unkept + self.warnings.unkept
+    }
+
+    pub fn extend(&mut self, diags: impl IntoIterator<Item = Diag>) {
+        diags.into_iter().for_each(|d| self.push(d));
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = &Diag> {
+        self.kept.iter()
+    }
+
+    /// The diagnostics kept, sorted by place, and how many were counted only.
+    pub fn finish(mut self) -> (Vec<Diag>, Unkept) {
+        for severity in [Severity::Error, Severity::Warning] {
+            if self.tally(severity).kept > MAX_SHOWN {
+                self.prune(severity);
+            }
+        }
+        sort(&mut self.kept);
+        let unkept = Unkept {
+            errors: self.errors.unkept,
+            warnings: self.warnings.unkept,
+        };
+        (self.kept, unkept)
+    }
 }
 
 /// Names longer than this get no suggestion: similarity is quadratic in length, and no one
@@ -101,7 +220,8 @@ pub fn did_you_mean<'a>(
         .filter(|c| c.len() <= MAX_SUGGESTED_LEN)
         .map(|c| (strsim::jaro_winkler(name, c), c))
         .filter(|(score, _)| *score > 0.8)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
+        // Ties go to the least name, so that the suggestion does not hang on the candidates' order.
+        .max_by(|a, b| a.0.total_cmp(&b.0).then_with(|| b.1.cmp(a.1)))
         .map(|(_, c)| c)
 }
 
@@ -117,7 +237,7 @@ pub enum Paint {
 /// would print without end; the rest are counted.
 pub const MAX_SHOWN: usize = 100;
 
-pub fn render(diags: &[Diag], sources: &Sources, paint: Paint) -> String {
+pub fn render(diags: &[Diag], unkept: Unkept, sources: &Sources, paint: Paint) -> String {
     let mut out = Vec::new();
     // Errors first when some must go unshown: they are what stops the compilation.
     let (errors, warnings): (Vec<&Diag>, Vec<&Diag>) = diags.iter().partition(|d| d.is_error());
@@ -133,9 +253,7 @@ pub fn render(diags: &[Diag], sources: &Sources, paint: Paint) -> String {
         .skip(MAX_SHOWN)
         .copied()
         .collect();
-    shown.sort_by(|a, b| {
-        (a.primary.span, a.severity, a.code).cmp(&(b.primary.span, b.severity, b.code))
-    });
+    shown.sort_by_key(|d| d.order());
     let cache = ariadne::sources(
         sources
             .iter()
@@ -188,12 +306,12 @@ pub fn render(diags: &[Diag], sources: &Sources, paint: Paint) -> String {
         let _ = report.finish().write(&mut cache, &mut out);
     }
     let mut text = String::from_utf8_lossy(&out).into_owned();
-    if !hidden.is_empty() {
-        let errors = hidden.iter().filter(|d| d.is_error()).count();
+    let errors = hidden.iter().filter(|d| d.is_error()).count() + unkept.errors;
+    let hidden = hidden.len() + unkept.errors + unkept.warnings;
+    if hidden > 0 {
         text.push_str(&format!(
-            "note: {} more diagnostic{} not shown ({errors} of them errors): fix the ones above first\n",
-            hidden.len(),
-            if hidden.len() == 1 { "" } else { "s" }
+            "note: {hidden} more diagnostic{} not shown ({errors} of them errors): fix the ones above first\n",
+            if hidden == 1 { "" } else { "s" }
         ));
     }
     text

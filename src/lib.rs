@@ -43,17 +43,25 @@ use std::path::Path;
 /// Everything one compilation produced. `output` is `None` when errors stopped it.
 pub struct Compilation {
     pub sources: source::Sources,
+    /// The diagnostics that can be shown, sorted by place: of each severity the first
+    /// [`diag::MAX_SHOWN`]; `unkept` counts the others.
     pub diags: Vec<diag::Diag>,
+    pub unkept: diag::Unkept,
     pub output: Option<(ir::Program, chain::Bt)>,
 }
 
 impl Compilation {
     pub fn has_errors(&self) -> bool {
-        diag::has_errors(&self.diags)
+        self.errors() > 0
+    }
+
+    /// How many errors the compilation found, shown or not.
+    pub fn errors(&self) -> usize {
+        self.diags.iter().filter(|d| d.is_error()).count() + self.unkept.errors
     }
 
     pub fn render_diags(&self, paint: diag::Paint) -> String {
-        diag::render(&self.diags, &self.sources, paint)
+        diag::render(&self.diags, self.unkept, &self.sources, paint)
     }
 
     /// The compiled tree of the file at `path`, or the rendered diagnostics that stopped it.
@@ -64,7 +72,7 @@ impl Compilation {
                 program,
                 bt,
             }),
-            None => Err(diag::render(&self.diags, &self.sources, diag::Paint::Plain)),
+            None => Err(self.render_diags(diag::Paint::Plain)),
         }
     }
 }
@@ -105,17 +113,18 @@ pub fn compile_bytes_in(worlds: &Worlds, path: &Path, name: String, bytes: Vec<u
         project::check_learn_scenarios(path, &loaded, p.world.name, &mut diags);
     }
     let output = match program {
-        Some(p) if !diag::has_errors(&diags) => {
+        Some(p) if !diags.has_errors() => {
             let bt = chain::backchain(&p, &mut diags);
             // A tree chaining stopped building (E0086) is not an output.
-            (!diag::has_errors(&diags)).then_some((p, bt))
+            (!diags.has_errors()).then_some((p, bt))
         }
         _ => None,
     };
-    diag::sort(&mut diags);
+    let (diags, unkept) = diags.finish();
     Compilation {
         sources: loaded.sources,
         diags,
+        unkept,
         output,
     }
 }

@@ -1,6 +1,6 @@
 //! Reads a `.bts` file and, transitively, the files it `use`s: each parsed once, in load order.
 
-use crate::diag::Diag;
+use crate::diag::{Diag, Diags};
 use crate::source::{FileId, Sources, Span};
 use crate::syntax::{self, ast::Ast, ast::Item};
 use std::path::{Path, PathBuf};
@@ -18,12 +18,12 @@ pub struct Loaded {
 }
 
 /// Loads the root file, given its contents, and its imports (read from disk, relative to `root`).
-pub fn load_bytes(root: &Path, name: String, bytes: Vec<u8>) -> (Loaded, Vec<Diag>) {
+pub fn load_bytes(root: &Path, name: String, bytes: Vec<u8>) -> (Loaded, Diags) {
     let mut l = Loader {
         sources: Sources::default(),
         files: Vec::new(),
         seen: Vec::new(),
-        diags: Vec::new(),
+        diags: Diags::default(),
         imports_failed: false,
     };
     let root_id = l.file(root, name, bytes, &mut Vec::new());
@@ -43,7 +43,7 @@ struct Loader {
     files: Vec<(FileId, Ast)>,
     /// Canonical path of every file loaded, by id.
     seen: Vec<(PathBuf, FileId)>,
-    diags: Vec<Diag>,
+    diags: Diags,
     imports_failed: bool,
 }
 
@@ -93,9 +93,9 @@ impl Loader {
         };
         let id = self.sources.add(path, name, text);
         self.seen.push((canonical(path), id));
-        let (ast, diags) = syntax::parse(id, &self.sources.get(id).text);
-        let had_syntax_errors = !diags.is_empty();
-        self.diags.extend(diags);
+        let before = self.diags.count();
+        let ast = syntax::parse(id, &self.sources.get(id).text, &mut self.diags);
+        let had_syntax_errors = self.diags.count() > before;
         if ast.items.is_empty() && !had_syntax_errors {
             self.diags.push(
                 Diag::error("E0003", Span::new(id, 0, 0), "file is empty")

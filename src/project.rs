@@ -3,7 +3,7 @@
 //! are under `policies/<tree name>/`. The library resolves a
 //! learn block's `scenario = N` here, so it can run and train a tree without the binary.
 
-use crate::diag::Diag;
+use crate::diag::{Diag, Diags};
 use crate::ir::Program;
 use crate::load::Loaded;
 use crate::options::{Places, Retrain, ScenarioRef};
@@ -101,7 +101,7 @@ pub fn places(
 
 /// Every `scenario = N` of the tree's `learn` blocks names a scenario that is there (E0087 at the
 /// setting where it does not): training would otherwise fail later, without a place.
-pub fn check_learn_scenarios(tree: &Path, loaded: &Loaded, world: &str, diags: &mut Vec<Diag>) {
+pub fn check_learn_scenarios(tree: &Path, loaded: &Loaded, world: &str, diags: &mut Diags) {
     let mut settings: Vec<&Setting> = Vec::new();
     for (_, ast) in &loaded.files {
         for item in &ast.items {

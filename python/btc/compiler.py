@@ -35,16 +35,17 @@ class Diagnostic:
 
 class CompileError(Exception):
     """A `.bts` file that does not compile. `str(e)` and `e.rendered` are the diagnostics as
-    `btc check` renders them; `e.diagnostics` are the same as data (errors and warnings)."""
+    `btc check` renders them; `e.diagnostics` are the same as data (errors and warnings: of each,
+    the first 100 by place, as `btc check` keeps no more); `e.errors` counts every error."""
 
-    def __init__(self, path: str, rendered: str, diagnostics: List[Diagnostic]):
-        errors = sum(d.severity == "error" for d in diagnostics)
+    def __init__(self, path: str, rendered: str, diagnostics: List[Diagnostic], errors: int):
         super().__init__(
             f"could not compile `{path}` ({errors} error{'s' if errors != 1 else ''})\n{rendered}"
         )
         self.path = path
         self.rendered = rendered
         self.diagnostics = diagnostics
+        self.errors = errors
 
 
 class Program:
@@ -110,10 +111,10 @@ def compile(path: PathLike) -> Program:
     """Compiles a `.bts` file (and its imports) against the registered worlds.
 
     Raises `CompileError` when it has errors, `OSError` when it cannot be read."""
-    native, rendered, diags = _native.compile(os.fspath(path))
+    native, rendered, diags, errors = _native.compile(os.fspath(path))
     diagnostics = [Diagnostic(**d) for d in json.loads(diags)]
     if native is None:
-        raise CompileError(os.fspath(path), rendered, diagnostics)
+        raise CompileError(os.fspath(path), rendered, diagnostics, errors)
     return Program(native, diagnostics)
 
 

@@ -194,11 +194,12 @@ fn program_json(p: &Program, bt: &Bt) -> Result<String, String> {
     serde_json::to_string(&v).map_err(|e| e.to_string())
 }
 
-/// Compiles a `.bts` file: `(tree or None, rendered diagnostics, diagnostics as JSON)`.
+/// Compiles a `.bts` file: `(tree or None, rendered diagnostics, diagnostics as JSON, errors)`,
+/// the diagnostics those kept to be shown and `errors` the count of them all.
 /// Only an unreadable root file raises here (`OSError`); compile errors are data, which the
 /// Python side raises as `btc.CompileError`.
 #[pyfunction]
-fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String, String)> {
+fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String, String, usize)> {
     let c = {
         let w = worlds();
         btc::compile_file_in(&w, &path).map_err(pyo3::exceptions::PyOSError::new_err)?
@@ -238,6 +239,7 @@ fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String,
     let diags =
         serde_json::to_string(&diags).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let digest = sources_digest(&c.sources);
+    let errors = c.errors();
     let tree = match c.output {
         Some((program, bt)) if !c.has_errors() => Some(Py::new(
             py,
@@ -248,7 +250,7 @@ fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String,
         )?),
         _ => None,
     };
-    Ok((tree, rendered, diags))
+    Ok((tree, rendered, diags, errors))
 }
 
 /// A Python callable as a policy: `f(obs) -> int`, `obs` a list of floats.

@@ -50,6 +50,15 @@ def test_errors_raise_compile_error_with_structured_diagnostics(repo, btc_bin):
     ]
 
 
+def test_errors_past_those_kept_are_counted(tmp_path):
+    tree = tmp_path / "many.bts"
+    tree.write_text("world minecraft\ngoal " + ", ".join(f"g{i}" for i in range(300)) + "\n")
+    with pytest.raises(btc.CompileError) as e:
+        btc.compile(tree)
+    assert e.value.errors == 300 and "(300 errors)" in str(e.value)
+    assert [d.message for d in e.value.diagnostics] == [f"unknown condition `g{i}`" for i in range(100)]
+
+
 @pytest.mark.parametrize("name", ["syntax_errors", "type_errors", "learn_errors", "non_utf8", "empty", "circular_a", "missing_import", "unknown_world"])
 def test_every_invalid_file_is_an_exception_never_a_crash(repo, name):
     with pytest.raises(btc.CompileError) as e:

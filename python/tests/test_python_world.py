@@ -256,13 +256,27 @@ def test_envs_of_a_python_world_run_in_subprocesses(repo, corridor):
         there.close()
         here.close()
     if importlib.util.find_spec("stable_baselines3") is not None:
-        from stable_baselines3.common.vec_env import SubprocVecEnv
+        # Not in CI (SB3 pulls a 5 GB torch); run where SB3 is installed. SB3's own vector envs,
+        # in this process and in spawned workers, step alike, episode ends and resets included.
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+        dummy = DummyVecEnv(makers)
         sub = SubprocVecEnv(makers, start_method="spawn")
         try:
-            assert sub.reset().shape[0] == 2
+            dummy.seed(3)
+            sub.seed(3)
+            np.testing.assert_array_equal(dummy.reset(), sub.reset())
+            dones = 0
+            for t in range(60):
+                actions = np.array([t % 3, (t + 1) % 3])
+                ra, rb = dummy.step(actions), sub.step(actions)
+                for x, y in zip(ra[:3], rb[:3]):
+                    np.testing.assert_array_equal(x, y)
+                dones += int(ra[2].sum())
+            assert dones > 0, "episodes ended, and the workers reset as this process did"
         finally:
             sub.close()
+            dummy.close()
 
 
 class Reentrant(btc.World):

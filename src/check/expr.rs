@@ -2,7 +2,7 @@
 //! typed (a number or a truth value), condition references resolved.
 
 use super::Cx;
-use crate::diag::{did_you_mean, Diag};
+use crate::diag::{did_you_mean, Diag, Severity};
 use crate::ir::{self, CondId};
 use crate::source::Span;
 use crate::syntax::ast;
@@ -262,22 +262,23 @@ impl<'a> Cx<'a> {
             // Most likely declared in the file that could not be imported: that error says so.
             return None;
         }
-        let mut d = Diag::error(
-            "E0040",
-            name.span,
-            format!("unknown condition `{}`", name.name),
-        )
-        .label("no condition has this name");
-        let names: Vec<&str> = self.conds.keys().copied().collect();
-        d = match did_you_mean(&name.name, names) {
-            Some(m) => {
-                let def = self.conds[m].1;
-                d.secondary(def, format!("`{m}` is defined here"))
-                    .hint(format!("did you mean `{m}`?"))
-            }
-            None => d.hint(format!("declare it: `condition {} = ...`", name.name)),
-        };
-        self.diags.push(d);
+        // Past the diagnostics shown, not built: a suggestion looks at every condition.
+        let conds = &self.conds;
+        self.diags
+            .push_with(Severity::Error, "E0040", name.span, || {
+                let d = Diag::error(
+                    "E0040",
+                    name.span,
+                    format!("unknown condition `{}`", name.name),
+                )
+                .label("no condition has this name");
+                match did_you_mean(&name.name, conds.keys().copied()) {
+                    Some(m) => d
+                        .secondary(conds[m].1, format!("`{m}` is defined here"))
+                        .hint(format!("did you mean `{m}`?")),
+                    None => d.hint(format!("declare it: `condition {} = ...`", name.name)),
+                }
+            });
         None
     }
 }

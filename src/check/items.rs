@@ -2,7 +2,7 @@
 //! in the tree file.
 
 use super::{items, Cx, Defined};
-use crate::diag::{did_you_mean, Diag};
+use crate::diag::{did_you_mean, Diag, Severity};
 use crate::ir::{self, ActionId, CondId};
 use crate::source::Span;
 use crate::syntax::ast::{self, Item};
@@ -136,16 +136,17 @@ impl<'a> Cx<'a> {
                 match self.cond_ref(g) {
                     Some(c) => {
                         if let Some(&first) = first_listed.get(&c) {
-                            self.diags.push(
-                                Diag::warning(
-                                    "W0031",
-                                    g.span,
-                                    format!("goal `{}` is listed twice", g.name),
-                                )
-                                .label("listed again here")
-                                .secondary(first, "first listed here")
-                                .hint("goals are checked in order; the repetition adds nothing"),
-                            );
+                            self.diags
+                                .push_with(Severity::Warning, "W0031", g.span, || {
+                                    Diag::warning(
+                                        "W0031",
+                                        g.span,
+                                        format!("goal `{}` is listed twice", g.name),
+                                    )
+                                    .label("listed again here")
+                                    .secondary(first, "first listed here")
+                                    .hint("goals are checked in order; the repetition adds nothing")
+                                });
                         } else {
                             first_listed.insert(c, g.span);
                             goals.push((c, g.span));

@@ -15,7 +15,7 @@ impl<'a> Cx<'a> {
             .items
             .iter()
             .filter_map(|i| match i {
-                Item::Learn(l) => Some(l),
+                Item::Learn(l) => Some(&**l),
                 _ => None,
             })
             .collect();

@@ -1,7 +1,7 @@
 //! The checker: resolves names, types expressions and validates learn blocks, turning the ASTs of
 //! the loaded files into an [`ir::Program`]. Each pass collects all of its errors.
 
-use crate::diag::{did_you_mean, Diag};
+use crate::diag::{did_you_mean, Diag, Diags};
 use crate::ir::{self, ActionId, CondId, Program};
 use crate::load::Loaded;
 use crate::source::Span;
@@ -19,7 +19,7 @@ mod settings;
 pub fn check(
     loaded: &Loaded,
     worlds: &[&'static Vocabulary],
-    diags: &mut Vec<Diag>,
+    diags: &mut Diags,
 ) -> Option<Program> {
     let root_ast = &loaded.files.iter().find(|(id, _)| *id == loaded.root)?.1;
     let vocab = world_of(loaded, worlds, diags)?;
@@ -51,7 +51,7 @@ pub fn check(
 fn world_of(
     loaded: &Loaded,
     worlds: &[&'static Vocabulary],
-    diags: &mut Vec<Diag>,
+    diags: &mut Diags,
 ) -> Option<&'static Vocabulary> {
     let names: Vec<&str> = worlds.iter().map(|w| w.name).collect();
     let mut root_world = None;
@@ -131,7 +131,7 @@ struct Cx<'a> {
     /// An import could not be read (E0020, E0021): names it would have declared are not reported.
     imports_failed: bool,
     loaded: &'a Loaded,
-    diags: &'a mut Vec<Diag>,
+    diags: &'a mut Diags,
     conds: HashMap<&'a str, (CondId, Span)>,
     actions: HashMap<&'a str, (ActionId, Span)>,
 }

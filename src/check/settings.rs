@@ -2,7 +2,7 @@
 //! value is read, what it sets), checked once per scope into assignments that then apply to any
 //! number of configurations without failing.
 
-use crate::diag::{did_you_mean, Diag};
+use crate::diag::{did_you_mean, Diag, Diags};
 use crate::ir::RlConfig;
 use crate::source::Span;
 use crate::syntax::ast::{Setting, Settings, Value};
@@ -165,7 +165,7 @@ pub(super) struct Checked {
 
 /// Checks one scope's settings (the block's, an action's, a configuration's): unknown keys,
 /// values of the wrong type or range, and a key given twice.
-pub(super) fn check(world: &Vocabulary, s: &Settings, diags: &mut Vec<Diag>) -> Checked {
+pub(super) fn check(world: &Vocabulary, s: &Settings, diags: &mut Diags) -> Checked {
     let mut out = Checked {
         assigns: Vec::new(),
         ok: true,

@@ -14,13 +14,14 @@ pub struct Ast {
 }
 
 #[derive(Debug)]
+/// The large declarations are boxed: a file may hold millions of small items.
 pub enum Item {
     World(Ident),
     Use { path: String, span: Span },
-    Condition(ConditionDecl),
-    Action(ActionDecl),
+    Condition(Box<ConditionDecl>),
+    Action(Box<ActionDecl>),
     Goal(Vec<Ident>),
-    Learn(LearnDecl),
+    Learn(Box<LearnDecl>),
 }
 
 #[derive(Debug)]

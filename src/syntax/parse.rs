@@ -2,7 +2,7 @@
 //! the next line that starts a top-level item, so every independent error is reported.
 
 use super::ast::*;
-use crate::diag::Diag;
+use crate::diag::{Diag, Diags};
 use crate::source::{FileId, Span};
 use pest::error::{ErrorVariant, InputLocation};
 use pest::iterators::Pair;
@@ -16,10 +16,14 @@ struct BtsParser;
 /// refused by a scan before pest runs rather than allowed to overflow the stack.
 pub const MAX_NESTING: usize = 64;
 
+/// The most steps (pest's rule calls) one declaration may take to parse: pest keeps a token per
+/// call until the declaration is built, so this bounds the memory and time a declaration costs
+/// (about 4 million names in one goal list).
+pub const MAX_ITEM_STEPS: usize = 10_000_000;
+
 const TOP_LEVEL: [&str; 6] = ["world", "use", "condition", "action", "goal", "learn"];
 
-pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diag>) {
-    let mut diags = Vec::new();
+pub fn parse(file: FileId, text: &str, diags: &mut Diags) -> Ast {
     if let Some(at) = too_deep(text) {
         diags.push(
             Diag::error(
@@ -30,10 +34,13 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diag>) {
             .label("this parenthesis is too deep")
             .hint("split the expression into several named conditions"),
         );
-        return (Ast::default(), diags);
+        return Ast::default();
     }
     let mut items = Vec::new();
     let mut pos = skip_trivia(text, 0);
+    // pest's budget is per parse, and each declaration is parsed alone (pest has no per-parser
+    // setting: this sets it for the process).
+    pest::set_call_limit(std::num::NonZeroUsize::new(MAX_ITEM_STEPS));
     while pos < text.len() {
         match BtsParser::parse(Rule::item, &text[pos..]) {
             Ok(mut pairs) => {
@@ -47,6 +54,23 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diag>) {
                 items.push(cx.item(inner));
                 pos = skip_trivia(text, end);
             }
+            Err(e) if matches!(&e.variant, ErrorVariant::CustomError { message } if message == "call limit reached") =>
+            {
+                let keyword_end = text[pos..]
+                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                    .map_or(text.len(), |i| pos + i);
+                diags.push(
+                    Diag::error(
+                        "E0006",
+                        Span::new(file, pos, keyword_end.max(pos + 1)),
+                        format!("declaration too large: parsing it takes more than {MAX_ITEM_STEPS} steps"),
+                    )
+                    .label("this declaration")
+                    .hint("split it: a goal list, a `pre:` list or an expression this long is not meant to be one declaration"),
+                );
+                // Nothing after it can be read as its own declaration with any confidence.
+                break;
+            }
             Err(e) => {
                 let at = pos
                     + match e.location {
@@ -58,7 +82,7 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diag>) {
             }
         }
     }
-    (Ast { items }, diags)
+    Ast { items }
 }
 
 /// The diagnostic for pest's failure at `at` in the item starting at `item`.
@@ -317,7 +341,10 @@ impl Cx {
     }
 
     fn idents(&self, pair: Pair<Rule>) -> Vec<Ident> {
-        pair.into_inner().map(|p| self.ident(p)).collect()
+        let mut idents: Vec<Ident> = pair.into_inner().map(|p| self.ident(p)).collect();
+        // A list collected from pest's pairs starts at room for four; a file may hold millions.
+        idents.shrink_to_fit();
+        idents
     }
 
     fn item(&self, pair: Pair<Rule>) -> Item {
@@ -336,11 +363,11 @@ impl Cx {
                 let mut it = pair.into_inner();
                 let name = self.ident(it.next().unwrap());
                 let (expr, written) = self.written_expr(it.next().unwrap());
-                Item::Condition(ConditionDecl {
+                Item::Condition(Box::new(ConditionDecl {
                     name,
                     expr,
                     written,
-                })
+                }))
             }
             Rule::goal_decl => Item::Goal(self.idents(pair)),
             Rule::action_decl => {
@@ -375,7 +402,7 @@ impl Cx {
                         r => unreachable!("action field {r:?}"),
                     }
                 }
-                Item::Action(action)
+                Item::Action(Box::new(action))
             }
             Rule::learn_decl => {
                 let mut learn = LearnDecl {
@@ -403,7 +430,7 @@ impl Cx {
                         _ => self.settings_into(std::iter::once(entry), &mut learn.settings),
                     }
                 }
-                Item::Learn(learn)
+                Item::Learn(Box::new(learn))
             }
             r => unreachable!("item {r:?}"),
         }

@@ -242,7 +242,8 @@ fn cyclic_chains_stay_polynomial_and_long_chains_cost_no_stack() {
 #[test]
 fn cycles_past_the_listed_ones_are_counted() {
     let n = 10;
-    let mut s = String::from("world minecraft\n");
+    // The goal first: the count is placed at it, and so is among the warnings shown.
+    let mut s = String::from("world minecraft\ngoal c0\n");
     for i in 0..n {
         s += &format!("condition c{i} = hunger > {i}\n");
     }
@@ -253,7 +254,6 @@ fn cycles_past_the_listed_ones_are_counted() {
             (i + 2) % n
         );
     }
-    s += "goal c0\n";
     fn unfold(
         n: usize,
         c: usize,
@@ -284,10 +284,52 @@ fn cycles_past_the_listed_ones_are_counted() {
         .filter(|d| d.code == "W0071")
         .map(|d| d.message.as_str())
         .collect();
-    assert_eq!(w0071.len(), btc::chain::MAX_CYCLE_REPORTS + 1);
+    // 100 cycles and the count, of which the first 100 warnings by place are kept to be shown.
     assert_eq!(
-        w0071.last().unwrap(),
-        &format!("chaining cut cycles {cuts} times in all; only the 100 above are listed")
+        w0071.len() + c.unkept.warnings,
+        btc::chain::MAX_CYCLE_REPORTS + 1
+    );
+    assert_eq!(w0071.len(), btc::diag::MAX_SHOWN);
+    let summary = format!("chaining cut cycles {cuts} times in all; only the 100 above are listed");
+    assert!(w0071.contains(&summary.as_str()));
+}
+
+/// Diagnostics past those shown are counted, not kept (nor built); a declaration too large for
+/// the parser's step budget is one error at its keyword, not millions of tokens and diagnostics.
+#[test]
+fn diagnostics_past_the_shown_ones_are_counted_and_huge_declarations_refused() {
+    let goals = |n: usize| {
+        let names: Vec<String> = (0..n).map(|i| format!("g{i}")).collect();
+        format!(
+            "world minecraft\ncondition c = hunger > 1\ngoal {}\n",
+            names.join(",")
+        )
+    };
+    let c = compile_bytes(
+        Path::new("g.bts"),
+        "g.bts".into(),
+        goals(300_000).into_bytes(),
+    );
+    assert_eq!(c.errors(), 300_000);
+    assert_eq!(c.diags.len(), btc::diag::MAX_SHOWN);
+    assert_eq!(c.unkept.errors, 300_000 - btc::diag::MAX_SHOWN);
+    // The kept ones are the first by place.
+    assert_eq!(c.diags[0].message, "unknown condition `g0`");
+    assert_eq!(c.diags[99].message, "unknown condition `g99`");
+    assert!(c
+        .render_diags(btc::diag::Paint::Plain)
+        .ends_with("note: 299900 more diagnostics not shown (299900 of them errors): fix the ones above first\n"));
+    let c = compile_bytes(
+        Path::new("g.bts"),
+        "g.bts".into(),
+        goals(1_000_000).into_bytes(),
+    );
+    assert_eq!(c.errors(), 1);
+    let text = c.render_diags(btc::diag::Paint::Plain);
+    assert!(
+        text.contains("[E0006]") && text.contains("g.bts:3:1"),
+        "{}",
+        &text[..text.len().min(3000)]
     );
 }
 
