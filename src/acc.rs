@@ -9,7 +9,6 @@
 
 use crate::chain::{Bt, Node, NodeId};
 use crate::ir::{ActionId, CondId, Program};
-use std::collections::HashMap;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Occurrence {
@@ -107,21 +106,40 @@ pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
 /// Computed on the graph, without unfolding it, by walking up from the action's nodes: under a
 /// Sequence, the children left of the highest child reached from below are the union's.
 pub fn acc_of(bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
-    AccTables::new(bt, p).acc_of(bt, p, action)
+    AccTables::new(bt, p).acc_of(p, action)
 }
 
 /// What [`acc_of`] needs of the whole graph, computed once for any number of actions: what each
-/// node's success implies, and where the tick first meets each condition. Each action's ACCs then
-/// cost only the part of the graph above its nodes.
+/// node's success implies, where the tick first meets each condition, and per node what lies
+/// above it. An action's ACCs then cost the Sequences above it that have conditions to the left of
+/// its branch, not every node above it (a 20,000-deep chain costs each action nothing to climb).
 pub struct AccTables {
     succ: Vec<Vec<CondId>>,
     first_seen: Vec<usize>,
     /// Each action's nodes in the graph.
     action_nodes: Vec<Vec<NodeId>>,
+    /// Each Sequence's children in tick order (empty for other nodes).
+    seq_children: Vec<Vec<NodeId>>,
+    /// Per node, what the Sequences above it put to the left of it, on every path from the root.
+    above: Vec<Above>,
+    links: Vec<Link>,
+}
+
+/// What lies above a node: nothing, or one entry of [`AccTables::links`].
+type Above = Option<u32>;
+
+/// One step of what lies above a node: the children left of position `upto` of Sequence `seq`
+/// (some of which stand for conditions), and what lies above `seq`; or several such, one per
+/// parent of a shared node.
+enum Link {
+    Left { seq: NodeId, upto: u32, rest: Above },
+    Union(Vec<u32>),
 }
 
 impl AccTables {
     pub fn new(bt: &Bt, p: &Program) -> AccTables {
+        use petgraph::visit::EdgeRef;
+        use petgraph::Direction;
         let mut first_seen = vec![usize::MAX; p.conditions.len()];
         for (i, n) in bt.preorder().into_iter().enumerate() {
             if let Node::Condition(c) = bt.node(n) {
@@ -130,49 +148,91 @@ impl AccTables {
             }
         }
         let mut action_nodes = vec![Vec::new(); p.actions.len()];
+        let mut seq_children = vec![Vec::new(); bt.graph.node_count()];
         for n in bt.graph.node_indices() {
-            if let Node::Action(a) = bt.node(n) {
-                action_nodes[a.0 as usize].push(n);
+            match bt.node(n) {
+                Node::Action(a) => action_nodes[a.0 as usize].push(n),
+                Node::Sequence => seq_children[n.index()] = bt.children(n),
+                _ => {}
             }
         }
-        AccTables {
-            succ: succeeds_if(bt),
-            first_seen,
-            action_nodes,
-        }
-    }
-
-    /// [`acc_of`], from these tables.
-    pub fn acc_of(&self, bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
-        use petgraph::visit::EdgeRef;
-        use petgraph::Direction;
-        // Per node reached from below: the highest child index reached, +1. Action nodes are
-        // leaves, so a node is first reached once, when its entry is made: then its parents wait.
-        let mut reached: HashMap<NodeId, u32> = HashMap::new();
-        let mut stack: Vec<NodeId> = self.action_nodes[action.0 as usize].clone();
-        while let Some(n) = stack.pop() {
+        let succ = succeeds_if(bt);
+        // Per Sequence, the first child whose success stands for some condition: a node at or
+        // before it has nothing to its left there.
+        let first_constraining: Vec<u32> = seq_children
+            .iter()
+            .map(|kids| {
+                kids.iter()
+                    .position(|k| !succ[k.index()].is_empty())
+                    .map_or(u32::MAX, |i| i as u32)
+            })
+            .collect();
+        let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
+        let mut above: Vec<Above> = vec![None; bt.graph.node_count()];
+        let mut links = Vec::new();
+        for &n in &order {
+            let mut from: Vec<u32> = Vec::new();
             for e in bt.graph.edges_directed(n, Direction::Incoming) {
-                let (parent, here) = (e.source(), *e.weight() + 1);
-                match reached.entry(parent) {
-                    std::collections::hash_map::Entry::Vacant(v) => {
-                        v.insert(here);
-                        stack.push(parent);
-                    }
-                    std::collections::hash_map::Entry::Occupied(mut o) => {
-                        let r = o.get_mut();
-                        *r = (*r).max(here);
+                let (parent, at) = (e.source(), *e.weight());
+                let rest = above[parent.index()];
+                let link = if bt.node(parent) == Node::Sequence
+                    && at > first_constraining[parent.index()]
+                {
+                    links.push(Link::Left {
+                        seq: parent,
+                        upto: at,
+                        rest,
+                    });
+                    Some(links.len() as u32 - 1)
+                } else {
+                    rest
+                };
+                if let Some(l) = link {
+                    if !from.contains(&l) {
+                        from.push(l);
                     }
                 }
             }
+            above[n.index()] = match from.len() {
+                0 => None,
+                1 => Some(from[0]),
+                _ => {
+                    links.push(Link::Union(from));
+                    Some(links.len() as u32 - 1)
+                }
+            };
         }
+        AccTables {
+            succ,
+            first_seen,
+            action_nodes,
+            seq_children,
+            above,
+            links,
+        }
+    }
+
+    /// [`acc_of`], from these tables: the union over every path from the root to each of the
+    /// action's nodes of what the Sequences on it have to its left.
+    pub fn acc_of(&self, p: &Program, action: ActionId) -> Vec<CondId> {
         let mut union: std::collections::BTreeSet<CondId> = Default::default();
-        for (&n, &r) in &reached {
-            if bt.node(n) != Node::Sequence || r < 2 {
+        let mut seen: std::collections::HashSet<u32> = Default::default();
+        let mut stack: Vec<u32> = self.action_nodes[action.0 as usize]
+            .iter()
+            .filter_map(|n| self.above[n.index()])
+            .collect();
+        while let Some(l) = stack.pop() {
+            if !seen.insert(l) {
                 continue;
             }
-            let kids = bt.children(n);
-            for k in &kids[..r as usize - 1] {
-                union.extend(self.succ[k.index()].iter().copied());
+            match &self.links[l as usize] {
+                Link::Left { seq, upto, rest } => {
+                    for k in &self.seq_children[seq.index()][..*upto as usize] {
+                        union.extend(self.succ[k.index()].iter().copied());
+                    }
+                    stack.extend(*rest);
+                }
+                Link::Union(ls) => stack.extend(ls.iter().copied()),
             }
         }
         let pre = &p.action(action).pre;

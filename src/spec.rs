@@ -112,11 +112,7 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
     let tables = AccTables::new(bt, p);
     for l in &p.learned {
         let a = p.action(l.action);
-        let acc: Vec<CondSpec> = tables
-            .acc_of(bt, p, l.action)
-            .into_iter()
-            .map(cond)
-            .collect();
+        let acc: Vec<CondSpec> = tables.acc_of(p, l.action).into_iter().map(cond).collect();
         for c in &l.configs {
             out.push(RlSpec {
                 action: a.name.clone(),

@@ -163,6 +163,7 @@ fn program_json(p: &Program, bt: &Bt) -> Result<String, String> {
     let names = |cs: &mut dyn Iterator<Item = btc::ir::CondId>| -> Vec<String> {
         cs.map(|c| p.cond(c).name.clone()).collect()
     };
+    let tables = btc::acc::AccTables::new(bt, p);
     let actions: Vec<serde_json::Value> = p
         .actions
         .iter()
@@ -175,7 +176,7 @@ fn program_json(p: &Program, bt: &Bt) -> Result<String, String> {
                 "skill": p.world.skill_name(a.skill),
                 "pre": names(&mut a.pre.iter().map(|(c, _)| *c)),
                 "post": names(&mut a.post.iter().copied()),
-                "acc": names(&mut btc::acc::acc_of(bt, p, id).into_iter()),
+                "acc": names(&mut tables.acc_of(p, id).into_iter()),
                 "learned": learned.is_some(),
                 "configs": learned.map_or(Vec::new(), |l| l.configs.iter().map(|c| c.name.clone()).collect()),
             })

@@ -267,8 +267,8 @@ def test_envs_of_a_python_world_run_in_subprocesses(repo, corridor):
             sub.seed(3)
             np.testing.assert_array_equal(dummy.reset(), sub.reset())
             dones = 0
-            for t in range(60):
-                actions = np.array([t % 3, (t + 1) % 3])
+            for t in range(100):
+                actions = np.array([2, 2 if t % 4 else 1])  # forward, mostly: episodes end
                 ra, rb = dummy.step(actions), sub.step(actions)
                 for x, y in zip(ra[:3], rb[:3]):
                     np.testing.assert_array_equal(x, y)

@@ -7,7 +7,7 @@ pub mod blob;
 pub mod onnx;
 pub mod policy;
 
-use crate::acc::acc_of;
+use crate::acc::AccTables;
 use crate::chain::Bt;
 use crate::ir::{ActionId, CondId, Expr, Program};
 use crate::rng::Rng;
@@ -42,6 +42,7 @@ pub struct Mission<W: World> {
 impl<W: World> Mission<W> {
     pub fn new(p: &Program, bt: &Bt, scenario: W::Scenario) -> Result<Mission<W>, String> {
         let layout = Arc::new(W::layout(p.world, &scenario));
+        let tables = (!p.learned.is_empty()).then(|| AccTables::new(bt, p));
         Ok(Mission {
             world: p.world,
             slots: p.world.slot_count(),
@@ -52,9 +53,9 @@ impl<W: World> Mission<W> {
             skills: p.actions.iter().map(|a| W::skill(a.skill)).collect(),
             accs: (0..p.actions.len() as u32)
                 .map(ActionId)
-                .map(|a| match p.learned(a) {
-                    Some(_) => acc_of(bt, p, a),
-                    None => Vec::new(),
+                .map(|a| match (p.learned(a), &tables) {
+                    (Some(_), Some(t)) => t.acc_of(p, a),
+                    _ => Vec::new(),
                 })
                 .collect(),
             post: p.actions.iter().map(|a| a.post.clone()).collect(),

@@ -625,7 +625,7 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
         let tables = btc::acc::AccTables::new(&bt, &p);
         for a in 0..p.actions.len() as u32 {
             let id = btc::ir::ActionId(a);
-            let mut from_graph: Vec<u32> = tables.acc_of(&bt, &p, id).iter().map(|c| c.0).collect();
+            let mut from_graph: Vec<u32> = tables.acc_of(&p, id).iter().map(|c| c.0).collect();
             from_graph.sort_unstable();
             let pre: Vec<u32> = p.action(id).pre.iter().map(|(c, _)| c.0).collect();
             let mut union: Vec<u32> = occ
