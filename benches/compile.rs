@@ -43,7 +43,10 @@ fn specs(c: &mut Criterion) {
         src += &format!("condition y{i} = count(materials) > {i}\n");
     }
     for i in 0..depth {
-        src += &format!("action a{i} {{ pre: y{}  post: y{i}  run: explore() }}\n", i + 1);
+        src += &format!(
+            "action a{i} {{ pre: y{}  post: y{i}  run: explore() }}\n",
+            i + 1
+        );
     }
     src += "goal y0\nlearn {\n";
     for i in (0..depth).step_by(depth / learned) {

@@ -58,7 +58,7 @@ static VOCABULARY: Vocabulary = Vocabulary {
 /// A scenario: where the sprinkler is and how it cycles.
 #[derive(Clone, Debug, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
-struct Scenario {
+pub struct Scenario {
     name: String,
     /// The cells it wets, inclusive.
     sprinkler: (i32, i32),
@@ -92,19 +92,19 @@ impl btc::world::Scenario for Scenario {
 }
 
 #[derive(Clone, Copy, Debug)]
-enum Control {
+pub enum Control {
     Back,
     Stay,
     Walk,
 }
 
 #[derive(Clone, Copy)]
-enum Skill {
+pub enum Skill {
     Walk,
     Back,
 }
 
-struct Line {
+pub struct Line {
     scenario: Scenario,
     pos: i32,
     /// Offsets the sprinkler's cycle per episode: the world's randomness.
@@ -196,7 +196,7 @@ impl World for Line {
     }
 }
 
-const TREE: &str = "world line
+pub const TREE: &str = "world line
 condition dry  = !wet
 condition home = pos >= 20
 action step_back { post: dry   run: back() }
@@ -221,11 +221,16 @@ pub struct Demo {
     pub trained: Vec<String>,
 }
 
-/// Writes the tree and its scenario under `dir` (as `trees/line.bts` and `scenarios/line/1.ron`,
-/// where btc looks for them), then compiles, runs and trains it.
-pub fn demo(dir: &Path) -> Result<Demo, String> {
+/// The embedded worlds and this one.
+pub fn worlds() -> Result<Worlds, String> {
     let mut worlds = Worlds::embedded();
     worlds.register::<Line>(&VOCABULARY)?;
+    Ok(worlds)
+}
+
+/// Writes `tree` and the scenario under `dir` (as `trees/line.bts` and `scenarios/line/1.ron`,
+/// where btc looks for them), and compiles the tree.
+pub fn project(worlds: &Worlds, dir: &Path, tree: &str) -> Result<btc::Compiled, String> {
     let write = |rel: &str, text: &str| -> Result<PathBuf, String> {
         let path = dir.join(rel);
         std::fs::create_dir_all(path.parent().expect("a file in a folder"))
@@ -233,9 +238,15 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
         Ok(path)
     };
-    let tree = write("trees/line.bts", TREE)?;
+    let path = write("trees/line.bts", tree)?;
     write("scenarios/line/1.ron", SCENARIO)?;
-    let tree = btc::compile_file_in(&worlds, &tree)?.into_compiled(&tree)?;
+    btc::compile_file_in(worlds, &path)?.into_compiled(&path)
+}
+
+/// Writes the example's tree and scenario under `dir`, then compiles, runs and trains it.
+pub fn demo(dir: &Path) -> Result<Demo, String> {
+    let worlds = worlds()?;
+    let tree = project(&worlds, dir, TREE)?;
     let driver = worlds.of(&tree.program)?;
     let policies = dir.join("policies/line");
     #[cfg(not(feature = "torch"))]

@@ -25,6 +25,9 @@ use std::sync::Arc;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Step {
     pub reward: f32,
+    /// The part of `reward` that shaping added (0 without `shaping`), so that the unshaped
+    /// return can be told apart.
+    pub shaping: f32,
     /// The episode ended for good (no bootstrapping).
     pub terminated: bool,
     /// The episode was cut by a step limit: bootstrap from `final_obs`.
@@ -50,6 +53,10 @@ pub trait Env {
     /// Where the environment is, for a checkpoint to bring it back to exactly; `None` if it cannot.
     fn resume_point(&self) -> Option<ResumePoint> {
         None
+    }
+    /// Whether the rewards are shaped (then the log shows the unshaped return as well).
+    fn shaped(&self) -> bool {
+        false
     }
 }
 
@@ -333,6 +340,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
         if ended_between {
             self.episode_steps = 0;
         }
+        let mut shaping = 0.0;
         if self.cfg.shaping.is_some() {
             let phi_next = if terminated || truncated {
                 phi_end
@@ -341,10 +349,12 @@ impl<'m, W: World> TrainEnv<'m, W> {
             } else {
                 self.potential()
             };
-            reward += self.cfg.ppo.gamma * phi_next - phi_before;
+            shaping = self.cfg.ppo.gamma * phi_next - phi_before;
+            reward += shaping;
         }
         Ok(Step {
             reward: reward as f32,
+            shaping: shaping as f32,
             terminated: terminated || ended_between,
             truncated,
             final_obs: if ended_between { ended_at } else { final_obs },
@@ -373,6 +383,9 @@ impl<W: World> Env for TrainEnv<'_, W> {
             worlds: self.worlds,
             actions: self.since_reset.clone(),
         })
+    }
+    fn shaped(&self) -> bool {
+        self.cfg.shaping.is_some()
     }
 }
 

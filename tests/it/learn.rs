@@ -384,6 +384,7 @@ mod torch {
             }
             Ok(Step {
                 reward: self.gain * if post { 1.0 } else { -0.01 },
+                shaping: 0.0,
                 terminated: post,
                 truncated,
                 final_obs,
@@ -1007,6 +1008,9 @@ fn shaping_adds_the_potential_difference_to_each_transition() {
         let next = if sa.terminated { 0.0 } else { phi(&a) };
         ends += sa.terminated as u32;
         let want = sb.reward as f64 + gamma * next - before;
+        // The step says which part of its reward is shaping, for the log's unshaped return.
+        assert!((sa.shaping as f64 - (gamma * next - before)).abs() < 1e-3);
+        assert_eq!(sb.shaping, 0.0);
         assert!(
             (sa.reward as f64 - want).abs() < 1e-3,
             "step {k}: {} != {want}",

@@ -55,6 +55,109 @@ fn the_example_world_compiles_runs_and_trains() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Potential-based shaping towards home (`shaping = pos`) in the line world's corridor: on the same
+/// seeds, the shaped runs' return without shaping shows episodes reaching home in fewer steps than
+/// the unshaped runs' (which, in 8,192 steps, never do), and the shaped greedy policy is the
+/// corridor's best, the scripted walk home. (Measured 2026-12-18: with 40,960 steps the unshaped
+/// runs still never reach home; they settle on standing still.)
+#[cfg(feature = "torch")]
+#[test]
+fn a_shaped_corridor_learns_faster_to_the_same_greedy_policy() {
+    use btc::rl::sweep::{train, Quiet, Select, TrainOptions};
+    let dir = std::env::temp_dir().join(format!("btc-shaped-line-{}", std::process::id()));
+    let worlds = line_world::worlds().unwrap();
+    let tree = line_world::project(
+        &worlds,
+        &dir,
+        "world line
+condition dry  = !wet
+condition home = pos >= 20
+action step_back { post: dry   run: back() }
+action go_home   { post: home  run: walk() }
+goal dry, home
+learn {
+    action go_home { scenario = 1  max_steps = 200  restarts = 3 }
+    timesteps = 8192
+    ppo { n_steps = 512  batch_size = 64  n_epochs = 4 }
+    config plain  { m_acc = 0 }
+    config shaped { m_acc = 0  shaping = pos }
+}
+",
+    )
+    .unwrap();
+    let out = dir.join("policies/line");
+    let options = TrainOptions {
+        actions: Vec::new(),
+        configs: btc::eval::Configs::All,
+        timesteps: None,
+        seed: 0,
+        out: out.clone(),
+        jobs: 2,
+        restarts: None,
+        start: btc::rl::train::Start::Fresh,
+        select: Select::All,
+    };
+    train::<line_world::Line>(&tree, &options, &Quiet).unwrap();
+    // The first steps at which the mean return without shaping shows episodes reaching home.
+    let reached = |config: &str, r: u32| {
+        let log = out.join(format!("go_home.{config}.r{r}.csv"));
+        let text = std::fs::read_to_string(&log).unwrap();
+        let rows = btc::rl::train::read_log(&log);
+        assert_eq!(rows.len(), 16, "{text}");
+        let shaped = config == "shaped";
+        assert_eq!(
+            text.lines()
+                .next()
+                .unwrap()
+                .ends_with(",ep_rew_unshaped_mean"),
+            shaped
+        );
+        rows.iter()
+            .find(|row| row.ep_rew_unshaped_mean.unwrap_or(row.ep_rew_mean) > 0.0)
+            .map(|row| row.timesteps)
+    };
+    for r in 0..3 {
+        let (shaped, plain) = (reached("shaped", r), reached("plain", r));
+        assert!(
+            shaped.is_some_and(|s| plain.is_none_or(|p| s < p)),
+            "run {r}: shaped reaches home at {shaped:?} steps, unshaped at {plain:?}"
+        );
+    }
+    let places = btc::project::places(
+        &tree.path,
+        &tree.program,
+        &btc::options::ScenarioRef::Numbered(1),
+        Some(out),
+    )
+    .unwrap();
+    let options = btc::eval::EvalOptions::new(places)
+        .episodes(100)
+        .unwrap()
+        .pick(btc::options::Pick::Greedy);
+    let e = worlds
+        .of(&tree.program)
+        .unwrap()
+        .evaluate(&tree, &options, None, None)
+        .unwrap();
+    let row = |config: &str| {
+        let r = e.report.rows.iter().find(|r| r.config == config).unwrap();
+        (
+            r.success_pct,
+            r.violation_episodes_pct,
+            r.completion_steps_mean,
+        )
+    };
+    // Walking home every step is this corridor's best policy, the scripted skill's.
+    assert_eq!(
+        row("shaped"),
+        row("scripted"),
+        "{}",
+        btc::eval::report_text(&e.report)
+    );
+    assert_eq!(row("shaped").0, 100.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn a_trees_files_live_in_its_project_folder() {
     use btc::project::default_policy_dir;

@@ -88,6 +88,13 @@ pub(super) fn checkpoint_from_bytes(path: &Path, bytes: &[u8]) -> Result<Checkpo
             st.episodes
         )));
     }
+    if !st.recent_unshaped.is_empty() && st.recent_unshaped.len() != st.recent.len() {
+        return Err(bad(format!(
+            "its window of recent episodes holds {} rewards and {} unshaped ones; `--fresh` starts the run over",
+            st.recent.len(),
+            st.recent_unshaped.len()
+        )));
+    }
     if st.rollouts > st.done {
         return Err(bad(format!(
             "{} rollouts in {} steps cannot be; `--fresh` starts the run over",

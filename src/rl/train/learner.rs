@@ -21,12 +21,22 @@ pub struct LearnerState {
     pub episodes: u64,
     /// The last 100 finished episodes' (reward, length), oldest first.
     pub recent: Vec<(f64, u64)>,
+    /// With shaping: the same episodes' rewards without it (absent from unshaped runs' files).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub recent_unshaped: Vec<f64>,
     /// The episode in progress: its reward and length so far.
     pub ep_reward: f64,
     pub ep_len: u64,
+    /// With shaping: the episode's reward so far without it.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ep_unshaped: f64,
     /// The best mean reward so far, if an episode finished.
     pub best: Option<f64>,
     pub env: Option<ResumePoint>,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// One PPO run in progress: its environment, networks, generator and episode statistics.
@@ -43,6 +53,10 @@ pub struct Learner<'e> {
     pub(super) recent: VecDeque<(f64, u64)>,
     pub(super) ep_reward: f64,
     pub(super) ep_len: u64,
+    /// The environment's rewards are shaped: the unshaped returns are kept apart as well.
+    shaped: bool,
+    recent_unshaped: VecDeque<f64>,
+    ep_unshaped: f64,
     pub(super) roll: Rollout,
     pub(super) adv: Vec<f32>,
     pub(super) returns: Vec<f32>,
@@ -60,6 +74,7 @@ impl<'e> Learner<'e> {
         episodes: u64,
     ) -> Learner<'e> {
         let obs = env.observe();
+        let shaped = env.shaped();
         Learner {
             env,
             ppo,
@@ -72,6 +87,9 @@ impl<'e> Learner<'e> {
             recent: VecDeque::with_capacity(REWARD_WINDOW),
             ep_reward: 0.0,
             ep_len: 0,
+            shaped,
+            recent_unshaped: VecDeque::new(),
+            ep_unshaped: 0.0,
             roll: Rollout::default(),
             adv: Vec::new(),
             returns: Vec::new(),
@@ -91,8 +109,10 @@ impl<'e> Learner<'e> {
             st.episodes,
         );
         l.recent = st.recent.into_iter().collect();
+        l.recent_unshaped = st.recent_unshaped.into_iter().collect();
         l.ep_reward = st.ep_reward;
         l.ep_len = st.ep_len;
+        l.ep_unshaped = st.ep_unshaped;
         l
     }
 
@@ -104,8 +124,10 @@ impl<'e> Learner<'e> {
             rollouts: self.rollouts,
             episodes: self.episodes,
             recent: self.recent.iter().copied().collect(),
+            recent_unshaped: self.recent_unshaped.iter().copied().collect(),
             ep_reward: self.ep_reward,
             ep_len: self.ep_len,
+            ep_unshaped: self.ep_unshaped,
             best,
             env: self.env.resume_point(),
         }
@@ -155,14 +177,24 @@ impl<'e> Learner<'e> {
             r.dones.push(step.terminated || step.truncated);
             self.ep_reward += step.reward as f64;
             self.ep_len += 1;
+            if self.shaped {
+                self.ep_unshaped += (step.reward - step.shaping) as f64;
+            }
             if step.terminated || step.truncated {
                 if self.recent.len() == REWARD_WINDOW {
                     self.recent.pop_front();
                 }
                 self.recent.push_back((self.ep_reward, self.ep_len));
+                if self.shaped {
+                    if self.recent_unshaped.len() == REWARD_WINDOW {
+                        self.recent_unshaped.pop_front();
+                    }
+                    self.recent_unshaped.push_back(self.ep_unshaped);
+                }
                 self.episodes += 1;
                 self.ep_reward = 0.0;
                 self.ep_len = 0;
+                self.ep_unshaped = 0.0;
             }
             self.obs = step.obs;
         }
@@ -247,6 +279,10 @@ pub fn learn(
                     episodes: l.episodes,
                     ep_rew_mean: l.recent.iter().map(|e| e.0).sum::<f64>() / k,
                     ep_len_mean: l.recent.iter().map(|e| e.1 as f64).sum::<f64>() / k,
+                    ep_rew_unshaped_mean: l.shaped.then(|| {
+                        l.recent_unshaped.iter().sum::<f64>()
+                            / l.recent_unshaped.len().max(1) as f64
+                    }),
                     policy_loss: stats.policy_loss,
                     value_loss: stats.value_loss,
                     entropy: stats.entropy,

@@ -18,6 +18,8 @@ pub struct LogRow {
     pub approx_kl: f64,
     pub clip_fraction: f64,
     pub steps_per_s: f64,
+    /// With shaping: the mean episode reward without it (`ep_rew_mean` is the shaped one).
+    pub ep_rew_unshaped_mean: Option<f64>,
 }
 
 /// The log's columns: everything in a row but its wall-clock speed, so that a run's log is the same
@@ -25,10 +27,48 @@ pub struct LogRow {
 pub const CSV_HEADER: &str =
     "rollout,timesteps,episodes,ep_rew_mean,ep_len_mean,policy_loss,value_loss,entropy,approx_kl,clip_fraction";
 
+/// A shaped run's columns: the same, then the mean reward without shaping.
+pub const CSV_HEADER_SHAPED: &str =
+    "rollout,timesteps,episodes,ep_rew_mean,ep_len_mean,policy_loss,value_loss,entropy,approx_kl,clip_fraction,ep_rew_unshaped_mean";
+
+/// Which columns a log has: a shaped run's have one more.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Columns {
+    Plain,
+    Shaped,
+}
+
+impl Columns {
+    pub fn of_header(line: &str) -> Option<Columns> {
+        match line {
+            CSV_HEADER => Some(Columns::Plain),
+            CSV_HEADER_SHAPED => Some(Columns::Shaped),
+            _ => None,
+        }
+    }
+
+    pub fn header(self) -> &'static str {
+        match self {
+            Columns::Plain => CSV_HEADER,
+            Columns::Shaped => CSV_HEADER_SHAPED,
+        }
+    }
+}
+
 impl LogRow {
+    pub fn columns(&self) -> Columns {
+        match self.ep_rew_unshaped_mean {
+            Some(_) => Columns::Shaped,
+            None => Columns::Plain,
+        }
+    }
+
     pub(super) fn csv(&self) -> String {
+        let unshaped = self
+            .ep_rew_unshaped_mean
+            .map_or(String::new(), |u| format!(",{u:.4}"));
         format!(
-            "{},{},{},{:.4},{:.2},{:.6},{:.4},{:.5},{:.6},{:.5}",
+            "{},{},{},{:.4},{:.2},{:.6},{:.4},{:.5},{:.6},{:.5}{unshaped}",
             self.rollout,
             self.timesteps,
             self.episodes,
@@ -42,13 +82,18 @@ impl LogRow {
         )
     }
 
-    /// A row of a log; logs of earlier versions had an 11th column, the steps per second.
-    pub(super) fn parse(line: &str) -> Option<LogRow> {
+    /// A row of a log with `columns`; plain logs of earlier versions had an 11th column, the
+    /// steps per second.
+    pub(super) fn parse(line: &str, columns: Columns) -> Option<LogRow> {
         let f: Vec<f64> = line
             .split(',')
             .map(|x| x.parse().ok())
             .collect::<Option<_>>()?;
-        (f.len() == 10 || f.len() == 11).then(|| LogRow {
+        let fits = match columns {
+            Columns::Plain => f.len() == 10 || f.len() == 11,
+            Columns::Shaped => f.len() == 11,
+        };
+        fits.then(|| LogRow {
             rollout: f[0] as u64,
             timesteps: f[1] as u64,
             episodes: f[2] as u64,
@@ -59,7 +104,11 @@ impl LogRow {
             entropy: f[7],
             approx_kl: f[8],
             clip_fraction: f[9],
-            steps_per_s: f.get(10).copied().unwrap_or(0.0),
+            steps_per_s: match columns {
+                Columns::Plain => f.get(10).copied().unwrap_or(0.0),
+                Columns::Shaped => 0.0,
+            },
+            ep_rew_unshaped_mean: (columns == Columns::Shaped).then(|| f[10]),
         })
     }
 
@@ -73,6 +122,7 @@ impl LogRow {
             self.entropy,
             self.approx_kl,
             self.clip_fraction,
+            self.ep_rew_unshaped_mean.unwrap_or(0.0),
         ]
         .iter()
         .all(|x| x.is_finite())
@@ -83,7 +133,13 @@ pub fn read_log(path: &Path) -> Vec<LogRow> {
     files::read(path, Kind::Log)
         .ok()
         .and_then(|b| String::from_utf8(b).ok())
-        .map(|t| t.lines().skip(1).filter_map(LogRow::parse).collect())
+        .map(|t| {
+            let mut lines = t.lines();
+            let columns = lines.next().and_then(Columns::of_header);
+            columns.map_or(Vec::new(), |c| {
+                lines.filter_map(|l| LogRow::parse(l, c)).collect()
+            })
+        })
         .unwrap_or_default()
 }
 
@@ -105,15 +161,15 @@ pub(super) fn check_log(path: &Path, text: &[u8], st: &LearnerState) -> Result<(
         return bad("it is not text".into());
     };
     let mut lines = text.split_terminator('\n');
-    if lines.next() != Some(CSV_HEADER) {
+    let Some(columns) = lines.next().and_then(Columns::of_header) else {
         return bad("its first line is not the log's header".into());
-    }
+    };
     let mut rows = 0u64;
     let mut last: Option<LogRow> = None;
     let mut best: Option<f64> = None;
     for (i, line) in lines.enumerate() {
         // Logs from before 2026-12-15 end their rows with the steps per second.
-        let row = LogRow::parse(line).filter(|r| {
+        let row = LogRow::parse(line, columns).filter(|r| {
             let csv = r.csv();
             line == csv
                 || line

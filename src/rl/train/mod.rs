@@ -193,7 +193,7 @@ impl Books {
         }
         self.rows.push(row.clone());
         if done >= self.timesteps || self.rows.len().is_multiple_of(10) {
-            let mut text = String::from(CSV_HEADER);
+            let mut text = String::from(row.columns().header());
             text.push('\n');
             for r in &self.rows {
                 text.push_str(&r.csv());
