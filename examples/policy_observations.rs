@@ -39,11 +39,19 @@ fn run() -> Result<(), String> {
         .and_then(|l| l.configs.iter().find(|c| c.name == policy.meta.config))
         .ok_or_else(|| format!("no configuration `{}`", policy.meta.config))?
         .clone();
-    let n = cfg.scenario.ok_or("the learn block names no scenario")?;
-    let scenario =
-        btc::project::numbered_scenario::<Minecraft>(tree, &btc::world::minecraft::VOCABULARY, n)?;
-    let mission: Mission<Minecraft> = Mission::new(&p, &bt, scenario)?;
-    let mut env = TrainEnv::new(&mission, action, cfg, seed)?;
+    if cfg.scenarios.is_empty() {
+        return Err("the learn block names no scenario".into());
+    }
+    let missions = cfg
+        .scenarios
+        .iter()
+        .map(|&n| {
+            let world = &btc::world::minecraft::VOCABULARY;
+            let scenario = btc::project::numbered_scenario::<Minecraft>(tree, world, n)?;
+            Mission::new(&p, &bt, scenario)
+        })
+        .collect::<Result<Vec<Mission<Minecraft>>, String>>()?;
+    let mut env = TrainEnv::across(missions.iter().collect(), action, cfg, seed)?;
     let mut rng = btc::rng::Rng::new(seed);
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     for _ in 0..steps {

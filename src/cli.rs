@@ -451,7 +451,7 @@ fn same_place(a: &Path, b: &Path) -> bool {
 fn learn_scenarios(tree: &Path, p: &Program) -> Vec<PathBuf> {
     p.learned
         .iter()
-        .flat_map(|l| l.configs.iter().filter_map(|c| c.scenario))
+        .flat_map(|l| l.configs.iter().flat_map(|c| c.scenarios.iter().copied()))
         .filter_map(|n| project::scenario_path(tree, p.world.name, &ScenarioRef::Numbered(n)).ok())
         .collect()
 }

@@ -145,7 +145,9 @@ pub struct RlConfig {
     /// `m_damage` and `m_death`): not in Definition 6, all 0 unless set.
     pub world_rewards: Vec<f64>,
     pub end_on_acc: bool,
-    pub scenario: Option<u32>,
+    /// The scenarios the action trains in (`scenario = N` or `[N, M]`; empty: none given). With
+    /// several, each training world draws one from its seed.
+    pub scenarios: Vec<u32>,
     pub max_steps: u32,
     pub timesteps: u64,
     /// Training runs from different seeds; the one with the best mean training reward is kept.
@@ -174,7 +176,7 @@ impl RlConfig {
             m_acc: 0.0,
             world_rewards: vec![0.0; world.rewards.len()],
             end_on_acc: false,
-            scenario: None,
+            scenarios: Vec::new(),
             max_steps: 2500,
             timesteps: 2_000_000,
             restarts: 1,

@@ -78,7 +78,7 @@ pub fn places(
     let training = p
         .learned
         .iter()
-        .flat_map(|l| l.configs.iter().filter_map(|c| c.scenario))
+        .flat_map(|l| l.configs.iter().flat_map(|c| c.scenarios.iter().copied()))
         .map(|n| {
             let file = scenario_path(tree, p.world.name, &ScenarioRef::Numbered(n));
             (n, file)
@@ -112,19 +112,25 @@ pub fn check_learn_scenarios(tree: &Path, loaded: &Loaded, world: &str, diags: &
         }
     }
     for s in settings.into_iter().filter(|s| s.key.name == "scenario") {
-        let Value::Number(n) = s.value else { continue };
-        // Not a scenario number: the checker has said so (E0081).
-        if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) {
-            continue;
-        }
-        if let Err(why) = scenario_path(tree, world, &ScenarioRef::Numbered(n as u32)) {
-            diags.push(
-                Diag::error("E0087", s.value_span, format!("there is no scenario {n}"))
-                    .label("training would look for this scenario")
-                    .hint(format!(
-                        "{why}; add the scenario file, or name one that is there"
-                    )),
-            );
+        let listed = match &s.value {
+            Value::Number(n) => vec![(*n, s.value_span)],
+            Value::Numbers(ns) => ns.clone(),
+            _ => continue,
+        };
+        for (n, span) in listed {
+            // Not a scenario number: the checker has said so (E0081).
+            if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) {
+                continue;
+            }
+            if let Err(why) = scenario_path(tree, world, &ScenarioRef::Numbered(n as u32)) {
+                diags.push(
+                    Diag::error("E0087", span, format!("there is no scenario {n}"))
+                        .label("training would look for this scenario")
+                        .hint(format!(
+                            "{why}; add the scenario file, or name one that is there"
+                        )),
+                );
+            }
         }
     }
 }

@@ -12,6 +12,32 @@ pub struct Specs {
     pub specs: Vec<RlSpec>,
 }
 
+/// An action's training scenarios as its spec writes them: one number as `2` (as specs were
+/// before lists), several as `[1, 2]`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum Scenarios {
+    One(u32),
+    List(Vec<u32>),
+}
+
+impl Scenarios {
+    pub fn numbers(&self) -> &[u32] {
+        match self {
+            Scenarios::One(n) => std::slice::from_ref(n),
+            Scenarios::List(ns) => ns,
+        }
+    }
+
+    pub fn of(ns: &[u32]) -> Option<Scenarios> {
+        match ns {
+            [] => None,
+            [n] => Some(Scenarios::One(*n)),
+            _ => Some(Scenarios::List(ns.to_vec())),
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct CondSpec {
     pub name: String,
@@ -86,7 +112,8 @@ pub struct RlSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shaping: Option<String>,
     pub termination: Termination,
-    pub scenario: Option<u32>,
+    /// The training scenario's number, or the list drawn from (`[1, 2]`); `null` when none is given.
+    pub scenario: Option<Scenarios>,
     pub timesteps: u64,
     /// Training runs from different seeds, the best kept; left out when 1.
     #[serde(skip_serializing_if = "is_one")]
@@ -139,7 +166,7 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
                     on_acc_violation: c.end_on_acc,
                     reset_world_on_acc_violation: false,
                 },
-                scenario: c.scenario,
+                scenario: Scenarios::of(&c.scenarios),
                 timesteps: c.timesteps,
                 restarts: c.restarts,
                 ppo: c.ppo.clone(),

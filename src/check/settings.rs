@@ -16,12 +16,22 @@ enum Section {
     Ppo,
 }
 
-/// One setting btc knows: its key, its section, how its value is checked, and the field it sets.
+/// One setting btc knows: its key, its section, and how its value is checked and set.
 struct Key {
     name: &'static str,
     section: Section,
-    read: fn(&Setting) -> Result<f64, Box<Diag>>,
-    write: fn(&mut RlConfig, f64),
+    set: Set,
+}
+
+/// How a setting's value is checked and what it sets.
+enum Set {
+    /// A number, checked by the first function, written by the second.
+    Number(
+        fn(&Setting) -> Result<f64, Box<Diag>>,
+        fn(&mut RlConfig, f64),
+    ),
+    /// `scenario`: one scenario's number, or a list of them.
+    Scenarios,
 }
 
 /// Every setting but the world's own reward weights, in the order messages list them.
@@ -29,129 +39,111 @@ const KEYS: &[Key] = &[
     Key {
         name: "m_p",
         section: Section::Rl,
-        read: m_p,
-        write: |c, v| c.m_p = v,
+        set: Set::Number(m_p, |c, v| c.m_p = v),
     },
     Key {
         name: "m_t",
         section: Section::Rl,
-        read: m_t,
-        write: |c, v| c.m_t = v,
+        set: Set::Number(m_t, |c, v| c.m_t = v),
     },
     Key {
         name: "m_acc",
         section: Section::Rl,
-        read: m_acc,
-        write: |c, v| c.m_acc = v,
+        set: Set::Number(m_acc, |c, v| c.m_acc = v),
     },
     Key {
         name: "end_on_acc",
         section: Section::Rl,
-        read: flag,
-        write: |c, v| c.end_on_acc = v != 0.0,
+        set: Set::Number(flag, |c, v| c.end_on_acc = v != 0.0),
     },
     Key {
         name: "scenario",
         section: Section::Rl,
-        read: whole::<1>,
-        write: |c, v| c.scenario = Some(v as u32),
+        set: Set::Scenarios,
     },
     Key {
         name: "max_steps",
         section: Section::Rl,
-        read: whole::<1>,
-        write: |c, v| c.max_steps = v as u32,
+        set: Set::Number(whole::<1>, |c, v| c.max_steps = v as u32),
     },
     Key {
         name: "timesteps",
         section: Section::Rl,
-        read: whole::<1>,
-        write: |c, v| c.timesteps = v as u64,
+        set: Set::Number(whole::<1>, |c, v| c.timesteps = v as u64),
     },
     Key {
         name: "restarts",
         section: Section::Rl,
-        read: restarts,
-        write: |c, v| c.restarts = v as u32,
+        set: Set::Number(restarts, |c, v| c.restarts = v as u32),
     },
     Key {
         name: "learning_rate",
         section: Section::Ppo,
-        read: positive,
-        write: |c, v| c.ppo.learning_rate = v,
+        set: Set::Number(positive, |c, v| c.ppo.learning_rate = v),
     },
     Key {
         name: "n_steps",
         section: Section::Ppo,
-        read: whole::<2>,
-        write: |c, v| c.ppo.n_steps = v as u32,
+        set: Set::Number(whole::<2>, |c, v| c.ppo.n_steps = v as u32),
     },
     Key {
         name: "batch_size",
         section: Section::Ppo,
-        read: whole::<2>,
-        write: |c, v| c.ppo.batch_size = v as u32,
+        set: Set::Number(whole::<2>, |c, v| c.ppo.batch_size = v as u32),
     },
     Key {
         name: "n_epochs",
         section: Section::Ppo,
-        read: whole::<1>,
-        write: |c, v| c.ppo.n_epochs = v as u32,
+        set: Set::Number(whole::<1>, |c, v| c.ppo.n_epochs = v as u32),
     },
     Key {
         name: "gamma",
         section: Section::Ppo,
-        read: fraction,
-        write: |c, v| c.ppo.gamma = v,
+        set: Set::Number(fraction, |c, v| c.ppo.gamma = v),
     },
     Key {
         name: "gae_lambda",
         section: Section::Ppo,
-        read: fraction,
-        write: |c, v| c.ppo.gae_lambda = v,
+        set: Set::Number(fraction, |c, v| c.ppo.gae_lambda = v),
     },
     Key {
         name: "clip_range",
         section: Section::Ppo,
-        read: positive,
-        write: |c, v| c.ppo.clip_range = v,
+        set: Set::Number(positive, |c, v| c.ppo.clip_range = v),
     },
     Key {
         name: "ent_coef",
         section: Section::Ppo,
-        read: nonnegative,
-        write: |c, v| c.ppo.ent_coef = v,
+        set: Set::Number(nonnegative, |c, v| c.ppo.ent_coef = v),
     },
     Key {
         name: "vf_coef",
         section: Section::Ppo,
-        read: nonnegative,
-        write: |c, v| c.ppo.vf_coef = v,
+        set: Set::Number(nonnegative, |c, v| c.ppo.vf_coef = v),
     },
     Key {
         name: "max_grad_norm",
         section: Section::Ppo,
-        read: positive,
-        write: |c, v| c.ppo.max_grad_norm = v,
+        set: Set::Number(positive, |c, v| c.ppo.max_grad_norm = v),
     },
     Key {
         name: "adam_eps",
         section: Section::Ppo,
-        read: positive,
-        write: |c, v| c.ppo.adam_eps = v,
+        set: Set::Number(positive, |c, v| c.ppo.adam_eps = v),
     },
     Key {
         name: "reward_scale",
         section: Section::Ppo,
-        read: positive,
-        write: |c, v| c.ppo.reward_scale = v,
+        set: Set::Number(positive, |c, v| c.ppo.reward_scale = v),
     },
 ];
 
 /// A checked setting: what it sets, to what.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub(super) enum Assign {
     Field(fn(&mut RlConfig, f64), f64),
+    /// The scenarios an action trains in, in the order written.
+    Scenarios(Vec<u32>),
     /// The weight of the world's reward term of this index.
     WorldReward(usize, f64),
 }
@@ -197,9 +189,10 @@ pub(super) fn check(world: &Vocabulary, s: &Settings, diags: &mut Diags) -> Chec
 /// Applies checked settings, in order.
 pub(super) fn apply(cfg: &mut RlConfig, assigns: &[Assign]) {
     for a in assigns {
-        match *a {
-            Assign::Field(write, v) => write(cfg, v),
-            Assign::WorldReward(i, v) => cfg.world_rewards[i] = v,
+        match a {
+            Assign::Field(write, v) => write(cfg, *v),
+            Assign::Scenarios(ns) => cfg.scenarios = ns.clone(),
+            Assign::WorldReward(i, v) => cfg.world_rewards[*i] = *v,
         }
     }
 }
@@ -207,7 +200,10 @@ pub(super) fn apply(cfg: &mut RlConfig, assigns: &[Assign]) {
 fn assign(world: &Vocabulary, s: &Setting, section: Section) -> Result<Assign, Box<Diag>> {
     let name = s.key.name.as_str();
     if let Some(k) = KEYS.iter().find(|k| k.name == name && k.section == section) {
-        return Ok(Assign::Field(k.write, (k.read)(s)?));
+        return match k.set {
+            Set::Number(read, write) => Ok(Assign::Field(write, read(s)?)),
+            Set::Scenarios => scenarios(s).map(Assign::Scenarios),
+        };
     }
     if let Some((i, term)) = world.reward(name).filter(|_| section == Section::Rl) {
         let v = number(s)?;
@@ -296,6 +292,39 @@ fn whole<const LO: u32>(s: &Setting) -> Result<f64, Box<Diag>> {
         ));
     }
     Ok(v)
+}
+
+/// `scenario = N` or `scenario = [N, M, ...]`: whole numbers from 1, none twice.
+fn scenarios(s: &Setting) -> Result<Vec<u32>, Box<Diag>> {
+    let listed = match &s.value {
+        Value::Numbers(ns) => ns.clone(),
+        _ => return Ok(vec![whole::<1>(s)? as u32]),
+    };
+    let mut out: Vec<u32> = Vec::with_capacity(listed.len());
+    for (n, span) in listed {
+        let at = |msg: String, hint: &str| {
+            Box::new(
+                Diag::error("E0081", span, format!("invalid value for `{}`", s.key.name))
+                    .label(msg)
+                    .secondary(s.key.span, "setting given here")
+                    .hint(hint.to_string()),
+            )
+        };
+        if n.fract() != 0.0 || !(1.0..=4e9).contains(&n) {
+            return Err(at(
+                "expected a scenario's number, a whole number >= 1".into(),
+                "scenarios are numbered from 1",
+            ));
+        }
+        if out.contains(&(n as u32)) {
+            return Err(at(
+                format!("scenario {n} is listed twice"),
+                "each scenario is listed once; training draws from the list evenly",
+            ));
+        }
+        out.push(n as u32);
+    }
+    Ok(out)
 }
 
 fn fraction(s: &Setting) -> Result<f64, Box<Diag>> {

@@ -84,17 +84,21 @@ pub(super) fn load_policies<W: World>(
             let a = p
                 .action_by_name(&s.action)
                 .expect("specs name actions of the program");
-            let scenario = match s.scenario {
-                Some(n) => {
-                    if let Entry::Vacant(slot) = training.entry(n) {
-                        let file = match places.training.get(&n) {
-                            Some(Ok(file)) => file,
-                            Some(Err(e)) => return Err(e.clone()),
-                            None => return Err(format!("no scenario {n} was looked for")),
-                        };
-                        slot.insert(load_scenario::<W>(p.world, file)?);
+            let scenario = match &s.scenario {
+                Some(ns) => {
+                    let mut contents = Vec::new();
+                    for &n in ns.numbers() {
+                        if let Entry::Vacant(slot) = training.entry(n) {
+                            let file = match places.training.get(&n) {
+                                Some(Ok(file)) => file,
+                                Some(Err(e)) => return Err(e.clone()),
+                                None => return Err(format!("no scenario {n} was looked for")),
+                            };
+                            slot.insert(load_scenario::<W>(p.world, file)?);
+                        }
+                        contents.push(training[&n].contents());
                     }
-                    training.get(&n).map(|s| s.contents())
+                    Some(policy::training_contents(&contents))
                 }
                 None => None,
             };

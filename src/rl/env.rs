@@ -89,6 +89,9 @@ impl<W: World> Controller<W> for AllBut {
 /// A training environment for one learned action in one scenario.
 pub struct TrainEnv<'m, W: World> {
     run: Run<'m, W>,
+    /// The missions of the action's training scenarios, in the order listed; each world is one of
+    /// them, drawn from the world's seed (the only one, with one).
+    missions: Vec<&'m Mission<W>>,
     pub action: ActionId,
     pub cfg: RlConfig,
     seed: u64,
@@ -127,19 +130,44 @@ impl<'m, W: World> TrainEnv<'m, W> {
         cfg: RlConfig,
         seed: u64,
     ) -> Result<TrainEnv<'m, W>, String> {
-        TrainEnv::in_world(m, action, cfg, seed, 1)
+        TrainEnv::across(vec![m], action, cfg, seed)
+    }
+
+    /// An environment whose worlds are drawn from several missions (an action trained in a list
+    /// of scenarios): world `k` of the stream is a world of mission `pick(seed, k)`.
+    pub fn across(
+        missions: Vec<&'m Mission<W>>,
+        action: ActionId,
+        cfg: RlConfig,
+        seed: u64,
+    ) -> Result<TrainEnv<'m, W>, String> {
+        TrainEnv::in_world(missions, action, cfg, seed, 1)
+    }
+
+    /// Which mission world `k` of a stream from `seed` is drawn from.
+    fn pick(missions: &[&'m Mission<W>], seed: u64, k: usize) -> &'m Mission<W> {
+        if missions.len() == 1 {
+            return missions[0];
+        }
+        let mut rng = crate::rng::Rng::new(episode_seed(seed, k) ^ 0x5CE7_A210_D4A3_17C1);
+        missions[rng.below(missions.len() as u32) as usize]
     }
 
     /// An environment in world `worlds - 1` of its stream, the tree run up to the learned action.
     fn in_world(
-        m: &'m Mission<W>,
+        missions: Vec<&'m Mission<W>>,
         action: ActionId,
         cfg: RlConfig,
         seed: u64,
         worlds: usize,
     ) -> Result<TrainEnv<'m, W>, String> {
+        if missions.is_empty() {
+            return Err("a training environment needs a scenario to train in".into());
+        }
+        let m = Self::pick(&missions, seed, worlds - 1);
         let mut env = TrainEnv {
             run: Run::new(m, m.world(episode_seed(seed, worlds - 1))),
+            missions,
             action,
             cfg,
             seed,
@@ -157,12 +185,15 @@ impl<'m, W: World> TrainEnv<'m, W> {
     /// The environment `TrainEnv::new(m, action, cfg, seed)` was in at `point`: its world started
     /// afresh and the policy's steps in it replayed.
     pub fn resume(
-        m: &'m Mission<W>,
+        missions: Vec<&'m Mission<W>>,
         action: ActionId,
         cfg: RlConfig,
         seed: u64,
         point: &ResumePoint,
     ) -> Result<TrainEnv<'m, W>, String> {
+        let Some(m) = missions.first() else {
+            return Err("a training environment needs a scenario to train in".into());
+        };
         let n = m.world.primitive_actions.len();
         if point.worlds == 0 || point.actions.iter().any(|&a| a as usize >= n) {
             return Err(format!(
@@ -170,7 +201,7 @@ impl<'m, W: World> TrainEnv<'m, W> {
                 point.worlds
             ));
         }
-        let mut env = TrainEnv::in_world(m, action, cfg, seed, point.worlds)?;
+        let mut env = TrainEnv::in_world(missions, action, cfg, seed, point.worlds)?;
         for &a in &point.actions {
             env.step_action(a as usize)?;
         }
@@ -190,6 +221,11 @@ impl<'m, W: World> TrainEnv<'m, W> {
         self.run.ticks()
     }
 
+    /// The scenario of the world it is in (one of its missions').
+    pub fn scenario_name(&self) -> &str {
+        self.run.mission.scenario.name()
+    }
+
     /// The world, to stage a situation (tests).
     pub fn world_mut(&mut self) -> &mut W {
         &mut self.run.world
@@ -204,9 +240,11 @@ impl<'m, W: World> TrainEnv<'m, W> {
     }
 
     fn new_world(&mut self) {
-        let m = self.run.mission;
-        self.run
-            .restart(m.world(episode_seed(self.seed, self.worlds)));
+        let m = Self::pick(&self.missions, self.seed, self.worlds);
+        let world = m.world(episode_seed(self.seed, self.worlds));
+        // Every mission is the same tree in another scenario: the run goes on as after a restart.
+        self.run.mission = m;
+        self.run.restart(world);
         self.worlds += 1;
         self.reset_since_step = true;
         self.since_reset.clear();
@@ -406,12 +444,12 @@ pub trait EpisodeEnv: Send {
     fn render(&self) -> String;
 }
 
-/// A [`TrainEnv`] that owns its mission, so that it can outlive the caller's borrow (a Python
+/// A [`TrainEnv`] that owns its missions, so that it can outlive the caller's borrow (a Python
 /// object holds it).
 pub struct OwnedEnv<W: World> {
-    // Declared before `mission`, so dropped before it: it borrows the mission.
+    // Declared before `missions`, so dropped before them: it borrows the missions.
     env: TrainEnv<'static, W>,
-    mission: Arc<Mission<W>>,
+    missions: Arc<[Mission<W>]>,
     /// No step has been taken since the episode began.
     at_start: bool,
 }
@@ -426,21 +464,32 @@ where
         cfg: RlConfig,
         seed: u64,
     ) -> Result<OwnedEnv<W>, String> {
-        let mission = Arc::new(mission);
-        let env = TrainEnv::new(Self::borrow(&mission), action, cfg, seed)?;
+        OwnedEnv::across(vec![mission], action, cfg, seed)
+    }
+
+    /// Worlds drawn from several missions, as [`TrainEnv::across`]; `missions` is not empty.
+    pub fn across(
+        missions: Vec<Mission<W>>,
+        action: ActionId,
+        cfg: RlConfig,
+        seed: u64,
+    ) -> Result<OwnedEnv<W>, String> {
+        let missions: Arc<[Mission<W>]> = missions.into();
+        let env = TrainEnv::across(Self::borrow(&missions), action, cfg, seed)?;
         Ok(OwnedEnv {
             env,
-            mission,
+            missions,
             at_start: true,
         })
     }
 
-    /// The mission for as long as `mission` lives. Sound because the `Arc`'s contents never move
-    /// or change, and every `TrainEnv` holding the reference is a field declared (so dropped)
-    /// before the `Arc` it came from, and never handed out.
-    fn borrow(mission: &Arc<Mission<W>>) -> &'static Mission<W> {
-        // SAFETY: see above; the reference never outlives the `OwnedEnv` that owns `mission`.
-        unsafe { &*Arc::as_ptr(mission) }
+    /// The missions for as long as `missions` lives. Sound because the `Arc`'s contents never
+    /// move or change, and every `TrainEnv` holding the references is a field declared (so
+    /// dropped) before the `Arc` it came from, and never handed out.
+    fn borrow(missions: &Arc<[Mission<W>]>) -> Vec<&'static Mission<W>> {
+        // SAFETY: see above; the references never outlive the `OwnedEnv` that owns `missions`.
+        let all: &'static [Mission<W>] = unsafe { &*Arc::as_ptr(missions) };
+        all.iter().collect()
     }
 }
 
@@ -449,16 +498,16 @@ where
     Mission<W>: Sync,
 {
     fn obs_len(&self) -> usize {
-        self.mission.world.observation_size
+        self.missions[0].world.observation_size
     }
     fn n_actions(&self) -> usize {
-        self.mission.world.primitive_actions.len()
+        self.missions[0].world.primitive_actions.len()
     }
     fn reset(&mut self, seed: Option<u64>) -> Result<Vec<f32>, String> {
         match seed {
             Some(s) => {
                 let (action, cfg) = (self.env.action, self.env.cfg.clone());
-                self.env = TrainEnv::new(Self::borrow(&self.mission), action, cfg, s)?;
+                self.env = TrainEnv::across(Self::borrow(&self.missions), action, cfg, s)?;
             }
             None if !self.at_start => self.env.next_world()?,
             None => {}
@@ -519,17 +568,24 @@ where
             names.join(", ")
         )
     })?;
-    let scenario: W::Scenario = match (scenario, cfg.scenario) {
-        (Some(s), _) => crate::world::load_scenario::<W>(
+    let scenarios: Vec<W::Scenario> = match (scenario, cfg.scenarios.as_slice()) {
+        (Some(s), _) => vec![crate::world::load_scenario::<W>(
             p.world,
             &crate::project::scenario_path(tree, p.world.name, s)?,
-        )?,
-        (None, Some(n)) => crate::project::numbered_scenario::<W>(tree, p.world, n)?,
-        (None, None) => {
+        )?],
+        (None, []) => {
             return Err(format!(
                 "the learn block gives `{action}` no `scenario = N` to train in: name a scenario"
             ))
         }
+        (None, ns) => ns
+            .iter()
+            .map(|&n| crate::project::numbered_scenario::<W>(tree, p.world, n))
+            .collect::<Result<_, _>>()?,
     };
-    OwnedEnv::new(Mission::new(p, bt, scenario)?, a, cfg.clone(), seed)
+    let missions = scenarios
+        .into_iter()
+        .map(|s| Mission::new(p, bt, s))
+        .collect::<Result<_, _>>()?;
+    OwnedEnv::across(missions, a, cfg.clone(), seed)
 }

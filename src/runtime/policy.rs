@@ -100,6 +100,12 @@ pub fn fingerprint(spec: &RlSpec, version: &str, training: Option<&str>) -> Stri
     )
 }
 
+/// What [`fingerprint`] reads of an action's training scenarios: one scenario's contents as they
+/// are, several in the order listed, each on lines of its own between NUL lines.
+pub fn training_contents(scenarios: &[String]) -> String {
+    scenarios.join("\n\u{0}\n")
+}
+
 /// The `.btp` format: see [`blob`]; the header is the [`PolicyMeta`], the floats the actor's
 /// layers then the critic's, each layer's weights (row-major `[out][in]`) then its biases.
 const MAGIC: &str = "btc-policy 2";

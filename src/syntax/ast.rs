@@ -119,6 +119,8 @@ impl Expr {
 #[derive(Debug)]
 pub enum Value {
     Number(f64),
+    /// `[1, 2]`, each number with its place.
+    Numbers(Vec<(f64, Span)>),
     Bool(bool),
     Ident(String),
     Str(String),

@@ -187,6 +187,7 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::ident => "a name",
         Rule::string => "a quoted path",
         Rule::number | Rule::signed_number => "a number",
+        Rule::number_list => "a list of numbers `[1, 2]`",
         Rule::boolean => "`true` or `false`",
         Rule::item => "an item (`world`, `use`, `condition`, `action`, `goal`, `learn`)",
         Rule::world_decl => "`world`",
@@ -479,6 +480,11 @@ impl Cx {
         let value_span = self.span(&v);
         let value = match v.as_rule() {
             Rule::signed_number => Value::Number(number(v.as_str())),
+            Rule::number_list => Value::Numbers(
+                v.into_inner()
+                    .map(|n| (number(n.as_str()), self.span(&n)))
+                    .collect(),
+            ),
             Rule::boolean => Value::Bool(v.as_str() == "true"),
             Rule::ident => Value::Ident(v.as_str().to_string()),
             Rule::string => {

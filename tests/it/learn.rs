@@ -320,7 +320,7 @@ fn shipped_policies_match_the_tree() {
     // `btc run --scenario 1` works on a fresh clone: every configuration's policies load.
     let (p, bt) = minecraft();
     for spec in btc::spec::specs(&p, &bt).specs {
-        let arena = scenario(spec.scenario.unwrap());
+        let arena = scenario(spec.scenario.as_ref().unwrap().numbers()[0]);
         policy::load_for(
             &policy::policy_path(Path::new("policies/minecraft"), &spec.action, &spec.config),
             &spec,
@@ -558,7 +558,7 @@ mod torch {
         seed: u64,
     ) -> Job<'m, Minecraft> {
         Job {
-            mission: m,
+            missions: vec![m],
             action,
             cfg: cfg.clone(),
             spec: spec.clone(),
@@ -634,7 +634,7 @@ mod torch {
             btc::runtime::policy::fingerprint(
                 &job.spec,
                 VERSION,
-                Some(&job.mission.scenario.contents())
+                Some(&job.missions[0].scenario.contents())
             )
         );
         std::fs::remove_dir_all(&dir).unwrap();
@@ -809,7 +809,7 @@ mod torch {
         let dir = std::env::temp_dir().join(format!("btc-restarts-{}", std::process::id()));
         let jobs: Vec<Job<Minecraft>> = (0..3)
             .map(|r| Job {
-                mission: &m,
+                missions: vec![&m],
                 action: chase,
                 cfg: c.clone(),
                 spec: spec.clone(),
@@ -1020,4 +1020,43 @@ fn shaping_adds_the_potential_difference_to_each_transition() {
     }
     assert!(checked > 300 && ends > 0, "{checked} steps, {ends} ends");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `scenario = [1, 2]`: each world of a training stream is drawn from one of the missions, by
+/// its seed: both scenarios come up, the same seed draws the same ones, and one scenario alone
+/// is the stream it always was.
+#[test]
+fn a_scenario_list_draws_each_world_from_the_seed() {
+    let (p, bt) = minecraft();
+    let (m1, m2) = (
+        Mission::<Minecraft>::new(&p, &bt, scenario(1)).unwrap(),
+        Mission::<Minecraft>::new(&p, &bt, scenario(2)).unwrap(),
+    );
+    let fight = p.action_by_name("defeat_hostile").unwrap();
+    let c = cfg(&p, fight, "standard");
+    let drawn = |missions: Vec<&Mission<Minecraft>>, seed: u64| {
+        let mut env = TrainEnv::across(missions, fight, c.clone(), seed).unwrap();
+        let mut names = vec![env.scenario_name().to_string()];
+        let mut first_obs = vec![env.observation()];
+        for _ in 0..16 {
+            env.next_world().unwrap();
+            names.push(env.scenario_name().to_string());
+            first_obs.push(env.observation());
+        }
+        (names, first_obs)
+    };
+    let (names, _) = drawn(vec![&m1, &m2], 3);
+    let (one, two) = (m1.scenario.name(), m2.scenario.name());
+    assert!(
+        names.iter().any(|n| n == one) && names.iter().any(|n| n == two),
+        "{names:?}"
+    );
+    assert_eq!(drawn(vec![&m1, &m2], 3), drawn(vec![&m1, &m2], 3));
+    assert_ne!(drawn(vec![&m1, &m2], 3).0, drawn(vec![&m1, &m2], 4).0);
+    // One mission: the stream `TrainEnv::new` gives.
+    let mut alone = TrainEnv::new(&m1, fight, c.clone(), 3).unwrap();
+    let (_, obs) = drawn(vec![&m1], 3);
+    assert_eq!(alone.observation(), obs[0]);
+    alone.next_world().unwrap();
+    assert_eq!(alone.observation(), obs[1]);
 }

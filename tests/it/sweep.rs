@@ -550,3 +550,64 @@ fn a_merge_checks_every_file_and_every_folder_whatever_their_order() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `scenario = [1, 2]`: the plan lists both scenarios, a run trains in worlds of both, and the
+/// policy it keeps is bound to both (its fingerprint reads each one's contents): `btc run` loads it.
+#[test]
+fn an_action_trains_across_a_list_of_scenarios() {
+    let dir = temp("scenario-list");
+    let actions = std::fs::canonicalize("actions/minecraft.bts").unwrap();
+    let tree = dir.join("trees/list.bts");
+    std::fs::create_dir_all(tree.parent().unwrap()).unwrap();
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\nuse \"{}\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n\
+             learn {{\n  action defeat_hostile {{ scenario = [1, 2]  max_steps = 100 }}\n  timesteps = 256\n\
+             ppo {{ n_steps = 64  batch_size = 32  n_epochs = 2 }}\n\
+             config standard {{ m_acc = 0 }}\n}}\n",
+            actions.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("policies");
+    let jobs = plan(&tree, &out);
+    assert_eq!(jobs.len(), 1);
+    assert_eq!(jobs[0]["scenario"], serde_json::json!([1, 2]));
+    ok(train(&tree, &["--out", out.to_str().unwrap()]));
+    assert!(out.join("defeat_hostile.standard.btp").exists());
+    for scenario in ["1", "2"] {
+        let run = ok({
+            let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
+            c.arg("run")
+                .arg(&tree)
+                .args([
+                    "--scenario",
+                    scenario,
+                    "--config",
+                    "standard",
+                    "--episodes",
+                    "2",
+                ])
+                .arg("--policies")
+                .arg(&out);
+            c
+        });
+        assert!(String::from_utf8_lossy(&run.stdout).contains("standard"));
+    }
+    // A list of one scenario is another spec, so another fingerprint: the policy is refused.
+    let text = std::fs::read_to_string(&tree)
+        .unwrap()
+        .replace("[1, 2]", "[1]");
+    std::fs::write(&tree, text).unwrap();
+    let refused = Command::new(env!("CARGO_BIN_EXE_btc"))
+        .arg("run")
+        .arg(&tree)
+        .args(["--scenario", "1", "--config", "standard", "--episodes", "2"])
+        .arg("--policies")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -78,16 +78,16 @@ pub struct PlannedJob {
     pub restart: Option<u32>,
     pub seed: u64,
     pub timesteps: u64,
-    /// The scenario it trains in.
-    pub scenario: u32,
+    /// The scenario it trains in, or the list its worlds are drawn from (`1`, `[1, 2]`).
+    pub scenario: crate::spec::Scenarios,
     pub policy: PathBuf,
     pub log: PathBuf,
     pub checkpoint: PathBuf,
 }
 
-/// One (action, configuration) to train: its scenario, action, settings and spec.
+/// One (action, configuration) to train: its scenarios, action, settings and spec.
 struct Pair {
-    scenario: u32,
+    scenarios: Vec<u32>,
     action: crate::ir::ActionId,
     cfg: crate::ir::RlConfig,
     spec: RlSpec,
@@ -122,7 +122,8 @@ pub fn plan<W: World>(c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>,
                 restart: r.restart,
                 seed: r.seed,
                 timesteps: r.timesteps,
-                scenario: pairs[r.pair].scenario,
+                scenario: crate::spec::Scenarios::of(&pairs[r.pair].scenarios)
+                    .expect("a pair trains in some scenario"),
                 policy: train::best_policy_path(&o.out, &stem),
                 log: train::log_path(&o.out, &stem),
                 checkpoint: train::checkpoint_path(&o.out, &stem),
@@ -371,18 +372,20 @@ fn pairs<W: World>(
             .and_then(|l| l.configs.iter().find(|c| c.name == s.config))
             .expect("spec from config")
             .clone();
-        let n = cfg.scenario.ok_or_else(|| {
-            format!(
+        if cfg.scenarios.is_empty() {
+            return Err(format!(
                 "the learn block gives `{}` no `scenario = N` to train in",
                 s.action
-            )
-        })?;
-        if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n) {
-            let scenario = numbered_scenario::<W>(tree, p.world, n)?;
-            slot.insert(Mission::new(p, bt, scenario)?);
+            ));
+        }
+        for &n in &cfg.scenarios {
+            if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n) {
+                let scenario = numbered_scenario::<W>(tree, p.world, n)?;
+                slot.insert(Mission::new(p, bt, scenario)?);
+            }
         }
         pairs.push(Pair {
-            scenario: n,
+            scenarios: cfg.scenarios.clone(),
             action: a,
             cfg,
             spec: s,
@@ -421,7 +424,7 @@ fn runs(pairs: &[Pair], o: &TrainOptions) -> Result<Vec<Run>, String> {
 fn job_of<'m, W: World>(pairs: &[Pair], missions: &'m Missions<W>, r: &Run) -> Job<'m, W> {
     let pair = &pairs[r.pair];
     Job {
-        mission: &missions[&pair.scenario],
+        missions: pair.scenarios.iter().map(|n| &missions[n]).collect(),
         action: pair.action,
         cfg: pair.cfg.clone(),
         spec: pair.spec.clone(),

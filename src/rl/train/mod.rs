@@ -39,7 +39,8 @@ use std::time::Instant;
 
 /// One (action, configuration) to train, from one seed.
 pub struct Job<'m, W: World> {
-    pub mission: &'m Mission<W>,
+    /// The missions of the action's training scenarios, in the order listed (not empty).
+    pub missions: Vec<&'m Mission<W>>,
     pub action: ActionId,
     pub cfg: RlConfig,
     pub spec: RlSpec,
@@ -47,6 +48,18 @@ pub struct Job<'m, W: World> {
     pub seed: u64,
     /// With restarts, which run of the (action, configuration) this is: its files carry `.rN`.
     pub restart: Option<u32>,
+}
+
+impl<W: World> Job<'_, W> {
+    /// What the fingerprint reads of the training scenarios.
+    fn training_contents(&self) -> String {
+        let contents: Vec<String> = self
+            .missions
+            .iter()
+            .map(|m| m.scenario.contents())
+            .collect();
+        crate::runtime::policy::training_contents(&contents)
+    }
 }
 
 /// The seed of restart `r` of a training run seeded `seed`: the run's own seed for the first, fresh
@@ -268,8 +281,8 @@ pub fn train<W: World>(
         let (seed, stem) = (job.seed, stem(action, config, job.restart));
         let n_actions = job.spec.action_space.discrete;
         let obs_len = job.spec.observation.size;
-        let version = job.mission.world.version;
-        let fp = fingerprint(&job.spec, version, Some(&job.mission.scenario.contents()));
+        let version = job.missions[0].world.version;
+        let fp = fingerprint(&job.spec, version, Some(&job.training_contents()));
         let mut b = Books {
             fp,
             world_version: version,
@@ -299,8 +312,8 @@ pub fn train<W: World>(
         let env_seed = episode_seed(seed ^ 0x5EED, 0);
         let state = match resumed {
             None => {
-                envs.push(TrainEnv::new(
-                    job.mission,
+                envs.push(TrainEnv::across(
+                    job.missions.clone(),
                     job.action,
                     job.cfg.clone(),
                     env_seed,
@@ -334,7 +347,7 @@ pub fn train<W: World>(
                     )
                 })?;
                 envs.push(TrainEnv::resume(
-                    job.mission,
+                    job.missions.clone(),
                     job.action,
                     job.cfg.clone(),
                     env_seed,
@@ -401,8 +414,8 @@ pub fn held<W: World>(dir: &Path, job: &Job<W>, timesteps: u64) -> Result<Held, 
     let c = checkpoint_from_bytes(&path, &bytes)?;
     let fp = fingerprint(
         &job.spec,
-        job.mission.world.version,
-        Some(&job.mission.scenario.contents()),
+        job.missions[0].world.version,
+        Some(&job.training_contents()),
     );
     if c.meta.fingerprint != fp || c.meta.seed != job.seed {
         return Ok(Held::Another(format!(
