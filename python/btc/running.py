@@ -71,7 +71,7 @@ def run(
     out = json.loads(
         _native.run(
             p._native,
-            str(scenario) if isinstance(scenario, int) else os.fspath(scenario),
+            _scenario_arg(scenario),
             episodes,
             seed,
             config,
@@ -84,6 +84,11 @@ def run(
     for note in out["notes"]:
         warnings.warn(note, stacklevel=2)
     return out["report"]["rows"]
+
+
+def _scenario_arg(scenario: Union[int, PathLike]) -> str:
+    """`scenario` as `btc run --scenario` takes it: a number, or a file's path."""
+    return str(scenario) if isinstance(scenario, int) else os.fspath(scenario)
 
 
 def run_over_runs(
@@ -108,7 +113,7 @@ def run_over_runs(
     return json.loads(
         _native.run_over_runs(
             p._native,
-            str(scenario) if isinstance(scenario, int) else os.fspath(scenario),
+            _scenario_arg(scenario),
             episodes,
             seed,
             config,

@@ -299,26 +299,15 @@ fn run(
     callables: Option<Vec<(String, Py<PyAny>)>>,
 ) -> PyResult<String> {
     let t = &tree.tree;
-    let o = btc::project::places(&t.path, &t.program, &ScenarioRef::parse(&scenario), folder)
-        .map(EvalOptions::new)
-        .and_then(|o| o.episodes(episodes))
-        .and_then(|o| o.max_steps(max_steps))
-        .map_err(PyValueError::new_err)?
-        .seed(seed)
-        .configs(Configs::parse(&config))
-        .pick(if greedy { Pick::Greedy } else { Pick::Sample });
+    let pick = if greedy { Pick::Greedy } else { Pick::Sample };
+    let o = eval_options(
+        t, &scenario, episodes, seed, &config, max_steps, pick, folder,
+    )?;
     // The registry's lock is not held while the world runs: a Python world may compile or register.
-    let driver = worlds()
-        .shared(&tree.tree.program)
-        .map_err(PyValueError::new_err)?;
-    let n_actions = tree.tree.program.world.primitive_actions.len();
-    let threads = if pyworld::is_python(tree.tree.program.world) {
-        Threads::One
-    } else {
-        Threads::All
-    };
+    let driver = worlds().shared(&t.program).map_err(PyValueError::new_err)?;
+    let n_actions = t.program.world.primitive_actions.len();
     let e = match callables {
-        None => detached(py, threads, || driver.evaluate(&tree.tree, &o, None, None))?,
+        None => detached(py, threads_for(t), || driver.evaluate(t, &o, None, None))?,
         Some(cs) => {
             let policies: Vec<(String, PyPolicy)> = cs
                 .into_iter()
@@ -328,9 +317,7 @@ fn run(
                 .iter()
                 .map(|(n, p)| (n.as_str(), p as &dyn ExternalPolicy))
                 .collect();
-            detached(py, Threads::One, || {
-                driver.evaluate_external(&tree.tree, &o, &refs)
-            })?
+            detached(py, Threads::One, || driver.evaluate_external(t, &o, &refs))?
         }
     };
     // Written by hand rather than through `json!`, whose maps sort their keys: the report keeps
@@ -341,6 +328,39 @@ fn run(
         serde_json::to_string(&e.report).map_err(err)?,
         serde_json::to_string(&e.notes).map_err(err)?
     ))
+}
+
+/// What `btc run` would evaluate with these arguments, checked as the CLI checks them.
+#[allow(clippy::too_many_arguments)]
+fn eval_options(
+    t: &btc::Compiled,
+    scenario: &str,
+    episodes: i64,
+    seed: u64,
+    config: &str,
+    max_steps: Option<u32>,
+    pick: Pick,
+    folder: Option<PathBuf>,
+) -> PyResult<EvalOptions> {
+    Ok(
+        btc::project::places(&t.path, &t.program, &ScenarioRef::parse(scenario), folder)
+            .map(EvalOptions::new)
+            .and_then(|o| o.episodes(episodes))
+            .and_then(|o| o.max_steps(max_steps))
+            .map_err(PyValueError::new_err)?
+            .seed(seed)
+            .configs(Configs::parse(config))
+            .pick(pick),
+    )
+}
+
+/// A Python world runs on the calling thread (its methods need the interpreter); others on all.
+fn threads_for(t: &btc::Compiled) -> Threads {
+    if pyworld::is_python(t.program.world) {
+        Threads::One
+    } else {
+        Threads::All
+    }
 }
 
 /// `btc.run_over_runs`: what `btc run --over-runs --format json` prints, as JSON text.
@@ -359,21 +379,12 @@ fn run_over_runs(
     folder: Option<PathBuf>,
 ) -> PyResult<String> {
     let t = &tree.tree;
-    let o = btc::project::places(&t.path, &t.program, &ScenarioRef::parse(&scenario), folder)
-        .map(EvalOptions::new)
-        .and_then(|o| o.episodes(episodes))
-        .and_then(|o| o.max_steps(max_steps))
-        .map_err(PyValueError::new_err)?
-        .seed(seed)
-        .configs(Configs::parse(&config))
-        .pick(if greedy { Pick::Greedy } else { Pick::Sample });
+    let pick = if greedy { Pick::Greedy } else { Pick::Sample };
+    let o = eval_options(
+        t, &scenario, episodes, seed, &config, max_steps, pick, folder,
+    )?;
     let driver = worlds().shared(&t.program).map_err(PyValueError::new_err)?;
-    let threads = if pyworld::is_python(t.program.world) {
-        Threads::One
-    } else {
-        Threads::All
-    };
-    let r = detached(py, threads, || driver.evaluate_over_runs(t, &o))?;
+    let r = detached(py, threads_for(t), || driver.evaluate_over_runs(t, &o))?;
     serde_json::to_string(&r).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 

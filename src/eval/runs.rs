@@ -189,6 +189,12 @@ fn spread(figure: &'static str, xs: &[f64]) -> Spread {
     }
 }
 
+/// A run's mean time to completion as both tables show it (`-` where no episode completed).
+fn completion(row: &Row) -> String {
+    row.completion_steps_mean
+        .map_or("-".to_string(), |m| format!("{m:.1}"))
+}
+
 /// The text table: each run's row, then the mean over runs, its 95% interval and the range.
 pub fn over_runs_text(r: &OverRuns) -> String {
     let mut s = format!(
@@ -202,9 +208,7 @@ pub fn over_runs_text(r: &OverRuns) -> String {
     );
     for c in &r.configs {
         for row in &c.runs {
-            let completion = row
-                .completion_steps_mean
-                .map_or("-".to_string(), |m| format!("{m:.1}"));
+            let completion = completion(row);
             let _ = writeln!(
                 s,
                 "{:<20} {:>12.1}% {:>13.1} {completion:>13} {:>10.1}% {:>9.1}%",
@@ -272,9 +276,7 @@ pub fn over_runs_md(r: &OverRuns) -> String {
     s.push_str("|---|---:|---:|---:|---:|---:|\n");
     for c in &r.configs {
         for row in &c.runs {
-            let completion = row
-                .completion_steps_mean
-                .map_or("-".to_string(), |m| format!("{m:.1}"));
+            let completion = completion(row);
             let _ = writeln!(
                 s,
                 "| {} | {:.1}% | {:.1} | {completion} | {:.1}% | {:.1}% |",
