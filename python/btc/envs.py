@@ -220,7 +220,8 @@ def make_env(
     render_mode: Optional[str] = None,
 ) -> Env:
     """The training environment of learned action `action` in configuration `config`, in
-    `scenario` (default: the learn block's `scenario = N`), its worlds drawn from `seed`."""
+    `scenario` (default: the learn block's `scenario = N`, or each world drawn from its list
+    `scenario = [N, M]`), its worlds drawn from `seed`."""
     return Env(tree, action, config, scenario=scenario, seed=seed, render_mode=render_mode)
 
 

@@ -258,3 +258,26 @@ def test_one_rule_for_actions_on_every_path(programs, bad):
         sb3.reset()
         with pytest.raises(ValueError, match="not rounded"):
             sb3.step_async(np.array([bad], dtype=object) if not isinstance(bad, np.ndarray) else bad)
+
+
+def test_a_scenario_list_draws_each_world_from_one_of_them(repo, tmp_path):
+    (tmp_path / "trees").mkdir()
+    (tmp_path / "scenarios").symlink_to(repo / "scenarios")
+    tree = tmp_path / "trees" / "list.bts"
+    tree.write_text(
+        f'world minecraft\nuse "{repo / "actions/minecraft.bts"}"\n'
+        "goal safe_from_fire, safe_from_hostiles, not_hungry\n"
+        "learn {\n  action defeat_hostile { scenario = [1, 2] }\n  config standard { m_acc = 0 }\n}\n"
+    )
+    p = btc.compile(tree)
+    assert spec_of(p, "defeat_hostile", "standard")["scenario"] == [1, 2]
+    both = btc.make_env(p, "defeat_hostile", "standard")
+    alone = {n: btc.make_env(p, "defeat_hostile", "standard", scenario=n) for n in (1, 2)}
+    drawn = []
+    for seed in range(12):
+        obs = both.reset(seed=seed)[0]
+        # World 0 of a stream is drawn from one scenario and seeded as that scenario's own would be.
+        same = [n for n, env in alone.items() if np.array_equal(env.reset(seed=seed)[0], obs)]
+        assert len(same) == 1, f"seed {seed}: {same}"
+        drawn.append(same[0])
+    assert set(drawn) == {1, 2}, drawn
