@@ -62,29 +62,21 @@ fn the_example_world_compiles_runs_and_trains() {
 /// runs still never reach home; they settle on standing still.)
 #[cfg(feature = "torch")]
 #[test]
-fn a_shaped_corridor_learns_faster_to_the_same_greedy_policy() {
+fn a_shaped_corridor_learns_faster_and_to_the_best_greedy_policy() {
     use btc::rl::sweep::{train, Quiet, Select, TrainOptions};
     let dir = std::env::temp_dir().join(format!("btc-shaped-line-{}", std::process::id()));
     let worlds = line_world::worlds().unwrap();
-    let tree = line_world::project(
-        &worlds,
-        &dir,
-        "world line
-condition dry  = !wet
-condition home = pos >= 20
-action step_back { post: dry   run: back() }
-action go_home   { post: home  run: walk() }
-goal dry, home
-learn {
+    // The example's table and goals, with a learn block of its own.
+    let table = &line_world::TREE[..line_world::TREE.find("learn {").unwrap()];
+    let learn = "learn {
     action go_home { scenario = 1  max_steps = 200  restarts = 3 }
     timesteps = 8192
     ppo { n_steps = 512  batch_size = 64  n_epochs = 4 }
     config plain  { m_acc = 0 }
     config shaped { m_acc = 0  shaping = pos }
 }
-",
-    )
-    .unwrap();
+";
+    let tree = line_world::project(&worlds, &dir, &format!("{table}{learn}")).unwrap();
     let out = dir.join("policies/line");
     let options = TrainOptions {
         actions: Vec::new(),
