@@ -53,7 +53,7 @@ fn time<W: World>(
     let (mut done, mut episodes) = (0u64, 0u64);
     while done < ticks {
         let left = u32::try_from(ticks - done).unwrap_or(u32::MAX);
-        let e = run_episode(&m, m.world(episodes), &mut Scripted, left - 1, None, None);
+        let e = run_episode(&m, m.world(episodes), &mut Scripted, left - 1, &mut ());
         done += e.steps.max(1) as u64;
         episodes += 1;
     }

@@ -40,6 +40,10 @@ enum Command {
     Check { file: PathBuf },
     /// Run a tree in its world and print the paper's evaluation table.
     Run(RunArgs),
+    /// Run episodes and report, per action, what it did, which ACCs it broke and what the repair
+    /// cost, the undo loops, and what to learn.
+    #[command(long_about = ANALYZE_ABOUT)]
+    Analyze(AnalyzeArgs),
     /// Train the tree's learned actions with PPO, every configuration in parallel.
     Train(TrainArgs),
     /// Write a trained policy's actor (and optionally its critic) as an ONNX model.
@@ -94,9 +98,12 @@ struct RunArgs {
     /// Trained actions take their policy's most probable action instead of sampling it.
     #[arg(long)]
     greedy: bool,
+    /// Write the first episode (of the first configuration) as a self-contained HTML replay.
+    #[arg(long, value_name = "FILE")]
+    html: Option<PathBuf>,
     /// Evaluate each training run apart (every restart's policies, `ACTION.CONFIG.rN.btp`) on
     /// the same episodes, and summarise each figure over the runs: mean, 95% interval, range.
-    #[arg(long, conflicts_with_all = ["trace", "render", "btlog"])]
+    #[arg(long, conflicts_with_all = ["trace", "render", "btlog", "html"])]
     over_runs: bool,
 }
 
@@ -151,6 +158,80 @@ pub(crate) struct TrainArgs {
     #[arg(long, value_name = "DIR", num_args = 1..)]
     pub(crate) merge: Vec<PathBuf>,
 }
+
+/// `btc analyze --help`: how each figure is counted.
+const ANALYZE_ABOUT: &str = "\
+Run episodes as `btc run` runs them (the same seed gives the same episodes) and report, for each
+configuration asked for (default: scripted, every action running its skill):
+
+Per action, and per occurrence where the tree holds it more than once:
+  activations   runs of consecutive ticks in which it was the running leaf
+  ticks         ticks in which it was the running leaf
+  post          activations after one of whose steps every postcondition held, and the mean
+                ticks they took
+  failures      ticks in which the tick reached it and it returned Failure
+  violations    ACC violations it began: an ACC of the occurrence that ran turned false after
+                its step
+  viol. ticks   the steps after which those violations were still open, in all
+
+ACC violations, per action and ACC: the episodes with one, how many, the ticks they lasted, and
+the repair: the actions that ran while they lasted, with their ticks.
+
+Undo loops: in one episode, an action began a violation of one of its ACCs, the same actions
+repaired it, and it broke the same ACC again, at least twice; per loop the episodes caught in it,
+the violations, and how those episodes ended (success, the world's outcome, the step limit).
+
+What to learn: the actions ranked by the ticks their violations and failures cost
+(violation ticks + failures), each with its ACCs and postconditions, and a `learn` block for
+the first (the paper's four configurations, in the scenario analysed) to paste into the tree.
+
+--format html writes one self-contained page: the tree with each action's share of the
+violations and failures, the tables, and a replay of the episodes `--replay` names.";
+
+#[derive(clap::Args)]
+struct AnalyzeArgs {
+    /// The tree to analyse.
+    #[arg(default_value = "trees/minecraft.bts")]
+    file: PathBuf,
+    /// Scenario number (`scenarios/N.ron` beside the tree's folder) or a scenario file.
+    #[arg(long)]
+    scenario: ScenarioRef,
+    #[arg(long, default_value = "1000", value_parser = episodes)]
+    episodes: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// A configuration name, `all`, or `scripted` (every action runs its skill).
+    #[arg(long, default_value = "scripted")]
+    config: Configs,
+    /// Step limit per episode (default: the scenario's).
+    #[arg(long, value_parser = max_steps)]
+    max_steps: Option<u32>,
+    /// Folder of trained policies (default: policies/<tree name> beside the tree's folder).
+    #[arg(long, value_name = "DIR")]
+    policies: Option<PathBuf>,
+    /// Trained actions take their policy's most probable action instead of sampling it.
+    #[arg(long)]
+    greedy: bool,
+    #[arg(long, value_enum, default_value_t = AnalyzeFormat::Text)]
+    format: AnalyzeFormat,
+    /// The episodes the HTML report replays (of each configuration).
+    #[arg(long, value_name = "EPISODE", num_args = 1.., default_value = "0")]
+    replay: Vec<usize>,
+    /// Write the report here (atomically) instead of to standard output.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum AnalyzeFormat {
+    Text,
+    Json,
+    Md,
+    Html,
+}
+
+/// The most episodes one HTML report replays.
+const MAX_REPLAYS: usize = 16;
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum TableFormat {
@@ -246,6 +327,10 @@ pub(crate) fn run(train: Train) -> ExitCode {
         Command::Run(args) => {
             btc::interrupt::catch_signals();
             run_scenario(args, color)
+        }
+        Command::Analyze(args) => {
+            btc::interrupt::catch_signals();
+            analyze(args, color)
         }
         Command::Train(args) => train(args, color),
         Command::ExportPolicy(args) => export_policy(args),
@@ -569,7 +654,7 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         write_output(None, &text)?;
         return Ok(ExitCode::SUCCESS);
     }
-    let outs: Vec<&Path> = [&args.trace, &args.btlog]
+    let outs: Vec<&Path> = [&args.trace, &args.btlog, &args.html]
         .into_iter()
         .flatten()
         .map(PathBuf::as_path)
@@ -608,6 +693,17 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         btc::atomic_write(b, &bytes)
             .map_err(|err| format!("cannot write `{}`: {err}", b.display()))?;
     }
+    if let Some(h) = &args.html {
+        let (tree_nodes, replays) = worlds.of(p)?.replays(&tree, &options, &[0])?;
+        let page = btc::analyze::html::replay_page(
+            p.world.name,
+            &options.scenario().to_string(),
+            &tree_nodes,
+            &replays,
+        );
+        btc::atomic_write(h, page.as_bytes())
+            .map_err(|err| format!("cannot write `{}`: {err}", h.display()))?;
+    }
     for n in &e.notes {
         eprint(&format!("note: {n}\n"));
     }
@@ -621,6 +717,63 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         TableFormat::Json => serde_json::to_string(&e.report).map_err(|e| e.to_string())? + "\n",
     };
     write_output(None, &text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn analyze(args: AnalyzeArgs, color: Paint) -> Result<ExitCode, Stop> {
+    let Some(Compiled { tree, sources }) = compiled(&args.file, color)? else {
+        return Ok(ExitCode::FAILURE);
+    };
+    let p = &tree.program;
+    let options = RunArgs {
+        file: args.file.clone(),
+        scenario: args.scenario.clone(),
+        episodes: args.episodes,
+        seed: args.seed,
+        config: args.config.clone(),
+        max_steps: args.max_steps,
+        format: TableFormat::Text,
+        trace: None,
+        render: false,
+        btlog: None,
+        html: None,
+        policies: args.policies.clone(),
+        greedy: args.greedy,
+        over_runs: false,
+    }
+    .options(p)?;
+    if let Some(out) = &args.output {
+        let mut inputs = sources.clone();
+        inputs.extend(read_by_run(p, options.places()));
+        outputs(&[out], &inputs)?;
+    }
+    let replay: &[usize] = match args.format {
+        AnalyzeFormat::Html => &args.replay,
+        _ => &[],
+    };
+    if replay.len() > MAX_REPLAYS {
+        return Err(Stop::Error(format!(
+            "`--replay` names {} episodes; a report replays at most {MAX_REPLAYS}",
+            replay.len()
+        )));
+    }
+    if let Some(&i) = replay.iter().find(|&&i| i >= options.episode_count()) {
+        return Err(Stop::Error(format!(
+            "`--replay {i}`: the analysis runs episodes 0 to {}",
+            options.episode_count() - 1
+        )));
+    }
+    let (a, replays) = Worlds::embedded().of(p)?.analyze(&tree, &options, replay)?;
+    for n in &a.notes {
+        eprint(&format!("note: {n}\n"));
+    }
+    let text = match args.format {
+        AnalyzeFormat::Text => btc::analyze::analysis_text(&a),
+        AnalyzeFormat::Md => btc::analyze::analysis_md(&a),
+        AnalyzeFormat::Json => serde_json::to_string(&a).map_err(|e| e.to_string())? + "\n",
+        AnalyzeFormat::Html => btc::analyze::html::report(&a, &replays),
+    };
+    write_output(args.output.as_deref(), &text)?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -8,6 +8,7 @@
 //! See ARCHITECTURE.md for the map and its invariants.
 
 pub mod acc;
+pub mod analyze;
 pub mod chain;
 pub mod check;
 pub mod compiled;

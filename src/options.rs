@@ -225,6 +225,10 @@ impl EvalOptions {
         self
     }
 
+    pub fn episode_count(&self) -> usize {
+        self.episodes
+    }
+
     pub fn scenario(&self) -> &ScenarioRef {
         &self.places.scenario
     }

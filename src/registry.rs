@@ -4,6 +4,7 @@
 //! the binary picks a world at run time. Training's registry is `rl::sweep::Trainers`, the same
 //! [`Registry`] of another object (see [`crate::factory`] for why there are two).
 
+use crate::analyze::{self, html::Replay, html::TreeNode, Analysis};
 use crate::compiled::Compiled;
 use crate::eval::{self, EvalOptions, Evaluation, OverRuns, Render};
 use crate::factory::{self, Of, Register, Registered, Registry, Use};
@@ -24,6 +25,20 @@ pub trait Driver: Registered + Send + Sync {
     ) -> Result<Evaluation, String>;
     /// `btc run --over-runs`: see [`eval::evaluate_over_runs`].
     fn evaluate_over_runs(&self, c: &Compiled, o: &EvalOptions) -> Result<OverRuns, String>;
+    /// `btc analyze`: see [`analyze::analyze`].
+    fn analyze(
+        &self,
+        c: &Compiled,
+        o: &EvalOptions,
+        replay: &[usize],
+    ) -> Result<(Analysis, Vec<Replay>), String>;
+    /// `btc run --html`: see [`analyze::replays`].
+    fn replays(
+        &self,
+        c: &Compiled,
+        o: &EvalOptions,
+        episodes: &[usize],
+    ) -> Result<(Vec<TreeNode>, Vec<Replay>), String>;
     /// `btc run --btlog`: see [`eval::btlog`].
     fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>;
     /// One configuration with policies from outside btc: see [`eval::evaluate_external`].
@@ -58,6 +73,24 @@ impl<W: World> Driver for Of<W> {
     fn evaluate_over_runs(&self, c: &Compiled, o: &EvalOptions) -> Result<OverRuns, String> {
         self.admits(&c.program, Use::Run)?;
         eval::evaluate_over_runs::<W>(c, o)
+    }
+    fn analyze(
+        &self,
+        c: &Compiled,
+        o: &EvalOptions,
+        replay: &[usize],
+    ) -> Result<(Analysis, Vec<Replay>), String> {
+        self.admits(&c.program, Use::Run)?;
+        analyze::analyze::<W>(c, o, replay)
+    }
+    fn replays(
+        &self,
+        c: &Compiled,
+        o: &EvalOptions,
+        episodes: &[usize],
+    ) -> Result<(Vec<TreeNode>, Vec<Replay>), String> {
+        self.admits(&c.program, Use::Run)?;
+        analyze::replays::<W>(c, o, episodes)
     }
     fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String> {
         self.admits(&c.program, Use::Run)?;

@@ -14,8 +14,9 @@ pub enum Status {
     Running,
 }
 
+/// What a node of a [`FlatTree`] is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Flat {
+pub enum NodeKind {
     Sequence,
     Fallback,
     Condition(CondId),
@@ -26,7 +27,7 @@ enum Flat {
 /// Shared subtrees stay shared.
 #[derive(Clone, Debug)]
 pub struct FlatTree {
-    nodes: Vec<Flat>,
+    nodes: Vec<NodeKind>,
     /// `children[first[n]..first[n + 1]]` are node n's children.
     first: Vec<u32>,
     children: Vec<u32>,
@@ -56,10 +57,10 @@ impl FlatTree {
         };
         for &n in &order {
             t.nodes.push(match bt.node(n) {
-                Node::Sequence => Flat::Sequence,
-                Node::Fallback => Flat::Fallback,
-                Node::Condition(c) => Flat::Condition(c),
-                Node::Action(a) => Flat::Action(a),
+                Node::Sequence => NodeKind::Sequence,
+                Node::Fallback => NodeKind::Fallback,
+                Node::Condition(c) => NodeKind::Condition(c),
+                Node::Action(a) => NodeKind::Action(a),
             });
             t.first.push(t.children.len() as u32);
             t.children
@@ -121,16 +122,30 @@ impl FlatTree {
         ran: Option<ActionId>,
     ) -> Vec<Option<Status>> {
         let mut out = vec![None; sizes[0] as usize];
+        self.replay(sizes, cond, ran, |at, _, st| out[at] = Some(st));
+        out
+    }
+
+    /// The tick [`FlatTree::unfolded_statuses`] replays, told node by node to `visit` (its
+    /// unfolded index, its node here, its status), in the order the tick reached them for
+    /// leaves, a composite when it returns: only the nodes reached, however large the tree.
+    pub fn replay(
+        &self,
+        sizes: &[u64],
+        cond: impl Fn(CondId) -> bool,
+        ran: Option<ActionId>,
+        mut visit: impl FnMut(usize, u32, Status),
+    ) {
         // (node, its unfolded index, its next child's slot, that child's unfolded index)
         let mut stack: Vec<(u32, usize, u32, usize)> = vec![(0, 0, self.first[0], 1)];
         let mut ret: Option<Status> = None;
         let leaf = |n: u32| match self.nodes[n as usize] {
-            Flat::Condition(c) => Some(if cond(c) {
+            NodeKind::Condition(c) => Some(if cond(c) {
                 Status::Success
             } else {
                 Status::Failure
             }),
-            Flat::Action(a) => Some(if Some(a) == ran {
+            NodeKind::Action(a) => Some(if Some(a) == ran {
                 Status::Running
             } else {
                 Status::Failure
@@ -138,11 +153,11 @@ impl FlatTree {
             _ => None,
         };
         if let Some(s) = leaf(0) {
-            out[0] = Some(s);
-            return out;
+            visit(0, 0, s);
+            return;
         }
         while let Some(&mut (n, at, ref mut slot, ref mut child_at)) = stack.last_mut() {
-            let go_on = if self.nodes[n as usize] == Flat::Sequence {
+            let go_on = if self.nodes[n as usize] == NodeKind::Sequence {
                 Status::Success
             } else {
                 Status::Failure
@@ -153,7 +168,7 @@ impl FlatTree {
                 _ => None,
             };
             if let Some(r) = done {
-                out[at] = Some(r);
+                visit(at, n, r);
                 ret = Some(r);
                 stack.pop();
                 continue;
@@ -164,13 +179,56 @@ impl FlatTree {
             *child_at += sizes[k as usize] as usize;
             match leaf(k) {
                 Some(st) => {
-                    out[k_at] = Some(st);
+                    visit(k_at, k, st);
                     ret = Some(st);
                 }
                 None => stack.push((k, k_at, self.first[k as usize], k_at + 1)),
             }
         }
-        out
+    }
+
+    /// The node here of each node of the unfolded tree, in depth-first order (each use of a
+    /// shared subtree apart), with the unfolded index of its parent (`None` for the root);
+    /// `None` when the unfolded tree has more than `cap` nodes.
+    pub fn unfolded(&self, cap: usize) -> Option<Vec<(u32, Option<usize>)>> {
+        let mut out = Vec::new();
+        let mut stack = vec![(0u32, None)];
+        while let Some((n, parent)) = stack.pop() {
+            if out.len() == cap {
+                return None;
+            }
+            let at = out.len();
+            out.push((n, parent));
+            let (lo, hi) = (
+                self.first[n as usize] as usize,
+                self.first[n as usize + 1] as usize,
+            );
+            stack.extend(self.children[lo..hi].iter().rev().map(|&k| (k, Some(at))));
+        }
+        Some(out)
+    }
+
+    /// Node `n`'s children, in order.
+    pub fn children_of(&self, n: u32) -> impl Iterator<Item = u32> + '_ {
+        let (lo, hi) = (
+            self.first[n as usize] as usize,
+            self.first[n as usize + 1] as usize,
+        );
+        self.children[lo..hi].iter().copied()
+    }
+
+    /// The action at node `n`, if it is an action leaf.
+    pub fn action_at(&self, n: u32) -> Option<ActionId> {
+        match self.nodes[n as usize] {
+            NodeKind::Action(a) => Some(a),
+            _ => None,
+        }
+    }
+
+    /// What node `n` is, for drawing: `sequence`, `fallback`, `condition` or `action`, with the
+    /// condition's or action's id.
+    pub fn kind_at(&self, n: u32) -> NodeKind {
+        self.nodes[n as usize]
     }
 
     pub fn is_empty(&self) -> bool {
@@ -210,7 +268,7 @@ impl Ticker {
         let mut ret: Option<Status> = None;
         while let Some(&mut (n, ref mut next)) = self.stack.last_mut() {
             match tree.nodes[n as usize] {
-                Flat::Condition(c) => {
+                NodeKind::Condition(c) => {
                     let slot = &mut self.cache[c.0 as usize];
                     if *slot == 0 {
                         *slot = 1 + conditions[c.0 as usize].holds(sensors) as u8;
@@ -222,14 +280,14 @@ impl Ticker {
                     });
                     self.stack.pop();
                 }
-                Flat::Action(a) => {
+                NodeKind::Action(a) => {
                     let status = leaf(a);
                     if status == Status::Running {
                         // Only for the one leaf a tick runs: its occurrence's path, from the stack.
                         self.path_acc.clear();
                         let ancestors = &self.stack[..self.stack.len() - 1];
                         for &(p, next) in ancestors {
-                            if tree.nodes[p as usize] == Flat::Sequence {
+                            if tree.nodes[p as usize] == NodeKind::Sequence {
                                 let slot = (tree.first[p as usize] + next - 1) as usize;
                                 let row = tree.row_first[p as usize] as usize;
                                 let end = row + tree.left[slot] as usize;
@@ -241,7 +299,7 @@ impl Ticker {
                     self.stack.pop();
                 }
                 kind => {
-                    let go_on = if kind == Flat::Sequence {
+                    let go_on = if kind == NodeKind::Sequence {
                         Status::Success
                     } else {
                         Status::Failure

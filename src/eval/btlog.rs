@@ -1,6 +1,6 @@
 //! A Groot2 replay of one episode (`btc run --btlog`).
 
-use super::episode::{first_episode, Tick};
+use super::episode::{nth_episode, Hooks, Tick};
 use super::policies::Selected;
 use super::{prepare, EvalOptions};
 use crate::compiled::Compiled;
@@ -25,15 +25,11 @@ where
     let mut ticks: Vec<Tick<W::Trace>> = Vec::new();
     let mut keep = |t: Tick<W::Trace>| ticks.push(t);
     let first = policies[0].as_deref();
-    first_episode(
-        &mission,
-        first,
-        o.pick,
-        o.seed,
-        max_steps,
-        Some(&mut keep),
-        None,
-    );
+    let mut hooks = Hooks {
+        on_tick: Some(&mut keep),
+        on_frame: None,
+    };
+    nth_episode(&mission, first, o.pick, o.seed, 0, max_steps, &mut hooks);
     if crate::interrupt::requested() {
         return Err(crate::interrupt::MESSAGE.to_string());
     }

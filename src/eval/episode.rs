@@ -5,7 +5,7 @@ use super::tally::Tally;
 use crate::ir::{ActionId, CondId};
 use crate::rng::episode_seed;
 use crate::runtime::policy::Policy;
-use crate::runtime::{Controller, Learned, Mission, Pick, Run, Scripted};
+use crate::runtime::{Controller, Decision, Learned, Mission, Pick, Run, Scripted, Stepped};
 use crate::tick::Status;
 use crate::world::World;
 use rayon::prelude::*;
@@ -94,28 +94,33 @@ pub type OnFrame<'a, W> = dyn FnMut(&W, u32, Option<&str>) + 'a;
 /// Called with each tick's record, for a trace or a replay.
 pub type OnTick<'a, W> = dyn FnMut(Tick<<W as World>::Trace>) + 'a;
 
-/// Runs one episode. An ACC violation begins at the first tick at which an ACC of the action that
-/// just ran is false, and lasts until every violated ACC holds again.
-pub fn run_episode<W: World>(
-    m: &Mission<W>,
-    world: W,
-    ctl: &mut impl Controller<W>,
-    max_steps: u32,
-    mut on_tick: Option<&mut OnTick<W>>,
-    mut on_frame: Option<&mut OnFrame<W>>,
-) -> Episode {
-    let mut run = Run::new(m, world);
-    let mut ep = Episode::default();
-    for t in 0..=max_steps {
-        let d = run.decide(ctl);
-        let ran = d.chosen.and_then(|(a, c)| c.map(|c| (a, c)));
-        let action = d.chosen.map(|(a, _)| m.action_name(a));
-        if let Some(record) = on_tick.as_mut() {
+/// What looks on as an episode runs: told of each tick's decision before the world steps, and of
+/// each step after it. The trace, the replays, `--render` and `btc analyze` are watchers; `()`
+/// watches nothing.
+pub trait Watch<W: World> {
+    /// Tick `t` decided `d`; the world has not stepped yet.
+    fn decided(&mut self, _run: &Run<W>, _t: u32, _d: &Decision<W::Control>) {}
+    /// The world stepped under tick `t`'s control.
+    fn stepped(&mut self, _run: &Run<W>, _t: u32, _s: Stepped) {}
+}
+
+impl<W: World> Watch<W> for () {}
+
+/// The trace's and the replays' watcher: each tick's record to `on_tick`, each frame to `on_frame`.
+pub struct Hooks<'a, 'b, W: World> {
+    pub on_tick: Option<&'a mut OnTick<'b, W>>,
+    pub on_frame: Option<&'a mut OnFrame<'b, W>>,
+}
+
+impl<W: World> Watch<W> for Hooks<'_, '_, W> {
+    fn decided(&mut self, run: &Run<W>, t: u32, d: &Decision<W::Control>) {
+        let m = run.mission;
+        if let Some(record) = self.on_tick.as_mut() {
             record(Tick {
                 t,
                 root: d.root,
                 action: d.chosen.map(|(a, _)| a),
-                control: ran.map(|(_, c)| format!("{c:?}")),
+                control: d.chosen.and_then(|(_, c)| c).map(|c| format!("{c:?}")),
                 conditions: (0..m.conditions.len() as u32)
                     .map(CondId)
                     .filter_map(|c| run.evaluated(c).map(|v| (c, v)))
@@ -124,9 +129,31 @@ pub fn run_episode<W: World>(
                 world: run.world.trace(),
             });
         }
-        if let Some(f) = on_frame.as_mut() {
-            f(&run.world, run.ticks(), action);
+        if let Some(f) = self.on_frame.as_mut() {
+            f(
+                &run.world,
+                run.ticks(),
+                d.chosen.map(|(a, _)| m.action_name(a)),
+            );
         }
+    }
+}
+
+/// Runs one episode. An ACC violation begins at the first tick at which an ACC of the action that
+/// just ran is false, and lasts until every violated ACC holds again.
+pub fn run_episode<W: World>(
+    m: &Mission<W>,
+    world: W,
+    ctl: &mut impl Controller<W>,
+    max_steps: u32,
+    watch: &mut impl Watch<W>,
+) -> Episode {
+    let mut run = Run::new(m, world);
+    let mut ep = Episode::default();
+    for t in 0..=max_steps {
+        let d = run.decide(ctl);
+        let ran = d.chosen.and_then(|(a, c)| c.map(|c| (a, c)));
+        watch.decided(&run, t, &d);
         if d.root == Status::Success {
             ep.success = true;
             ep.steps = t;
@@ -136,6 +163,7 @@ pub fn run_episode<W: World>(
             break;
         }
         let s = run.step(ran);
+        watch.stepped(&run, t, s);
         ep.violated |= s.violation_began;
         if s.violating {
             ep.violation_steps += 1;
@@ -195,8 +223,11 @@ where
                     tick.write_line(m, config, i, &mut buf)
                 }
             };
-            let record: Option<&mut OnTick<W>> = trace.is_some().then_some(&mut line);
-            let ep = run_episode(m, world, &mut ctl, max_steps, record, None);
+            let mut hooks = Hooks {
+                on_tick: trace.is_some().then_some(&mut line as &mut OnTick<W>),
+                on_frame: None,
+            };
+            let ep = run_episode(m, world, &mut ctl, max_steps, &mut hooks);
             (ep, buf)
         })
         .collect();
@@ -259,24 +290,24 @@ fn controller_seed(seed: u64, i: usize) -> u64 {
     episode_seed(seed ^ 0xC0FFEE, i)
 }
 
-/// Episode 0 of a configuration (`policies`: by action id, `None` for `scripted`), drawn as every
-/// run draws it: for `--render` and for a replay.
-pub(super) fn first_episode<W: World>(
+/// Episode `i` of a configuration (`policies`: by action id, `None` for `scripted`), drawn as
+/// every run draws it: for `--render`, for a replay and for `btc analyze`.
+pub(crate) fn nth_episode<W: World>(
     m: &Mission<W>,
     policies: Option<&[Option<Policy>]>,
     pick: Pick,
     seed: u64,
+    i: usize,
     max_steps: u32,
-    on_tick: Option<&mut OnTick<W>>,
-    on_frame: Option<&mut OnFrame<W>>,
+    watch: &mut impl Watch<W>,
 ) -> Episode {
-    let world = m.world(episode_seed(seed, 0));
+    let world = m.world(episode_seed(seed, i));
     match policies {
-        None => run_episode(m, world, &mut Scripted, max_steps, on_tick, on_frame),
+        None => run_episode(m, world, &mut Scripted, max_steps, watch),
         Some(ps) => {
             let pols = ps.iter().map(Option::as_ref).collect();
-            let mut ctl = Learned::new(pols, pick, controller_seed(seed, 0));
-            run_episode(m, world, &mut ctl, max_steps, on_tick, on_frame)
+            let mut ctl = Learned::new(pols, pick, controller_seed(seed, i));
+            run_episode(m, world, &mut ctl, max_steps, watch)
         }
     }
 }

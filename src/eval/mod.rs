@@ -9,7 +9,7 @@ mod runs;
 pub mod tally;
 
 pub use btlog::btlog;
-pub use episode::{run_episode, run_many, Episode, OnFrame, OnTick, Tick};
+pub use episode::{run_episode, run_many, Episode, Hooks, OnFrame, OnTick, Tick, Watch};
 pub use report::{report_md, report_text, Report};
 pub use runs::{evaluate_over_runs, over_runs_md, over_runs_text, ConfigRuns, OverRuns, Spread};
 pub use tally::{summarise, Row, Tally};
@@ -20,8 +20,10 @@ use crate::ir::Program;
 use crate::runtime::policy::Policy;
 use crate::runtime::{External, ExternalPolicy, Learned, Mission, Pick, Scripted};
 use crate::world::{load_scenario, Scenario, World};
-use episode::{first_episode, tally_many};
-use policies::{load_policies, Run, Selected};
+pub(crate) use episode::nth_episode;
+use episode::tally_many;
+pub(crate) use policies::Selected;
+use policies::{load_policies, Run};
 
 pub use crate::options::{Configs, EvalOptions};
 
@@ -69,15 +71,11 @@ pub fn evaluate<W: World>(
             ))
         };
         let first = policies[0].as_deref();
-        first_episode(
-            &mission,
-            first,
-            o.pick,
-            o.seed,
-            max_steps,
-            None,
-            Some(&mut frame),
-        );
+        let mut hooks = Hooks {
+            on_tick: None,
+            on_frame: Some(&mut frame),
+        };
+        nth_episode(&mission, first, o.pick, o.seed, 0, max_steps, &mut hooks);
     }
     let mut rows = Vec::new();
     for (c, pols) in configs.iter().zip(&policies) {
@@ -171,6 +169,16 @@ where
         },
         notes: Vec::new(),
     })
+}
+
+/// What `btc analyze` runs: the tree in the scenario the options name, and the configurations
+/// they select with their policies.
+pub(crate) fn prepare_run<W: World>(
+    p: &Program,
+    bt: &Bt,
+    o: &EvalOptions,
+) -> Result<(Mission<W>, Selected), String> {
+    prepare::<W>(p, bt, o, &[])
 }
 
 /// What `evaluate`, `evaluate_external` and `btlog` run: the tree in the scenario the options

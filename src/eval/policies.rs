@@ -16,12 +16,12 @@ pub(super) enum Run {
 }
 
 /// One configuration's policies, by action id; `None` for `scripted`.
-pub(super) type PolicySet = Option<Vec<Option<Policy>>>;
+pub(crate) type PolicySet = Option<Vec<Option<Policy>>>;
 
-pub(super) struct Selected {
-    pub(super) configs: Vec<String>,
-    pub(super) policies: Vec<PolicySet>,
-    pub(super) notes: Vec<String>,
+pub(crate) struct Selected {
+    pub(crate) configs: Vec<String>,
+    pub(crate) policies: Vec<PolicySet>,
+    pub(crate) notes: Vec<String>,
 }
 
 /// The configurations to evaluate and, for learned ones, each action's policy (by action id),

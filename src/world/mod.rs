@@ -469,4 +469,72 @@ pub trait World: Sized + Send + 'static {
     fn status(&self) -> String {
         String::new()
     }
+    /// What of the world stays put through an episode, as shapes, for the HTML replay (drawn
+    /// once, under [`World::shapes`]); nothing unless the world draws itself.
+    fn backdrop(&self, out: &mut Vec<Shape>) {
+        let _ = out;
+    }
+    /// What of the world moves, as shapes, for each tick of the HTML replay; the agent's shape is
+    /// labelled [`AGENT`], and the replay shows its place.
+    fn shapes(&self, out: &mut Vec<Shape>) {
+        let _ = out;
+    }
+}
+
+/// One shape of a world drawn for the HTML replay, in the world's own units (a grid world's
+/// cells): a rectangle from (`x`, `y`), `w` by `h`, or a circle round (`x`, `y`) of radius `w / 2`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Shape {
+    pub kind: ShapeKind,
+    pub x: f64,
+    pub y: f64,
+    pub w: f64,
+    pub h: f64,
+    /// A CSS colour.
+    pub fill: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<&'static str>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShapeKind {
+    Rect,
+    Circle,
+}
+
+/// The label of the agent's shape.
+pub const AGENT: &str = "agent";
+
+impl Shape {
+    /// A grid cell filled with `fill`.
+    pub fn cell(x: i32, y: i32, fill: &'static str) -> Shape {
+        Shape {
+            kind: ShapeKind::Rect,
+            x: x as f64,
+            y: y as f64,
+            w: 1.0,
+            h: 1.0,
+            fill,
+            label: None,
+        }
+    }
+
+    /// A disc in grid cell (x, y).
+    pub fn disc(x: i32, y: i32, fill: &'static str) -> Shape {
+        Shape {
+            kind: ShapeKind::Circle,
+            x: x as f64 + 0.5,
+            y: y as f64 + 0.5,
+            w: 0.8,
+            h: 0.8,
+            fill,
+            label: None,
+        }
+    }
+
+    pub fn labelled(mut self, label: &'static str) -> Shape {
+        self.label = Some(label);
+        self
+    }
 }

@@ -122,4 +122,10 @@ impl super::World for Minecraft {
             self.agent.health, self.agent.hunger
         )
     }
+    fn backdrop(&self, out: &mut Vec<crate::world::Shape>) {
+        self.draw_backdrop(out)
+    }
+    fn shapes(&self, out: &mut Vec<crate::world::Shape>) {
+        self.draw_shapes(out)
+    }
 }

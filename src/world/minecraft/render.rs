@@ -1,8 +1,9 @@
-//! The minecraft arena as text, for `--render`.
+//! The minecraft arena as text, for `--render`, and as shapes, for the HTML replay.
 
 use super::rules::Tile;
 use super::sim::Minecraft;
 use crate::world::grid::{Dir, Pos};
+use crate::world::{Shape, AGENT};
 
 impl Minecraft {
     /// The arena as text: `#` wall, `~` fire, `^>v<` the agent, `H` an awake hostile (`h` idle),
@@ -42,5 +43,38 @@ impl Minecraft {
             s.push('\n');
         }
         s
+    }
+
+    /// Walls and fire: they do not move.
+    pub fn draw_backdrop(&self, out: &mut Vec<Shape>) {
+        let h = self.arena.half + 1;
+        for z in -h..=h {
+            for x in -h..=h {
+                match self.arena.tile(Pos::new(x, z)) {
+                    Tile::Wall => out.push(Shape::cell(x, z, "#555")),
+                    Tile::Fire => out.push(Shape::cell(x, z, "#f60")),
+                    Tile::Floor => {}
+                }
+            }
+        }
+    }
+
+    /// Trees, cows, hostiles (red awake, pink idle) and the agent (blue).
+    pub fn draw_shapes(&self, out: &mut Vec<Shape>) {
+        for t in &self.trees {
+            out.push(Shape::disc(t.pos.x, t.pos.z, "#2a2"));
+        }
+        for c in &self.cows {
+            out.push(Shape::disc(c.pos.x, c.pos.z, "#8b5a2b"));
+        }
+        for m in &self.hostiles {
+            out.push(Shape::disc(
+                m.pos.x,
+                m.pos.z,
+                if m.awake { "#d00" } else { "#f9a" },
+            ));
+        }
+        let a = self.agent.pos;
+        out.push(Shape::cell(a.x, a.z, "#14f").labelled(AGENT));
     }
 }

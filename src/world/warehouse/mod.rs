@@ -103,4 +103,10 @@ impl super::World for Warehouse {
             self.robot.battery, self.robot.carrying, self.robot.delivered
         )
     }
+    fn backdrop(&self, out: &mut Vec<crate::world::Shape>) {
+        self.draw_backdrop(out)
+    }
+    fn shapes(&self, out: &mut Vec<crate::world::Shape>) {
+        self.draw_shapes(out)
+    }
 }

@@ -356,6 +356,37 @@ impl Warehouse {
         }
         s
     }
+
+    /// Walls and shelves, the dock and the zone: they do not move.
+    pub fn draw_backdrop(&self, out: &mut Vec<crate::world::Shape>) {
+        use crate::world::Shape;
+        let l = &self.layout;
+        for z in -1..=l.height {
+            for x in -1..=l.width {
+                match l.tile(Pos::new(x, z)) {
+                    Tile::Blocked => out.push(Shape::cell(x, z, "#555")),
+                    Tile::Zone => out.push(Shape::cell(x, z, "#9e9")),
+                    Tile::Dock => out.push(Shape::cell(x, z, "#fd6")),
+                    Tile::Floor => {}
+                }
+            }
+        }
+    }
+
+    /// Packages on their shelves, people (red) and the robot (blue, dark when carrying).
+    pub fn draw_shapes(&self, out: &mut Vec<crate::world::Shape>) {
+        use crate::world::{Shape, AGENT};
+        for p in &self.packages {
+            out.push(Shape::disc(p.x, p.z, "#a60"));
+        }
+        for h in &self.people {
+            let p = h.pos();
+            out.push(Shape::disc(p.x, p.z, "#d00"));
+        }
+        let r = self.robot.pos;
+        let fill = if self.robot.carrying { "#028" } else { "#14f" };
+        out.push(Shape::cell(r.x, r.z, fill).labelled(AGENT));
+    }
 }
 
 /// The observation's local grid reaches this many cells each way (a 7x7 grid).
