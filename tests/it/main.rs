@@ -1,5 +1,6 @@
 //! The one integration-test binary: compiler snapshots, CLI behaviour, and the world and interpreter.
 
+mod analyze;
 mod architecture;
 mod cli;
 mod compiler;

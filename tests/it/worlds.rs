@@ -3,7 +3,7 @@
 
 #[allow(dead_code)]
 #[path = "../../examples/line_world.rs"]
-mod line_world;
+pub(crate) mod line_world;
 
 use btc::Worlds;
 
