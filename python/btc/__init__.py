@@ -15,7 +15,7 @@ this package links no libtorch, so from Python the learner is yours (Stable-Base
 from .compiler import CompileError, Diagnostic, Program, compile
 from .envs import Env, VecEnv, make_env, make_vec_env
 from .policy import Policy
-from .running import run, run_over_runs
+from .running import analyze, analyze_html, run, run_over_runs
 from .world import Outcome, Reward, ScenarioError, Sensor, Skill, Vocabulary, World, register_world, worlds
 
 import gymnasium as _gym
@@ -38,6 +38,8 @@ __all__ = [
     "VecEnv",
     "Vocabulary",
     "World",
+    "analyze",
+    "analyze_html",
     "compile",
     "make_env",
     "make_vec_env",

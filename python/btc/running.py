@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 import warnings
-from typing import Any, Callable, Dict, List, Mapping, Optional, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Union
 
 from . import _native
 from .compiler import PathLike, Program, _program
@@ -122,3 +122,53 @@ def run_over_runs(
             folder,
         )
     )
+
+
+def analyze(
+    tree: Union[Program, PathLike],
+    scenario: Union[int, PathLike],
+    episodes: int = 1000,
+    seed: int = 0,
+    config: str = "scripted",
+    policies: Optional[PathLike] = None,
+    max_steps: Optional[int] = None,
+    greedy: bool = False,
+) -> Dict[str, Any]:
+    """Runs episodes as `run` does and returns what `btc analyze --format json` prints: per
+    configuration (`configs`; `config` default `scripted`) the episodes' endings, each action's
+    figures (`activations`, `ticks`, `reached_post`, `ticks_to_post`, `failures`, `violations`,
+    `violation_ticks`; per occurrence where the tree holds it twice), the ACC `violations` by the
+    action that began them with their `repair`, the undo `loops`, and what to `learn`, ranked,
+    each with a `learn` block to paste into the tree. `btc analyze --help` says how each figure
+    is counted."""
+    return json.loads(_analyze(tree, scenario, episodes, seed, config, policies, max_steps, greedy, None)[0])
+
+
+def analyze_html(
+    tree: Union[Program, PathLike],
+    scenario: Union[int, PathLike],
+    episodes: int = 1000,
+    seed: int = 0,
+    config: str = "scripted",
+    policies: Optional[PathLike] = None,
+    max_steps: Optional[int] = None,
+    greedy: bool = False,
+    replay: Sequence[int] = (0,),
+) -> str:
+    """The analysis as `btc analyze --format html` writes it: one self-contained page with the
+    tree, the tables and a replay of the episodes `replay` names (of each configuration)."""
+    kept = [int(i) for i in replay]
+    return _analyze(tree, scenario, episodes, seed, config, policies, max_steps, greedy, kept)[1]
+
+
+def _analyze(tree, scenario, episodes, seed, config, policies, max_steps, greedy, replay):
+    if seed < 0:
+        raise ValueError("`seed` must not be negative")
+    p = _program(tree)
+    folder = None if policies is None else os.fspath(policies)
+    data, page = _native.analyze(
+        p._native, _scenario_arg(scenario), episodes, seed, config, max_steps, greedy, folder, replay
+    )
+    for note in json.loads(data)["notes"]:
+        warnings.warn(note, stacklevel=3)
+    return data, page

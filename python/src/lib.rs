@@ -388,6 +388,44 @@ fn run_over_runs(
     serde_json::to_string(&r).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
+/// `btc.analyze`: the analysis `btc analyze --format json` prints, as JSON text, and with
+/// `replay` (episodes to replay) the HTML report of `--format html` too.
+#[pyfunction]
+#[pyo3(signature = (tree, scenario, episodes, seed, config, max_steps, greedy, folder, replay))]
+#[allow(clippy::too_many_arguments)]
+fn analyze(
+    py: Python<'_>,
+    tree: &Tree,
+    scenario: String,
+    episodes: i64,
+    seed: u64,
+    config: String,
+    max_steps: Option<u32>,
+    greedy: bool,
+    folder: Option<PathBuf>,
+    replay: Option<Vec<usize>>,
+) -> PyResult<(String, Option<String>)> {
+    let t = &tree.tree;
+    let pick = if greedy { Pick::Greedy } else { Pick::Sample };
+    let o = eval_options(
+        t, &scenario, episodes, seed, &config, max_steps, pick, folder,
+    )?;
+    if let Some(&i) = replay.iter().flatten().find(|&&i| i >= o.episode_count()) {
+        return Err(PyValueError::new_err(format!(
+            "replay episode {i}: the analysis runs episodes 0 to {}",
+            o.episode_count() - 1
+        )));
+    }
+    let driver = worlds().shared(&t.program).map_err(PyValueError::new_err)?;
+    let episodes_kept = replay.as_deref().unwrap_or(&[]);
+    let (a, replays) = detached(py, threads_for(t), || {
+        driver.analyze(t, &o, episodes_kept)
+    })?;
+    let json = serde_json::to_string(&a).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let html = replay.map(|_| btc::analyze::html::report(&a, &replays));
+    Ok((json, html))
+}
+
 /// Environments of one learned action, stepped together in Rust: `step` writes every env's
 /// results into the caller's buffers. An env whose episode ended has already moved on to its
 /// next episode (its row of `obs` is that episode's first; `final_obs` holds where it ended).
@@ -671,6 +709,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compile, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(run_over_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::register_world, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::world_names, m)?)?;
     Ok(())

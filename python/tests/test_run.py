@@ -137,3 +137,35 @@ def test_run_over_runs_gives_each_training_run_on_the_same_episodes(repo, tmp_pa
         assert s["min"] == min(xs) and s["max"] == max(xs), s
     with pytest.raises(ValueError, match="the scripted configuration trains nothing"):
         btc.run_over_runs(tree, 2, episodes=20, config="scripted")
+
+
+@pytest.mark.parametrize(
+    "tree,scenario,seed",
+    [("trees/minecraft.bts", 2, 0), ("trees/minecraft.bts", 1, 7), ("trees/warehouse.bts", 2, 3)],
+)
+def test_analyze_is_the_cli_json(repo, cli, tree, scenario, seed):
+    a = btc.analyze(repo / tree, scenario, episodes=50, seed=seed)
+    out = cli("analyze", tree, "--scenario", scenario, "--episodes", 50, "--seed", seed, "--format", "json")
+    assert json.dumps(a) == json.dumps(json.loads(out)), "same figures, same field order"
+    top = a["configs"][0]["learn"][0]
+    want = {1: "defeat_hostile", 2: "chase_cow"}[scenario] if "minecraft" in tree else "drive_to_zone"
+    assert top["action"] == want
+    assert top["learn"].startswith("learn {\n    action " + top["action"])
+
+
+def test_analyze_html_is_the_cli_page(repo, cli):
+    page = btc.analyze_html(repo / "trees/minecraft.bts", 2, episodes=10, replay=[0, 4])
+    out = cli("analyze", "trees/minecraft.bts", "--scenario", 2, "--episodes", 10, "--format", "html", "--replay", 0, 4)
+    assert page == out
+    with pytest.raises(ValueError, match="episodes 0 to 9"):
+        btc.analyze_html(repo / "trees/minecraft.bts", 2, episodes=10, replay=[10])
+
+
+def test_analyze_a_python_world(repo, corridor):
+    p = btc.compile(repo / "python/examples/corridor.bts")
+    a = btc.analyze(p, 1, episodes=20)
+    c = a["configs"][0]
+    assert c["ended"]["success"] + c["ended"]["outcome"] + c["ended"]["step_limit"] == 20
+    ran = sum(x["ticks"] for x in c["actions"])
+    assert 0 < ran <= c["ticks"]
+    assert a == btc.analyze(p, 1, episodes=20), "the same seed, the same figures"

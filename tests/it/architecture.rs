@@ -17,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["spec", "tick", "emit"],
     &["runtime"],
     &["eval"],
-    &["rl"],
+    &["analyze", "rl"],
     &["registry"],
 ];
 
