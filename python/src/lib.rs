@@ -418,9 +418,7 @@ fn analyze(
     }
     let driver = worlds().shared(&t.program).map_err(PyValueError::new_err)?;
     let episodes_kept = replay.as_deref().unwrap_or(&[]);
-    let (a, replays) = detached(py, threads_for(t), || {
-        driver.analyze(t, &o, episodes_kept)
-    })?;
+    let (a, replays) = detached(py, threads_for(t), || driver.analyze(t, &o, episodes_kept))?;
     let json = serde_json::to_string(&a).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let html = replay.map(|_| btc::analyze::html::report(&a, &replays));
     Ok((json, html))
