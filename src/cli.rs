@@ -1,5 +1,6 @@
 //! clap definitions, turned into checked configurations, and the library calls that do the work.
 
+use btc::deploy::VectorsIn;
 use btc::diag::Paint;
 use btc::eval::{self, Configs, EvalOptions};
 use btc::ir::Program;
@@ -48,6 +49,34 @@ enum Command {
     Train(TrainArgs),
     /// Write a trained policy's actor (and optionally its critic) as an ONNX model.
     ExportPolicy(ExportArgs),
+    /// Write what BehaviorTree.CPP needs to run the trained tree: the bound XML, the ONNX actors,
+    /// the observation spec, the conditions as data, test vectors and a manifest.
+    Export(BundleArgs),
+}
+
+#[derive(clap::Args)]
+struct BundleArgs {
+    /// The tree to export.
+    #[arg(default_value = "trees/minecraft.bts")]
+    file: PathBuf,
+    /// The folder the bundle goes into (made if missing; its files are replaced atomically).
+    #[arg(long, value_name = "DIR")]
+    bundle: PathBuf,
+    /// The configuration whose policies the learned nodes run (`scripted`: none).
+    #[arg(long)]
+    config: Configs,
+    /// Folder of trained policies (default: policies/<tree name> beside the tree's folder).
+    #[arg(long, value_name = "DIR")]
+    policies: Option<PathBuf>,
+    /// The scenario the test vectors are recorded in (default: the first learned action's
+    /// training scenario).
+    #[arg(long)]
+    scenario: Option<ScenarioRef>,
+    /// Test vectors per learned action.
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    vectors: u32,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
 }
 
 #[derive(clap::Args)]
@@ -334,6 +363,10 @@ pub(crate) fn run(train: Train) -> ExitCode {
         }
         Command::Train(args) => train(args, color),
         Command::ExportPolicy(args) => export_policy(args),
+        Command::Export(args) => {
+            btc::interrupt::catch_signals();
+            export_bundle(args, color)
+        }
     };
     match result {
         Ok(code) => code,
@@ -777,6 +810,72 @@ fn analyze(args: AnalyzeArgs, color: Paint) -> Result<ExitCode, Stop> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `btc export --bundle`: the files written into the folder, each atomically.
+fn export_bundle(args: BundleArgs, color: Paint) -> Result<ExitCode, Stop> {
+    let Some(Compiled { tree, sources }) = compiled(&args.file, color)? else {
+        return Ok(ExitCode::FAILURE);
+    };
+    let p = &tree.program;
+    let (scenario, vectors_in) = match &args.scenario {
+        Some(s) => (s.clone(), VectorsIn::Named),
+        None => {
+            let first = p.learned.iter().find_map(|l| {
+                l.configs
+                    .iter()
+                    .find(|c| args.config.takes(&c.name))
+                    .and_then(|c| c.scenarios.first().copied())
+            });
+            match first {
+                Some(n) => (ScenarioRef::Numbered(n), VectorsIn::Training),
+                None => {
+                    return Err(Stop::Error(
+                        "no learn block names a scenario for this configuration: give the test vectors' one with `--scenario`".into(),
+                    ))
+                }
+            }
+        }
+    };
+    let options = RunArgs {
+        file: args.file.clone(),
+        scenario,
+        episodes: 1000,
+        seed: args.seed,
+        config: args.config.clone(),
+        max_steps: None,
+        format: TableFormat::Text,
+        trace: None,
+        render: false,
+        btlog: None,
+        html: None,
+        policies: args.policies.clone(),
+        greedy: true,
+        over_runs: false,
+    }
+    .options(p)?;
+    let b = Worlds::embedded()
+        .of(p)?
+        .bundle(&tree, &options, args.vectors as usize, vectors_in)?;
+    let paths: Vec<PathBuf> = b.files.iter().map(|(f, _)| args.bundle.join(f)).collect();
+    let mut inputs = sources.clone();
+    inputs.extend(read_by_run(p, options.places()));
+    for dir in paths.iter().filter_map(|f| f.parent()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot make the folder `{}`: {e}", dir.display()))?;
+    }
+    let outs: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
+    outputs(&outs, &inputs)?;
+    for (path, (_, bytes)) in paths.iter().zip(&b.files) {
+        btc::atomic_write(path, bytes)
+            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    }
+    eprint(&format!(
+        "wrote {} files into `{}` (manifest.json lists them with their SHA-256)\n",
+        b.files.len(),
+        args.bundle.display()
+    ));
+    Ok(ExitCode::SUCCESS)
+}
+
 /// `btc export-policy`: the actor (and critic) as ONNX, written atomically.
 fn export_policy(args: ExportArgs) -> Result<ExitCode, Stop> {
     use btc::runtime::onnx;
@@ -786,14 +885,15 @@ fn export_policy(args: ExportArgs) -> Result<ExitCode, Stop> {
         "btc policy of `{}` ({}), trained {} steps from seed {}; spec fingerprint {}, world {}",
         m.action, m.config, m.timesteps, m.seed, m.fingerprint, m.world_version
     );
+    let meta = onnx::policy_metadata(m);
     let mut targets = vec![(
         args.output.clone(),
-        onnx::model(&policy.actor, "actor", "obs", "logits", &doc),
+        onnx::model(&policy.actor, "actor", "obs", "logits", &doc, &meta),
     )];
     if let Some(c) = &args.critic {
         targets.push((
             c.clone(),
-            onnx::model(&policy.critic, "critic", "obs", "value", &doc),
+            onnx::model(&policy.critic, "critic", "obs", "value", &doc, &meta),
         ));
     }
     let outs: Vec<&Path> = targets.iter().map(|(p, _)| p.as_path()).collect();

@@ -12,6 +12,7 @@ pub mod analyze;
 pub mod chain;
 pub mod check;
 pub mod compiled;
+pub mod deploy;
 pub mod diag;
 pub mod emit;
 pub mod eval;

@@ -6,6 +6,7 @@
 
 use crate::analyze::{self, html::Replay, html::TreeNode, Analysis};
 use crate::compiled::Compiled;
+use crate::deploy::{self, Bundle, VectorsIn};
 use crate::eval::{self, EvalOptions, Evaluation, OverRuns, Render};
 use crate::factory::{self, Of, Register, Registered, Registry, Use};
 use crate::rl::env::{self, EpisodeEnv};
@@ -41,6 +42,14 @@ pub trait Driver: Registered + Send + Sync {
     ) -> Result<(Vec<TreeNode>, Vec<Replay>), String>;
     /// `btc run --btlog`: see [`eval::btlog`].
     fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>;
+    /// `btc export --bundle`: see [`deploy::bundle`].
+    fn bundle(
+        &self,
+        c: &Compiled,
+        o: &EvalOptions,
+        vectors: usize,
+        vectors_in: VectorsIn,
+    ) -> Result<Bundle, String>;
     /// One configuration with policies from outside btc: see [`eval::evaluate_external`].
     fn evaluate_external(
         &self,
@@ -95,6 +104,16 @@ impl<W: World> Driver for Of<W> {
     fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String> {
         self.admits(&c.program, Use::Run)?;
         eval::btlog::<W>(c, o)
+    }
+    fn bundle(
+        &self,
+        c: &Compiled,
+        o: &EvalOptions,
+        vectors: usize,
+        vectors_in: VectorsIn,
+    ) -> Result<Bundle, String> {
+        self.admits(&c.program, Use::Run)?;
+        deploy::bundle::<W>(c, o, vectors, vectors_in)
     }
     fn evaluate_external(
         &self,

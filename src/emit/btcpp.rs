@@ -9,7 +9,7 @@
 //! used, so the XML grows with the graph, not with its unfolding.
 
 use crate::chain::{Bt, Node, NodeId};
-use crate::ir::Program;
+use crate::ir::{ActionId, Program};
 use std::collections::HashMap;
 use std::fmt::Write;
 
@@ -110,9 +110,42 @@ fn xml_escape(s: &str) -> String {
     o
 }
 
+/// A learned node of a deployed tree bound to its model (`btc export --bundle`): the ONNX file
+/// (relative to the XML) and the blackboard entries its observation is read from and its command
+/// written to.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Binding {
+    pub action: ActionId,
+    pub model: String,
+    pub observation: String,
+    pub command: String,
+}
+
+/// Where a deployed tree's bindings stand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ports {
+    /// In the `TreeNodesModel`'s metadata only: the XML loads unchanged where a node cannot
+    /// declare ports (behaviortreepy's `register_simple_action`).
+    InMetadata,
+    /// Also as ports on each learned node (`model`, `observation`, `command`), declared in the
+    /// `TreeNodesModel`: BT.CPP's own way, for C++ nodes whose `providedPorts()` declare them.
+    OnNodes,
+}
+
 /// The XML, or why the tree cannot be written so (a name BT.CPP refuses, or two nodes of different
 /// kinds under one ID).
 pub fn btcpp(bt: &Bt, p: &Program) -> Result<String, String> {
+    btcpp_bound(bt, p, &[], Ports::InMetadata)
+}
+
+/// [`btcpp`] with each learned node of `bindings` bound to its model, the bindings standing as
+/// `ports` says.
+pub fn btcpp_bound(
+    bt: &Bt,
+    p: &Program,
+    bindings: &[Binding],
+    ports: Ports,
+) -> Result<String, String> {
     check_names(bt, p)?;
     if p.goals.is_empty() {
         return Err(
@@ -143,15 +176,19 @@ pub fn btcpp(bt: &Bt, p: &Program) -> Result<String, String> {
         s,
         "<root BTCPP_format=\"4\" main_tree_to_execute=\"{MAIN_TREE}\">"
     );
+    let on_nodes = match ports {
+        Ports::OnNodes => bindings,
+        Ports::InMetadata => &[],
+    };
     let _ = writeln!(s, "  <BehaviorTree ID=\"{MAIN_TREE}\">");
-    write_subtree(&mut s, bt, p, bt.root, Shared::AsSubTrees(&shared))?;
+    write_subtree(&mut s, bt, p, bt.root, Shared::AsSubTrees(&shared), on_nodes)?;
     s.push_str("  </BehaviorTree>\n");
     for &n in &shared_order {
         let _ = writeln!(s, "  <BehaviorTree ID=\"Shared{}\">", shared[&n]);
-        write_subtree(&mut s, bt, p, n, Shared::AsSubTrees(&shared))?;
+        write_subtree(&mut s, bt, p, n, Shared::AsSubTrees(&shared), on_nodes)?;
         s.push_str("  </BehaviorTree>\n");
     }
-    write_model(&mut s, bt, p);
+    write_model(&mut s, bt, p, bindings, ports);
     s.push_str("</root>\n");
     Ok(s)
 }
@@ -170,9 +207,9 @@ pub fn btlog_xml(bt: &Bt, p: &Program) -> Result<String, String> {
         "<root BTCPP_format=\"4\" main_tree_to_execute=\"{MAIN_TREE}\">"
     );
     let _ = writeln!(s, "  <BehaviorTree ID=\"{MAIN_TREE}\" _fullpath=\"\">");
-    write_subtree(&mut s, bt, p, bt.root, Shared::Unfolded(&mut 0))?;
+    write_subtree(&mut s, bt, p, bt.root, Shared::Unfolded(&mut 0), &[])?;
     s.push_str("  </BehaviorTree>\n");
-    write_model(&mut s, bt, p);
+    write_model(&mut s, bt, p, &[], Ports::InMetadata);
     s.push_str("</root>\n");
     Ok(s)
 }
@@ -192,6 +229,7 @@ fn write_subtree(
     p: &Program,
     root: NodeId,
     mut shared: Shared,
+    on_nodes: &[Binding],
 ) -> Result<(), String> {
     // (node, depth, whether its closing tag is due)
     let mut stack = vec![(root, 2usize, false)];
@@ -234,7 +272,18 @@ fn write_subtree(
             }
         };
         if leaf {
-            let _ = writeln!(s, "{pad}<{tag}{uid}/>");
+            let ports = match bt.node(n) {
+                Node::Action(a) => on_nodes.iter().find(|b| b.action == a).map(|b| {
+                    format!(
+                        " model=\"{}\" observation=\"{{{}}}\" command=\"{{{}}}\"",
+                        xml_escape(&b.model),
+                        b.observation,
+                        b.command
+                    )
+                }),
+                _ => None,
+            };
+            let _ = writeln!(s, "{pad}<{tag}{uid}{}/>", ports.unwrap_or_default());
             continue;
         }
         let _ = writeln!(s, "{pad}<{tag}{uid}>");
@@ -247,8 +296,9 @@ fn write_subtree(
 }
 
 /// The `TreeNodesModel`: each condition in the tree with its expression, each action with its
-/// pre- and postconditions and skill, learned ones marked.
-fn write_model(s: &mut String, bt: &Bt, p: &Program) {
+/// pre- and postconditions and skill, learned ones marked, bound ones with their binding (and
+/// their ports declared, where they carry them).
+fn write_model(s: &mut String, bt: &Bt, p: &Program, bindings: &[Binding], ports: Ports) {
     let (mut conds, mut acts) = (Vec::new(), Vec::new());
     for n in bt.preorder() {
         match bt.node(n) {
@@ -284,12 +334,27 @@ fn write_model(s: &mut String, bt: &Bt, p: &Program) {
             p.world.skill_name(act.skill),
             if learned { "; learned" } else { "" }
         );
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "    <Action ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n        <Metadata learned=\"{learned}\"/>\n      </MetadataFields>\n    </Action>",
+            "    <Action ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n        <Metadata learned=\"{learned}\"/>\n",
             act.name,
             xml_escape(&description)
         );
+        let bound = bindings.iter().find(|b| b.action == a);
+        if let Some(b) = bound {
+            let _ = write!(
+                s,
+                "        <Metadata model=\"{}\"/>\n        <Metadata observation=\"{}\"/>\n        <Metadata command=\"{}\"/>\n",
+                xml_escape(&b.model),
+                b.observation,
+                b.command
+            );
+        }
+        s.push_str("      </MetadataFields>\n");
+        if bound.is_some() && ports == Ports::OnNodes {
+            s.push_str("      <input_port name=\"model\">the ONNX actor, relative to this file</input_port>\n      <input_port name=\"observation\">the observation vector (float32)</input_port>\n      <output_port name=\"command\">the primitive action chosen (an index into the manifest's action names)</output_port>\n");
+        }
+        s.push_str("    </Action>\n");
     }
     s.push_str("  </TreeNodesModel>\n");
 }

@@ -3,7 +3,7 @@
 //! order, so output is stable.
 
 mod btcpp;
-pub use btcpp::{btcpp, btlog_xml, MAIN_TREE, MAX_UNFOLDED};
+pub use btcpp::{btcpp, btcpp_bound, btlog_xml, Binding, Ports, MAIN_TREE, MAX_UNFOLDED};
 
 use crate::acc::{acc_of, occurrences};
 use crate::chain::{Bt, Node, NodeId};

@@ -99,8 +99,29 @@ fn int_attr(name: &str, v: i64) -> Message {
     a
 }
 
-/// The ONNX model of `mlp`: input `input` `[N, sizes[0]]` float32, output `output` `[N, last]`.
-pub fn model(mlp: &Mlp, graph_name: &str, input: &str, output: &str, doc: &str) -> Vec<u8> {
+/// What a policy's models say of it in their `metadata_props`: its action and configuration, the
+/// fingerprint of the spec it was trained for, the world's version, its seed and steps.
+pub fn policy_metadata(m: &super::policy::PolicyMeta) -> Vec<(String, String)> {
+    vec![
+        ("btc.action".into(), m.action.clone()),
+        ("btc.config".into(), m.config.clone()),
+        ("btc.fingerprint".into(), m.fingerprint.clone()),
+        ("btc.world_version".into(), m.world_version.clone()),
+        ("btc.seed".into(), m.seed.to_string()),
+        ("btc.timesteps".into(), m.timesteps.to_string()),
+    ]
+}
+
+/// The ONNX model of `mlp`: input `input` `[N, sizes[0]]` float32, output `output` `[N, last]`,
+/// with `metadata` as the model's `metadata_props`, in order.
+pub fn model(
+    mlp: &Mlp,
+    graph_name: &str,
+    input: &str,
+    output: &str,
+    doc: &str,
+    metadata: &[(String, String)],
+) -> Vec<u8> {
     let mut g = Message::default();
     let mut current = input.to_string();
     let last = mlp.layers.len() - 1;
@@ -143,5 +164,11 @@ pub fn model(mlp: &Mlp, graph_name: &str, input: &str, output: &str, doc: &str) 
         .string(6, doc)
         .message(7, &g)
         .message(8, &opset);
+    for (key, value) in metadata {
+        // StringStringEntryProto: key (1), value (2).
+        let mut entry = Message::default();
+        entry.string(1, key).string(2, value);
+        m.message(14, &entry);
+    }
     m.0
 }

@@ -469,6 +469,18 @@ pub trait World: Sized + Send + 'static {
     fn status(&self) -> String {
         String::new()
     }
+    /// How a deployed encoder builds the observation from [`World::observation_state`]: the
+    /// world's observation spec, JSON (`btc export --bundle` writes it as `observation.json`;
+    /// docs/deploy.md says what its fields mean). `None`: the world has none, and its trees
+    /// cannot be bundled.
+    const OBSERVATION_SPEC: Option<&'static str> = None;
+    /// What the observation spec reads of the world now, for a learned action of `about`: the
+    /// quantities a robot's own sensing supplies, from which the spec alone rebuilds
+    /// [`World::observe`]'s vector (a bundle's test vectors hold both).
+    fn observation_state(&self, about: Self::Skill) -> serde_json::Value {
+        let _ = about;
+        serde_json::Value::Null
+    }
     /// What of the world stays put through an episode, as shapes, for the HTML replay (drawn
     /// once, under [`World::shapes`]); nothing unless the world draws itself.
     fn backdrop(&self, out: &mut Vec<Shape>) {

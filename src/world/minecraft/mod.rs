@@ -82,6 +82,10 @@ impl super::World for Minecraft {
     fn observe(&self, about: Skill, out: &mut [f32]) {
         self.observation(about.target(), out)
     }
+    const OBSERVATION_SPEC: Option<&'static str> = Some(include_str!("observation.json"));
+    fn observation_state(&self, about: Skill) -> serde_json::Value {
+        Minecraft::observation_state(self, about.target())
+    }
     #[inline]
     fn step(&mut self, control: Control) {
         self.advance(control)

@@ -112,4 +112,62 @@ impl Minecraft {
             }
         }
     }
+
+    /// What the observation spec (`observation.json`) reads: the agent, every fire tile and the
+    /// hostiles and the learned action's target things in the orders `nearest` takes them (ties go
+    /// to the first), whether the target is visible, and the 11x11 cells round the agent in the
+    /// world's frame (rows z - 5 to z + 5, columns x - 5 to x + 5).
+    pub fn observation_state(&self, target: Kind) -> serde_json::Value {
+        use serde_json::json;
+        let a = &self.agent;
+        let h = self.arena.half + 1;
+        let mut fire = Vec::new();
+        for z in -h..=h {
+            for x in -h..=h {
+                if self.arena.tile(Pos::new(x, z)) == Tile::Fire {
+                    fire.push([x, z]);
+                }
+            }
+        }
+        let things: Vec<[i32; 2]> = match target {
+            Kind::Fire => fire.clone(),
+            Kind::Hostile => self.hostiles.iter().map(|m| [m.pos.x, m.pos.z]).collect(),
+            Kind::Cow => self.cows.iter().map(|m| [m.pos.x, m.pos.z]).collect(),
+            Kind::Apple => (self.trees.iter().filter(|t| t.apples > 0))
+                .map(|t| [t.pos.x, t.pos.z])
+                .collect(),
+            Kind::Tree => self.trees.iter().map(|t| [t.pos.x, t.pos.z]).collect(),
+        };
+        let cells: Vec<Vec<&str>> = (-5..=5)
+            .map(|dz| {
+                (-5..=5)
+                    .map(|dx| match self.arena.tile(Pos::new(a.pos.x + dx, a.pos.z + dz)) {
+                        Tile::Floor => "floor",
+                        Tile::Wall => "wall",
+                        Tile::Fire => "fire",
+                    })
+                    .collect()
+            })
+            .collect();
+        let facing = match a.facing {
+            Dir::North => "north",
+            Dir::East => "east",
+            Dir::South => "south",
+            Dir::West => "west",
+        };
+        json!({
+            "agent": {
+                "x": a.pos.x, "z": a.pos.z, "facing": facing, "health": a.health,
+                "hunger": a.hunger, "food": a.food, "sword": a.sword,
+            },
+            "fire": fire,
+            "hostile": self.hostiles.iter().map(|m| json!({
+                "x": m.pos.x, "z": m.pos.z, "health": m.health, "max_health": m.max_health,
+                "awake": m.awake,
+            })).collect::<Vec<_>>(),
+            "target": things,
+            "target_visible": self.sensors[5 + target as usize] != 0.0,
+            "cells": cells,
+        })
+    }
 }

@@ -73,6 +73,10 @@ impl super::World for Warehouse {
     fn observe(&self, about: Skill, out: &mut [f32]) {
         self.observation(about.target(), out)
     }
+    const OBSERVATION_SPEC: Option<&'static str> = Some(include_str!("observation.json"));
+    fn observation_state(&self, about: Skill) -> serde_json::Value {
+        Warehouse::observation_state(self, about.target())
+    }
     fn step(&mut self, control: Control) {
         self.advance(control)
     }

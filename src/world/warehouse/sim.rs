@@ -357,6 +357,46 @@ impl Warehouse {
         s
     }
 
+    /// What the observation spec (`observation.json`) reads: the robot, the people (each with
+    /// the cell they step to next) in the world's order, the learned action's target places and
+    /// the dock in the orders `nearest` takes them (ties go to the first), and the 7x7 cells round
+    /// the robot in the world's frame (rows z - 3 to z + 3, columns x - 3 to x + 3).
+    pub fn observation_state(&self, target: Place) -> serde_json::Value {
+        use serde_json::json;
+        let r = &self.robot;
+        let places = |p: Place| -> Vec<[i32; 2]> {
+            match p {
+                Place::Person => self.people.iter().map(|h| [h.pos().x, h.pos().z]).collect(),
+                Place::Package => self.packages.iter().map(|p| [p.x, p.z]).collect(),
+                Place::Dock => vec![[self.layout.dock.x, self.layout.dock.z]],
+                Place::Zone => self.layout.zone.iter().map(|p| [p.x, p.z]).collect(),
+            }
+        };
+        let cells: Vec<Vec<&str>> = (-GRID..=GRID)
+            .map(|dz| {
+                (-GRID..=GRID)
+                    .map(|dx| match self.layout.tile(Pos::new(r.pos.x + dx, r.pos.z + dz)) {
+                        Tile::Blocked => "blocked",
+                        _ => "floor",
+                    })
+                    .collect()
+            })
+            .collect();
+        json!({
+            "robot": {
+                "x": r.pos.x, "z": r.pos.z, "battery": r.battery, "carrying": r.carrying,
+                "halted": r.halted,
+            },
+            "people": self.people.iter().map(|h| {
+                let (p, n) = (h.pos(), h.next());
+                json!({"x": p.x, "z": p.z, "next_x": n.x, "next_z": n.z})
+            }).collect::<Vec<_>>(),
+            "target": places(target),
+            "dock": places(Place::Dock),
+            "cells": cells,
+        })
+    }
+
     /// Walls and shelves, the dock and the zone: they do not move.
     pub fn draw_backdrop(&self, out: &mut Vec<crate::world::Shape>) {
         use crate::world::Shape;

@@ -1,0 +1,284 @@
+//! `btc export --bundle`: what a robot needs to run a trained tree inside BehaviorTree.CPP, as
+//! files: the XML with every learned node bound to its model (in the `TreeNodesModel`'s metadata,
+//! and, in a second file, as ports), one ONNX actor per learned action with its metadata, the
+//! world's observation spec, the conditions as data, test vectors recorded from real episodes, and
+//! a manifest with every file's SHA-256. docs/deploy.md says what each holds.
+
+pub mod conditions;
+
+use crate::compiled::Compiled;
+use crate::emit::{btcpp_bound, Binding, Ports};
+use crate::eval::{prepare_run, run_episode, EvalOptions};
+use crate::ir::ActionId;
+use crate::options::{Configs, Pick};
+use crate::rng::episode_seed;
+use crate::runtime::onnx;
+use crate::runtime::policy::Policy;
+use crate::runtime::{Choice, Controller, Learned, Mission};
+use crate::world::{load_scenario, Scenario, World};
+use serde_json::{json, Value};
+use sha2::{Digest, Sha256};
+
+/// The bundle's format, in its manifest.
+pub const FORMAT: &str = "btc-bundle/1";
+
+/// The most episodes run to record test vectors.
+const MAX_VECTOR_EPISODES: usize = 1000;
+
+/// A bundle's files, by path relative to its folder, the manifest last.
+pub struct Bundle {
+    pub files: Vec<(String, Vec<u8>)>,
+}
+
+/// What the learned nodes read and write on the blackboard.
+fn entries(action: &str) -> (String, String) {
+    (format!("{action}_observation"), format!("{action}_command"))
+}
+
+/// The observation layout's id, in the models' metadata and the manifest: the world's
+/// observation (its version and size) a policy was trained on.
+pub fn observation_layout(world: &crate::world::Vocabulary) -> String {
+    format!("{}/{}/{}", world.name, world.version, world.observation_size)
+}
+
+/// Where a bundle's test vectors are recorded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VectorsIn {
+    /// Each learned action's in its own training scenario (the first of its learn block's list).
+    Training,
+    /// Every one's in the scenario the options name.
+    Named,
+}
+
+/// The bundle of `c`'s tree in the one configuration `o` names, its test vectors (`vectors` per
+/// learned action) recorded from greedy episodes from `o`'s seed, where `vectors_in` says.
+pub fn bundle<W: World>(
+    c: &Compiled,
+    o: &EvalOptions,
+    vectors: usize,
+    vectors_in: VectorsIn,
+) -> Result<Bundle, String>
+where
+    W::Scenario: Sync,
+{
+    let (p, bt) = (&c.program, &c.bt);
+    let Configs::One(config) = &o.configs else {
+        return Err("a bundle is the tree in one configuration: name it with `--config`".into());
+    };
+    let (mission, selected) = prepare_run::<W>(p, bt, o)?;
+    let policies: Vec<Option<Policy>> = selected
+        .policies
+        .into_iter()
+        .next()
+        .flatten()
+        .unwrap_or_else(|| vec![None; p.actions.len()]);
+    let learned: Vec<(ActionId, &Policy)> = policies
+        .iter()
+        .enumerate()
+        .filter_map(|(i, pol)| pol.as_ref().map(|pol| (ActionId(i as u32), pol)))
+        .collect();
+    let spec = match (W::OBSERVATION_SPEC, learned.is_empty()) {
+        (Some(s), _) => Some(s),
+        (None, true) => None,
+        (None, false) => {
+            return Err(format!(
+                "world `{}` has no observation spec (`World::OBSERVATION_SPEC`), so its learned actions cannot be bundled",
+                p.world.name
+            ))
+        }
+    };
+    let layout = observation_layout(p.world);
+    let mut files: Vec<(String, Vec<u8>)> = Vec::new();
+    let mut bindings = Vec::new();
+    let mut learned_entries = Vec::new();
+    for (k, &(a, pol)) in learned.iter().enumerate() {
+        let name = &p.action(a).name;
+        let training = p
+            .learned(a)
+            .and_then(|l| l.configs.iter().find(|x| &x.name == config))
+            .and_then(|x| x.scenarios.first().copied());
+        let (own, scenario) = match (vectors_in, training) {
+            (VectorsIn::Training, Some(n)) => {
+                let file = o.places.training.get(&n).cloned().unwrap_or_else(|| {
+                    Err(format!("the scenario {n} of `{name}`'s learn block was not found"))
+                })?;
+                let s = load_scenario::<W>(p.world, &file)?;
+                (Some(Mission::<W>::new(p, bt, s)?), json!(n))
+            }
+            _ => (None, o.scenario().report_value()),
+        };
+        let m = own.as_ref().unwrap_or(&mission);
+        let vs = record_vectors(m, &policies, a, o, vectors);
+        let (observation, command) = entries(name);
+        let model = format!("models/{name}.{config}.onnx");
+        let vector_file = format!("vectors/{name}.{config}.json");
+        let mut meta = onnx::policy_metadata(&pol.meta);
+        meta.extend([
+            ("btc.world".to_string(), p.world.name.to_string()),
+            ("btc.observation_layout".to_string(), layout.clone()),
+            ("btc.actions".to_string(), p.world.primitive_actions.join(",")),
+        ]);
+        let doc = format!(
+            "btc actor of `{name}` ({config}): input `obs` [N, {}] float32 as the bundle's observation.json builds it, output `logits` [N, {}] over the actions in `btc.actions`",
+            p.world.observation_size,
+            p.world.primitive_actions.len()
+        );
+        files.push((
+            model.clone(),
+            onnx::model(&pol.actor, "actor", "obs", "logits", &doc, &meta),
+        ));
+        let _ = k;
+        if vs.is_empty() {
+            return Err(format!(
+                "`{name}` never ran in {MAX_VECTOR_EPISODES} episodes of this scenario, so the bundle would have no test vectors for it; pick a scenario in which it runs with `--scenario`"
+            ));
+        }
+        files.push((
+            vector_file.clone(),
+            json_bytes(&json!({
+                "format": "btc-vectors/1",
+                "action": name,
+                "config": config,
+                "model": model,
+                "scenario": scenario,
+                "seed": o.seed,
+                "vectors": vs,
+            })),
+        ));
+        learned_entries.push(json!({
+            "action": name,
+            "skill": p.world.skill_name(p.action(a).skill),
+            "model": model,
+            "observation": observation,
+            "command": command,
+            "fingerprint": pol.meta.fingerprint,
+            "vectors": vector_file,
+        }));
+        bindings.push(Binding {
+            action: a,
+            model,
+            observation,
+            command,
+        });
+    }
+    files.push((
+        "tree.xml".into(),
+        btcpp_bound(bt, p, &bindings, Ports::InMetadata)?.into_bytes(),
+    ));
+    files.push((
+        "tree.ports.xml".into(),
+        btcpp_bound(bt, p, &bindings, Ports::OnNodes)?.into_bytes(),
+    ));
+    files.push((
+        "conditions.json".into(),
+        json_bytes(&conditions::conditions_json(p)),
+    ));
+    if let Some(spec) = spec {
+        files.push(("observation.json".into(), spec.as_bytes().to_vec()));
+    }
+    files.sort_by(|x, y| x.0.cmp(&y.0));
+    let listed: Vec<Value> = files
+        .iter()
+        .map(|(path, bytes)| {
+            json!({"path": path, "bytes": bytes.len(), "sha256": hex(&Sha256::digest(bytes))})
+        })
+        .collect();
+    let manifest = json!({
+        "format": FORMAT,
+        "btc": env!("CARGO_PKG_VERSION"),
+        "tree": c.path.display().to_string(),
+        "world": {"name": p.world.name, "version": p.world.version},
+        "config": config,
+        "tick": "one tick of the tree per control step, from the root; a learned node runs its model on its observation and writes one primitive action (an index into `actions`) as its command, returning RUNNING; every other action runs its skill; conditions are conditions.json's expressions over the step's sensors",
+        "actions": p.world.primitive_actions,
+        "observation": spec.map(|_| json!({"spec": "observation.json", "size": p.world.observation_size, "layout": layout})),
+        "conditions": "conditions.json",
+        "xml": {"metadata": "tree.xml", "ports": "tree.ports.xml"},
+        "learned": learned_entries,
+        "files": listed,
+    });
+    files.push(("manifest.json".into(), json_bytes(&manifest)));
+    Ok(Bundle { files })
+}
+
+fn json_bytes(v: &Value) -> Vec<u8> {
+    let mut s = serde_json::to_string_pretty(v).expect("JSON serialises");
+    s.push('\n');
+    s.into_bytes()
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Runs `Learned` greedy and keeps, each time action `of` acts, what a deployed node sees: the
+/// sensors, the conditions' values on them, the world's observation state, the observation and
+/// the model's logits.
+struct Recording<'p> {
+    inner: Learned<'p>,
+    of: ActionId,
+    kept: Vec<Value>,
+    cap: usize,
+    episode: usize,
+    obs: Vec<f32>,
+}
+
+impl<W: World> Controller<W> for Recording<'_> {
+    fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
+        if let Some(pol) = self.inner.policies[action.0 as usize].filter(|_| action == self.of) {
+            if self.kept.len() < self.cap {
+                let skill = m.skills[action.0 as usize];
+                self.obs.resize(m.world.observation_size, 0.0);
+                world.observe(skill, &mut self.obs);
+                let sensors = world.sensors();
+                let slots = conditions::slot_names(m.world);
+                let named: serde_json::Map<String, Value> = slots
+                    .iter()
+                    .zip(sensors)
+                    .map(|(s, v)| (conditions::slot_key(s), json!(v)))
+                    .collect();
+                let values: serde_json::Map<String, Value> = m
+                    .condition_names
+                    .iter()
+                    .zip(&m.conditions)
+                    .map(|(n, e)| (n.clone(), json!(e.holds(sensors))))
+                    .collect();
+                self.kept.push(json!({
+                    "episode": self.episode,
+                    "sensors": named,
+                    "conditions": values,
+                    "state": world.observation_state(skill),
+                    "observation": self.obs,
+                    "logits": pol.actor.forward(&self.obs),
+                }));
+            }
+        }
+        self.inner.control(m, action, world)
+    }
+}
+
+fn record_vectors<W: World>(
+    m: &Mission<W>,
+    policies: &[Option<Policy>],
+    of: ActionId,
+    o: &EvalOptions,
+    cap: usize,
+) -> Vec<Value> {
+    let max_steps = o.max_steps.unwrap_or(m.scenario.max_steps());
+    let mut rec = Recording {
+        inner: Learned::new(policies.iter().map(Option::as_ref).collect(), Pick::Greedy, 0),
+        of,
+        kept: Vec::new(),
+        cap,
+        episode: 0,
+        obs: Vec::new(),
+    };
+    for i in 0..MAX_VECTOR_EPISODES {
+        if rec.kept.len() >= cap || crate::interrupt::requested() {
+            break;
+        }
+        rec.episode = i;
+        run_episode(m, m.world(episode_seed(o.seed, i)), &mut rec, max_steps, &mut ());
+    }
+    rec.kept
+}
