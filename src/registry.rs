@@ -6,6 +6,7 @@
 
 use crate::analyze::{self, html::Replay, html::TreeNode, Analysis};
 use crate::compiled::Compiled;
+use crate::deploy::session::Session;
 use crate::deploy::{self, Bundle, VectorsIn};
 use crate::eval::{self, EvalOptions, Evaluation, OverRuns, Render};
 use crate::factory::{self, Of, Register, Registered, Registry, Use};
@@ -42,6 +43,13 @@ pub trait Driver: Registered + Send + Sync {
     ) -> Result<(Vec<TreeNode>, Vec<Replay>), String>;
     /// `btc run --btlog`: see [`eval::btlog`].
     fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>;
+    /// An episode stepped from outside (a bundle's parity check): see [`deploy::session::session`].
+    fn session(
+        &self,
+        c: &Compiled,
+        o: &EvalOptions,
+        episode: usize,
+    ) -> Result<Box<dyn Session>, String>;
     /// `btc export --bundle`: see [`deploy::bundle`].
     fn bundle(
         &self,
@@ -104,6 +112,15 @@ impl<W: World> Driver for Of<W> {
     fn btlog(&self, c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String> {
         self.admits(&c.program, Use::Run)?;
         eval::btlog::<W>(c, o)
+    }
+    fn session(
+        &self,
+        c: &Compiled,
+        o: &EvalOptions,
+        episode: usize,
+    ) -> Result<Box<dyn Session>, String> {
+        self.admits(&c.program, Use::Run)?;
+        deploy::session::session::<W>(c, o, episode)
     }
     fn bundle(
         &self,

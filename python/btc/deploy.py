@@ -6,6 +6,8 @@ its ONNX models in onnxruntime.
     enc = btc.deploy.Encoder.load("bundle/observation.json")
     obs = enc.encode(state)            # state: what the world's observation_state holds
     btc.deploy.check("bundle")         # raises BundleError on the first disagreement
+    tree = btc.deploy.load("bundle", sensors=read_sensors, skills={"eat": eat, ...}, state=read_state)
+    status, ran = tree.tick()          # one tick per control step; `ran`: (action, command) or None
 
 docs/deploy.md says what each file and field means."""
 
@@ -20,7 +22,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["BundleError", "Encoder", "evaluate", "check"]
+__all__ = ["BundleError", "Deployed", "Encoder", "evaluate", "check", "load"]
 
 
 class BundleError(Exception):
@@ -238,3 +240,195 @@ def check(bundle: os.PathLike | str, encoder: Optional[Encoder] = None, toleranc
             counts["vectors"] += 1
         counts["models"] += 1
     return counts
+
+
+class Deployed:
+    """A bundle's tree in BehaviorTree.CPP (behaviortreepy): see `load`."""
+
+    def __init__(self, bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=0):
+        import behaviortreepy as bt
+        import onnxruntime as ort
+
+        root = Path(bundle)
+        self.manifest = json.loads((root / "manifest.json").read_text())
+        conditions = json.loads((root / self.manifest["conditions"]).read_text())
+        self._exprs = {c["name"]: c["expr"] for c in conditions["conditions"]}
+        self._sensors, self._skills, self._observe, self._state = sensors, skills, observe, state
+        if pick not in ("greedy", "sample"):
+            raise ValueError("`pick` is `greedy` or `sample`")
+        self._pick, self._rng = pick, np.random.default_rng(seed)
+        self._learned = {}
+        for entry in self.manifest["learned"]:
+            session = ort.InferenceSession(str(root / entry["model"]), providers=["CPUExecutionProvider"])
+            self._learned[entry["action"]] = session
+        self.encoder = None
+        if self._learned and observe is None:
+            if state is None:
+                raise ValueError("learned actions need `observe` (the observation) or `state` (for the bundle's encoder)")
+            self.encoder = Encoder.load(root / self.manifest["observation"]["spec"])
+        self._frame: Dict[str, float] = {}
+        self.ran = None
+        self._bt = bt
+        factory = bt.BehaviorTreeFactory()
+        import xml.etree.ElementTree as ET
+
+        xml = (root / self.manifest["xml"]["metadata"]).read_text()
+        for node in ET.fromstring(xml).find("TreeNodesModel"):
+            name = node.get("ID")
+            if node.tag == "Condition":
+                factory.register_simple_condition(name, self._condition(name))
+            elif name in self._learned:
+                factory.register_simple_stateful_action(name, self._learned_node(name), self._learned_node(name))
+            else:
+                if name not in skills:
+                    raise ValueError(f"no skill given for action `{name}`")
+                factory.register_simple_stateful_action(name, self._skill_node(name), self._skill_node(name))
+        self.tree = factory.create_tree_from_text(xml)
+
+    def _condition(self, name):
+        expr = self._exprs[name]
+
+        def tick(node):
+            ok = evaluate(expr, self._frame) != 0.0
+            return self._bt.NodeStatus.SUCCESS if ok else self._bt.NodeStatus.FAILURE
+        return tick
+
+    def _learned_node(self, name):
+        session = self._learned[name]
+
+        def tick(node):
+            obs = self._observe(name) if self._observe is not None else self.encoder.encode(self._state(name))
+            logits = session.run(None, {"obs": np.asarray(obs, dtype=np.float32)[None, :]})[0][0].astype(np.float64)
+            if self._pick == "greedy":
+                choice = int(np.argmax(logits))
+            else:
+                p = np.exp(logits - logits.max())
+                choice = int(self._rng.choice(len(p), p=p / p.sum()))
+            self.ran = (name, ("primitive", choice))
+            return self._bt.NodeStatus.RUNNING
+        return tick
+
+    def _skill_node(self, name):
+        skill = self._skills[name]
+
+        def tick(node):
+            if skill():
+                self.ran = (name, ("skill", 0))
+                return self._bt.NodeStatus.RUNNING
+            return self._bt.NodeStatus.FAILURE
+        return tick
+
+    def tick(self):
+        """One tick from the root, the sensors read once at its start. Returns the root's status
+        (`success`, `failure`, `running`) and what ran: `(action, ("primitive", i))` for a learned
+        action (i an index into the manifest's `actions`), `(action, ("skill", 0))` for a scripted
+        one whose skill acted, or None."""
+        self._frame = dict(self._sensors())
+        self.ran = None
+        status = self.tree.tick_exactly_once()
+        names = {self._bt.NodeStatus.SUCCESS: "success", self._bt.NodeStatus.FAILURE: "failure",
+                 self._bt.NodeStatus.RUNNING: "running"}
+        return names[status], self.ran
+
+
+def load(bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=0) -> Deployed:
+    """The bundle's tree (`tree.xml`) in BehaviorTree.CPP, through behaviortreepy, loaded
+    unchanged. Every condition node evaluates its `conditions.json` expression over
+    `sensors()` (a mapping keyed `dist(fire)`, `attacked`, ..., read once per tick); every learned
+    node runs its ONNX model in onnxruntime on `observe(action)` (the observation vector), or on
+    the bundle's encoder of `state(action)` (what the world's observation_state holds), picks
+    the most probable action (`pick="greedy"`) or samples it (`"sample"`, from `seed`), and returns
+    RUNNING; every other action calls `skills[action]()`, which returns whether it acts (RUNNING)
+    or cannot (FAILURE). One `tick()` per control step."""
+    return Deployed(bundle, sensors, skills, observe, state, pick, seed)
+
+
+def parity(tree, bundle, scenario, episodes: int, seed: int, trace_lines, encoder: Optional[Encoder] = None):
+    """Drives `bundle` in BehaviorTree.CPP with btc's own world (`btc._native.session`: btc
+    supplies the sensors and the observation state and steps the world with the commands the
+    deployed tree chose) for `episodes` episodes of `scenario`, and compares every tick with
+    `trace_lines` (`btc run --greedy --trace` of the same episodes, parsed): the action that ran and
+    its control. Returns per-configuration figures measured on the deployed side (success,
+    completion, outcomes); raises BundleError at the first tick that differs."""
+    from . import _native
+    from .compiler import _program
+
+    p = _program(tree)
+    root = Path(bundle)
+    manifest = json.loads((root / "manifest.json").read_text())
+    keys = [s["sensor"] + (f"({s['arg']})" if "arg" in s else "")
+            for s in json.loads((root / manifest["conditions"]).read_text())["sensors"]]
+    by_episode: Dict[int, list] = {}
+    for line in trace_lines:
+        by_episode.setdefault(line["episode"], []).append(line)
+    learned = {e["action"] for e in manifest["learned"]}
+    success = outcome = completion = ticks = 0
+    scenario_arg = str(scenario) if isinstance(scenario, int) else os.fspath(scenario)
+    for ep in range(episodes):
+        world = _native.session(p._native, scenario_arg, seed, ep, None)
+        skills = {n: (lambda n=n: world.act(n)) for n in (a["name"] for a in p.actions) if n not in learned}
+        d = Deployed(root, sensors=lambda: zip(keys, world.sensors()), skills=skills,
+                     state=lambda n: json.loads(world.state(n)))
+        if encoder is not None:
+            d.encoder = encoder
+        lines = by_episode.get(ep, [])
+        for t in range(world.max_steps() + 1):
+            status, ran = d.tick()
+            ticks += 1
+            if t >= len(lines):
+                raise BundleError(f"episode {ep}: the deployed tree ran past btc's {len(lines)} ticks")
+            line = lines[t]
+            name, (kind, index) = ran if ran else (None, ("idle", 0))
+            control = world.control(kind, index)
+            if (name, control) != (line["action"], line["control"]) or status != line["root"]:
+                raise BundleError(f"episode {ep} tick {t}: BT.CPP ran {name} ({control}), root {status}; "
+                                  f"btc ran {line['action']} ({line['control']}), root {line['root']}")
+            if status == "success":
+                success += 1
+                completion += t
+                break
+            if t == world.max_steps():
+                break
+            world.step(kind, index)
+            if world.ended():
+                outcome += 1
+                break
+        if len(lines) != t + 1:
+            raise BundleError(f"episode {ep}: the deployed tree ended after {t + 1} ticks, btc after {len(lines)}")
+    return {"config": manifest["config"], "episodes": episodes, "ticks": ticks,
+            "success_pct": 100.0 * success / episodes, "death_pct": 100.0 * outcome / episodes,
+            "completion_steps_mean": completion / success if success else None}
+
+
+def _main(argv: Sequence[str]) -> int:
+    """`python deploy.py BUNDLE [--scale FIELD FACTOR]`: checks BUNDLE; with `--scale`, with an
+    encoder whose FIELD is scaled by FACTOR (a wrong encoder, which the check must refuse)."""
+    import copy
+    import sys
+
+    if not argv or len(argv) not in (1, 4) or (len(argv) == 4 and argv[1] != "--scale"):
+        print(_main.__doc__, file=sys.stderr)
+        return 2
+    root = Path(argv[0])
+    encoder = None
+    if len(argv) == 4:
+        manifest = json.loads((root / "manifest.json").read_text())
+        spec = copy.deepcopy(json.loads((root / manifest["observation"]["spec"]).read_text()))
+        field = next(f for f in spec["fields"] if f["name"] == argv[2])
+        key = next(k for k in ("scale", "distance_scale") if k in field)
+        field[key] *= float(argv[3])
+        encoder = Encoder(spec)
+    try:
+        counts = check(root, encoder)
+    except BundleError as e:
+        print(f"{root}: {e}")
+        return 1
+    print(f"{root}: {counts['files']} files, {counts['models']} models (onnx.checker full_check, "
+          f"metadata), {counts['vectors']} test vectors: observation, conditions and logits agree")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(_main(sys.argv[1:]))

@@ -424,6 +424,86 @@ fn analyze(
     Ok((json, html))
 }
 
+/// Episode `episode` of a tree's world in `scenario` (drawn as `btc run --seed SEED` draws it),
+/// stepped from Python: what a bundle's parity check drives a deployed tree with.
+#[pyfunction]
+#[pyo3(signature = (tree, scenario, seed, episode, max_steps))]
+fn session(
+    tree: &Tree,
+    scenario: String,
+    seed: u64,
+    episode: usize,
+    max_steps: Option<u32>,
+) -> PyResult<Session> {
+    let t = &tree.tree;
+    let o = eval_options(
+        t,
+        &scenario,
+        1,
+        seed,
+        "scripted",
+        max_steps,
+        Pick::Greedy,
+        None,
+    )?;
+    let driver = worlds().shared(&t.program).map_err(PyValueError::new_err)?;
+    let inner = driver
+        .session(t, &o, episode)
+        .map_err(PyValueError::new_err)?;
+    Ok(Session { inner })
+}
+
+/// A world's episode stepped from outside (`btc.deploy`'s parity check).
+#[pyclass(module = "btc._native", unsendable)]
+struct Session {
+    inner: Box<dyn btc::deploy::session::Session>,
+}
+
+fn command(kind: &str, index: usize) -> PyResult<btc::deploy::session::Command> {
+    use btc::deploy::session::Command;
+    match kind {
+        "skill" => Ok(Command::Skill),
+        "primitive" => Ok(Command::Primitive(index)),
+        "idle" => Ok(Command::Idle),
+        k => Err(PyValueError::new_err(format!(
+            "a command is `skill`, `primitive` or `idle`, not `{k}`"
+        ))),
+    }
+}
+
+#[pymethods]
+impl Session {
+    fn sensors(&self) -> Vec<f64> {
+        self.inner.sensors()
+    }
+    fn state(&self, action: &str) -> PyResult<String> {
+        let v = self.inner.state(action).map_err(PyValueError::new_err)?;
+        serde_json::to_string(&v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+    fn observe(&self, action: &str) -> PyResult<Vec<f32>> {
+        self.inner.observe(action).map_err(PyValueError::new_err)
+    }
+    fn act(&mut self, action: &str) -> PyResult<bool> {
+        self.inner.act(action).map_err(PyValueError::new_err)
+    }
+    #[pyo3(signature = (kind, index=0))]
+    fn control(&self, kind: &str, index: usize) -> PyResult<Option<String>> {
+        let c = command(kind, index)?;
+        self.inner.control(c).map_err(PyValueError::new_err)
+    }
+    #[pyo3(signature = (kind, index=0))]
+    fn step(&mut self, kind: &str, index: usize) -> PyResult<()> {
+        let c = command(kind, index)?;
+        self.inner.step(c).map_err(PyValueError::new_err)
+    }
+    fn ended(&self) -> bool {
+        self.inner.ended()
+    }
+    fn max_steps(&self) -> u32 {
+        self.inner.max_steps()
+    }
+}
+
 /// Environments of one learned action, stepped together in Rust: `step` writes every env's
 /// results into the caller's buffers. An env whose episode ended has already moved on to its
 /// next episode (its row of `obs` is that episode's first; `final_obs` holds where it ended).
@@ -708,6 +788,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(run_over_runs, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(session, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::register_world, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::world_names, m)?)?;
     Ok(())

@@ -25,7 +25,11 @@ pub fn slot_names(world: &Vocabulary) -> Vec<Value> {
 /// The text a vector's sensors are keyed by: `dist(fire)`, `attacked`.
 pub fn slot_key(slot: &Value) -> String {
     match slot.get("arg") {
-        Some(a) => format!("{}({})", slot["sensor"].as_str().unwrap_or(""), a.as_str().unwrap_or("")),
+        Some(a) => format!(
+            "{}({})",
+            slot["sensor"].as_str().unwrap_or(""),
+            a.as_str().unwrap_or("")
+        ),
         None => slot["sensor"].as_str().unwrap_or("").to_string(),
     }
 }
@@ -34,9 +38,7 @@ pub fn slot_key(slot: &Value) -> String {
 /// [...]}` with OP one of `not`, `neg`, `+`, `-`, `<`, `<=`, `>`, `>=`, `==`, `!=`, `and`, `or`.
 /// Truth values are 1 and 0, as btc evaluates them.
 pub fn expr_json(e: &Expr, slots: &[Value]) -> Value {
-    let op = |op: &str, args: Vec<&Expr>| {
-        json!({"op": op, "args": args.into_iter().map(|a| expr_json(a, slots)).collect::<Vec<_>>()})
-    };
+    let op = |op: &str, args: Vec<&Expr>| json!({"op": op, "args": args.into_iter().map(|a| expr_json(a, slots)).collect::<Vec<_>>()});
     match e {
         Expr::Const(v) => json!({ "const": v }),
         Expr::Read(s) => slots[s.0 as usize].clone(),

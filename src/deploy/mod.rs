@@ -5,6 +5,7 @@
 //! a manifest with every file's SHA-256. docs/deploy.md says what each holds.
 
 pub mod conditions;
+pub mod session;
 
 use crate::compiled::Compiled;
 use crate::emit::{btcpp_bound, Binding, Ports};
@@ -38,7 +39,10 @@ fn entries(action: &str) -> (String, String) {
 /// The observation layout's id, in the models' metadata and the manifest: the world's
 /// observation (its version and size) a policy was trained on.
 pub fn observation_layout(world: &crate::world::Vocabulary) -> String {
-    format!("{}/{}/{}", world.name, world.version, world.observation_size)
+    format!(
+        "{}/{}/{}",
+        world.name, world.version, world.observation_size
+    )
 }
 
 /// Where a bundle's test vectors are recorded.
@@ -100,7 +104,9 @@ where
         let (own, scenario) = match (vectors_in, training) {
             (VectorsIn::Training, Some(n)) => {
                 let file = o.places.training.get(&n).cloned().unwrap_or_else(|| {
-                    Err(format!("the scenario {n} of `{name}`'s learn block was not found"))
+                    Err(format!(
+                        "the scenario {n} of `{name}`'s learn block was not found"
+                    ))
                 })?;
                 let s = load_scenario::<W>(p.world, &file)?;
                 (Some(Mission::<W>::new(p, bt, s)?), json!(n))
@@ -116,7 +122,10 @@ where
         meta.extend([
             ("btc.world".to_string(), p.world.name.to_string()),
             ("btc.observation_layout".to_string(), layout.clone()),
-            ("btc.actions".to_string(), p.world.primitive_actions.join(",")),
+            (
+                "btc.actions".to_string(),
+                p.world.primitive_actions.join(","),
+            ),
         ]);
         let doc = format!(
             "btc actor of `{name}` ({config}): input `obs` [N, {}] float32 as the bundle's observation.json builds it, output `logits` [N, {}] over the actions in `btc.actions`",
@@ -266,7 +275,11 @@ fn record_vectors<W: World>(
 ) -> Vec<Value> {
     let max_steps = o.max_steps.unwrap_or(m.scenario.max_steps());
     let mut rec = Recording {
-        inner: Learned::new(policies.iter().map(Option::as_ref).collect(), Pick::Greedy, 0),
+        inner: Learned::new(
+            policies.iter().map(Option::as_ref).collect(),
+            Pick::Greedy,
+            0,
+        ),
         of,
         kept: Vec::new(),
         cap,
@@ -278,7 +291,13 @@ fn record_vectors<W: World>(
             break;
         }
         rec.episode = i;
-        run_episode(m, m.world(episode_seed(o.seed, i)), &mut rec, max_steps, &mut ());
+        run_episode(
+            m,
+            m.world(episode_seed(o.seed, i)),
+            &mut rec,
+            max_steps,
+            &mut (),
+        );
     }
     rec.kept
 }

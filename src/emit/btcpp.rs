@@ -181,7 +181,14 @@ pub fn btcpp_bound(
         Ports::InMetadata => &[],
     };
     let _ = writeln!(s, "  <BehaviorTree ID=\"{MAIN_TREE}\">");
-    write_subtree(&mut s, bt, p, bt.root, Shared::AsSubTrees(&shared), on_nodes)?;
+    write_subtree(
+        &mut s,
+        bt,
+        p,
+        bt.root,
+        Shared::AsSubTrees(&shared),
+        on_nodes,
+    )?;
     s.push_str("  </BehaviorTree>\n");
     for &n in &shared_order {
         let _ = writeln!(s, "  <BehaviorTree ID=\"Shared{}\">", shared[&n]);

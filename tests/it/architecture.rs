@@ -17,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["spec", "tick", "emit"],
     &["runtime"],
     &["eval"],
-    &["analyze", "rl"],
+    &["analyze", "deploy", "rl"],
     &["registry"],
 ];
 

@@ -141,11 +141,13 @@ impl Minecraft {
         let cells: Vec<Vec<&str>> = (-5..=5)
             .map(|dz| {
                 (-5..=5)
-                    .map(|dx| match self.arena.tile(Pos::new(a.pos.x + dx, a.pos.z + dz)) {
-                        Tile::Floor => "floor",
-                        Tile::Wall => "wall",
-                        Tile::Fire => "fire",
-                    })
+                    .map(
+                        |dx| match self.arena.tile(Pos::new(a.pos.x + dx, a.pos.z + dz)) {
+                            Tile::Floor => "floor",
+                            Tile::Wall => "wall",
+                            Tile::Fire => "fire",
+                        },
+                    )
                     .collect()
             })
             .collect();

@@ -375,10 +375,12 @@ impl Warehouse {
         let cells: Vec<Vec<&str>> = (-GRID..=GRID)
             .map(|dz| {
                 (-GRID..=GRID)
-                    .map(|dx| match self.layout.tile(Pos::new(r.pos.x + dx, r.pos.z + dz)) {
-                        Tile::Blocked => "blocked",
-                        _ => "floor",
-                    })
+                    .map(
+                        |dx| match self.layout.tile(Pos::new(r.pos.x + dx, r.pos.z + dz)) {
+                            Tile::Blocked => "blocked",
+                            _ => "floor",
+                        },
+                    )
                     .collect()
             })
             .collect();
