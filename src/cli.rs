@@ -819,12 +819,27 @@ fn export_bundle(args: BundleArgs, color: Paint) -> Result<ExitCode, Stop> {
     let (scenario, vectors_in) = match &args.scenario {
         Some(s) => (s.clone(), VectorsIn::Named),
         None => {
-            let first = p.learned.iter().find_map(|l| {
-                l.configs
-                    .iter()
-                    .find(|c| args.config.takes(&c.name))
-                    .and_then(|c| c.scenarios.first().copied())
-            });
+            // The configuration's first training scenario; for `scripted`, which records no
+            // vectors, any learn block's.
+            let first = p
+                .learned
+                .iter()
+                .find_map(|l| {
+                    l.configs
+                        .iter()
+                        .find(|c| args.config.takes(&c.name))
+                        .and_then(|c| c.scenarios.first().copied())
+                })
+                .or_else(|| {
+                    matches!(args.config, Configs::Scripted)
+                        .then(|| {
+                            p.learned
+                                .iter()
+                                .flat_map(|l| &l.configs)
+                                .find_map(|c| c.scenarios.first().copied())
+                        })
+                        .flatten()
+                });
             match first {
                 Some(n) => (ScenarioRef::Numbered(n), VectorsIn::Training),
                 None => {

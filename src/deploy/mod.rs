@@ -66,8 +66,12 @@ where
     W::Scenario: Sync,
 {
     let (p, bt) = (&c.program, &c.bt);
-    let Configs::One(config) = &o.configs else {
-        return Err("a bundle is the tree in one configuration: name it with `--config`".into());
+    let config = match &o.configs {
+        Configs::One(c) => c.as_str(),
+        Configs::Scripted => "scripted",
+        Configs::All => {
+            return Err("a bundle is the tree in one configuration: name it with `--config`".into())
+        }
     };
     let (mission, selected) = prepare_run::<W>(p, bt, o)?;
     let policies: Vec<Option<Policy>> = selected
@@ -99,7 +103,7 @@ where
         let name = &p.action(a).name;
         let training = p
             .learned(a)
-            .and_then(|l| l.configs.iter().find(|x| &x.name == config))
+            .and_then(|l| l.configs.iter().find(|x| x.name == config))
             .and_then(|x| x.scenarios.first().copied());
         let (own, scenario) = match (vectors_in, training) {
             (VectorsIn::Training, Some(n)) => {

@@ -1,0 +1,113 @@
+"""btc export --bundle and btc.deploy: the bundle checks (checksums, onnx.checker, metadata, test
+vectors through the encoder built from observation.json alone), and the deployed tree in
+BehaviorTree.CPP with onnxruntime decides what `btc run --greedy` decides on every tick."""
+
+import copy
+import json
+
+import pytest
+
+import btc
+import btc.deploy as deploy
+
+CONFIGS = ["scripted", "standard", "neg_reward", "end_episode", "nr_ee"]
+WORLDS = {"minecraft": ("trees/minecraft.bts", [1, 2], "health"), "warehouse": ("trees/warehouse.bts", [1, 2], "battery")}
+
+
+@pytest.fixture(scope="module")
+def bundles(repo, cli, tmp_path_factory):
+    """A bundle per world and configuration, as `btc export --bundle` writes it."""
+    root = tmp_path_factory.mktemp("bundles")
+    out = {}
+    for world, (tree, _, _) in WORLDS.items():
+        for config in CONFIGS:
+            d = root / f"{world}-{config}"
+            cli("export", tree, "--bundle", d, "--config", config, "--vectors", 64)
+            out[world, config] = d
+    return out
+
+
+@pytest.mark.parametrize("world", WORLDS)
+@pytest.mark.parametrize("config", CONFIGS)
+def test_a_bundle_checks(bundles, world, config):
+    counts = deploy.check(bundles[world, config])
+    learned = 0 if config == "scripted" else {"minecraft": 2, "warehouse": 1}[world]
+    assert counts["models"] == learned
+    assert counts["vectors"] == 64 * learned
+
+
+@pytest.mark.parametrize("world", WORLDS)
+def test_a_wrong_encoder_or_a_changed_file_is_refused(bundles, world, tmp_path):
+    d = bundles[world, "nr_ee"]
+    spec = json.loads((d / "observation.json").read_text())
+    field = WORLDS[world][2]
+    wrong = copy.deepcopy(spec)
+    next(f for f in wrong["fields"] if f["name"] == field)["scale"] *= 1.1
+    with pytest.raises(deploy.BundleError, match=f"field `{field}`"):
+        deploy.check(d, deploy.Encoder(wrong))
+    # One byte of a model changed: its checksum is not the manifest's.
+    copied = tmp_path / "copy"
+    import shutil
+
+    shutil.copytree(d, copied)
+    model = copied / json.loads((copied / "manifest.json").read_text())["learned"][0]["model"]
+    data = bytearray(model.read_bytes())
+    data[-1] ^= 1
+    model.write_bytes(bytes(data))
+    with pytest.raises(deploy.BundleError, match="SHA-256"):
+        deploy.check(copied)
+
+
+def test_the_ported_xml_is_refused_only_where_nodes_cannot_declare_ports(bundles):
+    """tree.xml loads unchanged in behaviortreepy (deploy.load builds it); tree.ports.xml carries
+    the binding as ports, which behaviortreepy's simple registrations cannot declare."""
+    import behaviortreepy as bt
+    import xml.etree.ElementTree as ET
+
+    d = bundles["minecraft", "nr_ee"]
+    ported = (d / "tree.ports.xml").read_text()
+    f = bt.BehaviorTreeFactory()
+    for node in ET.fromstring(ported).find("TreeNodesModel"):
+        if node.tag == "Condition":
+            f.register_simple_condition(node.get("ID"), lambda n: bt.NodeStatus.SUCCESS)
+        else:
+            f.register_simple_action(node.get("ID"), lambda n: bt.NodeStatus.SUCCESS)
+    with pytest.raises(Exception, match="model"):
+        f.create_tree_from_text(ported)
+    plain = (d / "tree.xml").read_text()
+    assert 'model="models/chase_cow.nr_ee.onnx"' in plain and "input_port" not in plain
+    assert '<chase_cow model="models/chase_cow.nr_ee.onnx" observation="{chase_cow_observation}"' in ported
+
+
+@pytest.mark.parametrize("world", WORLDS)
+@pytest.mark.parametrize("config", CONFIGS)
+def test_bt_cpp_and_onnxruntime_decide_what_btc_decides(repo, cli, bundles, tmp_path, world, config):
+    tree, scenarios, _ = WORLDS[world]
+    for scenario in scenarios:
+        trace = tmp_path / f"{scenario}.jsonl"
+        out = cli("run", tree, "--scenario", scenario, "--config", config, "--episodes", 100, "--seed", 3,
+                  "--greedy", "--trace", trace, "--format", "json")
+        lines = [json.loads(l) for l in trace.read_text().splitlines()]
+        got = deploy.parity(repo / tree, bundles[world, config], scenario, 100, 3, lines)
+        row = json.loads(out)["rows"][0]
+        # The same table: the deployed tree's episodes end as btc's do.
+        assert got["success_pct"] == pytest.approx(row["success_pct"], abs=1e-9)
+        assert got["death_pct"] == pytest.approx(row["death_pct"], abs=1e-9)
+        if row["completion_steps_mean"] is None:
+            assert got["completion_steps_mean"] is None
+        else:
+            assert got["completion_steps_mean"] == pytest.approx(row["completion_steps_mean"], abs=1e-3)
+
+
+@pytest.mark.parametrize("world", WORLDS)
+def test_a_wrong_encoder_decides_otherwise(repo, cli, bundles, tmp_path, world):
+    tree, scenarios, field = WORLDS[world]
+    d = bundles[world, "nr_ee"]
+    spec = json.loads((d / "observation.json").read_text())
+    next(f for f in spec["fields"] if f["name"] == field)["scale"] *= 1.1
+    scenario = scenarios[-1]
+    trace = tmp_path / "t.jsonl"
+    cli("run", tree, "--scenario", scenario, "--config", "nr_ee", "--episodes", 100, "--seed", 3, "--greedy", "--trace", trace)
+    lines = [json.loads(l) for l in trace.read_text().splitlines()]
+    with pytest.raises(deploy.BundleError, match="tick"):
+        deploy.parity(repo / tree, d, scenario, 100, 3, lines, deploy.Encoder(spec))
