@@ -873,12 +873,12 @@ fn export_bundle(args: BundleArgs, color: Paint) -> Result<ExitCode, Stop> {
     let paths: Vec<PathBuf> = b.files.iter().map(|(f, _)| args.bundle.join(f)).collect();
     let mut inputs = sources.clone();
     inputs.extend(read_by_run(p, options.places()));
+    let outs: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
+    outputs(&outs, &inputs)?;
     for dir in paths.iter().filter_map(|f| f.parent()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot make the folder `{}`: {e}", dir.display()))?;
     }
-    let outs: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
-    outputs(&outs, &inputs)?;
     for (path, (_, bytes)) in paths.iter().zip(&b.files) {
         btc::atomic_write(path, bytes)
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;

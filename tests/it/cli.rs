@@ -694,3 +694,121 @@ fn over_runs_needs_learned_configurations_of_two_runs_or_more() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn export_bundle_writes_what_its_manifest_lists() {
+    use sha2::{Digest, Sha256};
+    let dir = std::env::temp_dir().join(format!("btc-bundle-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (code, _, err) = btc(&[
+        "export",
+        "trees/minecraft.bts",
+        "--bundle",
+        dir.to_str().unwrap(),
+        "--config",
+        "nr_ee",
+        "--vectors",
+        "8",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["format"], "btc-bundle/1");
+    assert_eq!(manifest["config"], "nr_ee");
+    let mut listed = Vec::new();
+    for f in manifest["files"].as_array().unwrap() {
+        let path = f["path"].as_str().unwrap();
+        let bytes = std::fs::read(dir.join(path)).unwrap();
+        assert_eq!(bytes.len() as u64, f["bytes"].as_u64().unwrap(), "{path}");
+        let sum: String = Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        assert_eq!(sum, f["sha256"].as_str().unwrap(), "{path}");
+        listed.push(path.to_string());
+    }
+    assert_eq!(
+        listed,
+        [
+            "conditions.json",
+            "models/chase_cow.nr_ee.onnx",
+            "models/defeat_hostile.nr_ee.onnx",
+            "observation.json",
+            "tree.ports.xml",
+            "tree.xml",
+            "vectors/chase_cow.nr_ee.json",
+            "vectors/defeat_hostile.nr_ee.json",
+        ]
+    );
+    // Each action's vectors come from its own training scenario, 8 of them.
+    for (action, scenario) in [("chase_cow", 2), ("defeat_hostile", 1)] {
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("vectors/{action}.nr_ee.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(v["scenario"], scenario);
+        let vectors = v["vectors"].as_array().unwrap();
+        assert_eq!(vectors.len(), 8);
+        assert_eq!(vectors[0]["observation"].as_array().unwrap().len(), 137);
+        assert_eq!(vectors[0]["logits"].as_array().unwrap().len(), 6);
+    }
+    // The binding: in the model's metadata, and as ports in the second file.
+    let xml = std::fs::read_to_string(dir.join("tree.xml")).unwrap();
+    assert!(xml.contains(r#"<Metadata model="models/chase_cow.nr_ee.onnx"/>"#));
+    assert!(xml.contains(r#"<Metadata observation="chase_cow_observation"/>"#));
+    // The same bytes for the same seed.
+    let again = dir.join("again");
+    btc(&[
+        "export",
+        "trees/minecraft.bts",
+        "--bundle",
+        again.to_str().unwrap(),
+        "--config",
+        "nr_ee",
+        "--vectors",
+        "8",
+    ]);
+    for path in &listed {
+        assert_eq!(
+            std::fs::read(dir.join(path)).unwrap(),
+            std::fs::read(again.join(path)).unwrap(),
+            "{path}"
+        );
+    }
+    // One configuration per bundle, and the bundle never lands on a file the command reads.
+    let (code, _, err) = btc(&[
+        "export",
+        "trees/minecraft.bts",
+        "--bundle",
+        dir.to_str().unwrap(),
+        "--config",
+        "all",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("one configuration"), "{err}");
+    // A tree of its own named as a bundle file, in the bundle's folder: refused, nothing written.
+    let odd = dir.join("odd");
+    std::fs::create_dir_all(&odd).unwrap();
+    let actions = std::fs::canonicalize("actions/minecraft.bts").unwrap();
+    let tree = odd.join("manifest.json");
+    let text = format!(
+        "world minecraft\nuse \"{}\"\ngoal safe_from_fire\n",
+        actions.display()
+    );
+    std::fs::write(&tree, &text).unwrap();
+    let (code, _, err) = btc(&[
+        "export",
+        tree.to_str().unwrap(),
+        "--bundle",
+        odd.to_str().unwrap(),
+        "--config",
+        "scripted",
+        "--scenario",
+        "1",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("manifest.json"), "{err}");
+    assert_eq!(std::fs::read_to_string(&tree).unwrap(), text);
+    assert!(!odd.join("tree.xml").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
