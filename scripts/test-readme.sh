@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v dot >/dev/null || { apt-get update -qq && apt-get install -y -qq graphviz >/dev/null; }
 out=$(mktemp -d)
-made=(tour.bts tour.svg tree.svg tree.xml tour.html policies/tour)
+made=(tour.bts tour.svg tree.svg tree.xml tour.html tour-bundle policies/tour)
 for f in "${made[@]}"; do
     [ ! -e "$f" ] || { echo "FAIL: $f is in the way of the README's tour; move it" >&2; exit 1; }
 done
@@ -46,7 +46,7 @@ for b in "${blocks[@]}"; do
         exit 1
     fi
 done
-for f in tour.svg tree.svg tree.xml tour.html policies/tour/chase_cow.nr_ee.btp; do
+for f in tour.svg tree.svg tree.xml tour.html tour-bundle/manifest.json policies/tour/chase_cow.nr_ee.btp; do
     [ -s "$f" ] || { echo "FAIL: the README's commands made no $f" >&2; exit 1; }
 done
 echo "all $n README blocks ran"
