@@ -111,3 +111,42 @@ def test_a_wrong_encoder_decides_otherwise(repo, cli, bundles, tmp_path, world):
     lines = [json.loads(l) for l in trace.read_text().splitlines()]
     with pytest.raises(deploy.BundleError, match="tick"):
         deploy.parity(repo / tree, d, scenario, 100, 3, lines, deploy.Encoder(spec))
+
+
+
+def test_load_takes_btc_s_observation_or_samples_from_a_seed(repo, cli, bundles, tmp_path):
+    """`observe=` hands the learned nodes an observation built elsewhere (here btc's own): the
+    same decisions as the bundle's encoder of the state, and as `btc run --greedy`. With
+    `pick="sample"`, the same seed gives the same choices."""
+    from btc import _native
+
+    d = bundles["minecraft", "nr_ee"]
+    p = btc.compile(repo / "trees/minecraft.bts")
+    keys = [s["sensor"] + (f"({s['arg']})" if "arg" in s else "")
+            for s in json.loads((d / "conditions.json").read_text())["sensors"]]
+
+    def episode(how, pick="greedy", seed=0):
+        world = _native.session(p._native, "2", 3, 0, None)
+        skills = {a["name"]: (lambda n=a["name"]: world.act(n)) for a in p.actions if not a["learned"]}
+        given = {"observe": lambda n: world.observe(n)} if how == "observe" else {"state": lambda n: json.loads(world.state(n))}
+        tree = deploy.load(d, sensors=lambda: zip(keys, world.sensors()), skills=skills, pick=pick, seed=seed, **given)
+        ran = []
+        for _ in range(world.max_steps()):
+            status, r = tree.tick()
+            name, (kind, index) = r if r else (None, ("idle", 0))
+            ran.append((name, world.control(kind, index)))
+            if status == "success":
+                break
+            world.step(kind, index)
+            if world.ended():
+                break
+        return ran
+
+    trace = tmp_path / "t.jsonl"
+    cli("run", "trees/minecraft.bts", "--scenario", 2, "--config", "nr_ee", "--episodes", 1, "--seed", 3,
+        "--greedy", "--trace", trace)
+    want = [(l["action"], l["control"]) for l in map(json.loads, trace.read_text().splitlines())]
+    assert episode("observe") == episode("state") == want[:len(episode("state"))]
+    assert len(want) == len(episode("state"))
+    # (The trained chase is nearly certain of its moves: another seed may well sample the same.)
+    assert episode("state", pick="sample", seed=5) == episode("state", pick="sample", seed=5)
