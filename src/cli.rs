@@ -644,20 +644,48 @@ fn max_steps(arg: &str) -> Result<u32, String> {
     btc::options::check_max_steps(n)
 }
 
-impl RunArgs {
+/// The episodes a command runs, as its flags name them: what `run`, `analyze` and `export` share.
+struct Episodes<'a> {
+    file: &'a Path,
+    scenario: &'a ScenarioRef,
+    episodes: usize,
+    seed: u64,
+    config: &'a Configs,
+    max_steps: Option<u32>,
+    policies: Option<PathBuf>,
+    pick: Pick,
+}
+
+impl Episodes<'_> {
     /// The run the flags ask for, with every file it reads found once, here.
-    fn options(&self, p: &Program) -> Result<EvalOptions, String> {
-        let places = project::places(&self.file, p, &self.scenario, self.policies.clone())?;
+    fn options(self, p: &Program) -> Result<EvalOptions, String> {
+        let places = project::places(self.file, p, self.scenario, self.policies)?;
         Ok(EvalOptions::new(places)
             .episodes(self.episodes as i64)?
             .seed(self.seed)
             .configs(self.config.clone())
             .max_steps(self.max_steps)?
-            .pick(if self.greedy {
+            .pick(self.pick))
+    }
+}
+
+impl RunArgs {
+    fn options(&self, p: &Program) -> Result<EvalOptions, String> {
+        Episodes {
+            file: &self.file,
+            scenario: &self.scenario,
+            episodes: self.episodes,
+            seed: self.seed,
+            config: &self.config,
+            max_steps: self.max_steps,
+            policies: self.policies.clone(),
+            pick: if self.greedy {
                 Pick::Greedy
             } else {
                 Pick::Sample
-            }))
+            },
+        }
+        .options(p)
     }
 }
 
@@ -758,21 +786,19 @@ fn analyze(args: AnalyzeArgs, color: Paint) -> Result<ExitCode, Stop> {
         return Ok(ExitCode::FAILURE);
     };
     let p = &tree.program;
-    let options = RunArgs {
-        file: args.file.clone(),
-        scenario: args.scenario.clone(),
+    let options = Episodes {
+        file: &args.file,
+        scenario: &args.scenario,
         episodes: args.episodes,
         seed: args.seed,
-        config: args.config.clone(),
+        config: &args.config,
         max_steps: args.max_steps,
-        format: TableFormat::Text,
-        trace: None,
-        render: false,
-        btlog: None,
-        html: None,
         policies: args.policies.clone(),
-        greedy: args.greedy,
-        over_runs: false,
+        pick: if args.greedy {
+            Pick::Greedy
+        } else {
+            Pick::Sample
+        },
     }
     .options(p)?;
     if let Some(out) = &args.output {
@@ -850,21 +876,15 @@ fn export_bundle(args: BundleArgs, color: Paint) -> Result<ExitCode, Stop> {
             }
         }
     };
-    let options = RunArgs {
-        file: args.file.clone(),
-        scenario,
+    let options = Episodes {
+        file: &args.file,
+        scenario: &scenario,
         episodes: 1000,
         seed: args.seed,
-        config: args.config.clone(),
+        config: &args.config,
         max_steps: None,
-        format: TableFormat::Text,
-        trace: None,
-        render: false,
-        btlog: None,
-        html: None,
         policies: args.policies.clone(),
-        greedy: true,
-        over_runs: false,
+        pick: Pick::Greedy,
     }
     .options(p)?;
     let b = Worlds::embedded()

@@ -17,6 +17,8 @@ pub use report::{analysis_md, analysis_text};
 
 use crate::compiled::Compiled;
 use crate::eval::{nth_episode, prepare_run, EvalOptions};
+use crate::runtime::policy::Policy;
+use crate::runtime::Mission;
 use crate::world::{Scenario, World};
 use counts::{Collect, EpisodeWatch, Keys};
 use rayon::prelude::*;
@@ -73,19 +75,7 @@ where
             }
         }
         configs.push(all.analysis(p, bt, config, o.scenario(), &keys));
-        for &i in replay.iter().filter(|&&i| i < o.episodes) {
-            let mut r = html::Recorder::new(&mission, &keys);
-            let ep = nth_episode(
-                &mission,
-                pols.as_deref(),
-                o.pick,
-                o.seed,
-                i,
-                max_steps,
-                &mut r,
-            );
-            replays.push(r.finish(config, i, &ep));
-        }
+        replays.extend(record(&mission, &keys, config, pols.as_deref(), o, replay)?);
     }
     let analysis = Analysis {
         world: p.world.name.to_string(),
@@ -112,25 +102,30 @@ where
 {
     let (p, bt) = (&c.program, &c.bt);
     let (mission, selected) = prepare_run::<W>(p, bt, o)?;
-    let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     let keys = Keys::new(&mission.tree);
     let (config, pols) = (&selected.configs[0], &selected.policies[0]);
+    let replays = record(&mission, &keys, config, pols.as_deref(), o, episodes)?;
+    Ok((html::tree_nodes(p, &mission.tree, &keys), replays))
+}
+
+/// Episodes `episodes` of `config` (with its `policies`) recorded for the page.
+fn record<W: World>(
+    mission: &Mission<W>,
+    keys: &Keys,
+    config: &str,
+    policies: Option<&[Option<Policy>]>,
+    o: &EvalOptions,
+    episodes: &[usize],
+) -> Result<Vec<html::Replay>, String> {
+    let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
     let mut replays = Vec::new();
     for &i in episodes.iter().filter(|&&i| i < o.episodes) {
-        let mut r = html::Recorder::new(&mission, &keys);
-        let ep = nth_episode(
-            &mission,
-            pols.as_deref(),
-            o.pick,
-            o.seed,
-            i,
-            max_steps,
-            &mut r,
-        );
+        let mut r = html::Recorder::new(mission, keys);
+        let ep = nth_episode(mission, policies, o.pick, o.seed, i, max_steps, &mut r);
         if crate::interrupt::requested() {
             return Err(crate::interrupt::MESSAGE.to_string());
         }
         replays.push(r.finish(config, i, &ep));
     }
-    Ok((html::tree_nodes(p, &mission.tree, &keys), replays))
+    Ok(replays)
 }

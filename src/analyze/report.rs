@@ -1,6 +1,6 @@
 //! An analysis as text and as Markdown, and the `learn` block it proposes.
 
-use super::counts::{Analysis, ConfigAnalysis, Endings, Figures};
+use super::counts::{Analysis, ConfigAnalysis, Endings, Figures, ViolationFigures};
 use crate::ir::{ActionId, Program};
 use crate::options::ScenarioRef;
 use std::fmt::Write;
@@ -119,11 +119,6 @@ fn config_text(s: &mut String, a: &Analysis, c: &ConfigAnalysis) {
     } else {
         s.push_str("\nACC violations, by the action that began them\n");
         for v in &c.violations {
-            let repair: Vec<String> = v
-                .repair
-                .iter()
-                .map(|r| format!("{} {}", r.action.as_deref().unwrap_or("(none)"), r.ticks))
-                .collect();
             let _ = writeln!(
                 s,
                 "  {} broke {}: {} times in {} episodes, {} ticks; repair (ticks): {}",
@@ -132,11 +127,7 @@ fn config_text(s: &mut String, a: &Analysis, c: &ConfigAnalysis) {
                 v.count,
                 v.episodes,
                 v.ticks,
-                if repair.is_empty() {
-                    "-".into()
-                } else {
-                    repair.join(", ")
-                }
+                repair(v)
             );
         }
     }
@@ -189,6 +180,16 @@ fn config_text(s: &mut String, a: &Analysis, c: &ConfigAnalysis) {
     );
 }
 
+/// What ran while the violations lasted: `ACTION TICKS, …` (`(none)`: no action ran).
+fn repair(v: &ViolationFigures) -> String {
+    let parts: Vec<String> = v
+        .repair
+        .iter()
+        .map(|r| format!("{} {}", r.action.as_deref().unwrap_or("(none)"), r.ticks))
+        .collect();
+    list(&parts)
+}
+
 fn list(xs: &[String]) -> String {
     if xs.is_empty() {
         "-".into()
@@ -232,11 +233,6 @@ pub fn analysis_md(a: &Analysis) -> String {
         if !c.violations.is_empty() {
             s.push_str("\n| action | ACC | episodes | count | ticks | repair (ticks) |\n|---|---|---:|---:|---:|---|\n");
             for v in &c.violations {
-                let repair: Vec<String> = v
-                    .repair
-                    .iter()
-                    .map(|r| format!("{} {}", r.action.as_deref().unwrap_or("(none)"), r.ticks))
-                    .collect();
                 let _ = writeln!(
                     s,
                     "| `{}` | `{}` | {} | {} | {} | {} |",
@@ -245,7 +241,7 @@ pub fn analysis_md(a: &Analysis) -> String {
                     v.episodes,
                     v.count,
                     v.ticks,
-                    repair.join(", ")
+                    repair(v)
                 );
             }
         }

@@ -2,6 +2,7 @@
 //! paper's trees where the issue says what the analysis must name, the paper's undo loop in a
 //! scenario of its own, and the command as users run it.
 
+use super::cli::btc;
 use super::worlds::line_world;
 use btc::analyze::{Analysis, ConfigAnalysis, Figures};
 use btc::eval::EvalOptions;
@@ -362,18 +363,6 @@ fn a_shared_action_is_counted_per_occurrence() {
     assert_eq!(first.figures, gather.figures);
     assert_eq!(second.figures, Figures::default());
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-fn btc(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_btc"))
-        .args(args)
-        .output()
-        .expect("btc runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 use std::process::Command;
 
-fn btc(args: &[&str]) -> (i32, String, String) {
+pub(crate) fn btc(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_btc"))
         .args(args)
         .output()
