@@ -191,10 +191,19 @@ def check(bundle: os.PathLike | str, encoder: Optional[Encoder] = None, toleranc
     observation.json) gives the recorded observation, and onnxruntime the recorded logits and the
     same most probable action, within `tolerance`. Raises BundleError at the first disagreement;
     returns counts of what it checked."""
+    try:
+        return _check(Path(bundle), encoder, tolerance)
+    except BundleError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
+        # A file missing, not JSON, or without a field the format has: named, not a traceback.
+        raise BundleError(f"{bundle}: not a bundle btc wrote ({type(e).__name__}: {e})") from e
+
+
+def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str, Any]:
     import onnx
     import onnxruntime as ort
 
-    root = Path(bundle)
     manifest = json.loads((root / "manifest.json").read_text())
     if manifest.get("format") != "btc-bundle/1":
         raise BundleError(f"{root}: not a btc-bundle/1 manifest")

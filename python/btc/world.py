@@ -140,6 +140,18 @@ class World:
     def render(self) -> str:
         return ""
 
+    def backdrop(self) -> List[Dict[str, Any]]:
+        """What stays put through an episode, drawn in the HTML replay (`btc analyze --format
+        html`) under `shapes()`: a list of `{"kind": "rect" or "circle", "x", "y", "w", "h",
+        "fill", "label"}` in the world's own units (a circle is round (x, y), of diameter w;
+        `w` and `h` default to 1, `label` is optional)."""
+        return []
+
+    def shapes(self) -> List[Dict[str, Any]]:
+        """What moves, as `backdrop()`'s shapes, each tick of the replay; the agent's shape
+        labelled `"agent"`, whose place the replay shows."""
+        return []
+
     def status(self) -> str:
         return ""
 

@@ -147,5 +147,13 @@ class Corridor(btc.World):
     def status(self):
         return f"pos={self.pos} cleaner={self.cleaner}"
 
+    def backdrop(self):
+        floor = [{"kind": "rect", "x": x, "y": 0, "fill": "#eee"} for x in range(self.length + 1)]
+        return floor + [{"kind": "rect", "x": self.door, "y": -1, "h": 3, "fill": "#963"}]
+
+    def shapes(self):
+        return [{"kind": "circle", "x": self.cleaner + 0.5, "y": 0.5, "w": 0.8, "fill": "#d00"},
+                {"kind": "rect", "x": self.pos, "y": 0, "fill": "#14f", "label": "agent"}]
+
 
 btc.register_world(Corridor)

@@ -5,8 +5,8 @@
 
 use crate::{raise, WORLDS};
 use btc::world::{
-    Act, Nouns, OutcomeSpec, Param, RewardSpec, Scenario, ScenarioError, SensorSpec, Sign,
-    SkillRef, SkillSpec, Ty, Vocabulary, World,
+    Act, Nouns, OutcomeSpec, Param, RewardSpec, Scenario, ScenarioError, SensorSpec, Shape,
+    ShapeKind, Sign, SkillRef, SkillSpec, Ty, Vocabulary, World,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -372,7 +372,59 @@ pub struct PyLayout {
     reg: &'static Registered,
 }
 
+/// A shape as a Python world's `backdrop()` and `shapes()` give it.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DrawnShape {
+    kind: ShapeKind,
+    x: f64,
+    y: f64,
+    #[serde(default = "one")]
+    w: f64,
+    #[serde(default = "one")]
+    h: f64,
+    fill: String,
+    #[serde(default)]
+    label: Option<String>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
 impl PyWorld {
+    /// The shapes `method` (`backdrop` or `shapes`) returns: a list of dicts, each a shape.
+    fn drawn(&self, py: Python<'_>, method: &str, out: &mut Vec<Shape>) -> PyResult<()> {
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (self.obj.call_method0(py, method)?,))?
+            .extract()?;
+        let shapes: Vec<DrawnShape> = serde_json::from_str(&text).map_err(|e| {
+            PyValueError::new_err(format!(
+                "world `{}`: `{method}()` must return a list of shapes, each {{\"kind\": \"rect\" or \"circle\", \"x\", \"y\", \"w\", \"h\", \"fill\", \"label\"}}: {e}",
+                self.reg.vocab.name
+            ))
+        })?;
+        for s in shapes {
+            if ![s.x, s.y, s.w, s.h].iter().all(|v| v.is_finite()) {
+                return Err(PyValueError::new_err(format!(
+                    "world `{}`: `{method}()` gave a shape at a place that is not a finite number",
+                    self.reg.vocab.name
+                )));
+            }
+            out.push(Shape {
+                kind: s.kind,
+                x: s.x,
+                y: s.y,
+                w: s.w,
+                h: s.h,
+                fill: s.fill.into(),
+                label: s.label.map(Into::into),
+            });
+        }
+        Ok(())
+    }
+
     /// Reads the sensors, the outcome and the reward terms after a reset or a step.
     fn read(&mut self, py: Python<'_>) -> PyResult<()> {
         let v = self.reg.vocab;
@@ -572,6 +624,12 @@ impl World for PyWorld {
     }
     fn render(&self) -> String {
         with_gil(|py| self.obj.call_method0(py, "render")?.extract(py))
+    }
+    fn backdrop(&self, out: &mut Vec<Shape>) {
+        with_gil(|py| self.drawn(py, "backdrop", out))
+    }
+    fn shapes(&self, out: &mut Vec<Shape>) {
+        with_gil(|py| self.drawn(py, "shapes", out))
     }
     fn status(&self) -> String {
         with_gil(|py| self.obj.call_method0(py, "status")?.extract(py))

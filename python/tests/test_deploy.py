@@ -150,3 +150,17 @@ def test_load_takes_btc_s_observation_or_samples_from_a_seed(repo, cli, bundles,
     assert len(want) == len(episode("state"))
     # (The trained chase is nearly certain of its moves: another seed may well sample the same.)
     assert episode("state", pick="sample", seed=5) == episode("state", pick="sample", seed=5)
+
+
+def test_a_folder_that_is_not_a_bundle_is_named(tmp_path, bundles):
+    with pytest.raises(deploy.BundleError, match="not a bundle"):
+        deploy.check(tmp_path)
+    import shutil
+
+    d = tmp_path / "b"
+    shutil.copytree(bundles["warehouse", "nr_ee"], d)
+    manifest = json.loads((d / "manifest.json").read_text())
+    del manifest["learned"][0]["vectors"]
+    (d / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(deploy.BundleError, match="not a bundle"):
+        deploy.check(d)

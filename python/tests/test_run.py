@@ -169,3 +169,14 @@ def test_analyze_a_python_world(repo, corridor):
     ran = sum(x["ticks"] for x in c["actions"])
     assert 0 < ran <= c["ticks"]
     assert a == btc.analyze(p, 1, episodes=20), "the same seed, the same figures"
+
+
+def test_a_python_world_draws_itself_in_the_replay(repo, corridor):
+    p = btc.compile(repo / "python/examples/corridor.bts")
+    page = btc.analyze_html(p, 1, episodes=3, replay=[1])
+    data = json.loads(page[page.index('id="data">') + 10:page.index("</script>", page.index('id="data">'))])
+    (replay,) = data["replays"]
+    assert any(s["fill"] == "#963" for s in replay["backdrop"]), "the door"
+    agents = [next(s for s in t["shapes"] if s.get("label") == "agent") for t in replay["ticks"]]
+    assert agents and all(s["kind"] == "rect" for s in agents)
+    assert len({s["x"] for s in agents}) > 1, "the robot moves"

@@ -14,6 +14,7 @@ pub use vocab::{
     Vocabulary, MAX_PRIMITIVE_ACTIONS,
 };
 
+use std::borrow::Cow;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -503,12 +504,12 @@ pub struct Shape {
     pub w: f64,
     pub h: f64,
     /// A CSS colour.
-    pub fill: &'static str,
+    pub fill: Cow<'static, str>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub label: Option<&'static str>,
+    pub label: Option<Cow<'static, str>>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ShapeKind {
     Rect,
@@ -527,7 +528,7 @@ impl Shape {
             y: y as f64,
             w: 1.0,
             h: 1.0,
-            fill,
+            fill: Cow::Borrowed(fill),
             label: None,
         }
     }
@@ -540,13 +541,13 @@ impl Shape {
             y: y as f64 + 0.5,
             w: 0.8,
             h: 0.8,
-            fill,
+            fill: Cow::Borrowed(fill),
             label: None,
         }
     }
 
     pub fn labelled(mut self, label: &'static str) -> Shape {
-        self.label = Some(label);
+        self.label = Some(Cow::Borrowed(label));
         self
     }
 }
