@@ -243,8 +243,8 @@ struct AnalyzeArgs {
     greedy: bool,
     #[arg(long, value_enum, default_value_t = AnalyzeFormat::Text)]
     format: AnalyzeFormat,
-    /// The episodes the HTML report replays (of each configuration).
-    #[arg(long, value_name = "EPISODE", num_args = 1.., default_value = "0")]
+    /// The episodes the HTML report replays, of each configuration (default: 0).
+    #[arg(long, value_name = "EPISODE", num_args = 1..)]
     replay: Vec<usize>,
     /// Write the report here (atomically) instead of to standard output.
     #[arg(short, long, value_name = "FILE")]
@@ -806,9 +806,15 @@ fn analyze(args: AnalyzeArgs, color: Paint) -> Result<ExitCode, Stop> {
         inputs.extend(read_by_run(p, options.places()));
         outputs(&[out], &inputs)?;
     }
-    let replay: &[usize] = match args.format {
-        AnalyzeFormat::Html => &args.replay,
-        _ => &[],
+    let replay: &[usize] = match (args.format, args.replay.as_slice()) {
+        (AnalyzeFormat::Html, []) => &[0],
+        (AnalyzeFormat::Html, r) => r,
+        (_, []) => &[],
+        (_, _) => {
+            return Err(Stop::Error(
+                "`--replay` names episodes for the HTML report: add `--format html`".into(),
+            ))
+        }
     };
     if replay.len() > MAX_REPLAYS {
         return Err(Stop::Error(format!(

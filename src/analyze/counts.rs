@@ -413,7 +413,7 @@ pub(crate) struct Collect {
 }
 
 impl Collect {
-    pub(crate) fn new<W: World>(p: &Program, _m: &Mission<W>) -> Collect {
+    pub(crate) fn new(p: &Program) -> Collect {
         Collect {
             actions: vec![Figures::default(); p.actions.len()],
             nodes: BTreeMap::new(),
@@ -467,14 +467,14 @@ impl Collect {
         self,
         p: &Program,
         bt: &Bt,
+        tree: &FlatTree,
         config: &str,
         scenario: &ScenarioRef,
         keys: &Keys,
     ) -> ConfigAnalysis {
         let action = |a: ActionId| p.action(a).name.clone();
         let cond = |c: CondId| p.cond(c).name.clone();
-        let tree = crate::tick::FlatTree::new(bt);
-        let report_nodes = keys.len(&tree);
+        let report_nodes = keys.len(tree);
         let node_action = |node: usize| -> Option<ActionId> {
             match &keys.unfolded {
                 Some(u) => u.get(node).and_then(|&(n, _)| tree.action_at(n)),

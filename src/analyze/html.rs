@@ -5,7 +5,7 @@
 use super::counts::{Analysis, Keys};
 use crate::eval::{Episode, Watch};
 use crate::ir::Program;
-use crate::runtime::{Decision, Mission, Run, Stepped};
+use crate::runtime::{Decision, Mission, Run};
 use crate::tick::{FlatTree, NodeKind, Status};
 use crate::world::{Shape, World};
 use serde::Serialize;
@@ -169,8 +169,6 @@ impl<W: World> Watch<W> for Recorder<'_, W> {
             shapes,
         });
     }
-
-    fn stepped(&mut self, _run: &Run<W>, _t: u32, _s: Stepped) {}
 }
 
 /// The page's data: the analysis (absent for `btc run --html`) and the replays.

@@ -44,7 +44,7 @@ where
     let mut configs = Vec::new();
     let mut replays = Vec::new();
     for (config, pols) in selected.configs.iter().zip(&selected.policies) {
-        let mut all = Collect::new(p, &mission);
+        let mut all = Collect::new(p);
         for start in (0..o.episodes).step_by(CHUNK) {
             let range = start..(start + CHUNK).min(o.episodes);
             let watched: Vec<EpisodeWatch<W>> = range
@@ -74,7 +74,7 @@ where
                 all.add(w);
             }
         }
-        configs.push(all.analysis(p, bt, config, o.scenario(), &keys));
+        configs.push(all.analysis(p, bt, &mission.tree, config, o.scenario(), &keys));
         replays.extend(record(&mission, &keys, config, pols.as_deref(), o, replay)?);
     }
     let analysis = Analysis {

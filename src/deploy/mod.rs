@@ -99,7 +99,7 @@ where
     let mut files: Vec<(String, Vec<u8>)> = Vec::new();
     let mut bindings = Vec::new();
     let mut learned_entries = Vec::new();
-    for (k, &(a, pol)) in learned.iter().enumerate() {
+    for &(a, pol) in &learned {
         let name = &p.action(a).name;
         let training = p
             .learned(a)
@@ -140,7 +140,6 @@ where
             model.clone(),
             onnx::model(&pol.actor, "actor", "obs", "logits", &doc, &meta),
         ));
-        let _ = k;
         if vs.is_empty() {
             return Err(format!(
                 "`{name}` never ran in {MAX_VECTOR_EPISODES} episodes of this scenario, so the bundle would have no test vectors for it; pick a scenario in which it runs with `--scenario`"
@@ -234,6 +233,8 @@ struct Recording<'p> {
     cap: usize,
     episode: usize,
     obs: Vec<f32>,
+    /// The sensor slots' names, as the vectors key them.
+    slot_keys: Vec<String>,
 }
 
 impl<W: World> Controller<W> for Recording<'_> {
@@ -244,11 +245,9 @@ impl<W: World> Controller<W> for Recording<'_> {
                 self.obs.resize(m.world.observation_size, 0.0);
                 world.observe(skill, &mut self.obs);
                 let sensors = world.sensors();
-                let slots = conditions::slot_names(m.world);
-                let named: serde_json::Map<String, Value> = slots
-                    .iter()
+                let named: serde_json::Map<String, Value> = (self.slot_keys.iter())
                     .zip(sensors)
-                    .map(|(s, v)| (conditions::slot_key(s), json!(v)))
+                    .map(|(k, v)| (k.clone(), json!(v)))
                     .collect();
                 let values: serde_json::Map<String, Value> = m
                     .condition_names
@@ -289,6 +288,9 @@ fn record_vectors<W: World>(
         cap,
         episode: 0,
         obs: Vec::new(),
+        slot_keys: (conditions::slot_names(m.world).iter())
+            .map(conditions::slot_key)
+            .collect(),
     };
     for i in 0..MAX_VECTOR_EPISODES {
         if rec.kept.len() >= cap || crate::interrupt::requested() {

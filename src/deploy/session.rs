@@ -43,14 +43,14 @@ pub trait Session {
     fn max_steps(&self) -> u32;
 }
 
-struct Stepped<W: World> {
+struct Steered<W: World> {
     mission: Mission<W>,
     world: W,
     pending: Option<W::Control>,
     max_steps: u32,
 }
 
-impl<W: World> Stepped<W> {
+impl<W: World> Steered<W> {
     fn action(&self, name: &str) -> Result<ActionId, String> {
         (self.mission.action_names.iter().position(|n| n == name))
             .map(|i| ActionId(i as u32))
@@ -73,7 +73,7 @@ impl<W: World> Stepped<W> {
     }
 }
 
-impl<W: World> Session for Stepped<W> {
+impl<W: World> Session for Steered<W> {
     fn sensors(&self) -> Vec<f64> {
         self.world.sensors().to_vec()
     }
@@ -135,7 +135,7 @@ where
     let max_steps = o
         .max_steps
         .unwrap_or(crate::world::Scenario::max_steps(&mission.scenario));
-    Ok(Box::new(Stepped {
+    Ok(Box::new(Steered {
         mission,
         world,
         pending: None,

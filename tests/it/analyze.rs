@@ -465,6 +465,18 @@ fn the_html_report_is_one_file_that_fetches_nothing() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("episodes 0 to 4"), "{err}");
+    // Episodes to replay go with the HTML report only: elsewhere they are refused, not ignored.
+    let (code, _, err) = btc(&[
+        "analyze",
+        "--scenario",
+        "2",
+        "--episodes",
+        "5",
+        "--replay",
+        "1",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--format html"), "{err}");
     // `btc run --html` writes the replay alone, of the trace's first episode.
     let alone = dir.join("replay.html");
     let (code, _, err) = btc(&[
