@@ -45,9 +45,9 @@ fn run() -> Result<(), String> {
     let missions = cfg
         .scenarios
         .iter()
-        .map(|&n| {
+        .map(|n| {
             let world = &btc::world::minecraft::VOCABULARY;
-            let scenario = btc::project::numbered_scenario::<Minecraft>(tree, world, n)?;
+            let scenario = btc::project::training_scenario::<Minecraft>(tree, world, n)?;
             Mission::new(&p, &bt, scenario)
         })
         .collect::<Result<Vec<Mission<Minecraft>>, String>>()?;

@@ -134,6 +134,10 @@ struct RunArgs {
     /// the same episodes, and summarise each figure over the runs: mean, 95% interval, range.
     #[arg(long, conflicts_with_all = ["trace", "render", "btlog", "html"])]
     over_runs: bool,
+    /// With `--over-runs`: take training runs 0 to K-1 (as `btc train --restarts K` leaves them),
+    /// whatever the learn block's `restarts`.
+    #[arg(long, requires = "over_runs", value_name = "K")]
+    restarts: Option<u32>,
 }
 
 /// `btc train`'s flags, read by the `btc-train` helper (in `btc` itself they are parsed only to
@@ -569,8 +573,8 @@ fn same_place(a: &Path, b: &Path) -> bool {
 fn learn_scenarios(tree: &Path, p: &Program) -> Vec<PathBuf> {
     p.learned
         .iter()
-        .flat_map(|l| l.configs.iter().flat_map(|c| c.scenarios.iter().copied()))
-        .filter_map(|n| project::scenario_path(tree, p.world.name, &ScenarioRef::Numbered(n)).ok())
+        .flat_map(|l| l.configs.iter().flat_map(|c| c.scenarios.iter()))
+        .filter_map(|n| project::training_path(tree, p.world.name, n).ok())
         .collect()
 }
 
@@ -702,7 +706,7 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
             )));
         }
     }
-    let options = args.options(p)?;
+    let options = args.options(p)?.runs(args.restarts)?;
     if args.over_runs {
         let r = Worlds::embedded()
             .of(p)?
@@ -860,7 +864,7 @@ fn export_bundle(args: BundleArgs, color: Paint) -> Result<ExitCode, Stop> {
                     l.configs
                         .iter()
                         .find(|c| args.config.takes(&c.name))
-                        .and_then(|c| c.scenarios.first().copied())
+                        .and_then(|c| c.scenarios.first())
                 })
                 .or_else(|| {
                     matches!(args.config, Configs::Scripted)
@@ -868,12 +872,12 @@ fn export_bundle(args: BundleArgs, color: Paint) -> Result<ExitCode, Stop> {
                             p.learned
                                 .iter()
                                 .flat_map(|l| &l.configs)
-                                .find_map(|c| c.scenarios.first().copied())
+                                .find_map(|c| c.scenarios.first())
                         })
                         .flatten()
                 });
             match first {
-                Some(n) => (ScenarioRef::Numbered(n), VectorsIn::Training),
+                Some(n) => (ScenarioRef::from(n), VectorsIn::Training),
                 None => {
                     return Err(Stop::Error(
                         "no learn block names a scenario for this configuration: give the test vectors' one with `--scenario`".into(),

@@ -2,6 +2,7 @@
 //! Everything after the checker (chaining, ACCs, specs, ticking) works on this, never on the AST.
 
 use crate::source::Span;
+pub use crate::world::TrainingScenario;
 use crate::world::{SkillRef, Slot, Vocabulary};
 use serde::Serialize;
 
@@ -145,9 +146,9 @@ pub struct RlConfig {
     /// `m_damage` and `m_death`): not in Definition 6, all 0 unless set.
     pub world_rewards: Vec<f64>,
     pub end_on_acc: bool,
-    /// The scenarios the action trains in (`scenario = N` or `[N, M]`; empty: none given). With
-    /// several, each training world draws one from its seed.
-    pub scenarios: Vec<u32>,
+    /// The scenarios the action trains in (`scenario = N`, `"FILE"` or a list of them; empty: none
+    /// given). With several, each training world draws one from its seed.
+    pub scenarios: Vec<TrainingScenario>,
     pub max_steps: u32,
     pub timesteps: u64,
     /// Training runs from different seeds; the one with the best mean training reward is kept.

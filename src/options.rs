@@ -92,6 +92,16 @@ impl ScenarioRef {
     }
 }
 
+/// A learn block's training scenario, as a command would name it.
+impl From<&crate::world::TrainingScenario> for ScenarioRef {
+    fn from(s: &crate::world::TrainingScenario) -> ScenarioRef {
+        match s {
+            crate::world::TrainingScenario::Numbered(n) => ScenarioRef::Numbered(*n),
+            crate::world::TrainingScenario::File { path, .. } => ScenarioRef::File(path.clone()),
+        }
+    }
+}
+
 impl std::str::FromStr for ScenarioRef {
     type Err = std::convert::Infallible;
     fn from_str(arg: &str) -> Result<ScenarioRef, Self::Err> {
@@ -144,9 +154,9 @@ pub struct Places {
     pub scenario: ScenarioRef,
     /// The file that scenario is.
     pub scenario_file: PathBuf,
-    /// Each learn block's `scenario = N`, by N: the file its policies were trained in, or why
-    /// there is none.
-    pub training: BTreeMap<u32, Result<PathBuf, String>>,
+    /// Each learn block's training scenario: the file its policies were trained in, or why there
+    /// is none.
+    pub training: BTreeMap<crate::world::TrainingScenario, Result<PathBuf, String>>,
     /// The folder of trained policies.
     pub policies: PathBuf,
     /// How a hint names retraining this tree's policies into that folder.
@@ -182,6 +192,8 @@ pub struct EvalOptions {
     /// Step limit per episode (default: the scenario's).
     pub(crate) max_steps: Option<u32>,
     pub(crate) pick: Pick,
+    /// How many training runs `--over-runs` evaluates (`None`: the learn block's `restarts`).
+    pub(crate) runs: Option<u32>,
 }
 
 impl EvalOptions {
@@ -195,6 +207,7 @@ impl EvalOptions {
             configs: Configs::All,
             max_steps: None,
             pick: Pick::Sample,
+            runs: None,
         }
     }
 
@@ -223,6 +236,19 @@ impl EvalOptions {
     pub fn pick(mut self, pick: Pick) -> EvalOptions {
         self.pick = pick;
         self
+    }
+
+    /// The training runs an evaluation over runs takes, `ACTION.CONFIG.r0..rK-1.btp`, whatever the
+    /// learn block's `restarts` (as `btc train --restarts K` trains them): 2 to 100 (`None`: the
+    /// learn block's).
+    pub fn runs(mut self, k: Option<u32>) -> Result<EvalOptions, String> {
+        if let Some(k) = k.filter(|k| !(2..=100).contains(k)) {
+            return Err(format!(
+                "--restarts {k}: an evaluation over runs takes 2 to 100 training runs"
+            ));
+        }
+        self.runs = k;
+        Ok(self)
     }
 
     pub fn episode_count(&self) -> usize {

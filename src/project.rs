@@ -5,9 +5,10 @@
 
 use crate::diag::{Diag, Diags};
 use crate::ir::Program;
+use crate::ir::TrainingScenario;
 use crate::load::Loaded;
 use crate::options::{Places, Retrain, ScenarioRef};
-use crate::syntax::ast::{Item, Setting, Value};
+use crate::syntax::ast::{Item, ListItem, Setting, Value};
 use crate::world::{load_scenario, Vocabulary, World};
 use std::path::{Path, PathBuf};
 
@@ -41,17 +42,23 @@ pub fn scenario_path(tree: &Path, world: &str, arg: &ScenarioRef) -> Result<Path
         .ok_or_else(|| format!("no scenario {n}: looked for scenarios/{world}/{file} and scenarios/{file} in `{}` and in the working directory", Path::new(".").join(&project).display()))
 }
 
-/// Scenario `n` of a tree of world `world` (a learn block's `scenario = n`), found as
-/// [`scenario_path`] finds it.
-pub fn numbered_scenario<W: World>(
+/// Where a learn block's training scenario is: a number as [`scenario_path`] finds it, a file
+/// where the checker resolved it.
+pub fn training_path(tree: &Path, world: &str, s: &TrainingScenario) -> Result<PathBuf, String> {
+    match s {
+        TrainingScenario::Numbered(n) => scenario_path(tree, world, &ScenarioRef::Numbered(*n)),
+        TrainingScenario::File { path, .. } => Ok(path.clone()),
+    }
+}
+
+/// A learn block's training scenario of a tree of world `world`, found as [`training_path`]
+/// finds it.
+pub fn training_scenario<W: World>(
     tree: &Path,
     world: &'static Vocabulary,
-    n: u32,
+    s: &TrainingScenario,
 ) -> Result<W::Scenario, String> {
-    load_scenario::<W>(
-        world,
-        &scenario_path(tree, world.name, &ScenarioRef::Numbered(n))?,
-    )
+    load_scenario::<W>(world, &training_path(tree, world.name, s)?)
 }
 
 /// Where a tree's policies live unless told otherwise: `policies/<tree name>` in its project
@@ -66,7 +73,7 @@ pub fn default_policy_dir(tree: &Path) -> PathBuf {
 }
 
 /// The files a run of `tree` (checked into `p`) reads, found once: `scenario` as
-/// [`scenario_path`] finds it, each learn block's `scenario = N` the same way, and the folder of
+/// [`scenario_path`] finds it, each learn block's scenarios as [`training_path`] does, and the folder of
 /// policies (`None`: [`default_policy_dir`]).
 pub fn places(
     tree: &Path,
@@ -78,11 +85,8 @@ pub fn places(
     let training = p
         .learned
         .iter()
-        .flat_map(|l| l.configs.iter().flat_map(|c| c.scenarios.iter().copied()))
-        .map(|n| {
-            let file = scenario_path(tree, p.world.name, &ScenarioRef::Numbered(n));
-            (n, file)
-        })
+        .flat_map(|l| l.configs.iter().flat_map(|c| c.scenarios.iter()))
+        .map(|s| (s.clone(), training_path(tree, p.world.name, s)))
         .collect();
     let default = default_policy_dir(tree);
     let policies = policies.unwrap_or_else(|| default.clone());
@@ -99,8 +103,8 @@ pub fn places(
     })
 }
 
-/// Every `scenario = N` of the tree's `learn` blocks names a scenario that is there (E0087 at the
-/// setting where it does not): training would otherwise fail later, without a place.
+/// Every scenario of the tree's `learn` blocks is there (E0087 at the setting's number or file
+/// where it is not): training would otherwise fail later, without a place.
 pub fn check_learn_scenarios(tree: &Path, loaded: &Loaded, world: &str, diags: &mut Diags) {
     let mut settings: Vec<&Setting> = Vec::new();
     for (_, ast) in &loaded.files {
@@ -113,23 +117,41 @@ pub fn check_learn_scenarios(tree: &Path, loaded: &Loaded, world: &str, diags: &
     }
     for s in settings.into_iter().filter(|s| s.key.name == "scenario") {
         let listed = match &s.value {
-            Value::Number(n) => vec![(*n, s.value_span)],
-            Value::Numbers(ns) => ns.clone(),
+            Value::Number(n) => vec![(ListItem::Number(*n), s.value_span)],
+            Value::Str(f) => vec![(ListItem::Str(f.clone()), s.value_span)],
+            Value::List(items) => items.clone(),
             _ => continue,
         };
-        for (n, span) in listed {
-            // Not a scenario number: the checker has said so (E0081).
-            if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) {
-                continue;
-            }
-            if let Err(why) = scenario_path(tree, world, &ScenarioRef::Numbered(n as u32)) {
-                diags.push(
-                    Diag::error("E0087", span, format!("there is no scenario {n}"))
-                        .label("training would look for this scenario")
-                        .hint(format!(
-                            "{why}; add the scenario file, or name one that is there"
-                        )),
-                );
+        for (item, span) in listed {
+            match item {
+                // Not a scenario number: the checker has said so (E0081).
+                ListItem::Number(n) if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) => {}
+                ListItem::Number(n) => {
+                    if let Err(why) = scenario_path(tree, world, &ScenarioRef::Numbered(n as u32)) {
+                        diags.push(
+                            Diag::error("E0087", span, format!("there is no scenario {n}"))
+                                .label("training would look for this scenario")
+                                .hint(format!(
+                                    "{why}; add the scenario file, or name one that is there"
+                                )),
+                        );
+                    }
+                }
+                ListItem::Str(f) if f.trim().is_empty() => {}
+                ListItem::Str(f) => {
+                    let folder = loaded.sources.get(span.file).path.parent();
+                    let path = folder.unwrap_or(Path::new("")).join(&f);
+                    if !path.is_file() {
+                        diags.push(
+                            Diag::error("E0087", span, format!("there is no scenario file `{f}`"))
+                                .label("training would read this file")
+                                .hint(format!(
+                                    "looked for `{}` (a scenario file is named relative to the tree file's folder); add it, or name one that is there",
+                                    path.display()
+                                )),
+                        );
+                    }
+                }
             }
         }
     }

@@ -3,7 +3,7 @@
 
 use crate::acc::AccTables;
 use crate::chain::Bt;
-use crate::ir::{CondId, PpoParams, Program};
+use crate::ir::{CondId, PpoParams, Program, TrainingScenario};
 use serde::Serialize;
 
 #[derive(Debug, Serialize)]
@@ -12,27 +12,27 @@ pub struct Specs {
     pub specs: Vec<RlSpec>,
 }
 
-/// An action's training scenarios as its spec writes them: one number as `2` (as specs were
-/// before lists), several as `[1, 2]`.
+/// An action's training scenarios as its spec writes them: one as `2` or `"band.ron"` (as specs
+/// were before lists), several as `[1, 2]` or `[2, "band.ron"]`.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 #[serde(untagged)]
 pub enum Scenarios {
-    One(u32),
-    List(Vec<u32>),
+    One(TrainingScenario),
+    List(Vec<TrainingScenario>),
 }
 
 impl Scenarios {
-    pub fn numbers(&self) -> &[u32] {
+    pub fn listed(&self) -> &[TrainingScenario] {
         match self {
             Scenarios::One(n) => std::slice::from_ref(n),
             Scenarios::List(ns) => ns,
         }
     }
 
-    pub fn of(ns: &[u32]) -> Option<Scenarios> {
+    pub fn of(ns: &[TrainingScenario]) -> Option<Scenarios> {
         match ns {
             [] => None,
-            [n] => Some(Scenarios::One(*n)),
+            [n] => Some(Scenarios::One(n.clone())),
             _ => Some(Scenarios::List(ns.to_vec())),
         }
     }

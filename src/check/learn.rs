@@ -23,8 +23,11 @@ impl<'a> Cx<'a> {
         let mut learned: Vec<Learned> = Vec::new();
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for block in blocks {
+            // Scenario files are named relative to the file the block is in, as `use` paths are.
+            let folder = self.loaded.sources.get(block.span.file).path.parent();
+            let folder = folder.unwrap_or(std::path::Path::new("")).to_path_buf();
             let mut base = RlConfig::defaults("default", self.vocab);
-            let checked = settings::check(self.vocab, &block.settings, self.diags);
+            let checked = settings::check(self.vocab, &folder, &block.settings, self.diags);
             ok &= checked.ok;
             settings::apply(&mut base, &checked.assigns);
             let (shaping, fine) = self.shaping(&block.settings);
@@ -60,7 +63,7 @@ impl<'a> Cx<'a> {
                 }
                 config_names.insert(&c.name.name, c.name.span);
                 // Checked once, here, for every action the configuration applies to.
-                let checked = settings::check(self.vocab, &c.settings, self.diags);
+                let checked = settings::check(self.vocab, &folder, &c.settings, self.diags);
                 ok &= checked.ok;
                 let (shaping, fine) = self.shaping(&c.settings);
                 ok &= fine;
@@ -105,7 +108,7 @@ impl<'a> Cx<'a> {
                     continue;
                 };
                 let mut per_action = base.clone();
-                let checked = settings::check(self.vocab, &la.settings, self.diags);
+                let checked = settings::check(self.vocab, &folder, &la.settings, self.diags);
                 ok &= checked.ok;
                 settings::apply(&mut per_action, &checked.assigns);
                 let (shaping, fine) = self.shaping(&la.settings);

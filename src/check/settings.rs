@@ -3,11 +3,12 @@
 //! number of configurations without failing.
 
 use crate::diag::{did_you_mean, Diag, Diags};
-use crate::ir::RlConfig;
+use crate::ir::{RlConfig, TrainingScenario};
 use crate::source::Span;
-use crate::syntax::ast::{Setting, Settings, Value};
+use crate::syntax::ast::{ListItem, Setting, Settings, Value};
 use crate::world::{Sign, Vocabulary};
 use std::collections::HashMap;
+use std::path::Path;
 
 /// Where a setting is written: in the block itself, or inside its `ppo { }`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -30,7 +31,7 @@ enum Set {
         fn(&Setting) -> Result<f64, Box<Diag>>,
         fn(&mut RlConfig, f64),
     ),
-    /// `scenario`: one scenario's number, or a list of them.
+    /// `scenario`: one scenario's number or file, or a list of them.
     Scenarios,
 }
 
@@ -143,7 +144,7 @@ const KEYS: &[Key] = &[
 pub(super) enum Assign {
     Field(fn(&mut RlConfig, f64), f64),
     /// The scenarios an action trains in, in the order written.
-    Scenarios(Vec<u32>),
+    Scenarios(Vec<TrainingScenario>),
     /// The weight of the world's reward term of this index.
     WorldReward(usize, f64),
 }
@@ -156,8 +157,9 @@ pub(super) struct Checked {
 }
 
 /// Checks one scope's settings (the block's, an action's, a configuration's): unknown keys,
-/// values of the wrong type or range, and a key given twice.
-pub(super) fn check(world: &Vocabulary, s: &Settings, diags: &mut Diags) -> Checked {
+/// values of the wrong type or range, and a key given twice. A scenario file is named relative
+/// to `folder`, the folder of the tree file the settings are written in.
+pub(super) fn check(world: &Vocabulary, folder: &Path, s: &Settings, diags: &mut Diags) -> Checked {
     let mut out = Checked {
         assigns: Vec::new(),
         ok: true,
@@ -175,7 +177,7 @@ pub(super) fn check(world: &Vocabulary, s: &Settings, diags: &mut Diags) -> Chec
             continue;
         }
         seen.insert((&setting.key.name, section), setting.key.span);
-        match assign(world, setting, section) {
+        match assign(world, folder, setting, section) {
             Ok(a) => out.assigns.push(a),
             Err(d) => {
                 diags.push(*d);
@@ -197,12 +199,17 @@ pub(super) fn apply(cfg: &mut RlConfig, assigns: &[Assign]) {
     }
 }
 
-fn assign(world: &Vocabulary, s: &Setting, section: Section) -> Result<Assign, Box<Diag>> {
+fn assign(
+    world: &Vocabulary,
+    folder: &Path,
+    s: &Setting,
+    section: Section,
+) -> Result<Assign, Box<Diag>> {
     let name = s.key.name.as_str();
     if let Some(k) = KEYS.iter().find(|k| k.name == name && k.section == section) {
         return match k.set {
             Set::Number(read, write) => Ok(Assign::Field(write, read(s)?)),
-            Set::Scenarios => scenarios(s).map(Assign::Scenarios),
+            Set::Scenarios => scenarios(folder, s).map(Assign::Scenarios),
         };
     }
     if let Some((i, term)) = world.reward(name).filter(|_| section == Section::Rl) {
@@ -294,14 +301,25 @@ fn whole<const LO: u32>(s: &Setting) -> Result<f64, Box<Diag>> {
     Ok(v)
 }
 
-/// `scenario = N` or `scenario = [N, M, ...]`: whole numbers from 1, none twice.
-fn scenarios(s: &Setting) -> Result<Vec<u32>, Box<Diag>> {
+/// `scenario = N`, `scenario = "FILE"` or a list of them: whole numbers from 1 and paths that are
+/// not empty, none twice.
+fn scenarios(folder: &Path, s: &Setting) -> Result<Vec<TrainingScenario>, Box<Diag>> {
     let listed = match &s.value {
-        Value::Numbers(ns) => ns.clone(),
-        _ => return Ok(vec![whole::<1>(s)? as u32]),
+        Value::List(items) => items.clone(),
+        Value::Str(f) => vec![(ListItem::Str(f.clone()), s.value_span)],
+        _ => {
+            let n = number(s).map_err(|_| {
+                bad(
+                    s,
+                    "expected a scenario: a number or a quoted file".into(),
+                    "write `scenario = 2`, `scenario = \"band.ron\"` or a list, `scenario = [2, \"band.ron\"]`",
+                )
+            })?;
+            vec![(ListItem::Number(n), s.value_span)]
+        }
     };
-    let mut out: Vec<u32> = Vec::with_capacity(listed.len());
-    for (n, span) in listed {
+    let mut out: Vec<TrainingScenario> = Vec::with_capacity(listed.len());
+    for (item, span) in listed {
         let at = |msg: String, hint: &str| {
             Box::new(
                 Diag::error("E0081", span, format!("invalid value for `{}`", s.key.name))
@@ -310,19 +328,32 @@ fn scenarios(s: &Setting) -> Result<Vec<u32>, Box<Diag>> {
                     .hint(hint.to_string()),
             )
         };
-        if n.fract() != 0.0 || !(1.0..=4e9).contains(&n) {
+        let scenario = match item {
+            ListItem::Number(n) if n.fract() != 0.0 || !(1.0..=4e9).contains(&n) => {
+                return Err(at(
+                    "expected a scenario's number, a whole number >= 1".into(),
+                    "scenarios are numbered from 1",
+                ))
+            }
+            ListItem::Number(n) => TrainingScenario::Numbered(n as u32),
+            ListItem::Str(f) if f.trim().is_empty() => {
+                return Err(at(
+                    "expected a scenario file's path".into(),
+                    "name a RON file, relative to this tree file's folder",
+                ))
+            }
+            ListItem::Str(f) => TrainingScenario::File {
+                path: folder.join(&f),
+                written: f,
+            },
+        };
+        if out.contains(&scenario) {
             return Err(at(
-                "expected a scenario's number, a whole number >= 1".into(),
-                "scenarios are numbered from 1",
-            ));
-        }
-        if out.contains(&(n as u32)) {
-            return Err(at(
-                format!("scenario {n} is listed twice"),
+                format!("scenario {scenario} is listed twice"),
                 "each scenario is listed once; training draws from the list evenly",
             ));
         }
-        out.push(n as u32);
+        out.push(scenario);
     }
     Ok(out)
 }

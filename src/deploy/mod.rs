@@ -104,10 +104,10 @@ where
         let training = p
             .learned(a)
             .and_then(|l| l.configs.iter().find(|x| x.name == config))
-            .and_then(|x| x.scenarios.first().copied());
+            .and_then(|x| x.scenarios.first());
         let (own, scenario) = match (vectors_in, training) {
             (VectorsIn::Training, Some(n)) => {
-                let file = o.places.training.get(&n).cloned().unwrap_or_else(|| {
+                let file = o.places.training.get(n).cloned().unwrap_or_else(|| {
                     Err(format!(
                         "the scenario {n} of `{name}`'s learn block was not found"
                     ))

@@ -37,7 +37,7 @@ pub(super) fn load_policies<W: World>(
 ) -> Result<Selected, String> {
     let dir = places.policies.as_path();
     let specs = crate::spec::specs(p, bt).specs;
-    let mut training: HashMap<u32, W::Scenario> = HashMap::new();
+    let mut training: HashMap<crate::ir::TrainingScenario, W::Scenario> = HashMap::new();
     let mut names: Vec<String> = Vec::new();
     for s in &specs {
         if !names.contains(&s.config) {
@@ -87,16 +87,18 @@ pub(super) fn load_policies<W: World>(
             let scenario = match &s.scenario {
                 Some(ns) => {
                     let mut contents = Vec::new();
-                    for &n in ns.numbers() {
-                        if let Entry::Vacant(slot) = training.entry(n) {
-                            let file = match places.training.get(&n) {
+                    for n in ns.listed() {
+                        if let Entry::Vacant(slot) = training.entry(n.clone()) {
+                            let file = match places.training.get(n) {
                                 Some(Ok(file)) => file,
                                 Some(Err(e)) => return Err(e.clone()),
-                                None => return Err(format!("no scenario {n} was looked for")),
+                                None => {
+                                    return Err(format!("training scenario {n} was not looked for"))
+                                }
                             };
                             slot.insert(load_scenario::<W>(p.world, file)?);
                         }
-                        contents.push(training[&n].contents());
+                        contents.push(training[n].contents());
                     }
                     Some(policy::training_contents(&contents))
                 }

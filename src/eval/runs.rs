@@ -54,7 +54,7 @@ pub struct OverRuns {
 }
 
 /// Evaluates every training run of each learned configuration `o` selects (every restart the
-/// learn block trains: `restarts` must be 2 or more) on the same episodes.
+/// learn block trains, `restarts` of 2 or more, or the runs `o` names) on the same episodes.
 pub fn evaluate_over_runs<W: World>(c: &Compiled, o: &EvalOptions) -> Result<OverRuns, String>
 where
     W::Scenario: Sync,
@@ -89,13 +89,14 @@ where
             .filter(|s| s.config == config)
             .map(|s| s.restarts)
             .collect();
-        let runs = match restarts.first() {
+        let runs = match (o.runs, restarts.first()) {
             // An unknown configuration: the policy loader says so, with the tree's names.
-            None => 0,
-            Some(&k) if restarts.iter().all(|&r| r == k) => k,
-            Some(_) => {
+            (_, None) => 0,
+            (Some(k), Some(_)) => k,
+            (None, Some(&k)) if restarts.iter().all(|&r| r == k) => k,
+            (None, Some(_)) => {
                 return Err(format!(
-                    "the learned actions of `{config}` train different numbers of runs (restarts): set one `restarts` for the configuration"
+                    "the learned actions of `{config}` train different numbers of runs (restarts): set one `restarts` for the configuration, or name how many runs to take with `--restarts K`"
                 ))
             }
         };

@@ -575,12 +575,12 @@ where
         )?],
         (None, []) => {
             return Err(format!(
-                "the learn block gives `{action}` no `scenario = N` to train in: name a scenario"
+                "the learn block gives `{action}` no `scenario = N` (or `\"FILE\"`) to train in: name a scenario"
             ))
         }
         (None, ns) => ns
             .iter()
-            .map(|&n| crate::project::numbered_scenario::<W>(tree, p.world, n))
+            .map(|n| crate::project::training_scenario::<W>(tree, p.world, n))
             .collect::<Result<_, _>>()?,
     };
     let missions = scenarios

@@ -119,10 +119,17 @@ impl Expr {
 #[derive(Debug)]
 pub enum Value {
     Number(f64),
-    /// `[1, 2]`, each number with its place.
-    Numbers(Vec<(f64, Span)>),
+    /// `[1, "band.ron"]`, each item with its place.
+    List(Vec<(ListItem, Span)>),
     Bool(bool),
     Ident(String),
+    Str(String),
+}
+
+/// An item of a list value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ListItem {
+    Number(f64),
     Str(String),
 }
 

@@ -187,7 +187,7 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::ident => "a name",
         Rule::string => "a quoted path",
         Rule::number | Rule::signed_number => "a number",
-        Rule::number_list => "a list of numbers `[1, 2]`",
+        Rule::list => "a list `[1, 2]`",
         Rule::boolean => "`true` or `false`",
         Rule::item => "an item (`world`, `use`, `condition`, `action`, `goal`, `learn`)",
         Rule::world_decl => "`world`",
@@ -480,9 +480,16 @@ impl Cx {
         let value_span = self.span(&v);
         let value = match v.as_rule() {
             Rule::signed_number => Value::Number(number(v.as_str())),
-            Rule::number_list => Value::Numbers(
+            Rule::list => Value::List(
                 v.into_inner()
-                    .map(|n| (number(n.as_str()), self.span(&n)))
+                    .map(|item| {
+                        let span = self.span(&item);
+                        let s = item.as_str();
+                        match item.as_rule() {
+                            Rule::signed_number => (ListItem::Number(number(s)), span),
+                            _ => (ListItem::Str(s[1..s.len() - 1].to_string()), span),
+                        }
+                    })
                     .collect(),
             ),
             Rule::boolean => Value::Bool(v.as_str() == "true"),

@@ -6,9 +6,11 @@
 
 pub mod grid;
 pub mod minecraft;
+mod training_scenario;
 pub mod vocab;
 pub mod warehouse;
 
+pub use training_scenario::TrainingScenario;
 pub use vocab::{
     Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef, SkillSpec, Slot, Ty,
     Vocabulary, MAX_PRIMITIVE_ACTIONS,

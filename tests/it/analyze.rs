@@ -6,6 +6,7 @@ use super::cli::btc;
 use super::worlds::line_world;
 use btc::analyze::{Analysis, ConfigAnalysis, Figures};
 use btc::eval::EvalOptions;
+use btc::ir::TrainingScenario;
 use btc::options::{Configs, ScenarioRef};
 use btc::{Compiled, Worlds};
 use std::path::{Path, PathBuf};
@@ -236,7 +237,7 @@ fn the_minecraft_analysis_names_the_paper_s_actions_and_their_acc() {
 }
 
 /// Each configuration of `action`'s learn block: its name, scenarios, m_acc and end_on_acc.
-fn learned(p: &btc::ir::Program, action: &str) -> Vec<(String, Vec<u32>, f64, bool)> {
+fn learned(p: &btc::ir::Program, action: &str) -> Vec<(String, Vec<TrainingScenario>, f64, bool)> {
     let a = p.action_by_name(action).unwrap();
     p.learned(a)
         .unwrap()

@@ -103,8 +103,18 @@ fn minecraft_specs_cover_table_4() {
         .specs
         .iter()
         .all(|r| r.reward.m_p == 1000.0 && r.reward.m_t == -0.1));
-    assert_eq!(s.specs[0].scenario, Some(btc::spec::Scenarios::One(1)));
-    assert_eq!(s.specs[4].scenario, Some(btc::spec::Scenarios::One(2)));
+    assert_eq!(
+        s.specs[0].scenario,
+        Some(btc::spec::Scenarios::One(
+            btc::ir::TrainingScenario::Numbered(1)
+        ))
+    );
+    assert_eq!(
+        s.specs[4].scenario,
+        Some(btc::spec::Scenarios::One(
+            btc::ir::TrainingScenario::Numbered(2)
+        ))
+    );
     assert_eq!(s.specs[4].termination.max_steps, 2500);
 }
 

@@ -320,7 +320,10 @@ fn shipped_policies_match_the_tree() {
     // `btc run --scenario 1` works on a fresh clone: every configuration's policies load.
     let (p, bt) = minecraft();
     for spec in btc::spec::specs(&p, &bt).specs {
-        let arena = scenario(spec.scenario.as_ref().unwrap().numbers()[0]);
+        let arena = match spec.scenario.as_ref().unwrap().listed() {
+            [btc::ir::TrainingScenario::Numbered(n)] => scenario(*n),
+            other => panic!("minecraft's actions train in one numbered scenario, not {other:?}"),
+        };
         policy::load_for(
             &policy::policy_path(Path::new("policies/minecraft"), &spec.action, &spec.config),
             &spec,

@@ -577,22 +577,12 @@ fn an_action_trains_across_a_list_of_scenarios() {
     ok(train(&tree, &["--out", out.to_str().unwrap()]));
     assert!(out.join("defeat_hostile.standard.btp").exists());
     for scenario in ["1", "2"] {
-        let run = ok({
-            let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
-            c.arg("run")
-                .arg(&tree)
-                .args([
-                    "--scenario",
-                    scenario,
-                    "--config",
-                    "standard",
-                    "--episodes",
-                    "2",
-                ])
-                .arg("--policies")
-                .arg(&out);
-            c
-        });
+        let run = run_standard(&tree, &out, scenario);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
         assert!(String::from_utf8_lossy(&run.stdout).contains("standard"));
     }
     // A list of one scenario is another spec, so another fingerprint: the policy is refused.
@@ -600,14 +590,86 @@ fn an_action_trains_across_a_list_of_scenarios() {
         .unwrap()
         .replace("[1, 2]", "[1]");
     std::fs::write(&tree, text).unwrap();
-    let refused = Command::new(env!("CARGO_BIN_EXE_btc"))
+    assert!(!run_standard(&tree, &out, "1").status.success());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `btc run TREE --scenario S --config standard --episodes 2 --policies OUT`.
+fn run_standard(tree: &Path, out: &Path, scenario: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_btc"))
         .arg("run")
-        .arg(&tree)
-        .args(["--scenario", "1", "--config", "standard", "--episodes", "2"])
+        .arg(tree)
+        .args([
+            "--scenario",
+            scenario,
+            "--config",
+            "standard",
+            "--episodes",
+            "2",
+        ])
         .arg("--policies")
-        .arg(&out)
+        .arg(out)
         .output()
-        .unwrap();
+        .unwrap()
+}
+
+/// `scenario = [2, "arena.ron"]`: a file in the list is named relative to the tree file, the plan
+/// and the spec show it as written, training draws worlds from it, and the policy is bound to its
+/// contents: an edit of the file (not of the tree) refuses the policy.
+#[test]
+fn a_scenario_file_in_the_list_trains_and_binds_the_policy_to_its_contents() {
+    let dir = temp("scenario-file");
+    let actions = std::fs::canonicalize("actions/minecraft.bts").unwrap();
+    let tree = dir.join("work/file.bts");
+    std::fs::create_dir_all(tree.parent().unwrap()).unwrap();
+    let arena = dir.join("work/arena.ron");
+    std::fs::copy("tests/data/scenarios/fire-between.ron", &arena).unwrap();
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\nuse \"{}\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n\
+             learn {{\n  action chase_cow {{ scenario = [2, \"arena.ron\"]  max_steps = 100 }}\n  timesteps = 256\n\
+             ppo {{ n_steps = 64  batch_size = 32  n_epochs = 2 }}\n\
+             config standard {{ m_acc = 0 }}\n}}\n",
+            actions.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("policies");
+    let jobs = plan(&tree, &out);
+    assert_eq!(jobs[0]["scenario"], serde_json::json!([2, "arena.ron"]));
+    let spec = ok({
+        let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
+        c.arg("compile")
+            .arg(&tree)
+            .args(["--emit", "spec", "--format", "json"]);
+        c
+    });
+    let spec: serde_json::Value = serde_json::from_slice(&spec.stdout).unwrap();
+    assert_eq!(
+        spec["specs"][0]["scenario"],
+        serde_json::json!([2, "arena.ron"])
+    );
+    ok(train(&tree, &["--out", out.to_str().unwrap()]));
+    for scenario in ["2", arena.to_str().unwrap()] {
+        let run = run_standard(&tree, &out, scenario);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    // The arena with another step limit: the tree is unchanged, yet the policy is refused.
+    let text = std::fs::read_to_string(&arena).unwrap();
+    let edited = text.replacen("max_steps: ", "max_steps: 1", 1);
+    assert_ne!(text, edited);
+    std::fs::write(&arena, edited).unwrap();
+    let refused = run_standard(&tree, &out, "2");
     assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("fingerprint") || err.contains("trained"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -11,7 +11,7 @@ use crate::chain::Bt;
 use crate::compiled::Compiled;
 use crate::eval::Configs;
 use crate::ir::Program;
-use crate::project::numbered_scenario;
+use crate::project::training_scenario;
 use crate::runtime::Mission;
 use crate::spec::{self, RlSpec};
 use crate::world::World;
@@ -87,14 +87,14 @@ pub struct PlannedJob {
 
 /// One (action, configuration) to train: its scenarios, action, settings and spec.
 struct Pair {
-    scenarios: Vec<u32>,
+    scenarios: Vec<crate::ir::TrainingScenario>,
     action: crate::ir::ActionId,
     cfg: crate::ir::RlConfig,
     spec: RlSpec,
 }
 
-/// A mission per training scenario, by its number.
-type Missions<W> = HashMap<u32, Mission<W>>;
+/// A mission per training scenario.
+type Missions<W> = HashMap<crate::ir::TrainingScenario, Mission<W>>;
 
 /// One training run of a pair.
 struct Run {
@@ -374,13 +374,13 @@ fn pairs<W: World>(
             .clone();
         if cfg.scenarios.is_empty() {
             return Err(format!(
-                "the learn block gives `{}` no `scenario = N` to train in",
+                "the learn block gives `{}` no `scenario = N` (or `\"FILE\"`) to train in",
                 s.action
             ));
         }
-        for &n in &cfg.scenarios {
-            if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n) {
-                let scenario = numbered_scenario::<W>(tree, p.world, n)?;
+        for n in &cfg.scenarios {
+            if let std::collections::hash_map::Entry::Vacant(slot) = missions.entry(n.clone()) {
+                let scenario = training_scenario::<W>(tree, p.world, n)?;
                 slot.insert(Mission::new(p, bt, scenario)?);
             }
         }
