@@ -53,6 +53,7 @@ class _Buffers:
         self.actions = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, k), dtype=np.float32)
         self.rewards = np.zeros(n, dtype=np.float32)
+        self.shaping = np.zeros(n, dtype=np.float32)
         self.flags = np.zeros((n, 4), dtype=np.uint8)
         self.final_obs = np.zeros((n, k), dtype=np.float32)
 
@@ -68,7 +69,9 @@ class Env(gym.Env):
     outcome, the episode ended while the rest of the tree ran, or (with `end_on_acc`) an ACC is
     violated; then the world is *not* reset: the next `reset()` goes on from where the tree takes
     it. `truncated`: the learn block's `max_steps`, or the scenario's step limit.
-    `info`: `acc_violated` and `post` after the step.
+    `info`: `acc_violated` and `post` after the step, and `shaping`: the part of the reward the
+    learn block's `shaping` added (`gamma * phi(s') - phi(s)`; 0.0 without it), so that the
+    unshaped return is the sum of `reward - info["shaping"]`.
 
     `reset(seed=s)` starts the first world of seed `s`'s stream (the same observation every
     time); `reset()` goes on to the next episode (the next world of the stream if an episode was
@@ -114,11 +117,12 @@ class Env(gym.Env):
             )
         b = self._b
         b.actions[0] = integer_actions(action, 1, self.action_space.n)[0]
-        self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
+        self._native.step(b.actions, b.obs, b.rewards, b.shaping, b.flags, b.final_obs)
         terminated, truncated, acc, post = (bool(x) for x in b.flags[0])
         self._needs_reset = terminated or truncated
         obs = b.final_obs[0] if terminated or truncated else b.obs[0]
-        return obs.copy(), float(b.rewards[0]), terminated, truncated, {"acc_violated": acc, "post": post}
+        info = {"acc_violated": acc, "post": post, "shaping": float(b.shaping[0])}
+        return obs.copy(), float(b.rewards[0]), terminated, truncated, info
 
     def render(self) -> Optional[str]:
         """With `render_mode="ansi"`: the world as text (after an end, the next episode's)."""
@@ -190,7 +194,7 @@ class VecEnv(gym.vector.VectorEnv):
         checks them in `step_async`, where SB3 expects the error)."""
         b = self._b
         b.actions[:] = actions
-        self._native.step(b.actions, b.obs, b.rewards, b.flags, b.final_obs)
+        self._native.step(b.actions, b.obs, b.rewards, b.shaping, b.flags, b.final_obs)
         return b.obs, b.rewards, b.flags, b.final_obs, b.actions
 
     def step(self, actions):
@@ -201,6 +205,7 @@ class VecEnv(gym.vector.VectorEnv):
         infos: Dict[str, Any] = {
             "acc_violated": flags[:, 2].astype(bool),
             "post": flags[:, 3].astype(bool),
+            "shaping": self._b.shaping.copy(),
         }
         if ended.any():
             finals = np.empty(self.num_envs, dtype=object)

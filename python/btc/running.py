@@ -100,14 +100,18 @@ def run_over_runs(
     policies: Optional[PathLike] = None,
     max_steps: Optional[int] = None,
     greedy: bool = False,
+    restarts: Optional[int] = None,
 ) -> Dict[str, Any]:
     """Evaluates each learned configuration once per training run (every restart's policies,
     `ACTION.CONFIG.rN.btp` in `policies`, default the tree's folder) on the same episodes, as
     `btc run --over-runs --format json` does, and returns what it prints: per configuration its
     `runs` (one row each, as `run` returns them) and `over_runs` (each figure's `mean`, `ci95`,
-    `min` and `max` over the runs)."""
+    `min` and `max` over the runs). `restarts=K` takes runs 0 to K-1 whatever the learn block's
+    `restarts` (`btc run --over-runs --restarts K`)."""
     if seed < 0:
         raise ValueError("`seed` must not be negative")
+    if restarts is not None and restarts < 0:
+        raise ValueError("`restarts` must not be negative")
     p = _program(tree)
     folder = None if policies is None else os.fspath(policies)
     return json.loads(
@@ -120,6 +124,7 @@ def run_over_runs(
             max_steps,
             greedy,
             folder,
+            restarts,
         )
     )
 

@@ -365,7 +365,7 @@ fn threads_for(t: &btc::Compiled) -> Threads {
 
 /// `btc.run_over_runs`: what `btc run --over-runs --format json` prints, as JSON text.
 #[pyfunction]
-#[pyo3(signature = (tree, scenario, episodes, seed, config, max_steps, greedy, folder))]
+#[pyo3(signature = (tree, scenario, episodes, seed, config, max_steps, greedy, folder, runs))]
 #[allow(clippy::too_many_arguments)]
 fn run_over_runs(
     py: Python<'_>,
@@ -377,12 +377,15 @@ fn run_over_runs(
     max_steps: Option<u32>,
     greedy: bool,
     folder: Option<PathBuf>,
+    runs: Option<u32>,
 ) -> PyResult<String> {
     let t = &tree.tree;
     let pick = if greedy { Pick::Greedy } else { Pick::Sample };
     let o = eval_options(
         t, &scenario, episodes, seed, &config, max_steps, pick, folder,
-    )?;
+    )?
+    .runs(runs)
+    .map_err(PyValueError::new_err)?;
     let driver = worlds().shared(&t.program).map_err(PyValueError::new_err)?;
     let r = detached(py, threads_for(t), || driver.evaluate_over_runs(t, &o))?;
     serde_json::to_string(&r).map_err(|e| PyRuntimeError::new_err(e.to_string()))
@@ -669,7 +672,8 @@ impl Envs {
     }
 
     /// One step of every env: `actions` (int64, one per env) in; out: observations (float32,
-    /// N x obs), rewards (float32, N), `flags` (uint8, N x 4: terminated, truncated, an ACC of
+    /// N x obs), rewards (float32, N), `shaping` (float32, N: the part of each reward the learn
+    /// block's `shaping` added, 0 without it), `flags` (uint8, N x 4: terminated, truncated, an ACC of
     /// the action false after the step, its postcondition true) and `final_obs` (N x obs), where
     /// each env's step left it before any autoreset: for an env whose episode ended, the
     /// observation it ended at, else the same row as `obs`. Every buffer's size is checked before
@@ -680,6 +684,7 @@ impl Envs {
         actions: PyBuffer<i64>,
         obs: PyBuffer<f32>,
         rewards: PyBuffer<f32>,
+        shaping: PyBuffer<f32>,
         flags: PyBuffer<u8>,
         final_obs: PyBuffer<f32>,
     ) -> PyResult<()> {
@@ -689,6 +694,7 @@ impl Envs {
             ("actions", actions.item_count(), n),
             ("obs", obs.item_count(), n * k),
             ("rewards", rewards.item_count(), n),
+            ("shaping", shaping.item_count(), n),
             ("flags", flags.item_count(), n * 4),
             ("final_obs", final_obs.item_count(), n * k),
         ];
@@ -724,6 +730,11 @@ impl Envs {
             py,
             &rewards,
             &steps.iter().map(|s| s.reward).collect::<Vec<_>>(),
+        )?;
+        fill(
+            py,
+            &shaping,
+            &steps.iter().map(|s| s.shaping).collect::<Vec<_>>(),
         )?;
         let f: Vec<u8> = steps
             .iter()

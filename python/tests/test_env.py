@@ -123,9 +123,11 @@ def test_step_arrays_and_the_native_buffers_are_checked(programs):
     native, b = vec._native, vec._b
     before = b.obs.copy()
     with pytest.raises(ValueError, match="`flags` holds 4 items where 8"):
-        native.step(b.actions, b.obs, b.rewards, np.zeros(4, np.uint8), b.final_obs)
+        native.step(b.actions, b.obs, b.rewards, b.shaping, np.zeros(4, np.uint8), b.final_obs)
     with pytest.raises(ValueError, match="`actions` holds 3"):
-        native.step(np.zeros(3, np.int64), b.obs, b.rewards, b.flags, b.final_obs)
+        native.step(np.zeros(3, np.int64), b.obs, b.rewards, b.shaping, b.flags, b.final_obs)
+    with pytest.raises(ValueError, match="`shaping` holds 1"):
+        native.step(b.actions, b.obs, b.rewards, np.zeros(1, np.float32), b.flags, b.final_obs)
     np.testing.assert_array_equal(b.obs, before)  # a refused step steps nothing
     a, _, _, _, _ = vec.step_arrays(np.array([0, 0]))
     assert a.shape == (2, 137)
@@ -161,6 +163,7 @@ def cautious(obs, n=24):
 
 SMOKE = [
     ("trees/minecraft.bts", "chase_cow", "nr_ee", None),
+    ("trees/warehouse.bts", "drive_to_zone", "nr_ee", None),
     ("trees/minecraft.bts", "chase_cow", "standard", None),
     ("trees/warehouse.bts", "drive_to_zone", "neg_reward", None),
     ("python/examples/corridor.bts", "cross", "nr_ee", cautious),
@@ -177,13 +180,19 @@ def test_actions_earn_and_end_as_the_spec_says(repo, corridor, tree, action, con
     m_p, m_acc, m_t = (spec["reward"][k] for k in ("m_p", "m_acc", "m_t"))
     max_steps = spec["termination"]["max_steps"]
     end_on_acc = spec["termination"]["on_acc_violation"]
+    shaped = "shaping" in spec
     env = btc.make_env(p, action, config, seed=3)
     obs, _ = env.reset(seed=3)
     rng = np.random.default_rng(1)
-    length, seen = 0, {"post": 0, "acc": 0, "truncated": 0, "plain": 0}
+    length, seen = 0, {"post": 0, "acc": 0, "truncated": 0, "plain": 0, "shaping": 0}
     for _ in range(20000):
         a = policy(obs) if policy and rng.random() < 0.9 else int(rng.integers(0, env.action_space.n))
         obs, r, te, tr, info = env.step(a)
+        # Definition 6's reward is what is left without the shaping term, which only a shaped
+        # spec adds.
+        assert shaped or info["shaping"] == 0.0
+        seen["shaping"] += info["shaping"] != 0.0
+        r -= info["shaping"]
         length += 1
         assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
         assert length <= max_steps
@@ -207,6 +216,7 @@ def test_actions_earn_and_end_as_the_spec_says(repo, corridor, tree, action, con
             obs, _ = env.reset()
     assert seen["acc"] > 0 and seen["plain"] > 0
     assert seen["post"] > 0 or policy is None
+    assert (seen["shaping"] > 0) == shaped
 
 
 def test_bad_arguments_are_errors(programs):

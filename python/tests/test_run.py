@@ -137,6 +137,13 @@ def test_run_over_runs_gives_each_training_run_on_the_same_episodes(repo, tmp_pa
         assert s["min"] == min(xs) and s["max"] == max(xs), s
     with pytest.raises(ValueError, match="the scripted configuration trains nothing"):
         btc.run_over_runs(tree, 2, episodes=20, config="scripted")
+    # `restarts=K`: runs 0 to K-1, whatever the learn block says (minecraft's says 3; five ship).
+    five = btc.run_over_runs(tree, 2, episodes=20, seed=4, config="nr_ee", restarts=5)
+    [c5] = five["configs"]
+    assert [r["config"] for r in c5["runs"]] == [f"nr_ee.r{r}" for r in range(5)]
+    assert c5["runs"][:3] == c["runs"]
+    with pytest.raises(ValueError, match="2 to 100 training runs"):
+        btc.run_over_runs(tree, 2, episodes=20, config="nr_ee", restarts=1)
 
 
 @pytest.mark.parametrize(

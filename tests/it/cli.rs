@@ -692,6 +692,17 @@ fn over_runs_needs_learned_configurations_of_two_runs_or_more() {
         err.contains("`standard` trains one run per action (`restarts = 1`)"),
         "{err}"
     );
+    // `--restarts K` names the runs, whatever the learn block's: 2 to 100, only with --over-runs.
+    for (k, want) in [
+        ("1", "2 to 100 training runs"),
+        ("101", "2 to 100 training runs"),
+    ] {
+        let (code, _, err) = btc(&["run", "--scenario", "2", "--over-runs", "--restarts", k]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains(want), "{err}");
+    }
+    let (code, _, err) = btc(&["run", "--scenario", "2", "--restarts", "2"]);
+    assert_eq!(code, 2, "clap wants --over-runs: {err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

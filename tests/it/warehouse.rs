@@ -196,10 +196,25 @@ fn same_seed_same_warehouse_trace() {
 
 #[test]
 fn shipped_warehouse_policies_match_the_tree() {
-    let c = btc::compile_file(Path::new("trees/warehouse.bts")).unwrap();
+    let tree = Path::new("trees/warehouse.bts");
+    let c = btc::compile_file(tree).unwrap();
     let (p, bt) = c.output.unwrap();
     for spec in btc::spec::specs(&p, &bt).specs {
-        let s = Scenario::load(Path::new("scenarios/warehouse/2.ron")).unwrap();
+        // The fingerprint reads every training scenario's contents, in the order listed.
+        let listed = spec
+            .scenario
+            .as_ref()
+            .expect("the drive names its scenarios")
+            .listed();
+        let contents: Vec<String> = listed
+            .iter()
+            .map(|t| {
+                btc::project::training_scenario::<Warehouse>(tree, &VOCABULARY, t)
+                    .unwrap()
+                    .contents()
+            })
+            .collect();
+        assert_eq!(contents.len(), 2, "scenario 2 and band.ron");
         btc::runtime::policy::load_for(
             &btc::runtime::policy::policy_path(
                 Path::new("policies/warehouse"),
@@ -208,7 +223,7 @@ fn shipped_warehouse_policies_match_the_tree() {
             ),
             &spec,
             VOCABULARY.version,
-            Some(&s.contents()),
+            Some(&btc::runtime::policy::training_contents(&contents)),
             "retrain",
         )
         .unwrap();
