@@ -678,6 +678,8 @@ impl Envs {
     /// each env's step left it before any autoreset: for an env whose episode ended, the
     /// observation it ended at, else the same row as `obs`. Every buffer's size is checked before
     /// any env steps.
+    // One buffer per output, each the numpy array Python keeps between steps (no copy per step).
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &self,
         py: Python<'_>,
