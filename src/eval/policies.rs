@@ -12,7 +12,11 @@ use std::collections::hash_map::{Entry, HashMap};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Run {
     Kept,
-    Restart(u32),
+    /// Training run `run` of the `of` that `--over-runs` takes.
+    Restart {
+        run: u32,
+        of: u32,
+    },
 }
 
 /// One configuration's policies, by action id; `None` for `scripted`.
@@ -74,7 +78,7 @@ pub(super) fn load_policies<W: World>(
         {
             let restart = match run {
                 Run::Kept => None,
-                Run::Restart(r) => Some(r),
+                Run::Restart { run, .. } => Some(run),
             };
             let path = policy::stem_path(dir, &policy::stem(&s.action, &s.config, restart));
             if !path.exists() {
@@ -123,11 +127,17 @@ pub(super) fn load_policies<W: World>(
                     dir.display(),
                     places.retrain.command(&format!(" --config {c}"))
                 ),
-                Run::Restart(r) => format!(
-                    "no policy of training run {r} (`ACTION.{c}.r{r}.btp`) for {} under `{}`; train every run with: {}",
-                    missing.join(", "),
+                Run::Restart { run, of } => format!(
+                    "no policy of training run {run} ({}) under `{}`; train all {of} runs with: {}",
+                    missing
+                        .iter()
+                        .map(|a| format!("`{}.btp`", policy::stem(a, &c, Some(run))))
+                        .collect::<Vec<_>>()
+                        .join(", "),
                     dir.display(),
-                    places.retrain.command(&format!(" --config {c}"))
+                    places
+                        .retrain
+                        .command(&format!(" --config {c} --restarts {of}"))
                 ),
             };
             if *which == Configs::All {

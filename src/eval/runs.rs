@@ -111,7 +111,14 @@ where
         }
         let mut rows = Vec::new();
         for r in 0..runs {
-            let selected = load_policies::<W>(p, bt, &o.places, &one, Run::Restart(r), &[])?;
+            let selected = load_policies::<W>(
+                p,
+                bt,
+                &o.places,
+                &one,
+                Run::Restart { run: r, of: runs },
+                &[],
+            )?;
             let set = selected
                 .policies
                 .into_iter()

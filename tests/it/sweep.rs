@@ -207,6 +207,71 @@ fn over_runs_agree_with_each_run_alone(tree: &Path, policies: &Path, alone: &Pat
     }
 }
 
+/// Over K seeds whatever the learn block says: `btc train --restarts 3` trains the block's two runs
+/// again, byte for byte, and a third; `btc run --over-runs --restarts 3` takes all three, and asks
+/// for a run a folder does not hold by its file.
+#[test]
+fn more_runs_than_the_block_trains_and_evaluates_over_them() {
+    let dir = temp("more-runs");
+    let tree = tree(&dir);
+    let (two, three) = (dir.join("two"), dir.join("three"));
+    ok(train(&tree, &["--out", two.to_str().unwrap()]));
+    ok(train(
+        &tree,
+        &["--restarts", "3", "--out", three.to_str().unwrap()],
+    ));
+    let (a, b) = (files(&two), files(&three));
+    for config in ["standard", "nr_ee"] {
+        for r in 0..2 {
+            let name = format!("chase_cow.{config}.r{r}.btp");
+            assert!(a[&name] == b[&name], "{name}: the same seed, the same run");
+        }
+        assert!(b.contains_key(&format!("chase_cow.{config}.r2.btp")));
+        assert!(!a.contains_key(&format!("chase_cow.{config}.r2.btp")));
+    }
+    let over = |policies: &Path, k: &str| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
+        c.arg("run")
+            .arg(&tree)
+            .args(["--scenario", "2", "--episodes", "20", "--seed", "3"]);
+        c.args([
+            "--over-runs",
+            "--restarts",
+            k,
+            "--format",
+            "json",
+            "--policies",
+        ]);
+        c.arg(policies);
+        c.output().unwrap()
+    };
+    let o = over(&three, "3");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let three_runs: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = over(&three, "2");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let two_runs: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (c3, c2) in three_runs["configs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(two_runs["configs"].as_array().unwrap())
+    {
+        let (r3, r2) = (
+            c3["runs"].as_array().unwrap(),
+            c2["runs"].as_array().unwrap(),
+        );
+        assert_eq!((r3.len(), r2.len()), (3, 2), "{c3}");
+        assert_eq!(&r3[..2], &r2[..], "runs 0 and 1 are the same policies");
+    }
+    let o = over(&two, "3");
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`chase_cow.standard.r2.btp`"), "{err}");
+    assert!(err.contains("--config standard --restarts 3"), "the hint trains run 2: {err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn shards_at_once_in_one_folder_then_merged_in_place_are_one_trains_bytes() {
     let dir = temp("shards");
