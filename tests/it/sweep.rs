@@ -207,6 +207,70 @@ fn over_runs_agree_with_each_run_alone(tree: &Path, policies: &Path, alone: &Pat
     }
 }
 
+/// A shaped run's progress lines give the unshaped mean return beside the shaped one, as its log's
+/// `ep_rew_unshaped_mean` column does; an unshaped run's give the one return.
+#[test]
+fn a_shaped_runs_progress_gives_both_returns() {
+    let dir = temp("shaped-progress");
+    let plain = tree(&dir);
+    let text = std::fs::read_to_string(&plain).unwrap();
+    let shaped = dir.join("trees/shaped.bts");
+    std::fs::write(
+        &shaped,
+        text.replace(
+            "scenario = 2  restarts = 2",
+            "scenario = 2  shaping = 10 - dist(cow)",
+        ),
+    )
+    .unwrap();
+    let out = ok(train(
+        &shaped,
+        &[
+            "--config",
+            "standard",
+            "--out",
+            dir.join("s").to_str().unwrap(),
+        ],
+    ));
+    let progress = String::from_utf8_lossy(&out.stdout);
+    let line = progress
+        .lines()
+        .find(|l| l.starts_with("chase_cow/standard 640/640 steps"))
+        .unwrap_or_else(|| panic!("{progress}"));
+    let log = std::fs::read_to_string(dir.join("s/chase_cow.standard.csv")).unwrap();
+    let last: Vec<&str> = log.lines().last().unwrap().split(',').collect();
+    let unshaped: f64 = last[10].parse().unwrap();
+    let shown: f64 = line
+        .split(" unshaped ")
+        .nth(1)
+        .and_then(|rest| rest.split(',').next())
+        .unwrap_or_else(|| panic!("{line}"))
+        .parse()
+        .unwrap();
+    // The line rounds to 0.1, the log to 0.0001.
+    assert!(
+        (shown - unshaped).abs() <= 0.051,
+        "{line} against the log's {unshaped}"
+    );
+    let out = ok(train(
+        &plain,
+        &[
+            "--config",
+            "standard",
+            "--restarts",
+            "1",
+            "--out",
+            dir.join("p").to_str().unwrap(),
+        ],
+    ));
+    let progress = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        progress.contains(" steps, ") && !progress.contains("unshaped"),
+        "{progress}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Over K seeds whatever the learn block says: `btc train --restarts 3` trains the block's two runs
 /// again, byte for byte, and a third; `btc run --over-runs --restarts 3` takes all three, and asks
 /// for a run a folder does not hold by its file.
@@ -268,7 +332,10 @@ fn more_runs_than_the_block_trains_and_evaluates_over_them() {
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("`chase_cow.standard.r2.btp`"), "{err}");
-    assert!(err.contains("--config standard --restarts 3"), "the hint trains run 2: {err}");
+    assert!(
+        err.contains("--config standard --restarts 3"),
+        "the hint trains run 2: {err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

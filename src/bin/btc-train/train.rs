@@ -63,7 +63,12 @@ impl btc::rl::sweep::Progress for Bars {
         match self.runs.get().and_then(|b| b.get(run)) {
             Some(bar) => {
                 bar.set_position(done);
-                bar.set_message(format!("r {:.1} {:.0}/s", row.ep_rew_mean, row.steps_per_s));
+                bar.set_message(format!(
+                    "r {:.1}{} {:.0}/s",
+                    row.ep_rew_mean,
+                    unshaped(row),
+                    row.steps_per_s
+                ));
             }
             None => {
                 let (name, of) = self
@@ -73,8 +78,11 @@ impl btc::rl::sweep::Progress for Bars {
                     .cloned()
                     .unwrap_or_default();
                 self.line(format!(
-                    "{name} {done}/{of} steps, {} episodes, reward {:.1}, {:.0} steps/s\n",
-                    row.episodes, row.ep_rew_mean, row.steps_per_s
+                    "{name} {done}/{of} steps, {} episodes, reward {:.1}{}, {:.0} steps/s\n",
+                    row.episodes,
+                    row.ep_rew_mean,
+                    unshaped(row),
+                    row.steps_per_s
                 ));
             }
         }
@@ -239,4 +247,12 @@ pub(crate) fn train(args: TrainArgs, color: btc::diag::Paint) -> Result<ExitCode
         )));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A shaped run's unshaped mean return beside the shaped one (which picks the kept policy), so
+/// that runs of different shapings compare on Definition 6's reward; nothing for an unshaped run.
+fn unshaped(row: &btc::rl::train::LogRow) -> String {
+    row.ep_rew_unshaped_mean
+        .map(|u| format!(" unshaped {u:.1}"))
+        .unwrap_or_default()
 }
