@@ -9,7 +9,9 @@ Every column is the same 1,000 episodes (seed 0 unless `--seed`).
 """
 import argparse
 import json
+import os
 import subprocess
+import sys
 
 COLUMNS = [
     ("trees/minecraft.bts", 1, "minecraft, scenario 1 (Table 5)"),
@@ -55,6 +57,8 @@ def main():
     ap.add_argument("--restarts", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
+    if not os.access(a.btc, os.X_OK):
+        sys.exit(f"no btc at {a.btc}: build it with `cargo build --release --bins` (scripts/run.sh does), or name one with --btc")
     cells = {}
     order = ["scripted"]
     for tree, scenario, _ in COLUMNS:
