@@ -53,8 +53,8 @@ fn world_steps(c: &mut Criterion) {
 fn tree_tick(c: &mut Criterion) {
     let m = mission(2);
     let c2 = btc::compile_file(Path::new("trees/minecraft.bts")).unwrap();
-    let (_, bt) = c2.output.unwrap();
-    let tree = FlatTree::new(&bt);
+    let (p2, bt) = c2.output.unwrap();
+    let tree = FlatTree::new(&bt, &p2);
     let w = m.world(3);
     let sensors = w.sensors().to_vec();
     let mut ticker = Ticker::new();

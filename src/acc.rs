@@ -23,23 +23,44 @@ pub struct Occurrence {
 pub const MAX_ACC_ENTRIES: usize = 10_000_000;
 
 /// The conditions whose truth a Success of each node stands for (by node index): a condition
-/// itself, a Fallback its first child's, a Sequence all its children's.
-pub fn succeeds_if(bt: &Bt) -> Vec<Vec<CondId>> {
+/// itself, an action its postconditions (it succeeds when they hold), a Sequence all its
+/// children's, a Fallback what all of its children's have in common (a PPA's: its condition, which
+/// every achiever's branch also stands for). Of the nodes of hand-written trees: a memory Sequence
+/// and a Parallel that needs every child stand for all their children's (once they succeed they
+/// start afresh, so a reactive Sequence above re-checks all of it every tick), a Retry, Repeat or
+/// Timeout for its child's, and an Inverter, a Force or a Parallel that needs fewer than all for
+/// nothing: a negation or a choice is not a set of conditions that hold.
+pub fn succeeds_if(bt: &Bt, p: &Program) -> Vec<Vec<CondId>> {
+    use crate::chain::Decorator;
     let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
     let mut out: Vec<Vec<CondId>> = vec![Vec::new(); bt.graph.node_count()];
     for &n in order.iter().rev() {
+        let kids = bt.children(n);
+        let union = |out: &[Vec<CondId>]| -> Vec<CondId> {
+            kids.iter()
+                .flat_map(|k| out[k.index()].iter().copied())
+                .collect()
+        };
         out[n.index()] = match bt.node(n) {
             Node::Condition(c) => vec![c],
-            Node::Fallback => bt
-                .children(n)
-                .first()
-                .map_or(Vec::new(), |f| out[f.index()].clone()),
-            Node::Sequence => bt
-                .children(n)
-                .iter()
-                .flat_map(|k| out[k.index()].iter().copied())
-                .collect(),
-            Node::Action(_) => Vec::new(),
+            Node::Action(a) => p.action(a).post.clone(),
+            Node::Fallback | Node::MemoryFallback => match kids.split_first() {
+                None => Vec::new(),
+                Some((first, rest)) => out[first.index()]
+                    .iter()
+                    .copied()
+                    .filter(|c| rest.iter().all(|k| out[k.index()].contains(c)))
+                    .collect(),
+            },
+            Node::Sequence | Node::MemorySequence => union(&out),
+            Node::Parallel { success } if success as usize == kids.len() => union(&out),
+            Node::Parallel { .. } => Vec::new(),
+            Node::Decorator(Decorator::Retry(_) | Decorator::Repeat(_) | Decorator::Timeout(_)) => {
+                out[kids[0].index()].clone()
+            }
+            Node::Decorator(
+                Decorator::Inverter | Decorator::ForceSuccess | Decorator::ForceFailure,
+            ) => Vec::new(),
         };
     }
     out
@@ -48,7 +69,7 @@ pub fn succeeds_if(bt: &Bt) -> Vec<Vec<CondId>> {
 /// Every action occurrence of the unfolded tree in tick order (depth-first, left to right), with
 /// its ACCs in path order; an error past [`MAX_ACC_ENTRIES`].
 pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
-    let succ = succeeds_if(bt);
+    let succ = succeeds_if(bt, p);
     let mut out = Vec::new();
     let mut entries = 0usize;
     // The conditions to the left on the path, and per open node its children and the path's length
@@ -156,7 +177,7 @@ impl AccTables {
                 _ => {}
             }
         }
-        let succ = succeeds_if(bt);
+        let succ = succeeds_if(bt, p);
         // Per Sequence, the first child whose success stands for some condition: a node at or
         // before it has nothing to its left there.
         let first_constraining: Vec<u32> = seq_children

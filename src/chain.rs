@@ -10,7 +10,8 @@
 //! long chain costs no call depth.
 
 use crate::diag::{Diag, Diags};
-use crate::ir::{ActionId, CondId, Program};
+use crate::ir::{ActionId, CondId, Program, Written};
+pub use crate::ir::{Decorator, Node};
 use crate::source::Span;
 use petgraph::graph::{DiGraph, NodeIndex};
 use petgraph::visit::EdgeRef;
@@ -18,14 +19,6 @@ use petgraph::Direction;
 use std::collections::{HashMap, HashSet};
 
 pub type NodeId = NodeIndex<u32>;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Node {
-    Sequence,
-    Fallback,
-    Condition(CondId),
-    Action(ActionId),
-}
 
 #[derive(Debug)]
 pub struct Bt {
@@ -127,6 +120,10 @@ pub fn backchain(p: &Program, diags: &mut Diags) -> Bt {
         diags,
     };
     ch.on_path_sums = vec![(0, 0, 0); components];
+    if let Some(main) = p.main {
+        let root = ch.written(&p.trees[main].body);
+        return ch.finish_tree(root);
+    }
     let root = ch.graph.add_node(Node::Sequence);
     for (i, &(g, span)) in p.goals.iter().enumerate() {
         if ch.achievers[g.0 as usize].is_empty() {
@@ -160,12 +157,85 @@ pub fn backchain(p: &Program, diags: &mut Diags) -> Bt {
             break;
         }
     }
-    if ch.unlisted {
-        let span = p
-            .goals
-            .first()
-            .map_or(Span::new(p.conditions[0].span.file, 0, 0), |g| g.1);
-        ch.diags.push(
+    ch.finish_tree(root)
+}
+
+impl<'a> Chainer<'a> {
+    /// A hand-written tree: its nodes as written, a called tree's in place of each call (each use
+    /// its own nodes, as each keeps its own memory), each `achieve(C)` C's expansion, shared as
+    /// goals' are. Iterative: calls may nest far deeper than one body.
+    fn written(&mut self, body: &Written) -> NodeId {
+        let p = self.p;
+        // (node, its parent and position there)
+        let mut todo: Vec<(&Written, Option<(NodeId, u32)>)> = vec![(body, None)];
+        let mut root = None;
+        while let Some((w, parent)) = todo.pop() {
+            let n = match w {
+                Written::Call(t, _) => {
+                    todo.push((&p.trees[*t].body, parent));
+                    continue;
+                }
+                Written::Achieve(c, span) => {
+                    if self.achievers[c.0 as usize].is_empty() {
+                        let cond = p.cond(*c);
+                        self.diags.push(
+                            Diag::warning(
+                                "W0070",
+                                *span,
+                                format!("no action achieves `{}`", cond.name),
+                            )
+                            .label("this `achieve` stays a bare check")
+                            .secondary(cond.span, "condition defined here")
+                            .hint(format!(
+                                "add an action with `post: {}`, or write the condition itself",
+                                cond.name
+                            )),
+                        );
+                    }
+                    self.expand(*c, *span)
+                }
+                Written::Node(node, kids, _) => {
+                    let n = self.add(*node);
+                    for (i, k) in kids.iter().enumerate().rev() {
+                        todo.push((k, Some((n, i as u32))));
+                    }
+                    n
+                }
+            };
+            match parent {
+                Some((at, i)) => {
+                    self.graph.add_edge(at, n, i);
+                }
+                None => root = Some(n),
+            }
+            if self.too_big {
+                self.diags.push(
+                    Diag::error(
+                        "E0086",
+                        w.span(),
+                        format!("the tree has more than {MAX_NODES} nodes or chaining took {MAX_WORK} steps"),
+                    )
+                    .label("building this node went past the limit")
+                    .hint("trees called from many places are built once per call: call fewer, or chain less"),
+                );
+                break;
+            }
+        }
+        root.unwrap_or_else(|| self.add(Node::Sequence))
+    }
+
+    /// The tree rooted at `root`, with the warning for cycles cut past those listed.
+    fn finish_tree(mut self, root: NodeId) -> Bt {
+        let p = self.p;
+        let ch = &mut self;
+        if ch.unlisted {
+            let span = p
+                .goals
+                .first()
+                .map(|g| g.1)
+                .or_else(|| p.main.map(|m| p.trees[m].span))
+                .unwrap_or(Span::new(p.conditions[0].span.file, 0, 0));
+            ch.diags.push(
             Diag::warning(
                 "W0071",
                 span,
@@ -180,10 +250,11 @@ pub fn backchain(p: &Program, diags: &mut Diags) -> Bt {
                 "the table is densely cyclic; at most {MAX_CYCLE_REPORTS} cycles are listed, and the cycles above show its shape"
             )),
         );
-    }
-    Bt {
-        graph: ch.graph,
-        root,
+        }
+        Bt {
+            graph: self.graph,
+            root,
+        }
     }
 }
 

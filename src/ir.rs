@@ -12,6 +12,148 @@ pub struct CondId(pub u32);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 pub struct ActionId(pub u32);
 
+/// A node of a tree, chained or written by hand. Algorithm 1 builds only reactive Sequences and
+/// Fallbacks, conditions and actions; the rest come from `tree` items (see `docs/semantics.md`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Node {
+    /// Reactive (BT.CPP's `ReactiveSequence`): every tick from its first child.
+    Sequence,
+    /// Reactive (BT.CPP's `ReactiveFallback`).
+    Fallback,
+    /// BT.CPP's `Sequence`: resumes at the child that was Running.
+    MemorySequence,
+    /// BT.CPP's `Fallback`: resumes at the child that was Running.
+    MemoryFallback,
+    /// Succeeds once `success` children have, fails once that is out of reach.
+    Parallel {
+        success: u32,
+    },
+    Decorator(Decorator),
+    Condition(CondId),
+    Action(ActionId),
+}
+
+/// A node with one child that changes what the child returns, or how often it is ticked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Decorator {
+    /// Ticks the child again after a Failure, up to this many attempts.
+    Retry(u32),
+    /// Ticks the child again after a Success, until it has succeeded this many times.
+    Repeat(u32),
+    /// Fails, halting the child, on the tick this many ticks after the child started running.
+    Timeout(u32),
+    Inverter,
+    ForceSuccess,
+    ForceFailure,
+}
+
+impl Node {
+    /// Whether the node keeps something from one tick to the next (which child was running, how
+    /// many attempts or ticks have passed): a tree without such nodes ticks every tick afresh.
+    pub fn remembers(self) -> bool {
+        matches!(
+            self,
+            Node::MemorySequence
+                | Node::MemoryFallback
+                | Node::Parallel { .. }
+                | Node::Decorator(
+                    Decorator::Retry(_) | Decorator::Repeat(_) | Decorator::Timeout(_)
+                )
+        )
+    }
+}
+
+/// How a node kind is written in each of btc's formats: the language's keyword and the
+/// tree JSON's `kind` (the same, but for leaves), BehaviorTree.CPP's tag, DOT's and the text tree's
+/// labels, and its one number, if any, with that number's name (a port in BT.CPP).
+pub struct Spelling {
+    pub keyword: &'static str,
+    pub btcpp: &'static str,
+    pub dot: &'static str,
+    pub text: &'static str,
+    pub number: Option<(&'static str, u32)>,
+}
+
+/// How many milliseconds of BehaviorTree.CPP's `Timeout` one btc tick stands for: `timeout(T)`
+/// exports as `msec = T * TICK_MS`, and an imported `msec` is a whole number of ticks.
+pub const TICK_MS: u32 = 100;
+
+impl Node {
+    /// The spelling of an inner node (`None` for conditions and actions, which are written by
+    /// their names).
+    pub fn spelling(self) -> Option<Spelling> {
+        let s = |keyword, btcpp, dot, text, number| {
+            Some(Spelling {
+                keyword,
+                btcpp,
+                dot,
+                text,
+                number,
+            })
+        };
+        match self {
+            Node::Sequence => s("sequence", "ReactiveSequence", "->", "-> Sequence", None),
+            Node::Fallback => s("fallback", "ReactiveFallback", "?", "?  Fallback", None),
+            Node::MemorySequence => s(
+                "memory_sequence",
+                "Sequence",
+                "->*",
+                "->* MemorySequence",
+                None,
+            ),
+            Node::MemoryFallback => s(
+                "memory_fallback",
+                "Fallback",
+                "?*",
+                "?* MemoryFallback",
+                None,
+            ),
+            Node::Parallel { success } => s(
+                "parallel",
+                "Parallel",
+                "=>",
+                "=> Parallel",
+                Some(("success", success)),
+            ),
+            Node::Decorator(d) => match d {
+                Decorator::Retry(n) => s(
+                    "retry",
+                    "RetryUntilSuccessful",
+                    "retry",
+                    "Retry",
+                    Some(("attempts", n)),
+                ),
+                Decorator::Repeat(n) => {
+                    s("repeat", "Repeat", "repeat", "Repeat", Some(("cycles", n)))
+                }
+                Decorator::Timeout(n) => s(
+                    "timeout",
+                    "Timeout",
+                    "timeout",
+                    "Timeout",
+                    Some(("ticks", n)),
+                ),
+                Decorator::Inverter => s("inverter", "Inverter", "!", "Inverter", None),
+                Decorator::ForceSuccess => s(
+                    "force_success",
+                    "ForceSuccess",
+                    "force success",
+                    "ForceSuccess",
+                    None,
+                ),
+                Decorator::ForceFailure => s(
+                    "force_failure",
+                    "ForceFailure",
+                    "force failure",
+                    "ForceFailure",
+                    None,
+                ),
+            },
+            Node::Condition(_) | Node::Action(_) => None,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Cmp {
     Lt,
@@ -194,6 +336,34 @@ pub struct Learned {
     pub configs: Vec<RlConfig>,
 }
 
+/// A node of a tree written by hand, its names resolved.
+#[derive(Clone, Debug)]
+pub enum Written {
+    /// A composite or a decorator with its children, or a condition or an action (no children).
+    Node(Node, Vec<Written>, Span),
+    /// `achieve(COND)`: COND's backward-chained expansion.
+    Achieve(CondId, Span),
+    /// Another tree, by its index in [`Program::trees`].
+    Call(usize, Span),
+}
+
+impl Written {
+    pub fn span(&self) -> Span {
+        match self {
+            Written::Node(_, _, s) | Written::Achieve(_, s) | Written::Call(_, s) => *s,
+        }
+    }
+}
+
+/// `tree NAME { … }`, checked.
+#[derive(Clone, Debug)]
+pub struct Tree {
+    pub name: String,
+    pub body: Written,
+    /// The name's place.
+    pub span: Span,
+}
+
 #[derive(Debug)]
 pub struct Program {
     pub world: &'static Vocabulary,
@@ -201,6 +371,10 @@ pub struct Program {
     pub actions: Vec<Action>,
     pub goals: Vec<(CondId, Span)>,
     pub learned: Vec<Learned>,
+    /// Every `tree` of the file and its imports.
+    pub trees: Vec<Tree>,
+    /// The tree named `main`, the root, in a file without goals.
+    pub main: Option<usize>,
 }
 
 impl Program {

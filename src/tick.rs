@@ -1,10 +1,19 @@
-//! The tree interpreter: ticks a chained tree from the root every step (reactively), exactly per
-//! Definitions 1-4. A Sequence returns its first non-Success child's status and runs that child's
-//! controller; a Fallback its first non-Failure child's. Conditions are Success or Failure;
-//! an action leaf reports Running while its controller acts, Failure when it cannot act.
+//! The tree interpreter: ticks a tree from the root every step. On chained trees this is exactly
+//! Definitions 1-4: a Sequence returns its first non-Success child's status and runs that child's
+//! controller; a Fallback its first non-Failure child's. Conditions are Success or Failure; an
+//! action leaf reports Success when its postconditions hold (the caller says so), Running while its
+//! controller acts, Failure when it cannot act. The nodes of hand-written trees (memory
+//! composites, Parallel, decorators) tick as BehaviorTree.CPP v4 ticks them; `docs/semantics.md`
+//! writes each down, and the conformance test checks them against BT.CPP itself.
+//!
+//! What a node remembers is kept per node and is good only while the node is running: it holds
+//! if the node returned Running on the tick before and nothing halted it since. Halting is
+//! therefore lazy, a node not ticked is halted by not being ticked, except where BT.CPP halts a
+//! node that has just returned Running (a Parallel that completes) or re-ticks a subtree it has
+//! just reset (Retry, Repeat): those two say so explicitly.
 
-use crate::chain::{Bt, Node};
-use crate::ir::{ActionId, CondId, Expr};
+use crate::chain::{Bt, Decorator, Node};
+use crate::ir::{ActionId, CondId, Expr, Program};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -14,14 +23,8 @@ pub enum Status {
     Running,
 }
 
-/// What a node of a [`FlatTree`] is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum NodeKind {
-    Sequence,
-    Fallback,
-    Condition(CondId),
-    Action(ActionId),
-}
+/// What a node of a [`FlatTree`] is: the graph's [`Node`].
+pub type NodeKind = Node;
 
 /// A chained tree flattened for ticking: nodes in depth-first order, children as index ranges.
 /// Shared subtrees stay shared.
@@ -37,16 +40,18 @@ pub struct FlatTree {
     row_first: Vec<u32>,
     left: Vec<u32>,
     rows: Vec<CondId>,
+    /// Some node [`Node::remembers`]: ticks then keep per-node memory.
+    remembers: bool,
 }
 
 impl FlatTree {
-    pub fn new(bt: &Bt) -> FlatTree {
+    pub fn new(bt: &Bt, p: &Program) -> FlatTree {
         let order = bt.preorder();
         let mut index = vec![u32::MAX; bt.graph.node_count()];
         for (i, n) in order.iter().enumerate() {
             index[n.index()] = i as u32;
         }
-        let succ = crate::acc::succeeds_if(bt);
+        let succ = crate::acc::succeeds_if(bt, p);
         let mut t = FlatTree {
             nodes: Vec::with_capacity(order.len()),
             first: Vec::with_capacity(order.len() + 1),
@@ -54,14 +59,11 @@ impl FlatTree {
             row_first: Vec::with_capacity(order.len()),
             left: Vec::new(),
             rows: Vec::new(),
+            remembers: false,
         };
         for &n in &order {
-            t.nodes.push(match bt.node(n) {
-                Node::Sequence => NodeKind::Sequence,
-                Node::Fallback => NodeKind::Fallback,
-                Node::Condition(c) => NodeKind::Condition(c),
-                Node::Action(a) => NodeKind::Action(a),
-            });
+            t.nodes.push(bt.node(n));
+            t.remembers |= bt.node(n).remembers();
             t.first.push(t.children.len() as u32);
             t.children
                 .extend(bt.children(n).into_iter().map(|k| index[k.index()]));
@@ -79,6 +81,27 @@ impl FlatTree {
 
     pub fn len(&self) -> usize {
         self.nodes.len()
+    }
+
+    /// Whether every node is a reactive Sequence or Fallback, a condition or an action: what
+    /// [`FlatTree::replay`] can replay from a tick's condition values and the action it ran.
+    pub fn replayable(&self) -> bool {
+        self.nodes.iter().all(|n| {
+            matches!(
+                n,
+                Node::Sequence | Node::Fallback | Node::Condition(_) | Node::Action(_)
+            )
+        })
+    }
+
+    /// The first node [`FlatTree::replayable`] refuses, if any.
+    pub fn first_unreplayable(&self) -> Option<NodeKind> {
+        self.nodes.iter().copied().find(|n| {
+            !matches!(
+                n,
+                Node::Sequence | Node::Fallback | Node::Condition(_) | Node::Action(_)
+            )
+        })
     }
 
     /// Per node, how many nodes its subtree has unfolded (each use of a shared subtree counted),
@@ -236,20 +259,88 @@ impl FlatTree {
     }
 }
 
-/// Per-run scratch space, reused across ticks so that a tick allocates nothing.
+/// Per-run scratch space, reused across ticks so that a tick allocates nothing, and the memory of
+/// the nodes that keep some.
 #[derive(Clone, Debug, Default)]
 pub struct Ticker {
-    stack: Vec<(u32, u32)>,
+    stack: Vec<Frame>,
     /// Condition values this tick: 0 unknown, 1 false, 2 true.
     cache: Vec<u8>,
     /// The running action's path conditions (Definition 5, before its own preconditions are taken
     /// out): what every child to its left under each Sequence above it stands for, root first.
     path_acc: Vec<CondId>,
+    memory: Memory,
+}
+
+/// What the nodes of a tree that [`Node::remembers`] keep between ticks.
+#[derive(Clone, Debug, Default)]
+struct Memory {
+    /// Ticks so far; a node's memory holds when `running_at[n] + 1 == now`.
+    now: u64,
+    /// Per node, the tick it last returned Running on (`NEVER` once it completed or was halted).
+    running_at: Vec<u64>,
+    /// Per node: the child a memory composite resumes at, Retry's failures, Repeat's successes,
+    /// Timeout's ticks, Parallel's successes.
+    count: Vec<u32>,
+    /// Per node, Parallel's failures; Retry's and Repeat's 1 when they are running because their
+    /// child is, 0 when they yielded between attempts.
+    failures: Vec<u32>,
+    /// Per child slot (an index into `FlatTree::children`), whether a Parallel's child completed
+    /// in this activation: 0 not yet, 1 Success, 2 Failure.
+    done: Vec<u8>,
+    /// The nodes that returned Running this tick, in that order: a Parallel that completes halts
+    /// those its own tick added.
+    log: Vec<u32>,
+    /// How many open frames are re-ticking a child they have just reset: everything under them is
+    /// fresh whatever it returned last tick.
+    reset_open: u32,
+}
+
+const NEVER: u64 = u64::MAX;
+
+#[derive(Clone, Copy, Debug)]
+struct Frame {
+    node: u32,
+    /// The position of the child being ticked.
+    cursor: u32,
+    /// Where this node's tick began in `Memory::log`.
+    log_at: u32,
+    /// Retry and Repeat: whether the child was running before this attempt (BT.CPP's
+    /// `prev_status != IDLE`), and whether this is an attempt after a reset within the tick.
+    child_was_running: bool,
+    resetting: bool,
+}
+
+/// What a node does next: tick one of its children, or return.
+enum Next {
+    Child(u32),
+    Done(Status),
+}
+
+impl Memory {
+    fn running(&self, n: u32) -> bool {
+        self.reset_open == 0 && self.running_at[n as usize].wrapping_add(1) == self.now
+    }
+
+    fn returned(&mut self, n: u32, st: Status) {
+        if st == Status::Running {
+            self.running_at[n as usize] = self.now;
+            self.log.push(n);
+        } else {
+            self.running_at[n as usize] = NEVER;
+        }
+    }
 }
 
 impl Ticker {
     pub fn new() -> Ticker {
         Ticker::default()
+    }
+
+    /// Forgets what every node remembers: the next tick starts the tree afresh (a new episode).
+    pub fn forget(&mut self) {
+        // Two ticks on, nothing returned Running "on the tick before".
+        self.memory.now = self.memory.now.wrapping_add(2);
     }
 
     /// One tick from the root. Conditions read `sensors`; `leaf` is asked for each action the tick
@@ -259,71 +350,126 @@ impl Ticker {
         tree: &FlatTree,
         conditions: &[Expr],
         sensors: &[f64],
-        mut leaf: impl FnMut(ActionId) -> Status,
+        leaf: impl FnMut(ActionId) -> Status,
     ) -> Status {
-        self.cache.clear();
-        self.cache.resize(conditions.len(), 0);
-        self.stack.clear();
-        self.stack.push((0, 0));
-        let mut ret: Option<Status> = None;
-        while let Some(&mut (n, ref mut next)) = self.stack.last_mut() {
-            match tree.nodes[n as usize] {
-                NodeKind::Condition(c) => {
-                    let slot = &mut self.cache[c.0 as usize];
-                    if *slot == 0 {
-                        *slot = 1 + conditions[c.0 as usize].holds(sensors) as u8;
-                    }
-                    ret = Some(if *slot == 2 {
-                        Status::Success
-                    } else {
-                        Status::Failure
-                    });
-                    self.stack.pop();
+        let mut cache = std::mem::take(&mut self.cache);
+        cache.clear();
+        cache.resize(conditions.len(), 0);
+        let root = self.tick_with(
+            tree,
+            |c| {
+                let slot = &mut cache[c.0 as usize];
+                if *slot == 0 {
+                    *slot = 1 + conditions[c.0 as usize].holds(sensors) as u8;
                 }
-                NodeKind::Action(a) => {
+                *slot == 2
+            },
+            leaf,
+            |_, _| {},
+        );
+        self.cache = cache;
+        root
+    }
+
+    /// One tick from the root with every leaf's answer handed in: `cond` says whether a condition
+    /// holds (it may be asked more than once a tick), `leaf` what an action returns, and `seen`
+    /// hears each node (by index) as it returns, leaves and composites, in the order they do.
+    pub fn tick_with(
+        &mut self,
+        tree: &FlatTree,
+        mut cond: impl FnMut(CondId) -> bool,
+        mut leaf: impl FnMut(ActionId) -> Status,
+        mut seen: impl FnMut(u32, Status),
+    ) -> Status {
+        let mem = &mut self.memory;
+        if tree.remembers {
+            mem.now = mem.now.wrapping_add(1);
+            if mem.running_at.len() != tree.nodes.len() {
+                mem.running_at = vec![NEVER; tree.nodes.len()];
+                mem.count = vec![0; tree.nodes.len()];
+                mem.failures = vec![0; tree.nodes.len()];
+                mem.done = vec![0; tree.children.len()];
+            }
+            mem.log.clear();
+            mem.reset_open = 0;
+        }
+        let stack = &mut self.stack;
+        stack.clear();
+        let frame = |node: u32, mem: &Memory| Frame {
+            node,
+            cursor: 0,
+            log_at: mem.log.len() as u32,
+            child_was_running: false,
+            resetting: false,
+        };
+        // A leaf answers at once, without a frame.
+        let mut answer =
+            |k: u32, stack: &[Frame], path_acc: &mut Vec<CondId>| match tree.nodes[k as usize] {
+                Node::Condition(c) => Some(if cond(c) {
+                    Status::Success
+                } else {
+                    Status::Failure
+                }),
+                Node::Action(a) => {
                     let status = leaf(a);
                     if status == Status::Running {
                         // Only for the one leaf a tick runs: its occurrence's path, from the stack.
-                        self.path_acc.clear();
-                        let ancestors = &self.stack[..self.stack.len() - 1];
-                        for &(p, next) in ancestors {
-                            if tree.nodes[p as usize] == NodeKind::Sequence {
-                                let slot = (tree.first[p as usize] + next - 1) as usize;
-                                let row = tree.row_first[p as usize] as usize;
+                        path_acc.clear();
+                        for f in stack {
+                            if tree.nodes[f.node as usize] == Node::Sequence {
+                                let slot = (tree.first[f.node as usize] + f.cursor) as usize;
+                                let row = tree.row_first[f.node as usize] as usize;
                                 let end = row + tree.left[slot] as usize;
-                                self.path_acc.extend_from_slice(&tree.rows[row..end]);
+                                path_acc.extend_from_slice(&tree.rows[row..end]);
                             }
                         }
                     }
-                    ret = Some(status);
-                    self.stack.pop();
+                    Some(status)
                 }
-                kind => {
-                    let go_on = if kind == NodeKind::Sequence {
-                        Status::Success
-                    } else {
-                        Status::Failure
-                    };
-                    if let Some(r) = ret.take() {
-                        if r != go_on {
-                            ret = Some(r);
-                            self.stack.pop();
-                            continue;
+                _ => None,
+            };
+        if let Some(st) = answer(0, stack, &mut self.path_acc) {
+            if tree.remembers {
+                mem.returned(0, st);
+            }
+            seen(0, st);
+            return st;
+        }
+        stack.push(frame(0, mem));
+        let mut ret: Option<Status> = None;
+        loop {
+            let top = stack.len() - 1;
+            let next = step(tree, mem, &mut stack[top], ret.take());
+            match next {
+                Next::Child(k) => match answer(k, stack, &mut self.path_acc) {
+                    Some(st) => {
+                        if tree.remembers {
+                            mem.returned(k, st);
                         }
+                        seen(k, st);
+                        ret = Some(st);
                     }
-                    let (lo, hi) = (tree.first[n as usize], tree.first[n as usize + 1]);
-                    if lo + *next == hi {
-                        ret = Some(go_on);
-                        self.stack.pop();
-                        continue;
+                    None => {
+                        let f = frame(k, mem);
+                        stack.push(f);
                     }
-                    let child = tree.children[(lo + *next) as usize];
-                    *next += 1;
-                    self.stack.push((child, 0));
+                },
+                Next::Done(st) => {
+                    let f = stack.pop().expect("a frame is open");
+                    if f.resetting {
+                        mem.reset_open -= 1;
+                    }
+                    if tree.remembers {
+                        mem.returned(f.node, st);
+                    }
+                    seen(f.node, st);
+                    if stack.is_empty() {
+                        return st;
+                    }
+                    ret = Some(st);
                 }
             }
         }
-        ret.unwrap_or(Status::Success)
     }
 
     /// The path conditions of the action the last tick ran (see the field), root first; they may
@@ -339,5 +485,185 @@ impl Ticker {
             Some(2) => Some(true),
             _ => None,
         }
+    }
+}
+
+/// What node `f.node` does when entered (`ret` None) or when the child at `f.cursor` returned
+/// `ret`: BT.CPP v4's `tick()` of each kind, one child at a time.
+fn step(tree: &FlatTree, mem: &mut Memory, f: &mut Frame, ret: Option<Status>) -> Next {
+    use Status::{Failure, Running, Success};
+    let n = f.node as usize;
+    let (lo, hi) = (tree.first[n], tree.first[n + 1]);
+    let len = hi - lo;
+    let child = |i: u32| tree.children[(lo + i) as usize];
+    match tree.nodes[n] {
+        kind @ (Node::Sequence | Node::Fallback) => {
+            let go_on = if kind == Node::Sequence {
+                Success
+            } else {
+                Failure
+            };
+            match ret {
+                None if len == 0 => Next::Done(go_on),
+                None => Next::Child(child(0)),
+                Some(r) if r != go_on => Next::Done(r),
+                Some(_) => {
+                    f.cursor += 1;
+                    if f.cursor == len {
+                        Next::Done(go_on)
+                    } else {
+                        Next::Child(child(f.cursor))
+                    }
+                }
+            }
+        }
+        kind @ (Node::MemorySequence | Node::MemoryFallback) => {
+            let go_on = if kind == Node::MemorySequence {
+                Success
+            } else {
+                Failure
+            };
+            match ret {
+                None => {
+                    if !mem.running(f.node) {
+                        mem.count[n] = 0;
+                    }
+                    f.cursor = mem.count[n];
+                    if f.cursor == len {
+                        Next::Done(go_on)
+                    } else {
+                        Next::Child(child(f.cursor))
+                    }
+                }
+                Some(Running) => {
+                    mem.count[n] = f.cursor;
+                    Next::Done(Running)
+                }
+                Some(r) if r != go_on => Next::Done(r),
+                Some(_) => {
+                    f.cursor += 1;
+                    if f.cursor == len {
+                        Next::Done(go_on)
+                    } else {
+                        Next::Child(child(f.cursor))
+                    }
+                }
+            }
+        }
+        Node::Parallel { success } => {
+            let slots = lo as usize..hi as usize;
+            match ret {
+                None => {
+                    if !mem.running(f.node) {
+                        mem.count[n] = 0;
+                        mem.failures[n] = 0;
+                        mem.done[slots].fill(0);
+                    }
+                    f.cursor = 0;
+                }
+                Some(r) => {
+                    let slot = (lo + f.cursor) as usize;
+                    match r {
+                        Success => {
+                            mem.done[slot] = 1;
+                            mem.count[n] += 1;
+                        }
+                        Failure => {
+                            mem.done[slot] = 2;
+                            mem.failures[n] += 1;
+                        }
+                        Running => {}
+                    }
+                    let verdict = if mem.count[n] >= success {
+                        Some(Success)
+                    } else if len - mem.failures[n] < success {
+                        Some(Failure)
+                    } else {
+                        None
+                    };
+                    if let Some(v) = verdict {
+                        // BT.CPP resets the children: those still running are halted.
+                        for &h in &mem.log[f.log_at as usize..] {
+                            mem.running_at[h as usize] = NEVER;
+                        }
+                        mem.log.truncate(f.log_at as usize);
+                        return Next::Done(v);
+                    }
+                    f.cursor += 1;
+                }
+            }
+            while f.cursor < len && mem.done[(lo + f.cursor) as usize] != 0 {
+                f.cursor += 1;
+            }
+            if f.cursor == len {
+                Next::Done(Running)
+            } else {
+                Next::Child(child(f.cursor))
+            }
+        }
+        Node::Decorator(d) => {
+            let only = child(0);
+            match (d, ret) {
+                (Decorator::Timeout(ticks), None) => {
+                    if !mem.running(f.node) {
+                        mem.count[n] = 0;
+                    }
+                    if mem.count[n] >= ticks {
+                        Next::Done(Failure)
+                    } else {
+                        mem.count[n] += 1;
+                        Next::Child(only)
+                    }
+                }
+                (Decorator::Retry(_) | Decorator::Repeat(_), None) => {
+                    // Its own memory says whether it was running because the child was (rather
+                    // than yielding between attempts): the child may be a shared expansion, whose
+                    // own record would tell of another use.
+                    let running = mem.running(f.node);
+                    if !running {
+                        mem.count[n] = 0;
+                    }
+                    f.child_was_running = running && mem.failures[n] == 1;
+                    Next::Child(only)
+                }
+                (_, None) => Next::Child(only),
+                (Decorator::Retry(_) | Decorator::Repeat(_), Some(Running)) => {
+                    mem.failures[n] = 1;
+                    Next::Done(Running)
+                }
+                (_, Some(Running)) => Next::Done(Running),
+                (Decorator::Retry(attempts), Some(r)) | (Decorator::Repeat(attempts), Some(r))
+                    if r == if matches!(d, Decorator::Retry(_)) {
+                        Failure
+                    } else {
+                        Success
+                    } =>
+                {
+                    mem.count[n] += 1;
+                    if mem.count[n] >= attempts {
+                        return Next::Done(r);
+                    }
+                    if !f.child_was_running {
+                        // BT.CPP yields between attempts of a child that was not running.
+                        mem.failures[n] = 0;
+                        return Next::Done(Running);
+                    }
+                    // The child was reset: this attempt starts it, and all below it, afresh.
+                    f.child_was_running = false;
+                    if !f.resetting {
+                        f.resetting = true;
+                        mem.reset_open += 1;
+                    }
+                    Next::Child(only)
+                }
+                (Decorator::Inverter, Some(r)) => {
+                    Next::Done(if r == Success { Failure } else { Success })
+                }
+                (Decorator::ForceSuccess, Some(_)) => Next::Done(Success),
+                (Decorator::ForceFailure, Some(_)) => Next::Done(Failure),
+                (_, Some(r)) => Next::Done(r),
+            }
+        }
+        Node::Condition(_) | Node::Action(_) => unreachable!("leaves answer without a frame"),
     }
 }

@@ -186,6 +186,8 @@ fn program_json(p: &Program, bt: &Bt) -> Result<String, String> {
         "world": p.world.name,
         "conditions": p.conditions.iter().map(|c| json!({"name": c.name, "expr": c.source})).collect::<Vec<_>>(),
         "goals": p.goals.iter().map(|(c, _)| p.cond(*c).name.clone()).collect::<Vec<_>>(),
+        "trees": p.trees.iter().map(|t| t.name.clone()).collect::<Vec<_>>(),
+        "main": p.main.map(|m| p.trees[m].name.clone()),
         "actions": actions,
         "acc": btc::emit::acc_table(bt, p)?,
         "specs": btc::spec::specs(p, bt),

@@ -26,8 +26,16 @@ pub struct TreeNode {
 pub(crate) fn tree_nodes(p: &Program, tree: &FlatTree, keys: &Keys) -> Vec<TreeNode> {
     let node = |n: u32, parent: Option<usize>| {
         let (kind, name, learned) = match tree.kind_at(n) {
-            NodeKind::Sequence => ("sequence", None, false),
-            NodeKind::Fallback => ("fallback", None, false),
+            inner @ (NodeKind::Sequence
+            | NodeKind::Fallback
+            | NodeKind::MemorySequence
+            | NodeKind::MemoryFallback
+            | NodeKind::Parallel { .. }
+            | NodeKind::Decorator(_)) => (
+                inner.spelling().expect("an inner node").keyword,
+                None,
+                false,
+            ),
             NodeKind::Condition(c) => ("condition", Some(p.cond(c).name.clone()), false),
             NodeKind::Action(a) => (
                 "action",

@@ -125,7 +125,8 @@ impl<'a> Cx<'a> {
         })
     }
 
-    pub(super) fn goals(&mut self, root: &ast::Ast) -> Option<Vec<(CondId, Span)>> {
+    /// The root file's goals; with `has_main`, a tree that learns needs none.
+    pub(super) fn goals(&mut self, root: &ast::Ast, has_main: bool) -> Option<Vec<(CondId, Span)>> {
         let mut goals = Vec::new();
         // Where each goal was first listed: a map, so that long goal lists cost linear time.
         let mut first_listed: HashMap<CondId, Span> = HashMap::new();
@@ -159,12 +160,12 @@ impl<'a> Cx<'a> {
         // A file with neither goals nor `learn` blocks is an action table: it checks alone. A tree
         // that learns needs goals to chain the learned actions into.
         let learns = root.items.iter().any(|i| matches!(i, Item::Learn(_)));
-        if goals.is_empty() && ok && learns {
+        if goals.is_empty() && ok && learns && !has_main {
             let at = Span::new(self.loaded.root, 0, 0);
             self.diags.push(
                 Diag::error("E0083", at, "no goals")
                     .label("this tree has nothing to achieve")
-                    .hint("add `goal CONDITION, ...` in priority order (an action table meant for import is compiled through a tree that uses it)"),
+                    .hint("add `goal CONDITION, ...` in priority order, or write the tree as `tree main { … }` (an action table meant for import is compiled through a tree that uses it)"),
             );
             ok = false;
         }

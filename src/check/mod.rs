@@ -13,6 +13,8 @@ mod expr;
 mod items;
 mod learn;
 mod settings;
+mod trees;
+pub use trees::{node_keywords, MAIN, MAX_NODE_NUMBER};
 
 /// Checks the loaded files. `None` when errors leave no program to build (diagnostics say why).
 /// `worlds` are the vocabularies of the worlds a `world` line may name.
@@ -34,16 +36,25 @@ pub fn check(
     };
     let conditions = cx.conditions();
     let actions = cx.actions();
-    let goals = cx.goals(root_ast);
+    let has_goals = root_ast.items.iter().any(|i| matches!(i, Item::Goal(_)));
+    let trees = match (&conditions, &actions) {
+        (Some(_), Some(_)) => cx.trees(has_goals),
+        _ => None,
+    };
+    let main = trees.as_ref().and_then(|t| t.1);
+    let goals = cx.goals(root_ast, main.is_some());
     let learned = cx.learn(root_ast);
     cx.misplaced();
     let (conditions, actions) = (conditions?, actions?);
+    let (trees, main) = trees?;
     Some(Program {
         world: vocab,
         conditions,
         actions,
         goals: goals?,
         learned: learned?,
+        trees,
+        main,
     })
 }
 
@@ -144,6 +155,7 @@ enum Defined {
     Config,
     LearnedAction,
     Setting,
+    Tree,
 }
 
 impl Defined {
@@ -154,6 +166,7 @@ impl Defined {
             Defined::Config => "config",
             Defined::LearnedAction => "learned action",
             Defined::Setting => "setting",
+            Defined::Tree => "tree",
         }
     }
 }
@@ -162,7 +175,7 @@ impl Defined {
 fn duplicate(what: Defined, name: &ast::Ident, first: Span) -> Diag {
     let noun = what.noun();
     let hint = match what {
-        Defined::Condition | Defined::Action => {
+        Defined::Condition | Defined::Action | Defined::Tree => {
             format!("rename one of them: {noun} names are unique across a tree and its imports")
         }
         Defined::Setting => "remove one of them: a setting is given once per block".to_string(),

@@ -147,9 +147,9 @@ pub fn btcpp_bound(
     ports: Ports,
 ) -> Result<String, String> {
     check_names(bt, p)?;
-    if p.goals.is_empty() {
+    if p.goals.is_empty() && p.main.is_none() {
         return Err(
-            "the table has no goals, so its tree is an empty ReactiveSequence, which BehaviorTree.CPP refuses; add a `goal` to export it"
+            "the table has no goals, so its tree is an empty ReactiveSequence, which BehaviorTree.CPP refuses; add a `goal` or a `tree main` to export it"
                 .into(),
         );
     }
@@ -165,7 +165,7 @@ pub fn btcpp_bound(
     let mut shared: HashMap<NodeId, usize> = HashMap::new();
     let mut shared_order = Vec::new();
     for &n in &order {
-        let composite = matches!(bt.node(n), Node::Sequence | Node::Fallback);
+        let composite = bt.node(n).spelling().is_some();
         if composite && parents[n.index()] > 1 && n != bt.root {
             shared.insert(n, shared_order.len() + 1);
             shared_order.push(n);
@@ -251,10 +251,9 @@ fn write_subtree(
         }
         let pad = "  ".repeat(depth);
         let (tag, leaf) = match bt.node(n) {
-            Node::Sequence => ("ReactiveSequence", false),
-            Node::Fallback => ("ReactiveFallback", false),
             Node::Condition(c) => (p.cond(c).name.as_str(), true),
             Node::Action(a) => (p.action(a).name.as_str(), true),
+            inner => (inner.spelling().expect("an inner node").btcpp, false),
         };
         if close {
             let _ = writeln!(s, "{pad}</{tag}>");
@@ -293,7 +292,8 @@ fn write_subtree(
             let _ = writeln!(s, "{pad}<{tag}{uid}{}/>", ports.unwrap_or_default());
             continue;
         }
-        let _ = writeln!(s, "{pad}<{tag}{uid}>");
+        let ports = ports_of(bt.node(n), bt.children(n).len());
+        let _ = writeln!(s, "{pad}<{tag}{uid}{ports}>");
         stack.push((n, depth, true));
         for k in bt.children(n).into_iter().rev() {
             stack.push((k, depth + 1, false));
@@ -410,4 +410,22 @@ fn check_names(bt: &Bt, p: &Program) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The ports of an inner node as BT.CPP's own nodes declare them: a Parallel fails once its
+/// `success` is out of reach, so its failure count is one more than the children it may lose.
+fn ports_of(node: Node, children: usize) -> String {
+    use crate::ir::{Decorator, TICK_MS};
+    match node {
+        Node::Parallel { success } => format!(
+            " success_count=\"{success}\" failure_count=\"{}\"",
+            children as u32 - success + 1
+        ),
+        Node::Decorator(Decorator::Retry(n)) => format!(" num_attempts=\"{n}\""),
+        Node::Decorator(Decorator::Repeat(n)) => format!(" num_cycles=\"{n}\""),
+        Node::Decorator(Decorator::Timeout(t)) => {
+            format!(" msec=\"{}\"", u64::from(t) * u64::from(TICK_MS))
+        }
+        _ => String::new(),
+    }
 }

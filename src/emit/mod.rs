@@ -37,6 +37,10 @@ pub struct NodeJson {
     /// Only for composites.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub children: Option<Vec<usize>>,
+    /// A node's one number, named as the language names it: a Parallel's `success`, a Retry's
+    /// `attempts`, a Repeat's `cycles`, a Timeout's `ticks`.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub number: Option<std::collections::BTreeMap<&'static str, u32>>,
 }
 
 pub fn tree_json(bt: &Bt, p: &Program) -> TreeJson {
@@ -51,8 +55,6 @@ pub fn tree_json(bt: &Bt, p: &Program) -> TreeJson {
         .map(|(i, &n)| {
             let kids = || Some(bt.children(n).iter().map(|k| id[k.index()]).collect());
             let (kind, name, learned, children) = match bt.node(n) {
-                Node::Sequence => ("sequence", None, None, kids()),
-                Node::Fallback => ("fallback", None, None, kids()),
                 Node::Condition(c) => ("condition", Some(p.cond(c).name.clone()), None, None),
                 Node::Action(a) => (
                     "action",
@@ -60,13 +62,25 @@ pub fn tree_json(bt: &Bt, p: &Program) -> TreeJson {
                     Some(p.learned(a).is_some()),
                     None,
                 ),
+                inner => (
+                    inner.spelling().expect("an inner node").keyword,
+                    None,
+                    None,
+                    kids(),
+                ),
             };
+            let number = bt
+                .node(n)
+                .spelling()
+                .and_then(|s| s.number)
+                .map(|(k, v)| [(k, v)].into_iter().collect());
             NodeJson {
                 id: i,
                 kind,
                 name,
                 learned,
                 children,
+                number,
             }
         })
         .collect();
@@ -90,6 +104,12 @@ pub fn dot(bt: &Bt, p: &Program, acc_for: Option<ActionId>) -> String {
         let attrs = match bt.node(n) {
             Node::Sequence => "label=\"->\", shape=square".to_string(),
             Node::Fallback => "label=\"?\", shape=square".to_string(),
+            inner @ (Node::MemorySequence | Node::MemoryFallback | Node::Parallel { .. }) => {
+                format!("label=\"{}\", shape=square", inner_label(inner))
+            }
+            inner @ Node::Decorator(_) => {
+                format!("label=\"{}\", shape=diamond", inner_label(inner))
+            }
             Node::Condition(c) => {
                 let mut a = format!("label=\"{}\", shape=ellipse", dot_escape(&p.cond(c).name));
                 if posts.contains(&c) {
@@ -126,6 +146,15 @@ pub fn dot(bt: &Bt, p: &Program, acc_for: Option<ActionId>) -> String {
     s
 }
 
+/// DOT's label of an inner node: its symbol, with its number.
+fn inner_label(n: Node) -> String {
+    let s = n.spelling().expect("an inner node");
+    match s.number {
+        Some((_, v)) => format!("{} {v}", s.dot),
+        None => s.dot.to_string(),
+    }
+}
+
 /// An indented tree; a shared subtree is printed at its first use and referred to afterwards.
 /// The deepest level the text tree indents.
 const MAX_INDENT: usize = 32;
@@ -145,6 +174,16 @@ pub fn text_tree(bt: &Bt, p: &Program) -> String {
         let label = match bt.node(n) {
             Node::Sequence => "-> Sequence".to_string(),
             Node::Fallback => "?  Fallback".to_string(),
+            inner @ (Node::MemorySequence
+            | Node::MemoryFallback
+            | Node::Parallel { .. }
+            | Node::Decorator(_)) => {
+                let s = inner.spelling().expect("an inner node");
+                match s.number {
+                    Some((k, v)) => format!("{} ({k} = {v})", s.text),
+                    None => s.text.to_string(),
+                }
+            }
             Node::Condition(c) => format!("({})", p.cond(c).name),
             Node::Action(a) => {
                 let learn = if p.learned(a).is_some() {

@@ -46,7 +46,7 @@ impl<W: World> Mission<W> {
         Ok(Mission {
             world: p.world,
             slots: p.world.slot_count(),
-            tree: FlatTree::new(bt),
+            tree: FlatTree::new(bt, p),
             conditions: p.conditions.iter().map(|c| c.expr.clone()).collect(),
             condition_names: p.conditions.iter().map(|c| c.name.clone()).collect(),
             action_names: p.actions.iter().map(|a| a.name.clone()).collect(),
@@ -249,6 +249,7 @@ impl<'m, W: World> Run<'m, W> {
         self.world = world;
         self.ticks = 0;
         self.open.clear();
+        self.ticker.forget();
     }
 
     /// World steps since the episode began.
@@ -270,9 +271,15 @@ impl<'m, W: World> Run<'m, W> {
             self.frame.len(),
             self.mission.slots
         );
-        let (m, world) = (self.mission, &mut self.world);
+        let (m, world, frame) = (self.mission, &mut self.world, &self.frame);
         let mut chosen = None;
-        let root = self.ticker.tick(&m.tree, &m.conditions, &self.frame, |a| {
+        let root = self.ticker.tick(&m.tree, &m.conditions, frame, |a| {
+            // Reached with its postconditions true, an action has nothing to do (in a chained
+            // tree never: its PPA's condition is one of them, and false when it is reached).
+            let post = &m.post[a.0 as usize];
+            if !post.is_empty() && m.all_hold(post, frame) {
+                return Status::Success;
+            }
             match ctl.control(m, a, world) {
                 Choice::Do(c) => {
                     chosen = Some((a, Some(c)));

@@ -22,6 +22,50 @@ pub enum Item {
     Action(Box<ActionDecl>),
     Goal(Vec<Ident>),
     Learn(Box<LearnDecl>),
+    Tree(Box<TreeDecl>),
+}
+
+/// `tree NAME { NODE }`.
+#[derive(Debug)]
+pub struct TreeDecl {
+    pub name: Ident,
+    /// As written: the checker wants exactly one.
+    pub body: Vec<TreeNode>,
+    pub span: Span,
+}
+
+/// A node of a hand-written tree, as written.
+#[derive(Debug)]
+pub enum TreeNode {
+    /// `KIND(ARGS) { CHILDREN }`: a composite or a decorator, by its kind's name.
+    Inner {
+        kind: Ident,
+        /// `None` without parentheses.
+        args: Option<Vec<NodeArg>>,
+        children: Vec<TreeNode>,
+        span: Span,
+    },
+    /// `achieve(COND)`.
+    Achieve { cond: Ident, span: Span },
+    /// An action, a condition or a tree, by name.
+    Name(Ident),
+}
+
+impl TreeNode {
+    pub fn span(&self) -> Span {
+        match self {
+            TreeNode::Inner { span, .. } | TreeNode::Achieve { span, .. } => *span,
+            TreeNode::Name(n) => n.span,
+        }
+    }
+}
+
+/// `3` or `success = 2` in a node's parentheses.
+#[derive(Debug)]
+pub struct NodeArg {
+    pub key: Option<Ident>,
+    pub value: f64,
+    pub span: Span,
 }
 
 #[derive(Debug)]

@@ -21,19 +21,36 @@ pub const MAX_NESTING: usize = 64;
 /// (about 4 million names in one goal list).
 pub const MAX_ITEM_STEPS: usize = 10_000_000;
 
-const TOP_LEVEL: [&str; 6] = ["world", "use", "condition", "action", "goal", "learn"];
+const TOP_LEVEL: [&str; 7] = [
+    "world",
+    "use",
+    "condition",
+    "action",
+    "goal",
+    "learn",
+    "tree",
+];
 
 pub fn parse(file: FileId, text: &str, diags: &mut Diags) -> Ast {
     if let Some(at) = too_deep(text) {
-        diags.push(
+        let d = if text.as_bytes()[at] == b'{' {
+            Diag::error(
+                "E0004",
+                Span::new(file, at, at + 1),
+                format!("blocks nested more than {MAX_NESTING} levels deep"),
+            )
+            .label("this brace is too deep")
+            .hint("write a part of the tree as a `tree` of its own and name it where it goes")
+        } else {
             Diag::error(
                 "E0004",
                 Span::new(file, at, at + 1),
                 format!("expression nested more than {MAX_NESTING} levels deep"),
             )
             .label("this parenthesis is too deep")
-            .hint("split the expression into several named conditions"),
-        );
+            .hint("split the expression into several named conditions")
+        };
+        diags.push(d);
         return Ast::default();
     }
     let mut items = Vec::new();
@@ -140,7 +157,7 @@ fn syntax_error(
         "did you mean `==`? A single `=` gives a setting its value; conditions compare with `==`"
             .to_string()
     } else {
-        "items are `world`, `use`, `condition`, `action`, `goal` and `learn`; see docs/language.md"
+        "items are `world`, `use`, `condition`, `action`, `goal`, `learn` and `tree`; see docs/language.md"
             .to_string()
     };
     let d = Diag::error(
@@ -189,7 +206,13 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::number | Rule::signed_number => "a number",
         Rule::list => "a list `[1, 2]`",
         Rule::boolean => "`true` or `false`",
-        Rule::item => "an item (`world`, `use`, `condition`, `action`, `goal`, `learn`)",
+        Rule::item => "an item (`world`, `use`, `condition`, `action`, `goal`, `learn`, `tree`)",
+        Rule::tree_decl | Rule::tree_kw => "`tree`",
+        Rule::achieve | Rule::achieve_kw => "`achieve(CONDITION)`",
+        Rule::inner_node => "a node `KIND { … }`",
+        Rule::leaf_ref => "a node: an action, a condition or a tree by name",
+        Rule::node_args => "the node's arguments `(…)`",
+        Rule::node_arg => "an argument: a number, or `name = number`",
         Rule::world_decl => "`world`",
         Rule::use_decl => "`use`",
         Rule::condition_decl => "`condition`",
@@ -227,13 +250,13 @@ fn too_deep(text: &str) -> Option<usize> {
             continue;
         }
         match bytes[i] {
-            b'(' => {
+            b'(' | b'{' => {
                 depth += 1;
                 if depth > MAX_NESTING {
                     return Some(i);
                 }
             }
-            b')' => depth = depth.saturating_sub(1),
+            b')' | b'}' => depth = depth.saturating_sub(1),
             _ => {}
         }
         i += 1;
@@ -433,7 +456,52 @@ impl Cx {
                 }
                 Item::Learn(Box::new(learn))
             }
+            Rule::tree_decl => {
+                let mut it = pair.into_inner().skip(1);
+                let name = self.ident(it.next().unwrap());
+                Item::Tree(Box::new(TreeDecl {
+                    name,
+                    body: it.map(|p| self.tree_node(p)).collect(),
+                    span,
+                }))
+            }
             r => unreachable!("item {r:?}"),
+        }
+    }
+
+    fn tree_node(&self, pair: Pair<Rule>) -> TreeNode {
+        let span = self.span(&pair);
+        match pair.as_rule() {
+            Rule::achieve => TreeNode::Achieve {
+                cond: self.ident(pair.into_inner().nth(1).unwrap()),
+                span,
+            },
+            Rule::leaf_ref => TreeNode::Name(self.ident(pair.into_inner().next().unwrap())),
+            Rule::inner_node => {
+                let mut it = pair.into_inner().peekable();
+                let kind = self.ident(it.next().unwrap());
+                let args = it.next_if(|p| p.as_rule() == Rule::node_args).map(|a| {
+                    a.into_inner()
+                        .map(|arg| {
+                            let arg_span = self.span(&arg);
+                            let mut parts: Vec<Pair<Rule>> = arg.into_inner().collect();
+                            let value = parts.pop().unwrap();
+                            NodeArg {
+                                key: parts.pop().map(|k| self.ident(k)),
+                                value: number(value.as_str()),
+                                span: arg_span,
+                            }
+                        })
+                        .collect()
+                });
+                TreeNode::Inner {
+                    kind,
+                    args,
+                    children: it.map(|p| self.tree_node(p)).collect(),
+                    span,
+                }
+            }
+            r => unreachable!("tree node {r:?}"),
         }
     }
 

@@ -28,7 +28,7 @@ fn setup(src: &str) -> Setup {
     );
     let (p, bt) = c.output.unwrap();
     Setup {
-        tree: FlatTree::new(&bt),
+        tree: FlatTree::new(&bt, &p),
         conds: p.conditions.iter().map(|c| c.expr.clone()).collect(),
     }
 }
@@ -128,7 +128,7 @@ fn a_goal_no_action_achieves_is_a_bare_check() {
 fn the_running_occurrence_has_its_own_path_accs() {
     let c = btc::compile_file(Path::new("tests/data/valid/shared_occurrences.bts")).unwrap();
     let (p, bt) = c.output.unwrap();
-    let tree = FlatTree::new(&bt);
+    let tree = FlatTree::new(&bt, &p);
     let conds: Vec<btc::ir::Expr> = p.conditions.iter().map(|c| c.expr.clone()).collect();
     let mut t = Ticker::new();
     let a2 = p.action_by_name("a2").unwrap();
