@@ -5,8 +5,9 @@
     python scripts/btcpp_conformance.py TREE.xml TRACE.jsonl [TRACE.jsonl...]
 
 Each condition node answers with the value the trace recorded for it at that tick; each action node
-is a stateful action that says RUNNING if it is the action btc ran at that tick and FAILURE
-otherwise. For every tick of every episode (a fresh BT.CPP tree per episode) it asserts that BT.CPP
+is a stateful action that says RUNNING if it is the action btc ran at that tick, SUCCESS if btc
+found its postconditions true (hand-written trees only), and FAILURE otherwise. A tree's nodes keep
+their memory from tick to tick within an episode, as btc's do. For every tick of every episode (a fresh BT.CPP tree per episode) it asserts that BT.CPP
 ticks exactly the conditions btc evaluated, reaches and runs the action btc ran (or none), and
 ends the tick with btc's root status. Exits 1 with the first mismatches.
 """
@@ -41,6 +42,8 @@ def main():
             if now["line"]["action"] == name:
                 now["ran"].append(name)
                 return bt.NodeStatus.RUNNING
+            if name in now["line"].get("succeeded", []):
+                return bt.NodeStatus.SUCCESS
             now["refused"].append(name)
             return bt.NodeStatus.FAILURE
         return tick

@@ -3,8 +3,10 @@
 # (behaviortreepy; scripts/btlog_check.py for the replays): for the
 # minecraft tree, 100 traced episodes of each scenario and each configuration (scripted and the
 # four trained ones, on the shipped policies); for 20 random action tables (src/gen.rs: shared
-# subtrees, chaining cycles cut), 100 traced episodes each. scripts/btcpp_conformance.py ticks BT.CPP
-# along every trace and fails on the first tick where it does other than btc did.
+# subtrees, chaining cycles cut), 100 traced episodes each; for the hand-written trees/patrol.bts,
+# 100 episodes of each scenario. scripts/btcpp_conformance.py ticks BT.CPP along every trace and
+# fails on the first tick where it does other than btc did. Then 60 random hand-written trees over
+# every node kind (scripts/btcpp_mixed_conformance.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/python-env.sh
@@ -47,5 +49,21 @@ for f in "$work"/random/*.bts; do
     "$btc" run "$f" --scenario 2 --config scripted --episodes 1 --btlog "${f%.bts}.btlog" --trace "$work/one.jsonl" >/dev/null 2>&1
     "$py" scripts/btlog_check.py "${f%.bts}.btlog" "$work/one.jsonl" "$x"
 done
+# A hand-written tree with chained parts (memory_sequence, retry, timeout, achieve, subtrees), traced
+# in the world: 100 episodes of each scenario, BT.CPP's nodes keeping their memory along each.
+"$btc" compile trees/patrol.bts --emit btcpp -o "$work/patrol.xml"
+for n in 1 2; do
+    "$btc" run trees/patrol.bts --scenario "$n" --config scripted --episodes 100 --seed 1 \
+        --trace "$work/patrol-$n.jsonl" >/dev/null
+done
+"$py" scripts/btcpp_conformance.py "$work/patrol.xml" "$work/patrol-1.jsonl" "$work/patrol-2.jsonl"
+# Random hand-written trees over every node kind, every leaf's answers scripted (about 40 s: a tree
+# with a Timeout is ticked on BT.CPP's clock).
+target/debug/examples/mixed_traces "$work/mixed" 60 50
+for f in "$work"/mixed/*.bts; do
+    "$btc" compile "$f" --emit btcpp -o "${f%.bts}.xml" 2>/dev/null
+done
+"$py" scripts/btcpp_mixed_conformance.py "$work/mixed"
+
 echo "btcpp conformance: the minecraft tree (2 scenarios x 5 configurations x 100 episodes) and 20 random tables ($shared with shared subtrees, $cycles with chaining cycles cut): BT.CPP ran what btc ran on every tick"
 [ "$shared" -gt 0 ] && [ "$cycles" -gt 0 ] || { echo "FAIL: the random tables should include shared subtrees and cycles"; exit 1; }

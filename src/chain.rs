@@ -161,20 +161,28 @@ pub fn backchain(p: &Program, diags: &mut Diags) -> Bt {
 }
 
 impl<'a> Chainer<'a> {
-    /// A hand-written tree: its nodes as written, a called tree's in place of each call (each use
-    /// its own nodes, as each keeps its own memory), each `achieve(C)` C's expansion, shared as
-    /// goals' are. Iterative: calls may nest far deeper than one body.
+    /// A hand-written tree: its nodes as written, each `achieve(C)` C's expansion, shared as
+    /// goals' are, and a called tree in place of each call: built once and shared when nothing in
+    /// it remembers, else built again for each use, as each use keeps its own memory. Iterative:
+    /// calls may nest far deeper than one body.
     fn written(&mut self, body: &Written) -> NodeId {
         let p = self.p;
-        // (node, its parent and position there)
-        let mut todo: Vec<(&Written, Option<(NodeId, u32)>)> = vec![(body, None)];
+        let remembers = trees_that_remember(p);
+        let mut built: Vec<Option<NodeId>> = vec![None; p.trees.len()];
+        // (node, its parent and position there, the called tree it is the body of)
+        let mut todo: Vec<(&Written, Option<(NodeId, u32)>, Option<usize>)> =
+            vec![(body, None, None)];
         let mut root = None;
-        while let Some((w, parent)) = todo.pop() {
+        while let Some((w, parent, body_of)) = todo.pop() {
             let n = match w {
-                Written::Call(t, _) => {
-                    todo.push((&p.trees[*t].body, parent));
-                    continue;
-                }
+                Written::Call(t, _) => match built[*t] {
+                    Some(n) => n,
+                    None => {
+                        let share = (!remembers[*t]).then_some(*t);
+                        todo.push((&p.trees[*t].body, parent, share));
+                        continue;
+                    }
+                },
                 Written::Achieve(c, span) => {
                     if self.achievers[c.0 as usize].is_empty() {
                         let cond = p.cond(*c);
@@ -197,11 +205,14 @@ impl<'a> Chainer<'a> {
                 Written::Node(node, kids, _) => {
                     let n = self.add(*node);
                     for (i, k) in kids.iter().enumerate().rev() {
-                        todo.push((k, Some((n, i as u32))));
+                        todo.push((k, Some((n, i as u32)), None));
                     }
                     n
                 }
             };
+            if let Some(t) = body_of {
+                built[t] = Some(n);
+            }
             match parent {
                 Some((at, i)) => {
                     self.graph.add_edge(at, n, i);
@@ -256,6 +267,53 @@ impl<'a> Chainer<'a> {
             root,
         }
     }
+}
+
+/// Per tree of `p`, whether a node in it, or in a tree it calls, remembers (`Node::remembers`):
+/// callees first, by an explicit depth-first walk (calls do not loop; the checker refuses that).
+fn trees_that_remember(p: &Program) -> Vec<bool> {
+    fn walk(w: &Written, known: &[bool], calls: &mut Vec<usize>) -> bool {
+        match w {
+            Written::Node(node, kids, _) => {
+                let mut any = node.remembers();
+                for k in kids {
+                    any |= walk(k, known, calls);
+                }
+                any
+            }
+            Written::Call(t, _) => {
+                calls.push(*t);
+                known[*t]
+            }
+            Written::Achieve(..) => false,
+        }
+    }
+    let n = p.trees.len();
+    let mut known = vec![false; n];
+    // 0 not seen, 1 its callees pending, 2 done
+    let mut state = vec![0u8; n];
+    for start in 0..n {
+        let mut stack = vec![start];
+        while let Some(&t) = stack.last() {
+            match state[t] {
+                0 => {
+                    state[t] = 1;
+                    let mut calls = Vec::new();
+                    walk(&p.trees[t].body, &known, &mut calls);
+                    stack.extend(calls.into_iter().filter(|&c| state[c] == 0));
+                }
+                1 => {
+                    known[t] = walk(&p.trees[t].body, &known, &mut Vec::new());
+                    state[t] = 2;
+                    stack.pop();
+                }
+                _ => {
+                    stack.pop();
+                }
+            }
+        }
+    }
+    known
 }
 
 /// The strongly connected components of the conditions' graph (an edge from a condition to each

@@ -11,3 +11,18 @@ pub struct Compiled {
     pub program: Program,
     pub bt: Bt,
 }
+
+impl Compiled {
+    /// `Err` naming `what` (a command or an output) for a tree written by hand: replays rebuild a
+    /// tick from its condition values and the action it ran, which the memory of hand-written
+    /// nodes does not allow, and a bundle's BT.CPP actions do not check their postconditions.
+    pub fn chained_only(&self, what: &str) -> Result<(), String> {
+        match self.program.main {
+            Some(m) => Err(format!(
+                "{what} is not yet available for trees written by hand (`tree {}` is this file's root); it needs a goal-chained tree (docs/semantics.md, \"What is not there yet\")",
+                self.program.trees[m].name
+            )),
+            None => Ok(()),
+        }
+    }
+}

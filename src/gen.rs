@@ -122,3 +122,114 @@ pub fn random_table(seed: u64, actions: usize, conditions: usize) -> String {
     );
     s
 }
+
+/// A random table (as [`random_table`], without its goals) and a random hand-written `tree main`
+/// over it, for the conformance test against BT.CPP: every node kind, nested up to four deep,
+/// leaves that are conditions, actions, `achieve(…)` and a call of a second tree, `sub`. A
+/// Parallel's actions stay in one of its children, as the checker requires.
+pub fn random_mixed_tree(seed: u64) -> String {
+    let conditions = 6;
+    let table = random_table(seed, 6, conditions);
+    let mut s: String = table
+        .lines()
+        .filter(|l| !l.starts_with("goal "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let mut rng = crate::rng::Rng::new(seed ^ 0x7EE5_0F_BA5E);
+    let mut out = String::new();
+    mixed_node(&mut rng, 2, Leaves::NoCalls, conditions, &mut out);
+    let _ = writeln!(s, "tree sub {{\n    {out}\n}}");
+    out.clear();
+    mixed_node(&mut rng, 4, Leaves::Any, conditions, &mut out);
+    let _ = writeln!(s, "tree main {{\n    {out}\n}}");
+    s
+}
+
+/// What the leaves below a random node may be.
+#[derive(Clone, Copy, PartialEq)]
+enum Leaves {
+    /// Conditions only: nothing below runs an action (a Parallel's other children).
+    Conditions,
+    /// Anything but a call of `sub` (inside `sub` itself).
+    NoCalls,
+    Any,
+}
+
+/// One random node, `depth` levels at most, its leaves as `leaves` says.
+fn mixed_node(
+    rng: &mut crate::rng::Rng,
+    depth: u32,
+    leaves: Leaves,
+    conditions: usize,
+    out: &mut String,
+) {
+    let mut pick = |n: u32| rng.below(n);
+    // The two levels at the top are always inner nodes, so that every tree has some shape.
+    if depth == 0 || (depth < 3 && pick(10) < 3) {
+        let leaf = if leaves == Leaves::Conditions {
+            0
+        } else {
+            pick(10)
+        };
+        let _ = match leaf {
+            0..=3 => write!(out, "c{}", pick(conditions as u32)),
+            4..=6 => write!(out, "a{}", pick(6)),
+            7 | 8 => write!(out, "achieve(c{})", pick(conditions as u32)),
+            _ if leaves == Leaves::Any => write!(out, "sub"),
+            _ => write!(out, "c{}", pick(conditions as u32)),
+        };
+        return;
+    }
+    const KINDS: [&str; 11] = [
+        "sequence",
+        "fallback",
+        "memory_sequence",
+        "memory_fallback",
+        "parallel",
+        "retry",
+        "repeat",
+        "timeout",
+        "inverter",
+        "force_success",
+        "force_failure",
+    ];
+    let kind = KINDS[pick(KINDS.len() as u32) as usize];
+    let children = match kind {
+        "sequence" | "fallback" | "memory_sequence" | "memory_fallback" => 1 + pick(3),
+        "parallel" => 2 + pick(2),
+        _ => 1,
+    };
+    let _ = match kind {
+        "parallel" => write!(out, "parallel(success = {}) {{ ", 1 + pick(children)),
+        "retry" | "repeat" => write!(out, "{kind}({}) {{ ", 1 + pick(3)),
+        "timeout" => write!(out, "timeout({}) {{ ", 1 + pick(4)),
+        _ => write!(out, "{kind} {{ "),
+    };
+    let acting = pick(children);
+    for k in 0..children {
+        let below = if kind == "parallel" && k != acting {
+            Leaves::Conditions
+        } else {
+            leaves
+        };
+        mixed_node(rng, depth - 1, below, conditions, out);
+        out.push(' ');
+    }
+    out.push('}');
+}
+
+/// The scripted answer of the leaf `name` at tick `tick`, asked for the `k`-th time that tick:
+/// SplitMix64's finaliser over the seed, the name's FNV-1a hash, the tick and `k`, so that a
+/// script in another language gives BT.CPP's nodes the same answers.
+pub fn scripted_answer(seed: u64, name: &str, tick: u64, k: u64) -> u64 {
+    let fnv = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    let mix = |mut z: u64| {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    mix(mix(mix(seed ^ fnv) ^ tick) ^ k)
+}

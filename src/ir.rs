@@ -74,9 +74,7 @@ pub struct Spelling {
     pub number: Option<(&'static str, u32)>,
 }
 
-/// How many milliseconds of BehaviorTree.CPP's `Timeout` one btc tick stands for: `timeout(T)`
-/// exports as `msec = T * TICK_MS`, and an imported `msec` is a whole number of ticks.
-pub const TICK_MS: u32 = 100;
+pub use crate::syntax::TICK_MS;
 
 impl Node {
     /// The spelling of an inner node (`None` for conditions and actions, which are written by

@@ -94,9 +94,14 @@ impl Loader {
         let id = self.sources.add(path, name, text);
         self.seen.push((canonical(path), id));
         let before = self.diags.count();
-        let ast = syntax::parse(id, &self.sources.get(id).text, &mut self.diags);
+        let xml = path.extension().is_some_and(|e| e == "xml");
+        let ast = if xml {
+            syntax::parse_xml(id, &self.sources.get(id).text, &mut self.diags)
+        } else {
+            syntax::parse(id, &self.sources.get(id).text, &mut self.diags)
+        };
         let had_syntax_errors = self.diags.count() > before;
-        if ast.items.is_empty() && !had_syntax_errors {
+        if ast.items.is_empty() && !had_syntax_errors && !xml {
             self.diags.push(
                 Diag::error("E0003", Span::new(id, 0, 0), "file is empty")
                     .label("nothing to compile here")

@@ -14,6 +14,9 @@ pub const KEYWORDS: &[&str] = &[
     "false",
 ];
 
+/// The tree a file without goals runs: `tree main`, and the tree BT.CPP XML says to execute.
+pub const MAIN_TREE: &str = "main";
+
 /// A name a `.bts` file can write: a letter or `_`, then letters, digits and `_`, and not one of
 /// the language's keywords. `what` says what it names, for the message.
 pub fn check_name(what: &str, name: &str) -> Result<(), String> {

@@ -125,8 +125,12 @@ impl<'a> Cx<'a> {
         })
     }
 
-    /// The root file's goals; with `has_main`, a tree that learns needs none.
-    pub(super) fn goals(&mut self, root: &ast::Ast, has_main: bool) -> Option<Vec<(CondId, Span)>> {
+    /// The root file's goals; with a `main` tree (its index), a tree that learns needs none.
+    pub(super) fn goals(
+        &mut self,
+        root: &ast::Ast,
+        main: Option<usize>,
+    ) -> Option<Vec<(CondId, Span)>> {
         let mut goals = Vec::new();
         // Where each goal was first listed: a map, so that long goal lists cost linear time.
         let mut first_listed: HashMap<CondId, Span> = HashMap::new();
@@ -160,7 +164,7 @@ impl<'a> Cx<'a> {
         // A file with neither goals nor `learn` blocks is an action table: it checks alone. A tree
         // that learns needs goals to chain the learned actions into.
         let learns = root.items.iter().any(|i| matches!(i, Item::Learn(_)));
-        if goals.is_empty() && ok && learns && !has_main {
+        if goals.is_empty() && ok && learns && main.is_none() {
             let at = Span::new(self.loaded.root, 0, 0);
             self.diags.push(
                 Diag::error("E0083", at, "no goals")

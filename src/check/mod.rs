@@ -36,13 +36,16 @@ pub fn check(
     };
     let conditions = cx.conditions();
     let actions = cx.actions();
-    let has_goals = root_ast.items.iter().any(|i| matches!(i, Item::Goal(_)));
+    let first_goal = root_ast.items.iter().find_map(|i| match i {
+        Item::Goal(gs) => gs.first().map(|g| g.span),
+        _ => None,
+    });
     let trees = match (&conditions, &actions) {
-        (Some(_), Some(_)) => cx.trees(has_goals),
+        (Some(_), Some(_)) => cx.trees(first_goal),
         _ => None,
     };
     let main = trees.as_ref().and_then(|t| t.1);
-    let goals = cx.goals(root_ast, main.is_some());
+    let goals = cx.goals(root_ast, main);
     let learned = cx.learn(root_ast);
     cx.misplaced();
     let (conditions, actions) = (conditions?, actions?);
@@ -76,6 +79,8 @@ fn world_of(
             })
             .collect();
         match decls.as_slice() {
+            // A BT.CPP file holds trees only, read in the world of the file that uses it.
+            [] if ast.format == ast::SourceFormat::BtcppXml => {}
             [] if !ast.items.is_empty() => diags.push(
                 Diag::error("E0012", Span::new(*id, 0, 0), "missing `world` declaration")
                     .label("this file does not say which world it targets")
@@ -99,6 +104,18 @@ fn world_of(
                 }
             }
         }
+    }
+    let root_is_xml = loaded
+        .files
+        .iter()
+        .any(|(id, a)| *id == loaded.root && a.format == ast::SourceFormat::BtcppXml);
+    if root_is_xml {
+        diags.push(
+            Diag::error("E0097", Span::new(loaded.root, 0, 0), "a BehaviorTree.CPP file names no world and no action table")
+                .label("its leaves are names the table must define")
+                .hint("`use \"tree.xml\"` in a .bts file that declares the world and imports the table, or `btc import tree.xml --table TABLE.bts -o tree.bts`"),
+        );
+        return None;
     }
     let root = root_world?;
     let Some(vocab) = worlds.iter().copied().find(|w| w.name == root.name) else {

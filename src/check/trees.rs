@@ -9,8 +9,7 @@ use crate::source::Span;
 use crate::syntax::ast::{self, Item, NodeArg, TreeNode};
 use std::collections::HashMap;
 
-/// The tree a file with no goals runs.
-pub const MAIN: &str = "main";
+pub use crate::names::MAIN_TREE as MAIN;
 
 /// The largest number a node takes (attempts, cycles, ticks, a Parallel's successes): BT.CPP
 /// reads them as `int`, and a Timeout's milliseconds must fit too.
@@ -39,7 +38,11 @@ pub fn node_keywords() -> impl Iterator<Item = &'static str> {
 impl<'a> Cx<'a> {
     /// Every file's trees, checked: `(trees, main)`, `main` the index of the tree named `main`.
     /// `None` when some error leaves no trees to build.
-    pub(super) fn trees(&mut self, has_goals: bool) -> Option<(Vec<ir::Tree>, Option<usize>)> {
+    /// `first_goal`: where the root file's goals begin, if it has any.
+    pub(super) fn trees(
+        &mut self,
+        first_goal: Option<Span>,
+    ) -> Option<(Vec<ir::Tree>, Option<usize>)> {
         let decls: Vec<&'a ast::TreeDecl> = items(self.loaded)
             .filter_map(|i| match i {
                 Item::Tree(t) => Some(&**t),
@@ -117,10 +120,11 @@ impl<'a> Cx<'a> {
         }
         let order = self.no_loops(&trees)?;
         let main = by_name.get(MAIN).copied();
-        if let (Some(m), true) = (main, has_goals) {
+        if let (Some(m), Some(goal)) = (main, first_goal) {
             self.diags.push(
                 Diag::error("E0096", trees[m].span, "a tree file has one root: its goals or `tree main`")
                     .label("`main` is the root of a hand-written tree")
+                    .secondary(goal, "and the goals are another")
                     .hint("write the goals inside `main` as `achieve(GOAL)` nodes, in order, under a `sequence`"),
             );
             return None;
@@ -128,7 +132,7 @@ impl<'a> Cx<'a> {
         if !self.parallels_run_one_action(&trees, &order) {
             return None;
         }
-        self.unused(&trees, main, has_goals);
+        self.unused(&trees, main, first_goal);
         Some((trees, main))
     }
 
@@ -179,8 +183,13 @@ impl<'a> Cx<'a> {
             .chain(trees.keys())
             .copied();
         d = if let Some(k) = KINDS.iter().find(|(k, _)| *k == n) {
+            let args = match k.1.spelling().and_then(|s| s.number) {
+                Some(("success", _)) => "(success = K)",
+                Some(_) => "(N)",
+                None => "",
+            };
             d.hint(format!(
-                "`{}` is a node kind: give it its children, `{} {{ … }}`",
+                "`{}` is a node kind: give it its children, `{}{args} {{ … }}`",
                 k.0, k.0
             ))
         } else if let Some(m) = did_you_mean(n, names) {
@@ -237,7 +246,7 @@ impl<'a> Cx<'a> {
                     kind.span,
                     format!("`{}` has {children} children", kind.name),
                 )
-                .label(format!("a `{}` takes {what}", kind.name))
+                .label(format!("`{}` takes {what}", kind.name))
                 .hint(if decorator && children > 1 {
                     format!(
                         "wrap the children in a composite: `{} {{ sequence {{ … }} }}`",
@@ -439,9 +448,9 @@ impl<'a> Cx<'a> {
     }
 
     /// W0072 for trees that neither `main` nor another used tree calls.
-    fn unused(&mut self, trees: &[ir::Tree], main: Option<usize>, has_goals: bool) {
+    fn unused(&mut self, trees: &[ir::Tree], main: Option<usize>, first_goal: Option<Span>) {
         let Some(main) = main else {
-            if has_goals {
+            if first_goal.is_some() {
                 for t in trees {
                     self.diags.push(
                         Diag::warning("W0072", t.span, format!("tree `{}` is never used", t.name))

@@ -65,6 +65,7 @@ pub fn bundle<W: World>(
 where
     W::Scenario: Sync,
 {
+    c.chained_only("`btc export --bundle`")?;
     let (p, bt) = (&c.program, &c.bt);
     let config = match &o.configs {
         Configs::One(c) => c.as_str(),

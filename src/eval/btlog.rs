@@ -18,6 +18,7 @@ pub fn btlog<W: World>(c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>
 where
     W::Scenario: Sync,
 {
+    c.chained_only("a Groot2 replay (`--btlog`)")?;
     let (p, bt) = (&c.program, &c.bt);
     let xml = crate::emit::btlog_xml(bt, p)?;
     let (mission, Selected { policies, .. }) = prepare::<W>(p, bt, o, &[])?;

@@ -34,6 +34,9 @@ struct TraceLine<'a, T: Serialize> {
     control: Option<String>,
     conditions: Vec<(&'a str, bool)>,
     acc_violations: Vec<Violation<'a>>,
+    /// Only hand-written trees reach an action whose postconditions hold.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    succeeded: Vec<&'a str>,
     #[serde(flatten)]
     world: T,
 }
@@ -57,6 +60,8 @@ pub struct Tick<T> {
     pub control: Option<String>,
     pub conditions: Vec<(CondId, bool)>,
     pub open: Vec<(CondId, ActionId)>,
+    /// The actions that returned Success (their postconditions held), in the order reached.
+    pub succeeded: Vec<ActionId>,
     pub world: T,
 }
 
@@ -80,6 +85,7 @@ impl<T: Serialize> Tick<T> {
                     of: m.action_name(a),
                 })
                 .collect(),
+            succeeded: self.succeeded.iter().map(|&a| m.action_name(a)).collect(),
             world: &self.world,
         };
         out.push_str(&serde_json::to_string(&line).expect("trace lines serialise"));
@@ -126,6 +132,7 @@ impl<W: World> Watch<W> for Hooks<'_, '_, W> {
                     .filter_map(|c| run.evaluated(c).map(|v| (c, v)))
                     .collect(),
                 open: run.open_violations().to_vec(),
+                succeeded: run.succeeded().to_vec(),
                 world: run.world.trace(),
             });
         }

@@ -229,6 +229,8 @@ pub struct Run<'m, W: World> {
     open: Vec<(CondId, ActionId)>,
     /// The ACCs of the occurrence the last tick ran (Definition 5 on its own path).
     ran_acc: Vec<CondId>,
+    /// The actions the last tick reached with their postconditions true, in the order reached.
+    succeeded: Vec<ActionId>,
 }
 
 impl<'m, W: World> Run<'m, W> {
@@ -241,6 +243,7 @@ impl<'m, W: World> Run<'m, W> {
             frame: Vec::new(),
             open: Vec::new(),
             ran_acc: Vec::new(),
+            succeeded: Vec::new(),
         }
     }
 
@@ -273,11 +276,14 @@ impl<'m, W: World> Run<'m, W> {
         );
         let (m, world, frame) = (self.mission, &mut self.world, &self.frame);
         let mut chosen = None;
+        let succeeded = &mut self.succeeded;
+        succeeded.clear();
         let root = self.ticker.tick(&m.tree, &m.conditions, frame, |a| {
             // Reached with its postconditions true, an action has nothing to do (in a chained
             // tree never: its PPA's condition is one of them, and false when it is reached).
             let post = &m.post[a.0 as usize];
             if !post.is_empty() && m.all_hold(post, frame) {
+                succeeded.push(a);
                 return Status::Success;
             }
             match ctl.control(m, a, world) {
@@ -337,6 +343,12 @@ impl<'m, W: World> Run<'m, W> {
     /// The value a condition had in the last tick, if the tick evaluated it.
     pub fn evaluated(&self, c: CondId) -> Option<bool> {
         self.ticker.evaluated(c)
+    }
+
+    /// The actions the last tick reached with their postconditions already true (they returned
+    /// Success without acting), in the order reached; never any in a chained tree.
+    pub fn succeeded(&self) -> &[ActionId] {
+        &self.succeeded
     }
 
     /// Whether some ACC of `action` is false now.

@@ -11,6 +11,16 @@ pub struct Ident {
 #[derive(Debug, Default)]
 pub struct Ast {
     pub items: Vec<Item>,
+    pub format: SourceFormat,
+}
+
+/// What a source file was written in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SourceFormat {
+    #[default]
+    Bts,
+    /// BehaviorTree.CPP v4 XML (`use "tree.xml"`): only trees, and no `world` line.
+    BtcppXml,
 }
 
 #[derive(Debug)]

@@ -99,7 +99,10 @@ pub fn parse(file: FileId, text: &str, diags: &mut Diags) -> Ast {
             }
         }
     }
-    Ast { items }
+    Ast {
+        items,
+        format: SourceFormat::Bts,
+    }
 }
 
 /// The diagnostic for pest's failure at `at` in the item starting at `item`.

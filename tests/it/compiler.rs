@@ -565,6 +565,7 @@ fn unfold(bt: &btc::chain::Bt, n: btc::chain::NodeId, budget: &mut usize) -> Opt
         Node::Fallback => Plain::Fallback(kids(budget)?),
         Node::Condition(c) => Plain::Cond(c.0),
         Node::Action(a) => Plain::Act(a.0),
+        other => panic!("chaining builds only Sequences, Fallbacks and leaves, not {other:?}"),
     })
 }
 

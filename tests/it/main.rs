@@ -9,6 +9,7 @@ mod learn;
 mod robust;
 mod sweep;
 mod tick;
+mod trees;
 mod warehouse;
 mod world;
 mod worlds;
