@@ -52,6 +52,20 @@ enum Command {
     /// Write what BehaviorTree.CPP needs to run the trained tree: the bound XML, the ONNX actors,
     /// the observation spec, the conditions as data, test vectors and a manifest.
     Export(BundleArgs),
+    /// Read a BehaviorTree.CPP v4 XML file as a .bts tree over an action table.
+    Import(ImportArgs),
+}
+
+#[derive(clap::Args)]
+struct ImportArgs {
+    /// The BehaviorTree.CPP file (format 4).
+    xml: PathBuf,
+    /// The action table whose conditions and actions the XML's leaves name.
+    #[arg(long, value_name = "FILE")]
+    table: PathBuf,
+    /// Write the .bts file here (atomically) instead of stdout; `use` paths are relative to it.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -371,6 +385,7 @@ pub(crate) fn run(train: Train) -> ExitCode {
             btc::interrupt::catch_signals();
             export_bundle(args, color)
         }
+        Command::Import(args) => import(args, color),
     };
     match result {
         Ok(code) => code,
@@ -462,6 +477,27 @@ impl CompileArgs {
             format,
             acc_of: self.acc_of.clone(),
         })
+    }
+}
+
+/// `btc import`: the XML's trees as a .bts file, written only once it compiles.
+fn import(args: ImportArgs, color: Paint) -> Result<ExitCode, Stop> {
+    let at = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("imported.bts"));
+    if let Some(out) = &args.output {
+        outputs(&[out], &[args.xml.clone(), args.table.clone()])?;
+    }
+    match btc::import_btcpp(&args.xml, &args.table, &at)? {
+        btc::Imported::Refused(c) => {
+            eprint(&c.render_diags(color));
+            Ok(ExitCode::FAILURE)
+        }
+        btc::Imported::Tree(text) => {
+            write_output(args.output.as_deref(), &text)?;
+            Ok(ExitCode::SUCCESS)
+        }
     }
 }
 

@@ -130,3 +130,98 @@ pub fn compile_bytes_in(worlds: &Worlds, path: &Path, name: String, bytes: Vec<u
         output,
     }
 }
+
+/// What `btc import` made of a BehaviorTree.CPP file.
+pub enum Imported {
+    /// The `.bts` text: the world and table, and the file's trees as `tree` items.
+    Tree(String),
+    /// The compilation that refused it (the XML or the table in error), with its diagnostics.
+    Refused(Compilation),
+}
+
+/// Reads a BehaviorTree.CPP v4 file as the trees of a `.bts` file at `out` that uses the action
+/// table `table`: every leaf ID must be one of the table's conditions or actions (the errors say
+/// where in the XML). The text is checked to compile before it is returned; writing it is the
+/// caller's.
+pub fn import_btcpp(xml: &Path, table: &Path, out: &Path) -> Result<Imported, String> {
+    let t = compile_file(table)?;
+    let Some((p, _)) = &t.output else {
+        return Ok(Imported::Refused(t));
+    };
+    let world = p.world.name;
+    let folder = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let table_use = relative_use(folder, table)?;
+    let xml_use = relative_use(folder, xml)?;
+    let probe = format!("world {world}\nuse \"{table_use}\"\nuse \"{xml_use}\"\n");
+    let c = compile_bytes(out, out.display().to_string(), probe.into_bytes());
+    if c.output.is_none() {
+        return Ok(Imported::Refused(c));
+    }
+    // Read again for the trees as written: the probe compiled them, so this reads without errors.
+    let bytes =
+        load::read_source(xml).map_err(|e| format!("cannot read `{}`: {e}", xml.display()))?;
+    let text = String::from_utf8(bytes).map_err(|_| format!("`{}` is not UTF-8", xml.display()))?;
+    let mut sources = source::Sources::default();
+    let id = sources.add(xml, xml.display().to_string(), text.clone());
+    let mut diags = diag::Diags::default();
+    let ast = syntax::parse_xml(id, &text, &mut diags);
+    let mut trees: Vec<&syntax::ast::TreeDecl> = ast
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            syntax::ast::Item::Tree(t) => Some(&**t),
+            _ => None,
+        })
+        .collect();
+    trees.sort_by_key(|t| t.name.name != names::MAIN_TREE);
+    let name = xml
+        .file_name()
+        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    let text = format!(
+        "// Imported from BehaviorTree.CPP's `{name}` by `btc import` (docs/language.md, \"BehaviorTree.CPP XML in\").\nworld {world}\nuse \"{table_use}\"\n\n{}",
+        emit::tree_items(&trees)
+    );
+    let check = compile_bytes(out, out.display().to_string(), text.clone().into_bytes());
+    if check.output.is_none() {
+        return Err(format!(
+            "the imported tree does not compile (a bug of `btc import`):\n{}",
+            check.render_diags(diag::Paint::Plain)
+        ));
+    }
+    Ok(Imported::Tree(text))
+}
+
+/// `to` as a `use` path from a file in `folder`: relative where both resolve, absolute otherwise.
+fn relative_use(folder: &Path, to: &Path) -> Result<String, String> {
+    let to = to
+        .canonicalize()
+        .map_err(|e| format!("cannot read `{}`: {e}", to.display()))?;
+    let rel = match folder.canonicalize() {
+        Ok(from) => {
+            let common = from
+                .components()
+                .zip(to.components())
+                .take_while(|(a, b)| a == b)
+                .count();
+            let mut rel = std::path::PathBuf::new();
+            for _ in from.components().skip(common) {
+                rel.push("..");
+            }
+            for c in to.components().skip(common) {
+                rel.push(c);
+            }
+            rel
+        }
+        Err(_) => to,
+    };
+    let s = rel.to_string_lossy().into_owned();
+    if s.contains('"') || s.contains('\n') {
+        return Err(format!(
+            "`{s}` cannot be written in a `use` line (a quote or a newline in the path)"
+        ));
+    }
+    Ok(s)
+}

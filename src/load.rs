@@ -96,7 +96,10 @@ impl Loader {
         let before = self.diags.count();
         let xml = path.extension().is_some_and(|e| e == "xml");
         let ast = if xml {
-            syntax::parse_xml(id, &self.sources.get(id).text, &mut self.diags)
+            let ast = syntax::parse_xml(id, &self.sources.get(id).text, &mut self.diags);
+            // Its trees are not there: what names them is not reported again.
+            self.imports_failed |= self.diags.count() > before;
+            ast
         } else {
             syntax::parse(id, &self.sources.get(id).text, &mut self.diags)
         };

@@ -3,7 +3,9 @@
 //! order, so output is stable.
 
 mod btcpp;
+mod bts;
 pub use btcpp::{btcpp, btcpp_bound, btlog_xml, Binding, Ports, MAIN_TREE, MAX_UNFOLDED};
+pub use bts::tree_items;
 
 use crate::acc::{acc_of, occurrences};
 use crate::chain::{Bt, Node, NodeId};

@@ -109,9 +109,10 @@ pub fn parse_xml(file: FileId, text: &str, diags: &mut Diags) -> Ast {
             other => cx.error(n, &format!("`<{other}>` in `<root>`"), "btc reads `<BehaviorTree>` elements (and skips `<TreeNodesModel>`, BT.CPP's list of leaf kinds)"),
         }
     }
+    let errors_before = cx.diags.count();
     let mut items = Vec::new();
     for t in trees {
-        let Some(id) = t.attribute("ID") else {
+        if t.attribute("ID").is_none() {
             cx.error(
                 t,
                 "a `<BehaviorTree>` without an ID",
@@ -127,12 +128,15 @@ pub fn parse_xml(file: FileId, text: &str, diags: &mut Diags) -> Ast {
             .filter(|n| n.is_element())
             .filter_map(|n| cx.node(n))
             .collect();
-        let _ = id;
         items.push(Item::Tree(Box::new(TreeDecl {
             name,
             body,
             span: cx.span(t),
         })));
+    }
+    if cx.diags.count() > errors_before {
+        // A tree read in part would only add errors about what is missing from it.
+        return Ast::default();
     }
     Ast {
         items,
@@ -302,11 +306,13 @@ impl Cx<'_> {
                     }
                     return leaf_name(self, n, None);
                 };
+                // Its own attributes first, then every child, so that all errors show.
+                let args = self.args(n, tag, kids.len());
                 let children: Vec<TreeNode> = kids.iter().filter_map(|k| self.node(*k)).collect();
                 if children.len() != kids.len() {
                     return None;
                 }
-                let args = self.args(n, tag, kids.len())?;
+                let args = args?;
                 Some(TreeNode::Inner {
                     kind: Ident {
                         name: keyword.to_string(),
@@ -368,7 +374,7 @@ impl Cx<'_> {
                 let failure = count(self, "failure_count", 1)?;
                 if failure != children as i64 - success + 1 {
                     let at = self.attr_span(n, "failure_count");
-                    self.error_at(at, &format!("a Parallel of {children} children that needs {success} successes and fails at {failure} failures"), &format!("btc's `parallel(success = K)` fails once K is out of reach: failure_count = {}", children as i64 - success + 1));
+                    self.error_at(at, &format!("a Parallel of {children} children with success_count {success} and failure_count {failure}"), &format!("btc's `parallel(success = K)` fails once K is out of reach: failure_count = {}", children as i64 - success + 1));
                     return None;
                 }
                 arg(Some("success"), success, self.attr_span(n, "success_count"))

@@ -463,3 +463,99 @@ fn the_learned_leaf_inside_the_hand_written_part_trains_and_runs() {
     assert_eq!(rows["rows"][0]["config"], "nr_ee", "{rows}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Every sample of tests/data/btcpp (written for btc, one per group of node kinds) imports,
+/// exports and imports again into the same tree; `use "sample.xml"` compiles to it as well.
+#[test]
+fn btcpp_samples_round_trip_through_import_and_export() {
+    let dir = temp("import");
+    let table = Path::new("actions/minecraft.bts");
+    let mut samples: Vec<PathBuf> = std::fs::read_dir("tests/data/btcpp")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "xml"))
+        .collect();
+    samples.sort();
+    assert!(samples.len() >= 2);
+    let import = |xml: &Path, out: &Path| -> String {
+        let o = btc(&[
+            "import",
+            xml.to_str().unwrap(),
+            "--table",
+            table.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(out).unwrap()
+    };
+    let export = |bts: &Path, out: &Path| -> String {
+        let o = btc(&[
+            "compile",
+            bts.to_str().unwrap(),
+            "--emit",
+            "btcpp",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(out).unwrap()
+    };
+    let text_tree = |bts: &Path| -> String {
+        let o = btc(&["compile", bts.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let body = |s: &str| s.lines().skip(1).collect::<Vec<_>>().join("\n");
+    for xml in &samples {
+        let stem = xml.file_stem().unwrap().to_string_lossy().into_owned();
+        let a = dir.join(format!("{stem}.bts"));
+        let first = import(xml, &a);
+        let b = dir.join(format!("{stem}.xml"));
+        let exported = export(&a, &b);
+        let c = dir.join(format!("{stem}.again.bts"));
+        let second = import(&b, &c);
+        assert_eq!(
+            text_tree(&a),
+            text_tree(&c),
+            "{stem}: another tree after a round trip"
+        );
+        let d = dir.join(format!("{stem}.again.xml"));
+        assert_eq!(
+            exported,
+            export(&c, &d),
+            "{stem}: the export is not a fixed point"
+        );
+        // From the second import on, the text itself is a fixed point too (the first names a
+        // subtree as its author did, the export as btc numbers shared subtrees).
+        let e = dir.join(format!("{stem}.third.bts"));
+        assert_eq!(body(&second), body(&import(&d, &e)), "{stem}");
+        assert!(first.contains("tree main {"), "{stem}");
+        let by_use = dir.join(format!("{stem}.use.bts"));
+        std::fs::write(
+            &by_use,
+            format!(
+                "world minecraft\nuse \"{}\"\nuse \"{}\"\n",
+                std::fs::canonicalize(table).unwrap().display(),
+                std::fs::canonicalize(xml).unwrap().display()
+            ),
+        )
+        .unwrap();
+        assert_eq!(
+            text_tree(&by_use),
+            text_tree(&a),
+            "{stem}: `use` reads another tree"
+        );
+    }
+    // An import never writes over what it reads.
+    let o = btc(&[
+        "import",
+        samples[0].to_str().unwrap(),
+        "--table",
+        table.to_str().unwrap(),
+        "-o",
+        table.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
