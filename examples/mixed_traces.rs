@@ -34,7 +34,7 @@ fn main() {
         let path = dir.join(format!("mixed_{k}.bts"));
         btc::atomic_write(&path, btc::gen::random_mixed_tree(s).as_bytes())
             .unwrap_or_else(|e| fail(format!("cannot write `{}`: {e}", path.display())));
-        let c = btc::compile_file(&path).unwrap_or_else(|e| fail(format!("{e}")));
+        let c = btc::compile_file(&path).unwrap_or_else(|e| fail(e.to_string()));
         let Some((p, bt)) = c.output else {
             fail(format!(
                 "`{}` does not compile:\n{}",
@@ -50,7 +50,7 @@ fn main() {
             let mut asked: std::collections::HashMap<btc::ir::ActionId, u64> = Default::default();
             let root = ticker.tick_with(
                 &tree,
-                |c| scripted_answer(s, &p.cond(c).name, t, 0) % 2 == 0,
+                |c| scripted_answer(s, &p.cond(c).name, t, 0).is_multiple_of(2),
                 |a| {
                     let n = asked.entry(a).or_default();
                     *n += 1;

@@ -160,6 +160,10 @@ pub fn backchain(p: &Program, diags: &mut Diags) -> Bt {
     ch.finish_tree(root)
 }
 
+/// A node of a hand-written tree still to build: it, its parent and its position there, and the
+/// called tree it is the body of (when that tree is built once and shared).
+type Pending<'w> = (&'w Written, Option<(NodeId, u32)>, Option<usize>);
+
 impl<'a> Chainer<'a> {
     /// A hand-written tree: its nodes as written, each `achieve(C)` C's expansion, shared as
     /// goals' are, and a called tree in place of each call: built once and shared when nothing in
@@ -170,8 +174,7 @@ impl<'a> Chainer<'a> {
         let remembers = trees_that_remember(p);
         let mut built: Vec<Option<NodeId>> = vec![None; p.trees.len()];
         // (node, its parent and position there, the called tree it is the body of)
-        let mut todo: Vec<(&Written, Option<(NodeId, u32)>, Option<usize>)> =
-            vec![(body, None, None)];
+        let mut todo: Vec<Pending> = vec![(body, None, None)];
         let mut root = None;
         while let Some((w, parent, body_of)) = todo.pop() {
             let n = match w {

@@ -135,7 +135,7 @@ pub fn random_mixed_tree(seed: u64) -> String {
         .filter(|l| !l.starts_with("goal "))
         .map(|l| format!("{l}\n"))
         .collect();
-    let mut rng = crate::rng::Rng::new(seed ^ 0x7EE5_0F_BA5E);
+    let mut rng = crate::rng::Rng::new(seed ^ 0x007E_E50F_BA5E);
     let mut out = String::new();
     mixed_node(&mut rng, 2, Leaves::NoCalls, conditions, &mut out);
     let _ = writeln!(s, "tree sub {{\n    {out}\n}}");

@@ -136,7 +136,7 @@ pub enum Imported {
     /// The `.bts` text: the world and table, and the file's trees as `tree` items.
     Tree(String),
     /// The compilation that refused it (the XML or the table in error), with its diagnostics.
-    Refused(Compilation),
+    Refused(Box<Compilation>),
 }
 
 /// Reads a BehaviorTree.CPP v4 file as the trees of a `.bts` file at `out` that uses the action
@@ -146,7 +146,7 @@ pub enum Imported {
 pub fn import_btcpp(xml: &Path, table: &Path, out: &Path) -> Result<Imported, String> {
     let t = compile_file(table)?;
     let Some((p, _)) = &t.output else {
-        return Ok(Imported::Refused(t));
+        return Ok(Imported::Refused(Box::new(t)));
     };
     let world = p.world.name;
     let folder = out
@@ -158,7 +158,7 @@ pub fn import_btcpp(xml: &Path, table: &Path, out: &Path) -> Result<Imported, St
     let probe = format!("world {world}\nuse \"{table_use}\"\nuse \"{xml_use}\"\n");
     let c = compile_bytes(out, out.display().to_string(), probe.into_bytes());
     if c.output.is_none() {
-        return Ok(Imported::Refused(c));
+        return Ok(Imported::Refused(Box::new(c)));
     }
     // Read again for the trees as written: the probe compiled them, so this reads without errors.
     let bytes =

@@ -277,7 +277,7 @@ fn the_running_path_has_the_accs_of_an_occurrence_on_random_trees() {
             let mut running: Option<ActionId> = None;
             t.tick_with(
                 &tree,
-                |c| scripted_answer(seed, &p.cond(c).name, tick, 0) % 2 == 0,
+                |c| scripted_answer(seed, &p.cond(c).name, tick, 0).is_multiple_of(2),
                 |a| {
                     let st = match scripted_answer(seed, &p.action(a).name, tick, 0) % 3 {
                         0 => Status::Running,
