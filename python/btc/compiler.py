@@ -52,14 +52,16 @@ class Program:
     """A compiled tree. Its fields are the same data as `btc compile --emit acc|spec|tree --format
     json` and `--emit dot`:
 
-    - `world`: the world's name; `goals`: condition names;
+    - `world`: the world's name; `goals`: condition names; `trees`: the names of the trees written
+      by hand (`tree NAME { … }`), `main` the root's (`None` for a goal-chained tree);
     - `conditions`: `[{"name", "expr"}]`;
     - `actions`: `[{"name", "skill", "pre", "post", "acc", "learned", "configs"}]`, `acc` the
       action's ACCs (Definition 5, the union over its occurrences), `configs` its learn block's
       configuration names;
     - `acc`: the ACC table, one entry per occurrence (`--emit acc --format json`);
     - `specs`: the RL problem specs (`--emit spec --format json`);
-    - `tree`: the chained tree (`--emit tree --format json`); `dot`: Graphviz text.
+    - `tree`: the tree as data (`--emit tree --format json`), every node kind named as the
+      language names it (`sequence`, `memory_sequence`, `parallel`, `retry`, …); `dot`: Graphviz text.
     - `warnings`: diagnostics that did not stop compilation.
     """
 
@@ -70,6 +72,8 @@ class Program:
         self.world: str = data["world"]
         self.conditions: List[Dict[str, str]] = data["conditions"]
         self.goals: List[str] = data["goals"]
+        self.trees: List[str] = data["trees"]
+        self.main: Optional[str] = data["main"]
         self.actions: List[Dict[str, Any]] = data["actions"]
         self.acc: Dict[str, Any] = data["acc"]
         self.specs: Dict[str, Any] = data["specs"]

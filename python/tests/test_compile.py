@@ -8,7 +8,7 @@ import btc
 
 
 def test_program_is_the_cli_output(repo, cli):
-    for tree in ("trees/minecraft.bts", "trees/warehouse.bts"):
+    for tree in ("trees/minecraft.bts", "trees/warehouse.bts", "trees/patrol.bts"):
         p = btc.compile(repo / tree)
         assert p.acc == json.loads(cli("compile", tree, "--emit", "acc", "--format", "json"))
         assert p.specs == json.loads(cli("compile", tree, "--emit", "spec", "--format", "json"))
@@ -113,3 +113,13 @@ def test_a_pickled_program_is_its_file_by_absolute_path_and_refuses_an_edited_on
     imported.write_text(imported.read_text() + "\n// edited\n")
     with pytest.raises(ValueError, match="has changed since the program was pickled"):
         pickle.loads(data)
+
+
+def test_a_hand_written_tree_has_its_trees_and_every_node_kind(repo):
+    p = btc.compile(repo / "trees/patrol.bts")
+    assert p.main == "main" and set(p.trees) == {"main", "forage", "patrol"}
+    kinds = {n["kind"] for n in p.tree["nodes"]}
+    assert {"sequence", "fallback", "memory_sequence", "retry", "timeout", "condition", "action"} <= kinds
+    timeout = next(n for n in p.tree["nodes"] if n["kind"] == "timeout")
+    assert timeout["ticks"] == 400
+    assert btc.compile(repo / "trees/minecraft.bts").main is None
