@@ -66,6 +66,19 @@ fn tree_tick(c: &mut Criterion) {
             })
         })
     });
+    // The hand-written patrol over the same table, its memory sequence resuming each tick.
+    let c3 = btc::compile_file(Path::new("trees/patrol.bts")).unwrap();
+    let (p3, bt3) = c3.output.unwrap();
+    let patrol = FlatTree::new(&bt3, &p3);
+    let conditions: Vec<_> = p3.conditions.iter().map(|c| c.expr.clone()).collect();
+    let mut ticker = Ticker::new();
+    c.bench_function("tick/patrol_tree", |b| {
+        b.iter(|| {
+            ticker.tick(&patrol, &conditions, std::hint::black_box(&sensors), |_| {
+                Status::Running
+            })
+        })
+    });
 }
 
 fn episodes(c: &mut Criterion) {

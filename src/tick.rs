@@ -42,6 +42,8 @@ pub struct FlatTree {
     rows: Vec<CondId>,
     /// Some node [`Node::remembers`]: ticks then keep per-node memory.
     remembers: bool,
+    /// Every node is a reactive Sequence or Fallback, a condition or an action.
+    reactive: bool,
 }
 
 impl FlatTree {
@@ -60,6 +62,7 @@ impl FlatTree {
             left: Vec::new(),
             rows: Vec::new(),
             remembers: false,
+            reactive: false,
         };
         for &n in &order {
             t.nodes.push(bt.node(n));
@@ -76,6 +79,7 @@ impl FlatTree {
             }
         }
         t.first.push(t.children.len() as u32);
+        t.reactive = t.replayable();
         t
     }
 
@@ -264,6 +268,8 @@ impl FlatTree {
 #[derive(Clone, Debug, Default)]
 pub struct Ticker {
     stack: Vec<Frame>,
+    /// The stack of [`Ticker::tick_reactive`]: each open node and how many children it ticked.
+    reactive: Vec<(u32, u32)>,
     /// Condition values this tick: 0 unknown, 1 false, 2 true.
     cache: Vec<u8>,
     /// The running action's path conditions (Definition 5, before its own preconditions are taken
@@ -381,6 +387,9 @@ impl Ticker {
         mut leaf: impl FnMut(ActionId) -> Status,
         mut seen: impl FnMut(u32, Status),
     ) -> Status {
+        if tree.reactive {
+            return self.tick_reactive(tree, cond, leaf, seen);
+        }
         let mem = &mut self.memory;
         if tree.remembers {
             mem.now = mem.now.wrapping_add(1);
@@ -472,6 +481,80 @@ impl Ticker {
         }
     }
 
+    /// [`Ticker::tick_with`] for a tree of reactive Sequences and Fallbacks alone (every chained
+    /// tree): the same tick, on a stack of two numbers a frame, nothing remembered.
+    fn tick_reactive(
+        &mut self,
+        tree: &FlatTree,
+        mut cond: impl FnMut(CondId) -> bool,
+        mut leaf: impl FnMut(ActionId) -> Status,
+        mut seen: impl FnMut(u32, Status),
+    ) -> Status {
+        let stack = &mut self.reactive;
+        stack.clear();
+        stack.push((0, 0));
+        let mut ret: Option<Status> = None;
+        while let Some(&mut (n, ref mut next)) = stack.last_mut() {
+            match tree.nodes[n as usize] {
+                Node::Condition(c) => {
+                    let st = if cond(c) {
+                        Status::Success
+                    } else {
+                        Status::Failure
+                    };
+                    seen(n, st);
+                    ret = Some(st);
+                    stack.pop();
+                }
+                Node::Action(a) => {
+                    let status = leaf(a);
+                    if status == Status::Running {
+                        // Only for the one leaf a tick runs: its occurrence's path, from the stack.
+                        self.path_acc.clear();
+                        let ancestors = &stack[..stack.len() - 1];
+                        for &(p, next) in ancestors {
+                            if tree.nodes[p as usize] == Node::Sequence {
+                                let slot = (tree.first[p as usize] + next - 1) as usize;
+                                let row = tree.row_first[p as usize] as usize;
+                                let end = row + tree.left[slot] as usize;
+                                self.path_acc.extend_from_slice(&tree.rows[row..end]);
+                            }
+                        }
+                    }
+                    seen(n, status);
+                    ret = Some(status);
+                    stack.pop();
+                }
+                kind => {
+                    let go_on = if kind == Node::Sequence {
+                        Status::Success
+                    } else {
+                        Status::Failure
+                    };
+                    if let Some(r) = ret.take() {
+                        if r != go_on {
+                            seen(n, r);
+                            ret = Some(r);
+                            stack.pop();
+                            continue;
+                        }
+                    }
+                    let (lo, hi) = (tree.first[n as usize], tree.first[n as usize + 1]);
+                    if lo + *next == hi {
+                        seen(n, go_on);
+                        ret = Some(go_on);
+                        stack.pop();
+                        continue;
+                    }
+                    let child = tree.children[(lo + *next) as usize];
+                    *next += 1;
+                    stack.push((child, 0));
+                }
+            }
+        }
+        ret.unwrap_or(Status::Success)
+    }
+
     /// The path conditions of the action the last tick ran (see the field), root first; they may
     /// repeat, and include the action's own preconditions.
     pub fn path_acc(&self) -> &[CondId] {
@@ -490,6 +573,7 @@ impl Ticker {
 
 /// What node `f.node` does when entered (`ret` None) or when the child at `f.cursor` returned
 /// `ret`: BT.CPP v4's `tick()` of each kind, one child at a time.
+#[inline(always)]
 fn step(tree: &FlatTree, mem: &mut Memory, f: &mut Frame, ret: Option<Status>) -> Next {
     use Status::{Failure, Running, Success};
     let n = f.node as usize;
