@@ -29,6 +29,10 @@ const COSMETIC: &[&str] = &["name", "_uid", "_fullpath", "_description"];
 /// The most elements one XML file may hold: a file of text a person or an editor writes.
 pub const MAX_XML_NODES: u32 = 1_000_000;
 
+/// The deepest a node may be below its `<BehaviorTree>`: BT.CPP 4.9 refuses XML nested past 256
+/// levels, and reading (and checking) a tree recurses once a level.
+pub const MAX_XML_DEPTH: usize = 250;
+
 struct Cx<'d> {
     file: FileId,
     diags: &'d mut Diags,
@@ -126,7 +130,7 @@ pub fn parse_xml(file: FileId, text: &str, diags: &mut Diags) -> Ast {
         let body: Vec<TreeNode> = t
             .children()
             .filter(|n| n.is_element())
-            .filter_map(|n| cx.node(n))
+            .filter_map(|n| cx.node(n, 1))
             .collect();
         items.push(Item::Tree(Box::new(TreeDecl {
             name,
@@ -254,8 +258,13 @@ impl Cx<'_> {
         }
     }
 
-    fn node(&mut self, n: roxmltree::Node) -> Option<TreeNode> {
+    /// The node `n`, `depth` levels below its `<BehaviorTree>`.
+    fn node(&mut self, n: roxmltree::Node, depth: usize) -> Option<TreeNode> {
         let tag = n.tag_name().name();
+        if depth > MAX_XML_DEPTH {
+            self.error(n, &format!("nodes nested more than {MAX_XML_DEPTH} levels below their tree"), "BehaviorTree.CPP 4.9 and later refuse such files too: split the tree into `<SubTree>`s");
+            return None;
+        }
         let span = self.span(n);
         let kids: Vec<roxmltree::Node> = n.children().filter(|k| k.is_element()).collect();
         let leaf_name = |cx: &mut Cx, n: roxmltree::Node, key: Option<&str>| -> Option<TreeNode> {
@@ -308,7 +317,10 @@ impl Cx<'_> {
                 };
                 // Its own attributes first, then every child, so that all errors show.
                 let args = self.args(n, tag, kids.len());
-                let children: Vec<TreeNode> = kids.iter().filter_map(|k| self.node(*k)).collect();
+                let children: Vec<TreeNode> = kids
+                    .iter()
+                    .filter_map(|k| self.node(*k, depth + 1))
+                    .collect();
                 if children.len() != kids.len() {
                     return None;
                 }

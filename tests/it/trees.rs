@@ -559,3 +559,68 @@ fn btcpp_samples_round_trip_through_import_and_export() {
     assert!(!o.status.success());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Hostile shapes are errors, never a crash: XML nested 100,000 deep, calls that nest 20,000
+/// trees deep (compiled; the BT.CPP export refuses the depth), and calls that would build 2^30
+/// nodes.
+#[test]
+fn deep_and_wide_hand_written_trees_are_errors_or_trees_never_crashes() {
+    let dir = temp("hostile");
+    let d = 100_000;
+    std::fs::write(
+        dir.join("deep.xml"),
+        format!(
+            "<root BTCPP_format=\"4\"><BehaviorTree ID=\"M\">{}<fed/>{}</BehaviorTree></root>",
+            "<Inverter>".repeat(d),
+            "</Inverter>".repeat(d)
+        ),
+    )
+    .unwrap();
+    let deep = dir.join("deep.bts");
+    std::fs::write(
+        &deep,
+        "world minecraft\ncondition fed = hunger < 10\nuse \"deep.xml\"\n",
+    )
+    .unwrap();
+    let o = btc(&["check", deep.to_str().unwrap(), "--color", "never"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.code() == Some(1) && err.contains("[E0097]") && err.contains("250 levels"),
+        "{err}"
+    );
+
+    let n = 20_000;
+    let mut calls =
+        String::from("world minecraft\ncondition fed = hunger < 10\ntree main { t0 }\n");
+    for i in 0..n - 1 {
+        calls += &format!("tree t{i} {{ inverter {{ t{} }} }}\n", i + 1);
+    }
+    calls += &format!("tree t{} {{ fed }}\n", n - 1);
+    let chain = dir.join("calls.bts");
+    std::fs::write(&chain, calls).unwrap();
+    let o = btc(&["compile", chain.to_str().unwrap(), "--emit", "acc"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = btc(&["compile", chain.to_str().unwrap(), "--emit", "btcpp"]);
+    assert!(o.status.code() == Some(1) && String::from_utf8_lossy(&o.stderr).contains("256"));
+
+    let mut wide = String::from(
+        "world minecraft\ncondition fed = hunger < 10\naction eat { post: fed  run: eat() }\ntree main { u0 }\n",
+    );
+    for i in 0..30 {
+        wide += &format!(
+            "tree u{i} {{ memory_sequence {{ u{}  u{} }} }}\n",
+            i + 1,
+            i + 1
+        );
+    }
+    wide += "tree u30 { eat }\n";
+    let fan = dir.join("fan.bts");
+    std::fs::write(&fan, wide).unwrap();
+    let o = btc(&["check", fan.to_str().unwrap(), "--color", "never"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.code() == Some(1) && err.contains("[E0086]"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
