@@ -20,6 +20,9 @@ import xml.etree.ElementTree as ET
 import behaviortreepy as bt
 
 MAGIC = b"BTCPP4-FileLogger2"
+# The tags of BT.CPP's composites and decorators that btc writes: every other node is a leaf.
+INNER = {"ReactiveSequence", "ReactiveFallback", "Sequence", "Fallback", "Parallel",
+         "RetryUntilSuccessful", "Repeat", "Timeout", "Inverter", "ForceSuccess", "ForceFailure"}
 
 
 def read(path):
@@ -67,7 +70,7 @@ def main():
             _, uid, st = records[k]
             status[uid] = st
             k += 1
-        running = [nodes[u][1] for u, st in status.items() if st == 1 and nodes[u][0] not in ("ReactiveSequence", "ReactiveFallback")]
+        running = [nodes[u][1] for u, st in status.items() if st == 1 and nodes[u][0] not in INNER]
         want = [line["action"]] if line["action"] else []
         assert running[:1] == want, f"tick {line['t']}: replay runs {running}, trace {want}"
         values = dict(line["conditions"])
@@ -86,14 +89,15 @@ def main():
         if node.tag == "Condition":
             factory.register_simple_condition(name, lambda n, name=name: bt.NodeStatus.SUCCESS if now["c"].get(name) else bt.NodeStatus.FAILURE)
         else:
-            f = lambda n, name=name: bt.NodeStatus.RUNNING if now["a"] == name else bt.NodeStatus.FAILURE
+            f = lambda n, name=name: (bt.NodeStatus.RUNNING if now["a"] == name else
+                                      bt.NodeStatus.SUCCESS if name in now["s"] else bt.NodeStatus.FAILURE)
             factory.register_simple_stateful_action(name, f, f)
     tree = factory.create_tree_from_text(open(tree_xml).read())
     with tempfile.TemporaryDirectory() as d:
         theirs = os.path.join(d, "bt.btlog")
         logger = bt.FileLogger(tree, theirs)
         for line in first:
-            now.update(c=dict(line["conditions"]), a=line["action"])
+            now.update(c=dict(line["conditions"]), a=line["action"], s=line.get("succeeded", []))
             tree.tick_exactly_once()
         # The logger's own thread writes the file, a batch every 10 ms, and its destructor drops
         # the batch not yet written; `flush()` from here would race that thread (CI once read a

@@ -28,3 +28,5 @@ check() { # TREE SCENARIO NAME
 }
 check trees/minecraft.bts 2 minecraft
 check trees/warehouse.bts 2 warehouse
+# A tree written by hand: its memory nodes replayed by ticking it again along the episode.
+check trees/patrol.bts 2 patrol

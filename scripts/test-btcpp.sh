@@ -57,6 +57,12 @@ for n in 1 2; do
         --trace "$work/patrol-$n.jsonl" >/dev/null
 done
 "$py" scripts/btcpp_conformance.py "$work/patrol.xml" "$work/patrol-1.jsonl" "$work/patrol-2.jsonl"
+# Its Groot2 replays, memory and all.
+for n in 1 2; do
+    "$btc" run trees/patrol.bts --scenario "$n" --config scripted --episodes 1 --seed 1 \
+        --btlog "$work/patrol-$n.btlog" --trace "$work/one.jsonl" >/dev/null
+    "$py" scripts/btlog_check.py "$work/patrol-$n.btlog" "$work/one.jsonl" "$work/patrol.xml"
+done
 # Random hand-written trees over every node kind, every leaf's answers scripted (about 40 s: a tree
 # with a Timeout is ticked on BT.CPP's clock).
 target/debug/examples/mixed_traces "$work/mixed" 60 50

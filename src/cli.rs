@@ -741,10 +741,6 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
                 b.display()
             )));
         }
-        tree.chained_only("a Groot2 replay (`--btlog`)")?;
-    }
-    if args.html.is_some() {
-        tree.chained_only("an HTML replay (`--html`)")?;
     }
     let options = args.options(p)?.runs(args.restarts)?;
     if args.over_runs {

@@ -13,9 +13,8 @@ pub struct Compiled {
 }
 
 impl Compiled {
-    /// `Err` naming `what` (a command or an output) for a tree written by hand: replays rebuild a
-    /// tick from its condition values and the action it ran, which the memory of hand-written
-    /// nodes does not allow, and a bundle's BT.CPP actions do not check their postconditions.
+    /// `Err` naming `what` (a command or an output) for a tree written by hand: a bundle's
+    /// BT.CPP actions do not check their postconditions, which actions placed by hand need.
     pub fn chained_only(&self, what: &str) -> Result<(), String> {
         match self.program.main {
             Some(m) => Err(format!(

@@ -315,6 +315,8 @@ struct Frame {
     /// `prev_status != IDLE`), and whether this is an attempt after a reset within the tick.
     child_was_running: bool,
     resetting: bool,
+    /// Its index in the unfolded tree, when the caller asked for them (else 0).
+    at: u64,
 }
 
 /// What a node does next: tick one of its children, or return.
@@ -383,13 +385,40 @@ impl Ticker {
     pub fn tick_with(
         &mut self,
         tree: &FlatTree,
-        mut cond: impl FnMut(CondId) -> bool,
-        mut leaf: impl FnMut(ActionId) -> Status,
+        cond: impl FnMut(CondId) -> bool,
+        leaf: impl FnMut(ActionId) -> Status,
         mut seen: impl FnMut(u32, Status),
     ) -> Status {
         if tree.reactive {
             return self.tick_reactive(tree, cond, leaf, seen);
         }
+        self.tick_general(tree, None, cond, leaf, |n, _, st| seen(n, st))
+    }
+
+    /// [`Ticker::tick_with`], each node heard with its index in the unfolded tree (depth-first,
+    /// each use of a shared subtree apart; `sizes` is [`FlatTree::unfolded_sizes`]): a replay of a
+    /// recorded tick, for trees whose memory [`FlatTree::replay`] cannot rebuild. Ticked along an
+    /// episode's records in order, from a fresh ticker, it retraces the episode's ticks.
+    pub fn tick_unfolded(
+        &mut self,
+        tree: &FlatTree,
+        sizes: &[u64],
+        cond: impl FnMut(CondId) -> bool,
+        leaf: impl FnMut(ActionId) -> Status,
+        seen: impl FnMut(u32, u64, Status),
+    ) -> Status {
+        self.tick_general(tree, Some(sizes), cond, leaf, seen)
+    }
+
+    /// The tick of every node kind; with `sizes`, each node's unfolded index computed for `seen`.
+    fn tick_general(
+        &mut self,
+        tree: &FlatTree,
+        sizes: Option<&[u64]>,
+        mut cond: impl FnMut(CondId) -> bool,
+        mut leaf: impl FnMut(ActionId) -> Status,
+        mut seen: impl FnMut(u32, u64, Status),
+    ) -> Status {
         let mem = &mut self.memory;
         if tree.remembers {
             mem.now = mem.now.wrapping_add(1);
@@ -404,12 +433,21 @@ impl Ticker {
         }
         let stack = &mut self.stack;
         stack.clear();
-        let frame = |node: u32, mem: &Memory| Frame {
+        let frame = |node: u32, at: u64, mem: &Memory| Frame {
             node,
             cursor: 0,
             log_at: mem.log.len() as u32,
             child_was_running: false,
             resetting: false,
+            at,
+        };
+        // The unfolded index of the child at `f.cursor`: past its parent and its left siblings.
+        let child_at = |f: &Frame| -> u64 {
+            let Some(sizes) = sizes else { return 0 };
+            let lo = tree.first[f.node as usize];
+            (0..f.cursor).fold(f.at + 1, |at, j| {
+                at.saturating_add(sizes[tree.children[(lo + j) as usize] as usize])
+            })
         };
         // A leaf answers at once, without a frame.
         let mut answer =
@@ -441,10 +479,10 @@ impl Ticker {
             if tree.remembers {
                 mem.returned(0, st);
             }
-            seen(0, st);
+            seen(0, 0, st);
             return st;
         }
-        stack.push(frame(0, mem));
+        stack.push(frame(0, 0, mem));
         let mut ret: Option<Status> = None;
         loop {
             let top = stack.len() - 1;
@@ -455,11 +493,11 @@ impl Ticker {
                         if tree.remembers {
                             mem.returned(k, st);
                         }
-                        seen(k, st);
+                        seen(k, child_at(&stack[top]), st);
                         ret = Some(st);
                     }
                     None => {
-                        let f = frame(k, mem);
+                        let f = frame(k, child_at(&stack[top]), mem);
                         stack.push(f);
                     }
                 },
@@ -471,7 +509,7 @@ impl Ticker {
                     if tree.remembers {
                         mem.returned(f.node, st);
                     }
-                    seen(f.node, st);
+                    seen(f.node, f.at, st);
                     if stack.is_empty() {
                         return st;
                     }

@@ -8,7 +8,7 @@ use crate::eval::{Episode, Watch};
 use crate::ir::{ActionId, CondId, Program};
 use crate::options::ScenarioRef;
 use crate::runtime::{Decision, Mission, Run, Stepped};
-use crate::tick::{FlatTree, Status};
+use crate::tick::{FlatTree, Status, Ticker};
 use crate::world::World;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -199,20 +199,38 @@ impl Keys {
         self.unfolded.as_ref().map_or(tree.len(), Vec::len)
     }
 
-    /// The tick replayed on the flat tree, each leaf reached told to `visit` with its report
-    /// node, its action (for action leaves) and its status.
+    /// The tick replayed on the flat tree, each node reached told to `visit` with its report
+    /// node, its node in the flat tree and its status. A tree with memory is ticked again on
+    /// `again`, the episode's own ticker, which must hear every tick of the episode in order.
     pub(crate) fn replay<W: World>(
         &self,
+        again: &mut Ticker,
         run: &Run<W>,
         ran: Option<ActionId>,
         mut visit: impl FnMut(usize, u32, Status),
     ) {
         let tree = &run.mission.tree;
         let cond = |c: CondId| run.evaluated(c).unwrap_or(false);
-        match &self.unfolded {
-            Some(_) => tree.replay(&self.sizes, cond, ran, visit),
-            // Unfolded indices would not fit: the shared tree's nodes name the occurrences.
-            None => tree.replay(&self.sizes, cond, ran, |_, n, st| visit(n as usize, n, st)),
+        let unfolded = self.unfolded.is_some();
+        if !tree.replayable() {
+            let leaf = |a: ActionId| {
+                if Some(a) == ran {
+                    Status::Running
+                } else if run.succeeded().contains(&a) {
+                    Status::Success
+                } else {
+                    Status::Failure
+                }
+            };
+            again.tick_unfolded(tree, &self.sizes, cond, leaf, |n, at, st| {
+                // Past the unfolded tree's size, the shared tree's nodes name the occurrences.
+                visit(if unfolded { at as usize } else { n as usize }, n, st)
+            });
+            return;
+        }
+        match unfolded {
+            true => tree.replay(&self.sizes, cond, ran, visit),
+            false => tree.replay(&self.sizes, cond, ran, |_, n, st| visit(n as usize, n, st)),
         }
     }
 }
@@ -249,6 +267,8 @@ struct Closed {
 pub(crate) struct EpisodeWatch<'m, W: World> {
     mission: &'m Mission<W>,
     keys: &'m Keys,
+    /// Ticks the tree again along the episode, for a tree with memory.
+    again: Ticker,
     actions: Vec<Figures>,
     nodes: BTreeMap<usize, Figures>,
     failures_at: BTreeMap<usize, u64>,
@@ -264,6 +284,7 @@ impl<'m, W: World> EpisodeWatch<'m, W> {
         EpisodeWatch {
             mission,
             keys,
+            again: Ticker::new(),
             actions: vec![Figures::default(); mission.action_names.len()],
             nodes: BTreeMap::new(),
             failures_at: BTreeMap::new(),
@@ -309,7 +330,7 @@ impl<W: World> Watch<W> for EpisodeWatch<'_, W> {
         let tree = &run.mission.tree;
         let mut running = None;
         let mut failed = Vec::new();
-        self.keys.replay(run, ran, |node, n, st| {
+        self.keys.replay(&mut self.again, run, ran, |node, n, st| {
             if let Some(a) = tree.action_at(n) {
                 match st {
                     Status::Running => running = Some((a, node)),

@@ -102,6 +102,8 @@ const MAX_REPLAY_CELLS: usize = 4_000_000;
 pub(crate) struct Recorder<'m, W: World> {
     mission: &'m Mission<W>,
     keys: &'m Keys,
+    /// Ticks the tree again along the episode, for a tree with memory.
+    again: crate::tick::Ticker,
     nodes: usize,
     backdrop: Vec<Shape>,
     ticks: Vec<ReplayTick>,
@@ -113,6 +115,7 @@ impl<'m, W: World> Recorder<'m, W> {
         Recorder {
             mission,
             keys,
+            again: crate::tick::Ticker::new(),
             nodes: keys.len(&mission.tree),
             backdrop: Vec::new(),
             ticks: Vec::new(),
@@ -149,7 +152,7 @@ impl<W: World> Watch<W> for Recorder<'_, W> {
         let m = self.mission;
         let ran = d.chosen.map(|(a, _)| a);
         let mut status = vec![b'.'; self.nodes];
-        self.keys.replay(run, ran, |node, _, st| {
+        self.keys.replay(&mut self.again, run, ran, |node, _, st| {
             if let Some(s) = status.get_mut(node) {
                 *s = match st {
                     Status::Running => b'R',

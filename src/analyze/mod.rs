@@ -37,7 +37,6 @@ pub fn analyze<W: World>(
 where
     W::Scenario: Sync,
 {
-    c.chained_only("`btc analyze`")?;
     let (p, bt) = (&c.program, &c.bt);
     let (mission, selected) = prepare_run::<W>(p, bt, o)?;
     let max_steps = o.max_steps.unwrap_or(mission.scenario.max_steps());
@@ -101,7 +100,6 @@ pub fn replays<W: World>(
 where
     W::Scenario: Sync,
 {
-    c.chained_only("an HTML replay (`--html`)")?;
     let (p, bt) = (&c.program, &c.bt);
     let (mission, selected) = prepare_run::<W>(p, bt, o)?;
     let keys = Keys::new(&mission.tree);

@@ -4,7 +4,7 @@ use super::episode::{nth_episode, Hooks, Tick};
 use super::policies::Selected;
 use super::{prepare, EvalOptions};
 use crate::compiled::Compiled;
-use crate::tick::Status;
+use crate::tick::{Status, Ticker};
 use crate::world::{Scenario, World};
 
 /// One episode as a Groot2 replay, in BehaviorTree.CPP's `FileLogger2` format: the magic
@@ -13,12 +13,13 @@ use crate::world::{Scenario, World};
 /// that the file is the same bytes every run), then a 9-byte record per node status change
 /// (48-bit microseconds since the start, 16-bit uid, status 0 idle, 1 running, 2 success,
 /// 3 failure), all little-endian. Tick `t` is at `t` milliseconds. It is episode 0 of the first
-/// configuration the options select, replayed from its trace, so it is the trace's episode.
+/// configuration the options select, replayed from its trace, so it is the trace's episode. A
+/// node not reached by a tick is idle in it (BT.CPP's own log keeps the last status of a
+/// completed child of a running memory Sequence until the Sequence resets it).
 pub fn btlog<W: World>(c: &Compiled, o: &EvalOptions) -> Result<Vec<u8>, String>
 where
     W::Scenario: Sync,
 {
-    c.chained_only("a Groot2 replay (`--btlog`)")?;
     let (p, bt) = (&c.program, &c.bt);
     let xml = crate::emit::btlog_xml(bt, p)?;
     let (mission, Selected { policies, .. }) = prepare::<W>(p, bt, o, &[])?;
@@ -42,6 +43,9 @@ where
     out.extend_from_slice(xml.as_bytes());
     out.extend_from_slice(&0i64.to_le_bytes());
     let mut was = vec![0u8; sizes[0] as usize];
+    // A tree with memory is replayed by ticking it again along the records, from a fresh ticker:
+    // its nodes' statuses depend on the ticks before, not on this tick's record alone.
+    let mut again = Ticker::new();
     for tick in &ticks {
         let mut values = vec![None; p.conditions.len()];
         for &(c, v) in &tick.conditions {
@@ -49,16 +53,33 @@ where
         }
         let ran = tick.action;
         let unrecorded = std::cell::Cell::new(false);
-        let statuses = mission.tree.unfolded_statuses(
-            &sizes,
-            |c| {
-                values[c.0 as usize].unwrap_or_else(|| {
-                    unrecorded.set(true);
-                    false
-                })
-            },
-            ran,
-        );
+        let cond = |c: crate::ir::CondId| {
+            values[c.0 as usize].unwrap_or_else(|| {
+                unrecorded.set(true);
+                false
+            })
+        };
+        let statuses = if mission.tree.replayable() {
+            mission.tree.unfolded_statuses(&sizes, cond, ran)
+        } else {
+            let mut statuses = vec![None; sizes[0] as usize];
+            again.tick_unfolded(
+                &mission.tree,
+                &sizes,
+                cond,
+                |a| {
+                    if Some(a) == ran {
+                        Status::Running
+                    } else if tick.succeeded.contains(&a) {
+                        Status::Success
+                    } else {
+                        Status::Failure
+                    }
+                },
+                |_, at, st| statuses[at as usize] = Some(st),
+            );
+            statuses
+        };
         assert!(
             !unrecorded.get(),
             "a replayed tick reaches only conditions its tick evaluated"

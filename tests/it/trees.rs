@@ -323,7 +323,7 @@ fn btc(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
-fn the_patrol_tree_compiles_runs_and_exports_and_replays_say_they_cannot() {
+fn the_patrol_tree_compiles_runs_exports_and_replays() {
     let out = btc(&["compile", "trees/patrol.bts", "--emit", "btcpp"]);
     assert!(
         out.status.success(),
@@ -362,10 +362,12 @@ fn the_patrol_tree_compiles_runs_and_exports_and_replays_say_they_cannot() {
         serde_json::json!(100.0),
         "{rows}"
     );
-    let dir = temp("refusals");
+    let dir = temp("replays");
     let log = dir.join("x.btlog");
-    for args in [
-        vec![
+    let html = dir.join("x.html");
+    let bundle = dir.join("bundle");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
             "run",
             "trees/patrol.bts",
             "--scenario",
@@ -374,28 +376,52 @@ fn the_patrol_tree_compiles_runs_and_exports_and_replays_say_they_cannot() {
             "scripted",
             "--episodes",
             "1",
-            "--btlog",
-            log.to_str().unwrap(),
-        ],
-        vec![
-            "analyze",
-            "trees/patrol.bts",
-            "--scenario",
-            "2",
-            "--config",
-            "scripted",
-            "--episodes",
-            "1",
-        ],
-    ] {
-        let out = btc(&args);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            !out.status.success() && err.contains("trees written by hand"),
-            "{args:?}: {err}"
-        );
-    }
-    assert!(!log.exists());
+        ];
+        args.extend_from_slice(extra);
+        btc(&args)
+    };
+    // Replays and the analysis retrace the memory nodes by ticking the tree again.
+    let o = run(&[
+        "--btlog",
+        log.to_str().unwrap(),
+        "--html",
+        html.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&log)
+        .unwrap()
+        .starts_with(b"BTCPP4-FileLogger2"));
+    assert!(std::fs::read_to_string(&html)
+        .unwrap()
+        .contains("memory_sequence"));
+    let o = btc(&[
+        "analyze",
+        "trees/patrol.bts",
+        "--scenario",
+        "2",
+        "--episodes",
+        "20",
+    ]);
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && report.contains("chase_cow"),
+        "{report}"
+    );
+    // A bundle's BT.CPP actions would not check their postconditions: refused, and says so.
+    let o = btc(&[
+        "export",
+        "trees/patrol.bts",
+        "--bundle",
+        bundle.to_str().unwrap(),
+        "--config",
+        "scripted",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("trees written by hand"),
+        "{err}"
+    );
+    assert!(!bundle.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
