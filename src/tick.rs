@@ -79,7 +79,12 @@ impl FlatTree {
             }
         }
         t.first.push(t.children.len() as u32);
-        t.reactive = t.replayable();
+        t.reactive = t.nodes.iter().all(|n| {
+            matches!(
+                n,
+                Node::Sequence | Node::Fallback | Node::Condition(_) | Node::Action(_)
+            )
+        });
         t
     }
 
@@ -90,22 +95,7 @@ impl FlatTree {
     /// Whether every node is a reactive Sequence or Fallback, a condition or an action: what
     /// [`FlatTree::replay`] can replay from a tick's condition values and the action it ran.
     pub fn replayable(&self) -> bool {
-        self.nodes.iter().all(|n| {
-            matches!(
-                n,
-                Node::Sequence | Node::Fallback | Node::Condition(_) | Node::Action(_)
-            )
-        })
-    }
-
-    /// The first node [`FlatTree::replayable`] refuses, if any.
-    pub fn first_unreplayable(&self) -> Option<NodeKind> {
-        self.nodes.iter().copied().find(|n| {
-            !matches!(
-                n,
-                Node::Sequence | Node::Fallback | Node::Condition(_) | Node::Action(_)
-            )
-        })
+        self.reactive
     }
 
     /// Per node, how many nodes its subtree has unfolded (each use of a shared subtree counted),

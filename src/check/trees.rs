@@ -9,7 +9,7 @@ use crate::source::Span;
 use crate::syntax::ast::{self, Item, NodeArg, TreeNode};
 use std::collections::HashMap;
 
-pub use crate::names::MAIN_TREE as MAIN;
+use crate::names::MAIN_TREE;
 
 /// The largest number a node takes (attempts, cycles, ticks, a Parallel's successes): BT.CPP
 /// reads them as `int`, and a Timeout's milliseconds must fit too.
@@ -119,7 +119,7 @@ impl<'a> Cx<'a> {
             return None;
         }
         let order = self.no_loops(&trees)?;
-        let main = by_name.get(MAIN).copied();
+        let main = by_name.get(MAIN_TREE).copied();
         if let (Some(m), Some(goal)) = (main, first_goal) {
             self.diags.push(
                 Diag::error("E0096", trees[m].span, "a tree file has one root: its goals or `tree main`")
