@@ -16,6 +16,64 @@ pub struct Occurrence {
     pub action: ActionId,
     /// In path order: root first, left to right.
     pub acc: Vec<CondId>,
+    /// Why the tick can never reach this occurrence and have it act, if it cannot.
+    pub never_acts: Option<NeverActs>,
+}
+
+/// Why an occurrence of an action can never act: what its path asks of the same tick cannot all
+/// hold at once. Such an occurrence constrains nothing, so its ACCs are left out of the action's
+/// RL problem (an action's own postcondition would otherwise be a constraint of its own).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NeverActs {
+    /// The condition must hold (a reactive Sequence above succeeded on it) and must be false (a
+    /// reactive Fallback above tried it first and went on).
+    Contradiction(CondId),
+    /// Every postcondition of the action holds on its path: reached, it returns Success at once.
+    PostHolds,
+}
+
+impl NeverActs {
+    /// Says why, in words, for diagnostics and tables.
+    pub fn describe(self, p: &Program) -> String {
+        match self {
+            NeverActs::Contradiction(c) => {
+                let c = &p.cond(c).name;
+                format!("`{c}` holds on its path (a Sequence above succeeded on it), and a Fallback above runs it only when `{c}` is false")
+            }
+            NeverActs::PostHolds => {
+                "every postcondition of the action holds on its path, so it returns Success without acting".to_string()
+            }
+        }
+    }
+
+    /// Says why in a few words, for a table's column.
+    pub fn short(self, p: &Program) -> String {
+        match self {
+            NeverActs::Contradiction(c) => {
+                format!("`{}` must hold above it and be false", p.cond(c).name)
+            }
+            NeverActs::PostHolds => "its postconditions hold on its path".to_string(),
+        }
+    }
+}
+
+/// Decides [`NeverActs`] for one path: `held` the conditions its reactive Sequences need true
+/// (marked `stamp` in `marks`), `failed` those its reactive Fallbacks need false.
+fn never_acts(
+    held: &[CondId],
+    failed: &[CondId],
+    post: &[CondId],
+    marks: &mut [u32],
+    stamp: u32,
+) -> Option<NeverActs> {
+    for &c in held {
+        marks[c.0 as usize] = stamp;
+    }
+    if let Some(&c) = failed.iter().find(|c| marks[c.0 as usize] == stamp) {
+        return Some(NeverActs::Contradiction(c));
+    }
+    (!post.is_empty() && post.iter().all(|c| marks[c.0 as usize] == stamp))
+        .then_some(NeverActs::PostHolds)
 }
 
 /// The most entries (occurrences plus their ACCs) an ACC table may have: a tree whose unfolding is
@@ -74,18 +132,30 @@ pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
     let mut entries = 0usize;
     // The conditions to the left on the path, and per open node its children and the path's length
     // when it was entered.
+    // `failed`: the conditions that reactive Fallbacks on the path tried first (they were false).
     let mut path: Vec<CondId> = Vec::new();
-    let mut stack: Vec<(NodeId, Vec<NodeId>, usize, usize)> =
-        vec![(bt.root, bt.children(bt.root), 0, 0)];
+    let mut failed: Vec<CondId> = Vec::new();
+    let mut stack: Vec<(NodeId, Vec<NodeId>, usize, (usize, usize))> =
+        vec![(bt.root, bt.children(bt.root), 0, (0, 0))];
     let mut seen = vec![u32::MAX; p.conditions.len()];
+    let mut marks = vec![u32::MAX; p.conditions.len()];
     while let Some((n, kids, next, base)) = stack.last_mut() {
         if *next == kids.len() {
-            path.truncate(*base);
+            path.truncate(base.0);
+            failed.truncate(base.1);
             stack.pop();
             continue;
         }
-        if bt.node(*n) == Node::Sequence && *next > 0 {
-            path.extend(succ[kids[*next - 1].index()].iter().copied());
+        match bt.node(*n) {
+            Node::Sequence if *next > 0 => {
+                path.extend(succ[kids[*next - 1].index()].iter().copied());
+            }
+            Node::Fallback if *next > 0 => {
+                if let Node::Condition(c) = bt.node(kids[*next - 1]) {
+                    failed.push(c);
+                }
+            }
+            _ => {}
         }
         let k = kids[*next];
         *next += 1;
@@ -106,28 +176,85 @@ pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
                         "the tree unfolds into more than {MAX_ACC_ENTRIES} action occurrences and ACCs (Algorithm 1's tree lists each shared subtree once per use); the ACC table is not listed"
                     ));
                 }
+                let never = never_acts(&path, &failed, &p.action(a).post, &mut marks, stamp);
                 out.push(Occurrence {
                     node: k,
                     action: a,
                     acc,
+                    never_acts: never,
                 });
             }
             Node::Condition(_) => {}
             _ => {
-                let len = path.len();
-                stack.push((k, bt.children(k), 0, len));
+                let lens = (path.len(), failed.len());
+                stack.push((k, bt.children(k), 0, lens));
             }
         }
     }
     Ok(out)
 }
 
-/// The ACCs of an action over all its occurrences: their union (one policy serves every occurrence,
-/// so it must respect each one's constraints), ordered by where the tick first meets each condition.
-/// Computed on the graph, without unfolding it, by walking up from the action's nodes: under a
-/// Sequence, the children left of the highest child reached from below are the union's.
+/// The ACCs of an action over its occurrences that can act: their union (one policy serves every
+/// occurrence, so it must respect each one's constraints), ordered by where the tick first meets
+/// each condition. Computed on the graph, without unfolding it ([`AccTables::live`]).
 pub fn acc_of(bt: &Bt, p: &Program, action: ActionId) -> Vec<CondId> {
     AccTables::new(bt, p).acc_of(p, action)
+}
+
+/// W0073 for each learned action with occurrences that can never act (their ACCs are left out
+/// of its RL problem), or with none that can act (training would never reach it).
+pub fn check_learned(bt: &Bt, p: &Program, diags: &mut crate::diag::Diags) {
+    use crate::diag::Diag;
+    if p.learned.is_empty() {
+        return;
+    }
+    let tables = AccTables::new(bt, p);
+    for l in &p.learned {
+        let live = tables.live(p, l.action);
+        let Some(&why) = live.never.first() else {
+            continue;
+        };
+        let a = p.action(l.action);
+        let all = live.acting + live.never.len();
+        let (message, hint) = if live.acting == 0 {
+            (
+                format!("no occurrence of learned action `{}` can act", a.name),
+                "training would never reach it: learn an action the tree runs, or change the table so that its precondition is not already achieved above it".to_string(),
+            )
+        } else {
+            (
+                format!(
+                    "{} of the {all} occurrences of learned action `{}` can never act",
+                    live.never.len(),
+                    a.name
+                ),
+                "its RL problem leaves their ACCs out (they would hold its own postcondition as a constraint); `btc compile --emit acc` marks each".to_string(),
+            )
+        };
+        diags.push(
+            Diag::warning("W0073", l.span, message)
+                .label(format!("one never acts: {}", why.describe(p)))
+                .secondary(a.span, "action defined here")
+                .hint(hint),
+        );
+    }
+}
+
+/// The most path steps [`AccTables::live`] walks for one action before it gives up deciding which
+/// occurrences can act (shared preconditions can give an action exponentially many paths).
+pub const MAX_LIVE_WALK: usize = 1_000_000;
+
+/// What [`AccTables::live`] found of an action's occurrences.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Live {
+    /// The union of the ACCs of the occurrences that can act, ordered as [`acc_of`] orders.
+    pub acc: Vec<CondId>,
+    /// How many of its occurrences can act, and why each of the others cannot (in the order met).
+    pub acting: usize,
+    pub never: Vec<NeverActs>,
+    /// Whether the walk decided it: past [`MAX_LIVE_WALK`] every occurrence counts as acting, and
+    /// `acc` is [`AccTables::union_of`].
+    pub decided: bool,
 }
 
 /// What [`acc_of`] needs of the whole graph, computed once for any number of actions: what each
@@ -139,9 +266,12 @@ pub struct AccTables {
     first_seen: Vec<usize>,
     /// Each action's nodes in the graph.
     action_nodes: Vec<Vec<NodeId>>,
-    /// Each Sequence's children in tick order (empty for other nodes).
-    seq_children: Vec<Vec<NodeId>>,
-    /// Per node, what the Sequences above it put to the left of it, on every path from the root.
+    /// Each reactive Sequence's and Fallback's children in tick order (empty for other nodes).
+    kids: Vec<Vec<NodeId>>,
+    /// Per node, its condition if it is a condition check.
+    condition: Vec<Option<CondId>>,
+    /// Per node, what the Sequences and Fallbacks above it put to the left of it, on every path
+    /// from the root.
     above: Vec<Above>,
     links: Vec<Link>,
 }
@@ -149,12 +279,27 @@ pub struct AccTables {
 /// What lies above a node: nothing, or one entry of [`AccTables::links`].
 type Above = Option<u32>;
 
-/// One step of what lies above a node: the children left of position `upto` of Sequence `seq`
-/// (some of which stand for conditions), and what lies above `seq`; or several such, one per
-/// parent of a shared node.
+/// What the children to the left of a branch must have returned for the tick to reach it.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Left {
+    /// Under a reactive Sequence: Success, so what each stands for holds.
+    Succeeded,
+    /// Under a reactive Fallback: Failure, so each condition check among them is false.
+    Failed,
+}
+
+/// One step of what lies above a node: the children left of position `upto` of Sequence or
+/// Fallback `node` (some of which stand for conditions), and what lies above `node`; or several
+/// such, one per parent of a shared node.
 enum Link {
-    Left { seq: NodeId, upto: u32, rest: Above },
-    Union(Vec<u32>),
+    Left {
+        node: NodeId,
+        upto: u32,
+        side: Left,
+        rest: Above,
+    },
+    /// A shared node's parents' (`None`: a path with nothing to the left on it).
+    Union(Vec<Above>),
 }
 
 impl AccTables {
@@ -169,54 +314,64 @@ impl AccTables {
             }
         }
         let mut action_nodes = vec![Vec::new(); p.actions.len()];
-        let mut seq_children = vec![Vec::new(); bt.graph.node_count()];
+        let mut kids = vec![Vec::new(); bt.graph.node_count()];
+        let mut condition = vec![None; bt.graph.node_count()];
         for n in bt.graph.node_indices() {
             match bt.node(n) {
                 Node::Action(a) => action_nodes[a.0 as usize].push(n),
-                Node::Sequence => seq_children[n.index()] = bt.children(n),
+                Node::Sequence | Node::Fallback => kids[n.index()] = bt.children(n),
+                Node::Condition(c) => condition[n.index()] = Some(c),
                 _ => {}
             }
         }
         let succ = succeeds_if(bt, p);
-        // Per Sequence, the first child whose success stands for some condition: a node at or
-        // before it has nothing to its left there.
-        let first_constraining: Vec<u32> = seq_children
-            .iter()
-            .map(|kids| {
-                kids.iter()
-                    .position(|k| !succ[k.index()].is_empty())
-                    .map_or(u32::MAX, |i| i as u32)
+        // Per Sequence, the first child whose success stands for some condition, per Fallback its
+        // first condition check: a node at or before it has nothing to its left there.
+        let first_constraining: Vec<u32> = bt
+            .graph
+            .node_indices()
+            .map(|n| {
+                let ks = &kids[n.index()];
+                let at = match bt.node(n) {
+                    Node::Sequence => ks.iter().position(|k| !succ[k.index()].is_empty()),
+                    Node::Fallback => ks.iter().position(|k| condition[k.index()].is_some()),
+                    _ => None,
+                };
+                at.map_or(u32::MAX, |i| i as u32)
             })
             .collect();
         let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
         let mut above: Vec<Above> = vec![None; bt.graph.node_count()];
         let mut links = Vec::new();
         for &n in &order {
-            let mut from: Vec<u32> = Vec::new();
+            let mut from: Vec<Above> = Vec::new();
             for e in bt.graph.edges_directed(n, Direction::Incoming) {
                 let (parent, at) = (e.source(), *e.weight());
                 let rest = above[parent.index()];
-                let link = if bt.node(parent) == Node::Sequence
-                    && at > first_constraining[parent.index()]
-                {
-                    links.push(Link::Left {
-                        seq: parent,
-                        upto: at,
-                        rest,
-                    });
-                    Some(links.len() as u32 - 1)
-                } else {
-                    rest
+                let side = match bt.node(parent) {
+                    Node::Sequence => Some(Left::Succeeded),
+                    Node::Fallback => Some(Left::Failed),
+                    _ => None,
                 };
-                if let Some(l) = link {
-                    if !from.contains(&l) {
-                        from.push(l);
+                let link = match side {
+                    Some(side) if at > first_constraining[parent.index()] => {
+                        links.push(Link::Left {
+                            node: parent,
+                            upto: at,
+                            side,
+                            rest,
+                        });
+                        Some(links.len() as u32 - 1)
                     }
+                    _ => rest,
+                };
+                if !from.contains(&link) {
+                    from.push(link);
                 }
             }
             above[n.index()] = match from.len() {
                 0 => None,
-                1 => Some(from[0]),
+                1 => from[0],
                 _ => {
                     links.push(Link::Union(from));
                     Some(links.len() as u32 - 1)
@@ -227,15 +382,22 @@ impl AccTables {
             succ,
             first_seen,
             action_nodes,
-            seq_children,
+            kids,
+            condition,
             above,
             links,
         }
     }
 
-    /// [`acc_of`], from these tables: the union over every path from the root to each of the
-    /// action's nodes of what the Sequences on it have to its left.
+    /// [`acc_of`], from these tables.
     pub fn acc_of(&self, p: &Program, action: ActionId) -> Vec<CondId> {
+        self.live(p, action).acc
+    }
+
+    /// The union over every path from the root to each of the action's nodes of what the
+    /// Sequences on it have to its left, occurrences that never act included: by the links, each
+    /// once, whatever the number of paths.
+    pub fn union_of(&self, p: &Program, action: ActionId) -> Vec<CondId> {
         let mut union: std::collections::BTreeSet<CondId> = Default::default();
         let mut seen: std::collections::HashSet<u32> = Default::default();
         let mut stack: Vec<u32> = self.action_nodes[action.0 as usize]
@@ -247,15 +409,32 @@ impl AccTables {
                 continue;
             }
             match &self.links[l as usize] {
-                Link::Left { seq, upto, rest } => {
-                    for k in &self.seq_children[seq.index()][..*upto as usize] {
-                        union.extend(self.succ[k.index()].iter().copied());
+                Link::Left {
+                    node,
+                    upto,
+                    side,
+                    rest,
+                } => {
+                    if *side == Left::Succeeded {
+                        for k in &self.kids[node.index()][..*upto as usize] {
+                            union.extend(self.succ[k.index()].iter().copied());
+                        }
                     }
                     stack.extend(*rest);
                 }
-                Link::Union(ls) => stack.extend(ls.iter().copied()),
+                Link::Union(ls) => stack.extend(ls.iter().flatten().copied()),
             }
         }
+        self.ordered(p, action, union)
+    }
+
+    /// The conditions of `union` but the action's preconditions, where the tick first meets them.
+    fn ordered(
+        &self,
+        p: &Program,
+        action: ActionId,
+        union: std::collections::BTreeSet<CondId>,
+    ) -> Vec<CondId> {
         let pre = &p.action(action).pre;
         let mut acc: Vec<CondId> = union
             .into_iter()
@@ -263,5 +442,81 @@ impl AccTables {
             .collect();
         acc.sort_by_key(|c| self.first_seen[c.0 as usize]);
         acc
+    }
+
+    /// Which occurrences of `action` can act, and the union of their ACCs: [`occurrences`]'
+    /// [`NeverActs`] decided on the graph, one path at a time from each of the action's nodes up
+    /// to the root (links, not nodes: only the Sequences and Fallbacks with something to the
+    /// left), within [`MAX_LIVE_WALK`] steps.
+    pub fn live(&self, p: &Program, action: ActionId) -> Live {
+        let post = &p.action(action).post;
+        let mut marks = vec![u32::MAX; p.conditions.len()];
+        let mut union: std::collections::BTreeSet<CondId> = Default::default();
+        let (mut acting, mut never) = (0, Vec::new());
+        let (mut held, mut failed): (Vec<CondId>, Vec<CondId>) = (Vec::new(), Vec::new());
+        let mut walked = 0usize;
+        let mut paths = 0u32;
+        // Depth first over the paths: what lies above, with the lengths of `held` and `failed`
+        // that the path had below it.
+        let mut stack: Vec<(Above, usize, usize)> = self.action_nodes[action.0 as usize]
+            .iter()
+            .rev()
+            .map(|n| (self.above[n.index()], 0, 0))
+            .collect();
+        while let Some((above, h, f)) = stack.pop() {
+            held.truncate(h);
+            failed.truncate(f);
+            walked += 1;
+            if walked > MAX_LIVE_WALK {
+                return Live {
+                    acc: self.union_of(p, action),
+                    acting: 0,
+                    never: Vec::new(),
+                    decided: false,
+                };
+            }
+            let Some(l) = above else {
+                match never_acts(&held, &failed, post, &mut marks, paths) {
+                    Some(why) => never.push(why),
+                    None => {
+                        acting += 1;
+                        union.extend(held.iter().copied());
+                    }
+                }
+                paths += 1;
+                continue;
+            };
+            match &self.links[l as usize] {
+                Link::Left {
+                    node,
+                    upto,
+                    side,
+                    rest,
+                } => {
+                    let left = &self.kids[node.index()][..*upto as usize];
+                    match side {
+                        Left::Succeeded => {
+                            for k in left {
+                                held.extend(self.succ[k.index()].iter().copied());
+                            }
+                        }
+                        Left::Failed => {
+                            failed.extend(left.iter().filter_map(|k| self.condition[k.index()]))
+                        }
+                    }
+                    walked += left.len();
+                    stack.push((*rest, held.len(), failed.len()));
+                }
+                Link::Union(ls) => {
+                    stack.extend(ls.iter().rev().map(|&l| (l, held.len(), failed.len())))
+                }
+            }
+        }
+        Live {
+            acc: self.ordered(p, action, union),
+            acting,
+            never,
+            decided: true,
+        }
     }
 }

@@ -610,15 +610,27 @@ fn learn_scenarios(tree: &Path, p: &Program) -> Vec<PathBuf> {
     p.learned
         .iter()
         .flat_map(|l| l.configs.iter().flat_map(|c| c.scenarios.iter()))
-        .filter_map(|n| project::training_path(tree, p.world.name, n).ok())
+        .filter_map(|n| project::training_path(tree, p.world, n).ok())
+        .filter_map(|s| s.file().map(Path::to_path_buf))
         .collect()
 }
 
 /// The files `btc run` reads besides the sources: its scenario, the learn blocks' scenarios and
 /// every policy file it may load.
 fn read_by_run(p: &Program, places: &btc::options::Places) -> Vec<PathBuf> {
-    let mut read = vec![places.scenario_file.clone()];
-    read.extend(places.training.values().flatten().cloned());
+    let mut read: Vec<PathBuf> = places
+        .scenario_file
+        .file()
+        .into_iter()
+        .map(Path::to_path_buf)
+        .collect();
+    read.extend(
+        places
+            .training
+            .values()
+            .flatten()
+            .filter_map(|s| s.file().map(Path::to_path_buf)),
+    );
     for l in &p.learned {
         let a = p.action(l.action);
         read.extend(

@@ -330,6 +330,8 @@ impl RlConfig {
 #[derive(Debug)]
 pub struct Learned {
     pub action: ActionId,
+    /// The action's name in the learn block.
+    pub span: Span,
     /// One per `config` block, in order (a single `default` without any).
     pub configs: Vec<RlConfig>,
 }

@@ -112,13 +112,17 @@ pub fn compile_bytes_in(worlds: &Worlds, path: &Path, name: String, bytes: Vec<u
     let (loaded, mut diags) = load::load_bytes(path, name, bytes);
     let program = check::check(&loaded, &worlds.vocabularies(), &mut diags);
     if let Some(p) = &program {
-        project::check_learn_scenarios(path, &loaded, p.world.name, &mut diags);
+        project::check_learn_scenarios(path, &loaded, p.world, &mut diags);
     }
     let output = match program {
         Some(p) if !diags.has_errors() => {
             let bt = chain::backchain(&p, &mut diags);
             // A tree chaining stopped building (E0086) is not an output.
-            (!diags.has_errors()).then_some((p, bt))
+            let built = !diags.has_errors();
+            if built {
+                acc::check_learned(&bt, &p, &mut diags);
+            }
+            built.then_some((p, bt))
         }
         _ => None,
     };

@@ -5,14 +5,27 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// How a trained action picks its primitive from its policy.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How a trained action picks its primitive from its policy. Every table names it (`sampled`,
+/// `greedy`): the two can differ widely.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum Pick {
     /// Sampled from the policy's distribution, as in training and as Stable-Baselines3's `predict`
     /// does by default.
+    #[serde(rename = "sampled")]
     Sample,
     /// The most probable (Definition 6's argmax).
+    #[serde(rename = "greedy")]
     Greedy,
+}
+
+impl Pick {
+    /// How a table says it.
+    pub fn word(self) -> &'static str {
+        match self {
+            Pick::Sample => "sampled",
+            Pick::Greedy => "greedy",
+        }
+    }
 }
 
 /// The name `--config` gives every configuration at once.
@@ -152,11 +165,12 @@ pub fn check_max_steps(m: u32) -> Result<u32, String> {
 pub struct Places {
     /// The scenario as the command named it (for the report).
     pub scenario: ScenarioRef,
-    /// The file that scenario is.
-    pub scenario_file: PathBuf,
-    /// Each learn block's training scenario: the file its policies were trained in, or why there
+    /// The file that scenario is, or the world's built-in scenario of that number.
+    pub scenario_file: crate::world::ScenarioSource,
+    /// Each learn block's training scenario: where its policies were trained, or why there
     /// is none.
-    pub training: BTreeMap<crate::world::TrainingScenario, Result<PathBuf, String>>,
+    pub training:
+        BTreeMap<crate::world::TrainingScenario, Result<crate::world::ScenarioSource, String>>,
     /// The folder of trained policies.
     pub policies: PathBuf,
     /// How a hint names retraining this tree's policies into that folder.
@@ -257,6 +271,19 @@ impl EvalOptions {
 
     pub fn scenario(&self) -> &ScenarioRef {
         &self.places.scenario
+    }
+
+    /// How trained actions pick their primitives in this run.
+    pub fn decisions(&self) -> Pick {
+        self.pick
+    }
+
+    /// Where the scenario's text came from, as a report says it: `built-in` or the file.
+    pub fn scenario_source(&self) -> String {
+        match &self.places.scenario_file {
+            crate::world::ScenarioSource::File(f) => f.display().to_string(),
+            crate::world::ScenarioSource::BuiltIn { .. } => "built-in".to_string(),
+        }
     }
 
     pub fn policies(&self) -> &Path {

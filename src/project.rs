@@ -9,7 +9,7 @@ use crate::ir::TrainingScenario;
 use crate::load::Loaded;
 use crate::options::{Places, Retrain, ScenarioRef};
 use crate::syntax::ast::{Item, ListItem, Setting, Value};
-use crate::world::{load_scenario, Vocabulary, World};
+use crate::world::{load_scenario, ScenarioSource, Vocabulary, World};
 use std::path::{Path, PathBuf};
 
 /// A tree's project folder: the folder above a `trees/` folder the tree is in (this repository's
@@ -23,31 +23,55 @@ pub fn root(tree: &Path) -> PathBuf {
 }
 
 /// Finds a scenario of a tree of world `world`: number N is `scenarios/WORLD/N.ron`, else
-/// `scenarios/N.ron`, in the tree's project folder (then in the working directory); a file is
-/// itself.
-pub fn scenario_path(tree: &Path, world: &str, arg: &ScenarioRef) -> Result<PathBuf, String> {
+/// `scenarios/N.ron`, in the tree's project folder (then in the working directory), else the
+/// world's built-in scenario N; a file is itself.
+pub fn scenario_path(
+    tree: &Path,
+    world: &'static Vocabulary,
+    arg: &ScenarioRef,
+) -> Result<ScenarioSource, String> {
     let n = match arg {
-        ScenarioRef::File(f) => return Ok(f.clone()),
-        ScenarioRef::Numbered(n) => n,
+        ScenarioRef::File(f) => return Ok(ScenarioSource::File(f.clone())),
+        ScenarioRef::Numbered(n) => *n,
     };
     let file = format!("{n}.ron");
     let project = root(tree);
-    std::iter::once(project.as_path())
+    let name = world.name;
+    let beside = std::iter::once(project.as_path())
         .chain(std::iter::once(Path::new("")))
         .flat_map(|d| {
             let s = d.join("scenarios");
-            [s.join(world).join(&file), s.join(&file)]
+            [s.join(name).join(&file), s.join(&file)]
         })
-        .find(|p| p.exists())
-        .ok_or_else(|| format!("no scenario {n}: looked for scenarios/{world}/{file} and scenarios/{file} in `{}` and in the working directory", Path::new(".").join(&project).display()))
+        .find(|p| p.exists());
+    if let Some(f) = beside {
+        return Ok(ScenarioSource::File(f));
+    }
+    if let Some(&(number, text)) = world.scenarios.iter().find(|(m, _)| *m == n) {
+        return Ok(ScenarioSource::BuiltIn {
+            world: name,
+            number,
+            text,
+        });
+    }
+    let built_in: Vec<String> = world.scenarios.iter().map(|(m, _)| m.to_string()).collect();
+    let has = match built_in.as_slice() {
+        [] => format!("world `{name}` has no scenarios built in"),
+        some => format!("world `{name}` has scenarios {} built in", some.join(", ")),
+    };
+    Err(format!("no scenario {n}: looked for scenarios/{name}/{file} and scenarios/{file} in `{}` and in the working directory, and {has}", Path::new(".").join(&project).display()))
 }
 
 /// Where a learn block's training scenario is: a number as [`scenario_path`] finds it, a file
 /// where the checker resolved it.
-pub fn training_path(tree: &Path, world: &str, s: &TrainingScenario) -> Result<PathBuf, String> {
+pub fn training_path(
+    tree: &Path,
+    world: &'static Vocabulary,
+    s: &TrainingScenario,
+) -> Result<ScenarioSource, String> {
     match s {
         TrainingScenario::Numbered(n) => scenario_path(tree, world, &ScenarioRef::Numbered(*n)),
-        TrainingScenario::File { path, .. } => Ok(path.clone()),
+        TrainingScenario::File { path, .. } => Ok(ScenarioSource::File(path.clone())),
     }
 }
 
@@ -58,7 +82,7 @@ pub fn training_scenario<W: World>(
     world: &'static Vocabulary,
     s: &TrainingScenario,
 ) -> Result<W::Scenario, String> {
-    load_scenario::<W>(world, &training_path(tree, world.name, s)?)
+    load_scenario::<W>(world, &training_path(tree, world, s)?)
 }
 
 /// Where a tree's policies live unless told otherwise: `policies/<tree name>` in its project
@@ -81,12 +105,12 @@ pub fn places(
     scenario: &ScenarioRef,
     policies: Option<PathBuf>,
 ) -> Result<Places, String> {
-    let scenario_file = scenario_path(tree, p.world.name, scenario)?;
+    let scenario_file = scenario_path(tree, p.world, scenario)?;
     let training = p
         .learned
         .iter()
         .flat_map(|l| l.configs.iter().flat_map(|c| c.scenarios.iter()))
-        .map(|s| (s.clone(), training_path(tree, p.world.name, s)))
+        .map(|s| (s.clone(), training_path(tree, p.world, s)))
         .collect();
     let default = default_policy_dir(tree);
     let policies = policies.unwrap_or_else(|| default.clone());
@@ -105,7 +129,12 @@ pub fn places(
 
 /// Every scenario of the tree's `learn` blocks is there (E0087 at the setting's number or file
 /// where it is not): training would otherwise fail later, without a place.
-pub fn check_learn_scenarios(tree: &Path, loaded: &Loaded, world: &str, diags: &mut Diags) {
+pub fn check_learn_scenarios(
+    tree: &Path,
+    loaded: &Loaded,
+    world: &'static Vocabulary,
+    diags: &mut Diags,
+) {
     let mut settings: Vec<&Setting> = Vec::new();
     for (_, ast) in &loaded.files {
         for item in &ast.items {

@@ -151,6 +151,7 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
         outcome_heading: leak(text(v, "outcome_heading")?),
         rewards: leak_all(rewards),
         version: leak(version),
+        scenarios: &[],
     })
 }
 

@@ -154,6 +154,7 @@ impl<'a> Cx<'a> {
                 }
                 learned.push(Learned {
                     action: id,
+                    span: la.name.span,
                     configs: out,
                 });
             }

@@ -225,6 +225,10 @@ pub struct AccEntry {
     pub post: Vec<String>,
     pub acc: Vec<String>,
     pub learn: bool,
+    /// Why this occurrence can never act, if it cannot ([`crate::acc::NeverActs`]): its ACCs
+    /// are then no part of the action's RL problem.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub never_acts: Option<String>,
 }
 
 /// One entry per action occurrence of the unfolded tree, in tick order; an error where the
@@ -244,6 +248,7 @@ pub fn acc_table(bt: &Bt, p: &Program) -> Result<AccTable, String> {
                     post: names(&mut a.post.iter().copied()),
                     acc: names(&mut o.acc.into_iter()),
                     learn: p.learned(o.action).is_some(),
+                    never_acts: o.never_acts.map(|n| n.short(p)),
                 }
             })
             .collect(),
@@ -261,7 +266,10 @@ pub fn acc_text(t: &AccTable) -> String {
         .max(6);
     let mut s = format!("{:w$}  ACCs\n", "action");
     for e in &t.actions {
-        let mark = if e.learn { " (learned)" } else { "" };
+        let mut mark = if e.learn { " (learned)" } else { "" }.to_string();
+        if let Some(why) = &e.never_acts {
+            mark += &format!(" (never acts: {why})");
+        }
         let acc = if e.acc.is_empty() {
             "-".to_string()
         } else {

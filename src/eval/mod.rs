@@ -92,6 +92,8 @@ pub fn evaluate<W: World>(
     }
     let report = Report {
         scenario: o.scenario().report_value(),
+        scenario_source: o.scenario_source(),
+        decisions: o.decisions(),
         episodes: o.episodes,
         seed: o.seed,
         rows,
@@ -162,6 +164,8 @@ where
     Ok(Evaluation {
         report: Report {
             scenario: o.scenario().report_value(),
+            scenario_source: o.scenario_source(),
+            decisions: o.decisions(),
             episodes: o.episodes,
             seed: o.seed,
             rows: vec![tally.row(config)],

@@ -8,6 +8,10 @@ use std::fmt::Write as _;
 pub struct Report {
     /// The scenario's number, or its file name when given as a path.
     pub scenario: serde_json::Value,
+    /// Where its text came from: the file, or `built-in` (the world's own scenario of that number).
+    pub scenario_source: String,
+    /// How the trained actions picked their primitives: `sampled` or `greedy`.
+    pub decisions: crate::options::Pick,
     pub episodes: usize,
     pub seed: u64,
     pub rows: Vec<Row>,
@@ -16,10 +20,21 @@ pub struct Report {
     pub outcome_heading: &'static str,
 }
 
+/// How a table names its scenario: the number with where it came from, or the file.
+pub(crate) fn scenario_words(scenario: &serde_json::Value, source: &str) -> String {
+    match scenario {
+        serde_json::Value::String(_) => scenario.to_string(),
+        n => format!("{n} ({source})"),
+    }
+}
+
 pub fn report_text(r: &Report) -> String {
     let mut s = format!(
-        "scenario {}: {} episodes, seed {}\n",
-        r.scenario, r.episodes, r.seed
+        "scenario {}: {} episodes, seed {}, trained actions {}\n",
+        scenario_words(&r.scenario, &r.scenario_source),
+        r.episodes,
+        r.seed,
+        r.decisions.word()
     );
     let _ = writeln!(
         s,
@@ -59,8 +74,11 @@ pub fn report_text(r: &Report) -> String {
 
 pub fn report_md(r: &Report) -> String {
     let mut s = format!(
-        "Scenario {} ({} episodes, seed {})\n\n",
-        r.scenario, r.episodes, r.seed
+        "Scenario {}: {} episodes, seed {}; trained actions {}\n\n",
+        scenario_words(&r.scenario, &r.scenario_source),
+        r.episodes,
+        r.seed,
+        r.decisions.word()
     );
     let mut heading = r.outcome_heading.to_string();
     if let Some(first) = heading.get_mut(..1) {

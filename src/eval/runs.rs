@@ -46,6 +46,9 @@ pub struct ConfigRuns {
 #[derive(Serialize)]
 pub struct OverRuns {
     pub scenario: serde_json::Value,
+    /// As [`super::report::Report`]'s.
+    pub scenario_source: String,
+    pub decisions: crate::options::Pick,
     pub episodes: usize,
     pub seed: u64,
     pub configs: Vec<ConfigRuns>,
@@ -144,6 +147,8 @@ where
     }
     Ok(OverRuns {
         scenario: o.scenario().report_value(),
+        scenario_source: o.scenario_source(),
+        decisions: o.decisions(),
         episodes: o.episodes,
         seed: o.seed,
         configs,
@@ -206,8 +211,11 @@ fn completion(row: &Row) -> String {
 /// The text table: each run's row, then the mean over runs, its 95% interval and the range.
 pub fn over_runs_text(r: &OverRuns) -> String {
     let mut s = format!(
-        "scenario {}: {} episodes, seed {}, each configuration once per training run\n",
-        r.scenario, r.episodes, r.seed
+        "scenario {}: {} episodes, seed {}, trained actions {}, each configuration once per training run\n",
+        super::report::scenario_words(&r.scenario, &r.scenario_source),
+        r.episodes,
+        r.seed,
+        r.decisions.word()
     );
     let _ = writeln!(
         s,
@@ -273,8 +281,11 @@ pub fn over_runs_text(r: &OverRuns) -> String {
 /// interval, and the range.
 pub fn over_runs_md(r: &OverRuns) -> String {
     let mut s = format!(
-        "Scenario {} ({} episodes, seed {}), each configuration once per training run\n\n",
-        r.scenario, r.episodes, r.seed
+        "Scenario {}: {} episodes, seed {}; trained actions {}; each configuration once per training run\n\n",
+        super::report::scenario_words(&r.scenario, &r.scenario_source),
+        r.episodes,
+        r.seed,
+        r.decisions.word()
     );
     let mut heading = r.outcome_heading.to_string();
     if let Some(first) = heading.get_mut(..1) {

@@ -571,7 +571,7 @@ where
     let scenarios: Vec<W::Scenario> = match (scenario, cfg.scenarios.as_slice()) {
         (Some(s), _) => vec![crate::world::load_scenario::<W>(
             p.world,
-            &crate::project::scenario_path(tree, p.world.name, s)?,
+            &crate::project::scenario_path(tree, p.world, s)?,
         )?],
         (None, []) => {
             return Err(format!(

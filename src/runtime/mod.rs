@@ -7,7 +7,6 @@ pub mod blob;
 pub mod onnx;
 pub mod policy;
 
-use crate::acc::AccTables;
 use crate::chain::Bt;
 use crate::ir::{ActionId, CondId, Expr, Program};
 use crate::rng::Rng;
@@ -24,9 +23,6 @@ pub struct Mission<W: World> {
     pub condition_names: Vec<String>,
     pub action_names: Vec<String>,
     pub skills: Vec<W::Skill>,
-    /// ACCs of each learned action (the union over its occurrences), by action id; empty for the
-    /// others, whose violations the runtime reads off the running occurrence's path.
-    pub accs: Vec<Vec<CondId>>,
     /// Postconditions of each action, by action id.
     pub post: Vec<Vec<CondId>>,
     /// Preconditions of each action, by action id.
@@ -42,7 +38,6 @@ pub struct Mission<W: World> {
 impl<W: World> Mission<W> {
     pub fn new(p: &Program, bt: &Bt, scenario: W::Scenario) -> Result<Mission<W>, String> {
         let layout = Arc::new(W::layout(p.world, &scenario));
-        let tables = (!p.learned.is_empty()).then(|| AccTables::new(bt, p));
         Ok(Mission {
             world: p.world,
             slots: p.world.slot_count(),
@@ -51,13 +46,6 @@ impl<W: World> Mission<W> {
             condition_names: p.conditions.iter().map(|c| c.name.clone()).collect(),
             action_names: p.actions.iter().map(|a| a.name.clone()).collect(),
             skills: p.actions.iter().map(|a| W::skill(a.skill)).collect(),
-            accs: (0..p.actions.len() as u32)
-                .map(ActionId)
-                .map(|a| match (p.learned(a), &tables) {
-                    (Some(_), Some(t)) => t.acc_of(p, a),
-                    _ => Vec::new(),
-                })
-                .collect(),
             post: p.actions.iter().map(|a| a.post.clone()).collect(),
             pre: p
                 .actions
@@ -227,8 +215,9 @@ pub struct Run<'m, W: World> {
     /// ACCs now violated, each with the action whose ACC it is: each turned false right after
     /// that action ran, and stays open until it holds again.
     open: Vec<(CondId, ActionId)>,
-    /// The ACCs of the occurrence the last tick ran (Definition 5 on its own path).
-    ran_acc: Vec<CondId>,
+    /// Per action, the ACCs of its occurrence that ran last (Definition 5 on that occurrence's
+    /// own path): what a step under it must keep true, and what training charges it for.
+    ran_acc: Vec<Vec<CondId>>,
     /// The actions the last tick reached with their postconditions true, in the order reached.
     succeeded: Vec<ActionId>,
 }
@@ -242,7 +231,7 @@ impl<'m, W: World> Run<'m, W> {
             ticker: Ticker::new(),
             frame: Vec::new(),
             open: Vec::new(),
-            ran_acc: Vec::new(),
+            ran_acc: vec![Vec::new(); mission.action_names.len()],
             succeeded: Vec::new(),
         }
     }
@@ -252,6 +241,7 @@ impl<'m, W: World> Run<'m, W> {
         self.world = world;
         self.ticks = 0;
         self.open.clear();
+        self.ran_acc.iter_mut().for_each(Vec::clear);
         self.ticker.forget();
     }
 
@@ -300,10 +290,11 @@ impl<'m, W: World> Run<'m, W> {
         });
         if let Some((a, _)) = chosen {
             let pre = &m.pre[a.0 as usize];
-            self.ran_acc.clear();
+            let ran = &mut self.ran_acc[a.0 as usize];
+            ran.clear();
             for &c in self.ticker.path_acc() {
-                if !pre.contains(&c) && !self.ran_acc.contains(&c) {
-                    self.ran_acc.push(c);
+                if !pre.contains(&c) && !ran.contains(&c) {
+                    ran.push(c);
                 }
             }
         }
@@ -322,7 +313,7 @@ impl<'m, W: World> Run<'m, W> {
             .retain(|(c, _)| !m.conditions[c.0 as usize].holds(s));
         let mut began = false;
         if let Some((a, _)) = ran {
-            for &c in &self.ran_acc {
+            for &c in &self.ran_acc[a.0 as usize] {
                 if !self.open.iter().any(|&(o, _)| o == c) && !m.conditions[c.0 as usize].holds(s) {
                     self.open.push((c, a));
                     began = true;
@@ -351,11 +342,12 @@ impl<'m, W: World> Run<'m, W> {
         &self.succeeded
     }
 
-    /// Whether some ACC of `action` is false now.
+    /// Whether some ACC of the occurrence of `action` that ran last is false now: an occurrence
+    /// that never acts never constrains it.
     pub fn acc_violated(&self, action: ActionId) -> bool {
         !self
             .mission
-            .all_hold(&self.mission.accs[action.0 as usize], self.world.sensors())
+            .all_hold(&self.ran_acc[action.0 as usize], self.world.sensors())
     }
 
     /// Whether every postcondition of `action` holds now.

@@ -17,8 +17,49 @@ pub use vocab::{
 };
 
 use std::borrow::Cow;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+/// Where a scenario's text is: a file, or a numbered scenario built into its world
+/// ([`Vocabulary::scenarios`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ScenarioSource {
+    File(PathBuf),
+    BuiltIn {
+        world: &'static str,
+        number: u32,
+        text: &'static str,
+    },
+}
+
+impl ScenarioSource {
+    /// The file, where the scenario is one.
+    pub fn file(&self) -> Option<&Path> {
+        match self {
+            ScenarioSource::File(f) => Some(f),
+            ScenarioSource::BuiltIn { .. } => None,
+        }
+    }
+
+    /// The scenario's text: a file read as [`Scenario::load`] reads it, or the built-in text.
+    pub fn text(&self) -> Result<Cow<'static, str>, String> {
+        match self {
+            ScenarioSource::File(f) => read_scenario_file(f).map(Cow::Owned),
+            ScenarioSource::BuiltIn { text, .. } => Ok(Cow::Borrowed(text)),
+        }
+    }
+}
+
+impl std::fmt::Display for ScenarioSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ScenarioSource::File(p) => write!(f, "{}", p.display()),
+            ScenarioSource::BuiltIn { world, number, .. } => {
+                write!(f, "<built-in scenario {number} of world {world}>")
+            }
+        }
+    }
+}
 
 /// A skill's answer for this tick.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -144,12 +185,12 @@ fn skills_disagree<W: World>(world: &Vocabulary) -> Option<String> {
 /// registration's own check.
 pub fn load_scenario<W: World>(
     world: &'static Vocabulary,
-    path: &Path,
+    source: &ScenarioSource,
 ) -> Result<W::Scenario, String> {
-    let text = read_scenario_file(path)?;
+    let text = source.text()?;
     W::Scenario::from_text(&text)
         .and_then(|s| W::check_scenario(world, &s, &text).map(|()| s))
-        .map_err(|e| e.render(path, &text))
+        .map_err(|e| e.render(Path::new(&source.to_string()), &text))
 }
 
 /// A step of the way from a scenario's top to one of its values.

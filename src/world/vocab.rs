@@ -96,6 +96,9 @@ pub struct Vocabulary {
     /// Changed whenever the world's rules, observation or action space change: policies trained
     /// in another version are refused.
     pub version: &'static str,
+    /// The numbered scenarios built in, `(N, RON text)`: `--scenario N` and `scenario = N` find
+    /// them in any folder, where no file of that number is beside the tree.
+    pub scenarios: &'static [(u32, &'static str)],
 }
 
 /// A resolved sensor reading: an index into the world's sensor frame.

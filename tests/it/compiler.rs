@@ -581,7 +581,7 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
             .wrapping_add(1442695040888963407);
         ((state >> 33) % n as u64) as u32
     };
-    let (mut compared, mut cyclic) = (0, 0);
+    let (mut compared, mut cyclic, mut dead) = (0, 0, 0);
     for _ in 0..3000 {
         let conditions = 2 + next(6);
         let actions = (0..1 + next(7))
@@ -625,29 +625,74 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
         let want = t.tree();
         assert_eq!(got, want, "{src}");
         // ACCs per occurrence, in tick order, each in path order.
-        let occ: Vec<(u32, Vec<u32>)> = btc::acc::occurrences(&bt, &p)
-            .unwrap()
-            .into_iter()
-            .map(|o| (o.action.0, o.acc.into_iter().map(|c| c.0).collect()))
+        let occurrences = btc::acc::occurrences(&bt, &p).unwrap();
+        let occ: Vec<(u32, Vec<u32>)> = occurrences
+            .iter()
+            .map(|o| (o.action.0, o.acc.iter().map(|c| c.0).collect()))
             .collect();
         assert_eq!(occ, t.accs(&want), "{src}");
+        // Which occurrences can act: the tick itself, under every assignment of the conditions
+        // (each one a free boolean here), reaches them with a postcondition false, every action
+        // before them having failed (a skill may fail, and the tick then goes on).
+        let posts: Vec<Vec<u32>> = t.actions.iter().map(|a| a.1.clone()).collect();
+        let mut acts = vec![false; occ.len()];
+        for world in 0..1u32 << conditions {
+            tick_plain(&want, world, &posts, &mut 0, &mut acts);
+        }
+        let never: Vec<bool> = occurrences.iter().map(|o| o.never_acts.is_some()).collect();
+        let oracle: Vec<bool> = acts.iter().map(|a| !a).collect();
+        assert_eq!(never, oracle, "never acts, per occurrence, of {src}");
+        dead += never.iter().filter(|&&n| n).count();
         // An action's ACCs from the graph (Definition 5's union, one table for every action) are
-        // the union of its occurrences' ACCs, less its preconditions.
+        // the union of the ACCs of its occurrences that can act, less its preconditions; the
+        // union over every occurrence is `union_of`'s. So no action's constraints hold its own
+        // postcondition unless an occurrence that acts has it there.
         let tables = btc::acc::AccTables::new(&bt, &p);
         for a in 0..p.actions.len() as u32 {
             let id = btc::ir::ActionId(a);
-            let mut from_graph: Vec<u32> = tables.acc_of(&p, id).iter().map(|c| c.0).collect();
-            from_graph.sort_unstable();
             let pre: Vec<u32> = p.action(id).pre.iter().map(|(c, _)| c.0).collect();
-            let mut union: Vec<u32> = occ
-                .iter()
-                .filter(|(x, _)| *x == a)
-                .flat_map(|(_, acc)| acc.iter().copied())
-                .filter(|c| !pre.contains(c))
-                .collect();
-            union.sort_unstable();
-            union.dedup();
-            assert_eq!(from_graph, union, "action {a} of {src}");
+            let union = |acting_only: bool| {
+                let mut u: Vec<u32> = occ
+                    .iter()
+                    .zip(&never)
+                    .filter(|((x, _), n)| *x == a && !(acting_only && **n))
+                    .flat_map(|((_, acc), _)| acc.iter().copied())
+                    .filter(|c| !pre.contains(c))
+                    .collect();
+                u.sort_unstable();
+                u.dedup();
+                u
+            };
+            let sorted = |v: Vec<btc::ir::CondId>| {
+                let mut v: Vec<u32> = v.iter().map(|c| c.0).collect();
+                v.sort_unstable();
+                v
+            };
+            let live = tables.live(&p, id);
+            assert!(live.decided, "{src}");
+            assert_eq!(sorted(live.acc.clone()), union(true), "action {a} of {src}");
+            assert_eq!(
+                sorted(tables.union_of(&p, id)),
+                union(false),
+                "action {a} of {src}"
+            );
+            let mine = occ.iter().zip(&never).filter(|((x, _), _)| *x == a);
+            assert_eq!(
+                live.acting,
+                mine.clone().filter(|(_, n)| !**n).count(),
+                "{src}"
+            );
+            assert_eq!(live.never.len(), mine.filter(|(_, n)| **n).count(), "{src}");
+            for c in &p.action(id).post {
+                if live.acc.contains(c) {
+                    assert!(
+                        occ.iter()
+                            .zip(&never)
+                            .any(|((x, acc), n)| *x == a && !n && acc.contains(&c.0)),
+                        "{src}"
+                    );
+                }
+            }
         }
         // The goals no action achieves are warned about, each once.
         let bare = t
@@ -682,9 +727,52 @@ fn chaining_unfolds_into_algorithm_1s_tree_on_generated_tables() {
         cyclic += !set.is_empty() as u32;
     }
     assert!(
-        compared > 2500 && cyclic > 300,
-        "{compared} compared, {cyclic} cyclic"
+        compared > 2500 && cyclic > 300 && dead > 100,
+        "{compared} compared, {cyclic} cyclic, {dead} occurrences that never act"
     );
+}
+
+/// Ticks Algorithm 1's tree once in `world` (bit i: condition i holds), every action failing,
+/// and marks in `acts` each occurrence (numbered in tick order, from `*next`) that the tick reaches
+/// with a postcondition false; a reached action with every postcondition true succeeds, as btc's
+/// tick has it. With every action failing, one tick visits every occurrence the world lets a tick
+/// reach.
+fn tick_plain(
+    t: &Plain,
+    world: u32,
+    posts: &[Vec<u32>],
+    next: &mut usize,
+    acts: &mut [bool],
+) -> bool {
+    fn skip(t: &Plain, next: &mut usize) {
+        match t {
+            Plain::Seq(k) | Plain::Fallback(k) => k.iter().for_each(|k| skip(k, next)),
+            Plain::Act(_) => *next += 1,
+            Plain::Cond(_) => {}
+        }
+    }
+    let holds = |c: u32| world >> c & 1 == 1;
+    match t {
+        Plain::Cond(c) => holds(*c),
+        Plain::Act(a) => {
+            let i = *next;
+            *next += 1;
+            let done = posts[*a as usize].iter().all(|&c| holds(c));
+            acts[i] |= !done;
+            done
+        }
+        Plain::Seq(kids) | Plain::Fallback(kids) => {
+            // A Sequence goes on while its children succeed, a Fallback while they fail.
+            let go_on = matches!(t, Plain::Seq(_));
+            for (i, k) in kids.iter().enumerate() {
+                if tick_plain(k, world, posts, next, acts) != go_on {
+                    kids[i + 1..].iter().for_each(|k| skip(k, next));
+                    return !go_on;
+                }
+            }
+            go_on
+        }
+    }
 }
 
 /// The text of every `<Condition ID="NAME">`'s description in BT.CPP XML, unescaped.

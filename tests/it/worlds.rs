@@ -227,6 +227,7 @@ static BAD: btc::world::Vocabulary = {
             },
         ],
         version: "",
+        scenarios: &[],
     }
 };
 
@@ -305,6 +306,7 @@ fn a_world_whose_primitives_disagree_with_its_vocabulary_is_refused() {
         outcome_heading: W.outcome_heading,
         rewards: W.rewards,
         version: W.version,
+        scenarios: W.scenarios,
     }));
     let e = Worlds::empty()
         .register::<Warehouse>(swapped)
