@@ -94,10 +94,17 @@ pub fn succeeds_if(bt: &Bt, p: &Program) -> Vec<Vec<CondId>> {
     let mut out: Vec<Vec<CondId>> = vec![Vec::new(); bt.graph.node_count()];
     for &n in order.iter().rev() {
         let kids = bt.children(n);
+        // Each condition once: a subtree called twice under one Sequence would otherwise double
+        // the list at every level of a shared tree (2^30 entries for 30 levels of 1 KB).
         let union = |out: &[Vec<CondId>]| -> Vec<CondId> {
-            kids.iter()
-                .flat_map(|k| out[k.index()].iter().copied())
-                .collect()
+            let mut u: Vec<CondId> = Vec::new();
+            let mut seen = std::collections::HashSet::new();
+            for c in kids.iter().flat_map(|k| out[k.index()].iter().copied()) {
+                if seen.insert(c) {
+                    u.push(c);
+                }
+            }
+            u
         };
         out[n.index()] = match bt.node(n) {
             Node::Condition(c) => vec![c],

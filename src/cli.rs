@@ -565,6 +565,8 @@ fn compile(args: CompileArgs, color: Paint) -> Result<ExitCode, Stop> {
 fn write_output(path: Option<&Path>, text: &str) -> Result<(), Stop> {
     match path {
         None => print(text),
+        // `-o -`: standard output, as other tools read it.
+        Some(p) if p == Path::new("-") => print(text),
         Some(p) => btc::atomic_write(p, text.as_bytes())
             .map_err(|e| Stop::Error(format!("cannot write `{}`: {e}", p.display()))),
     }
@@ -646,6 +648,9 @@ fn read_by_run(p: &Program, places: &btc::options::Places) -> Vec<PathBuf> {
 /// something other than a regular file or a new path (a link, a device, a folder): atomic writes
 /// replace whatever is there with a regular file.
 fn writable(out: &Path, sources: &[PathBuf]) -> Result<(), String> {
+    if out == Path::new("-") {
+        return Ok(());
+    }
     match std::fs::symlink_metadata(out) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(e) => Err(format!("cannot write `{}`: {e}", out.display())),
@@ -656,6 +661,11 @@ fn writable(out: &Path, sources: &[PathBuf]) -> Result<(), String> {
         Ok(m) if !m.is_file() => Err(format!(
             "`{}` is not a regular file: outputs are written as regular files, to a new path or over one",
             out.display()
+        )),
+        Ok(_) if training_result(out).is_some() => Err(format!(
+            "`{}` is {} that btc wrote: an output never replaces a training result; name another file",
+            out.display(),
+            training_result(out).unwrap_or_default()
         )),
         Ok(m) => match sources.iter().find(|s| same_file(&m, s)) {
             Some(s) => Err(format!(
@@ -671,6 +681,27 @@ fn writable(out: &Path, sources: &[PathBuf]) -> Result<(), String> {
             None => Ok(()),
         },
     }
+}
+
+/// What training file `path` is, by its first bytes, if it is one: a policy, a checkpoint, a
+/// lock or a training log, whatever its name or folder.
+fn training_result(path: &Path) -> Option<&'static str> {
+    use std::io::Read;
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .ok()?
+        .take(64)
+        .read_to_end(&mut head)
+        .ok()?;
+    [
+        ("btc-policy ", "a trained policy"),
+        ("btc-checkpoint ", "a training checkpoint"),
+        ("btc-lock ", "a training lock"),
+        ("rollout,timesteps,episodes,", "a training log"),
+    ]
+    .into_iter()
+    .find(|(magic, _)| head.starts_with(magic.as_bytes()))
+    .map(|(_, what)| what)
 }
 
 #[cfg(unix)]

@@ -238,6 +238,19 @@ pub enum Paint {
 pub const MAX_SHOWN: usize = 100;
 
 pub fn render(diags: &[Diag], unkept: Unkept, sources: &Sources, paint: Paint) -> String {
+    // A span from outside the parser (an XML parser's line and column) may fall inside a
+    // character or past the text: widened to whole characters within it, as the renderer needs.
+    let diags: Vec<Diag> = diags
+        .iter()
+        .map(|d| {
+            let mut d = d.clone();
+            for l in std::iter::once(&mut d.primary).chain(&mut d.secondary) {
+                l.span = on_char_boundaries(&sources.get(l.span.file).text, l.span);
+            }
+            d
+        })
+        .collect();
+    let diags = diags.as_slice();
     let mut out = Vec::new();
     // Errors first when some must go unshown: they are what stops the compilation.
     let (errors, warnings): (Vec<&Diag>, Vec<&Diag>) = diags.iter().partition(|d| d.is_error());
@@ -337,6 +350,19 @@ fn on_long_line(text: &str, span: Span) -> bool {
     });
     let to = on.unwrap_or(after.len());
     from + (end - start) + to > MAX_LINE
+}
+
+/// `span` within `text`, its start moved back and its end forward to character boundaries.
+fn on_char_boundaries(text: &str, span: Span) -> Span {
+    let mut start = (span.start as usize).min(text.len());
+    let mut end = (span.end as usize).clamp(start, text.len());
+    while !text.is_char_boundary(start) {
+        start -= 1;
+    }
+    while !text.is_char_boundary(end) {
+        end += 1;
+    }
+    Span::new(span.file, start, end)
 }
 
 /// The byte offsets where each line of a file starts, made once per file when first needed.

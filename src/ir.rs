@@ -177,6 +177,19 @@ pub enum Expr {
 }
 
 impl Expr {
+    /// Whether the expression reads some sensor (else its value is known without a world).
+    pub fn reads_sensors(&self) -> bool {
+        match self {
+            Expr::Const(_) => false,
+            Expr::Read(_) => true,
+            Expr::Not(e) | Expr::Neg(e) => e.reads_sensors(),
+            Expr::Add(l, r) | Expr::Sub(l, r) | Expr::Cmp(_, l, r) => {
+                l.reads_sensors() || r.reads_sensors()
+            }
+            Expr::And(es) | Expr::Or(es) => es.iter().any(Expr::reads_sensors),
+        }
+    }
+
     pub fn eval(&self, sensors: &[f64]) -> f64 {
         let b = |v: bool| if v { 1.0 } else { 0.0 };
         match self {

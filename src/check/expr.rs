@@ -12,6 +12,14 @@ impl<'a> Cx<'a> {
     pub(super) fn expr(&mut self, e: &ast::Expr) -> Option<(ir::Expr, Ty)> {
         use ir::Expr as I;
         match e {
+            ast::Expr::Number(v, span) if !v.is_finite() => {
+                self.diags.push(
+                    Diag::error("E0051", *span, "a number too large to hold")
+                        .label("past the largest finite number, about 1.8e308")
+                        .hint("write a finite number: every sensor, condition and potential is a finite number"),
+                );
+                None
+            }
             ast::Expr::Number(v, _) => Some((I::Const(*v), Ty::Num)),
             ast::Expr::Bool(v, _) => Some((I::Const(if *v { 1.0 } else { 0.0 }), Ty::Bool)),
             ast::Expr::Sensor { name, args, span } => self.sensor(name, args.as_deref(), *span),
@@ -50,7 +58,23 @@ impl<'a> Cx<'a> {
                         _ => None,
                     };
                 }
-                Some((acc?, Ty::Num))
+                let acc = acc?;
+                // A sum of constants alone is known now: one past the finite numbers would make
+                // every potential or comparison over it meaningless at run time.
+                if !acc.reads_sensors() && !acc.eval(&[]).is_finite() {
+                    let end = rest.last().map_or(first.span(), |(_, e)| e.span());
+                    self.diags.push(
+                        Diag::error(
+                            "E0051",
+                            first.span().to(end),
+                            "this sum of numbers is not a finite number",
+                        )
+                        .label(format!("it comes to {}", acc.eval(&[])))
+                        .hint("write numbers whose sum stays below about 1.8e308 in size"),
+                    );
+                    return None;
+                }
+                Some((acc, Ty::Num))
             }
             ast::Expr::Cmp {
                 lhs,

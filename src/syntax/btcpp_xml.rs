@@ -51,8 +51,9 @@ pub fn parse_xml(file: FileId, text: &str, diags: &mut Diags) -> Ast {
         Err(e) => {
             let pos = e.pos();
             let at = offset_of(text, pos.row, pos.col);
+            let end = at + text[at..].chars().next().map_or(0, char::len_utf8);
             diags.push(
-                Diag::error("E0097", Span::new(file, at, (at + 1).min(text.len().max(at))), "not well-formed XML")
+                Diag::error("E0097", Span::new(file, at, end), "not well-formed XML")
                     .label(e.to_string())
                     .hint("a BehaviorTree.CPP file is XML: `<root BTCPP_format=\"4\">` holding `<BehaviorTree ID=\"…\">` elements"),
             );
@@ -195,7 +196,15 @@ impl Cx<'_> {
 
     /// A tree's name from attribute `key` (`main` for the tree to execute), checked as a name.
     fn tree_name(&mut self, n: roxmltree::Node, key: &str) -> Option<Ident> {
-        let id = n.attribute(key)?;
+        let Some(id) = n.attribute(key) else {
+            let tag = n.tag_name().name();
+            self.error(
+                n,
+                &format!("`<{tag}>` without an `{key}`"),
+                &format!("name the tree: `{key}=\"NAME\"`"),
+            );
+            return None;
+        };
         let span = self.attr_span(n, key);
         let name = if id == self.main {
             crate::names::MAIN_TREE

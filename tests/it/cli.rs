@@ -34,11 +34,15 @@ fn acc_json_has_the_documented_shape() {
     ));
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     // One entry per occurrence: gather_materials is shared, under craft_sword and under
-    // craft_crafting_table, and the second occurrence has has_materials to its left.
+    // craft_crafting_table, and the second occurrence has has_materials to its left: it can
+    // never act (its own postcondition holds there), and says so.
     assert_eq!(v["actions"].as_array().unwrap().len(), 11);
     assert!(out.contains(
-        r#"{"action":"gather_materials","pre":[],"post":["has_materials"],"acc":["safe_from_fire","safe_from_hostiles","has_materials"],"learn":false}"#
+        r#"{"action":"gather_materials","pre":[],"post":["has_materials"],"acc":["safe_from_fire","safe_from_hostiles"],"learn":false}"#
     ));
+    assert!(out.contains(
+        r#"{"action":"gather_materials","pre":[],"post":["has_materials"],"acc":["safe_from_fire","safe_from_hostiles","has_materials"],"learn":false,"never_acts":"`has_materials` must hold above it and be false"}"#
+    ), "{out}");
 }
 
 #[test]
@@ -233,7 +237,10 @@ fn warehouse_trees_check_compile_and_run_through_the_same_cli() {
     }
     assert!(table.contains("stranded"), "the world's outcome column");
     // Scenario 2 of a warehouse tree is the warehouse's, not minecraft's `scenarios/2.ron`.
-    assert!(table.starts_with("scenario 2: 50 episodes"), "{table}");
+    assert!(
+        table.starts_with("scenario 2 (scenarios/warehouse/2.ron): 50 episodes"),
+        "{table}"
+    );
 }
 
 #[cfg(feature = "torch")]
