@@ -10,6 +10,7 @@ mod robust;
 mod sweep;
 mod tick;
 mod trees;
+mod trust;
 mod warehouse;
 mod world;
 mod worlds;

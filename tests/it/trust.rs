@@ -1,0 +1,464 @@
+//! What btc says can be trusted (issue 37): a learned action's RL problem holds only the ACCs of
+//! occurrences that can act, numbered scenarios travel with the binary, tables say how trained
+//! actions decided, and the fault campaign's findings stay fixed.
+
+use super::cli::btc;
+use std::path::{Path, PathBuf};
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("btc-trust-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn canonical(p: &str) -> String {
+    std::fs::canonicalize(p).unwrap().display().to_string()
+}
+
+/// A tree over one of the shipped tables that learns `action` in configuration nr_ee.
+fn learning(dir: &Path, world: &str, goals: &str, action: &str, scenario: &str) -> PathBuf {
+    let tree = dir.join("learn.bts");
+    std::fs::write(
+        &tree,
+        format!(
+            "world {world}\nuse \"{}\"\ngoal {goals}\n\
+             learn {{\n  action {action} {{ scenario = {scenario}  max_steps = 200 }}\n  timesteps = 640\n\
+             ppo {{ n_steps = 64  batch_size = 32  n_epochs = 2 }}\n\
+             config nr_ee {{ m_acc = -1000  end_on_acc = true }}\n}}\n",
+            canonical(&format!("actions/{world}.bts"))
+        ),
+    )
+    .unwrap();
+    tree
+}
+
+fn spec_acc(tree: &Path) -> Vec<String> {
+    let (code, out, err) = btc(&[
+        "compile",
+        tree.to_str().unwrap(),
+        "--emit",
+        "spec",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    v["specs"][0]["acc"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// `gather_materials` also sits inside `craft_crafting_table`'s branch, to the right of
+/// `has_materials`: that occurrence never acts, so its ACC `has_materials` (the action's own
+/// postcondition) is no constraint of the learned action, and W0073 says where.
+#[test]
+fn a_shared_action_never_holds_its_own_postcondition_as_a_constraint() {
+    let dir = temp("gather");
+    let tree = learning(
+        &dir,
+        "minecraft",
+        "safe_from_fire, safe_from_hostiles, not_hungry",
+        "gather_materials",
+        "2",
+    );
+    let (code, _, err) = btc(&["check", tree.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("[W0073]"), "{err}");
+    assert!(
+        err.contains("1 of the 2 occurrences of learned action `gather_materials` can never act"),
+        "{err}"
+    );
+    assert!(
+        err.contains("learn.bts:5:"),
+        "at the learn block's action: {err}"
+    );
+    assert_eq!(spec_acc(&tree), ["safe_from_fire", "safe_from_hostiles"]);
+    // The warehouse's go_to_shelf: `carrying` is to the left of its second place.
+    let tree = learning(
+        &dir,
+        "warehouse",
+        "clear_of_people, battery_ok, delivered",
+        "go_to_shelf",
+        "2",
+    );
+    let (code, _, err) = btc(&["check", tree.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("[W0073]"), "{err}");
+    let acc = spec_acc(&tree);
+    assert!(!acc.contains(&"carrying".to_string()), "{acc:?}");
+    assert!(!acc.contains(&"at_package".to_string()), "{acc:?}");
+    // The shipped trees learn nothing that never acts: they check without a warning.
+    for t in [
+        "trees/minecraft.bts",
+        "trees/warehouse.bts",
+        "trees/patrol.bts",
+    ] {
+        let (code, _, err) = btc(&["check", t]);
+        assert_eq!((code, err.as_str()), (0, ""), "{t}");
+    }
+}
+
+/// Trained where it must gather from nothing, the learned gather is charged the ACCs of the
+/// occurrence that runs: its episodes last (before, each ended at its first step, violating
+/// `has_materials`, 640 episodes in 640 steps).
+#[cfg(feature = "torch")]
+#[test]
+fn a_learned_shared_action_trains_on_the_running_occurrences_accs() {
+    let dir = temp("gather-train");
+    std::fs::copy("tests/data/scenarios/craft.ron", dir.join("craft.ron")).unwrap();
+    let tree = learning(
+        &dir,
+        "minecraft",
+        "safe_from_fire, safe_from_hostiles, not_hungry",
+        "gather_materials",
+        "\"craft.ron\"",
+    );
+    let out = dir.join("policies");
+    let (code, _, err) = btc(&[
+        "train",
+        tree.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let log = std::fs::read_to_string(out.join("gather_materials.nr_ee.csv")).unwrap();
+    let mut episodes = 0;
+    for row in log.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        episodes = f[2].parse::<u64>().unwrap();
+        let reward: f64 = f[3].parse().unwrap();
+        assert!(reward > -1000.0, "every episode a violation: {row}");
+    }
+    assert!(episodes < 64, "{episodes} episodes in 640 steps:\n{log}");
+}
+
+/// `--scenario 1` in a folder of one's own: the world's built-in scenario, and the table says
+/// so; a file beside the tree wins, and the table names it.
+#[test]
+fn numbered_scenarios_travel_with_the_binary() {
+    let dir = temp("own");
+    std::fs::copy("actions/minecraft.bts", dir.join("minecraft.bts")).unwrap();
+    std::fs::write(
+        dir.join("my.bts"),
+        "world minecraft\nuse \"minecraft.bts\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n",
+    )
+    .unwrap();
+    let run = |dir: &Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_btc"))
+            .current_dir(dir)
+            .args(["run", "my.bts", "--scenario", "1", "--episodes", "20"])
+            .output()
+            .unwrap()
+    };
+    let out = run(&dir);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        table.starts_with("scenario 1 (built-in): 20 episodes, seed 0, trained actions sampled"),
+        "{table}"
+    );
+    // The same episodes as the checkout's own scenarios/1.ron.
+    let (_, here, _) = btc(&[
+        "run",
+        "trees/minecraft.bts",
+        "--scenario",
+        "1",
+        "--episodes",
+        "20",
+        "--config",
+        "scripted",
+    ]);
+    let rows = |t: &str| t.lines().skip(1).map(str::to_string).collect::<Vec<_>>();
+    assert_eq!(rows(&table), rows(&here));
+    assert!(here.starts_with("scenario 1 (scenarios/1.ron)"), "{here}");
+    // A file beside the tree wins over the built-in one.
+    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+    std::fs::copy(
+        "tests/data/scenarios/craft.ron",
+        dir.join("scenarios/1.ron"),
+    )
+    .unwrap();
+    let table = String::from_utf8_lossy(&run(&dir).stdout).into_owned();
+    assert!(table.starts_with("scenario 1 (scenarios/1.ron)"), "{table}");
+    assert_ne!(rows(&table), rows(&here));
+    // A number no world has is an error naming the built-in ones.
+    let (code, _, err) = btc(&[
+        "run",
+        dir.join("my.bts").to_str().unwrap(),
+        "--scenario",
+        "7",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("world `minecraft` has scenarios 1, 2 built in"),
+        "{err}"
+    );
+}
+
+/// Every table says how trained actions decided, in each format.
+#[test]
+fn tables_say_greedy_or_sampled() {
+    let args = [
+        "run",
+        "trees/minecraft.bts",
+        "--scenario",
+        "2",
+        "--episodes",
+        "5",
+        "--config",
+        "nr_ee",
+    ];
+    let (_, text, _) = btc(&args);
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .ends_with("trained actions sampled"),
+        "{text}"
+    );
+    let mut greedy = args.to_vec();
+    greedy.push("--greedy");
+    let (_, text, _) = btc(&greedy);
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .ends_with("trained actions greedy"),
+        "{text}"
+    );
+    greedy.extend(["--format", "json"]);
+    let (_, json, _) = btc(&greedy);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["decisions"], "greedy");
+    assert_eq!(v["scenario_source"], "scenarios/2.ron");
+    let mut md = args.to_vec();
+    md.extend(["--format", "md"]);
+    let (_, md, _) = btc(&md);
+    assert!(
+        md.starts_with("Scenario 2 (scenarios/2.ron): 5 episodes, seed 0; trained actions sampled"),
+        "{md}"
+    );
+}
+
+/// A subtree called twice at each of 30 levels (2^30 leaves unfolded, 1 KB written) checks, runs
+/// and lists its ACCs within bounds: what a Success stands for is a set, not a list doubled at each
+/// level (which asked for 4 GB).
+#[test]
+fn shared_hand_written_subtrees_do_not_unfold_exponentially() {
+    let dir = temp("doubling");
+    let mut s = format!(
+        "world minecraft\nuse \"{}\"\ntree main {{ t0 }}\n",
+        canonical("actions/minecraft.bts")
+    );
+    for i in 0..30 {
+        s += &format!(
+            "tree t{i} {{ sequence {{ has_food t{} t{} }} }}\n",
+            i + 1,
+            i + 1
+        );
+    }
+    s += "tree t30 { fallback { not_hungry eat } }\n";
+    let tree = dir.join("doubling.bts");
+    std::fs::write(&tree, s).unwrap();
+    let t = tree.to_str().unwrap();
+    let (code, _, err) = btc(&["check", t]);
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = btc(&[
+        "run",
+        t,
+        "--scenario",
+        "2",
+        "--episodes",
+        "3",
+        "--config",
+        "scripted",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("scripted"), "{out}");
+    let (code, _, err) = btc(&["compile", t, "--emit", "acc"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("10000000"), "the documented refusal: {err}");
+}
+
+/// XML whose error falls inside a multi-byte character is an error at its place, not a panic;
+/// a `<SubTree>` without an ID is an error, not a node dropped with the composites above it.
+#[test]
+fn bad_xml_is_an_error_at_its_place() {
+    let dir = temp("xml");
+    let table = canonical("actions/minecraft.bts");
+    for (name, xml, says) in [
+        ("euro", "<root BTCPP_format=\"4\"><BehaviorTree ID=\"M\"><eat a=€/></BehaviorTree></root>", "not well-formed XML"),
+        ("after", "<root BTCPP_format=\"4\"><BehaviorTree ID=\"M\"><eat/></BehaviorTree></root>é", "not well-formed XML"),
+        ("prefix", "<a:éx xmlns:a=\"urn:x\"/>", "E0097"),
+        ("subtree", "<root BTCPP_format=\"4\" main_tree_to_execute=\"M\"><BehaviorTree ID=\"M\"><Sequence><SubTree/><search_for_cow/></Sequence></BehaviorTree></root>", "`<SubTree>` without an `ID`"),
+    ] {
+        let file = dir.join(format!("{name}.xml"));
+        std::fs::write(&file, xml).unwrap();
+        let out = dir.join(format!("{name}.bts"));
+        let (code, _, err) = btc(&["import", file.to_str().unwrap(), "--table", &table, "-o", out.to_str().unwrap()]);
+        assert_eq!(code, 1, "{name}: {err}");
+        assert!(err.contains(says), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        assert!(!out.exists(), "{name}");
+        let tree = dir.join(format!("{name}-use.bts"));
+        std::fs::write(&tree, format!("world minecraft\nuse \"{table}\"\nuse \"{name}.xml\"\n")).unwrap();
+        let (code, _, err) = btc(&["check", tree.to_str().unwrap()]);
+        assert_eq!(code, 1, "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+}
+
+/// XML nested 200 levels imports (a `.bts` tree nests at most 64 braces, so deep parts become
+/// trees of their own) and means what `use` of the XML means: the same tree, tick for tick.
+#[test]
+fn deep_xml_imports_as_trees_of_parts() {
+    let dir = temp("deep");
+    let table = canonical("actions/minecraft.bts");
+    let depth = 200;
+    let mut xml =
+        String::from("<root BTCPP_format=\"4\" main_tree_to_execute=\"M\"><BehaviorTree ID=\"M\">");
+    for i in 0..depth {
+        xml += if i % 2 == 0 {
+            "<Sequence><has_food/>"
+        } else {
+            "<Fallback><not_hungry/>"
+        };
+    }
+    xml += "<eat/>";
+    for i in (0..depth).rev() {
+        xml += if i % 2 == 0 {
+            "</Sequence>"
+        } else {
+            "</Fallback>"
+        };
+    }
+    xml += "</BehaviorTree></root>";
+    let file = dir.join("deep.xml");
+    std::fs::write(&file, &xml).unwrap();
+    let out = dir.join("deep.bts");
+    let (code, _, err) = btc(&[
+        "import",
+        file.to_str().unwrap(),
+        "--table",
+        &table,
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("tree main_part1 {"), "{text}");
+    let used = dir.join("used.bts");
+    std::fs::write(
+        &used,
+        format!("world minecraft\nuse \"{table}\"\nuse \"deep.xml\"\n"),
+    )
+    .unwrap();
+    let run = |t: &Path| {
+        let (code, out, err) = btc(&[
+            "run",
+            t.to_str().unwrap(),
+            "--scenario",
+            "2",
+            "--episodes",
+            "5",
+            "--config",
+            "scripted",
+            "--format",
+            "json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        v["rows"].clone()
+    };
+    assert_eq!(run(&out), run(&used));
+}
+
+/// A potential or a condition over a number past the finite ones is refused at check time (it
+/// was caught only at training's first rollout).
+#[test]
+fn numbers_that_are_not_finite_are_check_errors() {
+    let dir = temp("inf");
+    for (name, shaping) in [
+        ("big", "1e400"),
+        ("sum", "1e308 + 1e308 - (1e308 + 1e308)"),
+        ("cond", "-dist(cow)"),
+    ] {
+        let cond = if name == "cond" {
+            "condition far = dist(cow) > 1e999\n"
+        } else {
+            ""
+        };
+        let tree = dir.join(format!("{name}.bts"));
+        std::fs::write(
+            &tree,
+            format!(
+                "world minecraft\nuse \"{}\"\n{cond}goal safe_from_fire, safe_from_hostiles, not_hungry\n\
+                 learn {{ action chase_cow {{ scenario = 2  shaping = {shaping} }} }}\n",
+                canonical("actions/minecraft.bts")
+            ),
+        )
+        .unwrap();
+        let (code, _, err) = btc(&["check", tree.to_str().unwrap()]);
+        assert_eq!(code, 1, "{name}: {err}");
+        assert!(err.contains("[E0051]"), "{name}: {err}");
+    }
+}
+
+/// No output replaces a file btc wrote as a training result, whatever the command reads; `-o -`
+/// is standard output, not a file named `-`.
+#[test]
+fn outputs_never_replace_training_results() {
+    let dir = temp("results");
+    let policy = dir.join("kept.btp");
+    std::fs::copy("policies/minecraft/chase_cow.nr_ee.btp", &policy).unwrap();
+    let log = dir.join("log.csv");
+    std::fs::write(&log, "rollout,timesteps,episodes,ep_rew_mean\n1,64,1,0\n").unwrap();
+    let before = std::fs::read(&policy).unwrap();
+    for target in [&policy, &log] {
+        let t = target.to_str().unwrap();
+        for args in [
+            vec![
+                "run",
+                "trees/minecraft.bts",
+                "--scenario",
+                "2",
+                "--episodes",
+                "1",
+                "--config",
+                "scripted",
+                "--html",
+                t,
+            ],
+            vec!["compile", "trees/minecraft.bts", "--emit", "tree", "-o", t],
+        ] {
+            let (code, _, err) = btc(&args);
+            assert_ne!(code, 0, "{args:?}");
+            assert!(err.contains("never replaces a training result"), "{err}");
+        }
+    }
+    assert_eq!(std::fs::read(&policy).unwrap(), before);
+    let here = temp("dash");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_btc"))
+        .current_dir(&here)
+        .args([
+            "compile",
+            &canonical("trees/minecraft.bts"),
+            "--emit",
+            "tree",
+            "-o",
+            "-",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("chase_cow"));
+    assert!(!here.join("-").exists());
+}
