@@ -131,6 +131,10 @@ pub fn succeeds_if(bt: &Bt, p: &Program) -> Vec<Vec<CondId>> {
     out
 }
 
+/// A node of the unfolding being walked: it, its children, the next to visit, and the lengths of
+/// the path's held and failed conditions when it was entered.
+type Open = (NodeId, Vec<NodeId>, usize, (usize, usize));
+
 /// Every action occurrence of the unfolded tree in tick order (depth-first, left to right), with
 /// its ACCs in path order; an error past [`MAX_ACC_ENTRIES`].
 pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
@@ -142,8 +146,7 @@ pub fn occurrences(bt: &Bt, p: &Program) -> Result<Vec<Occurrence>, String> {
     // `failed`: the conditions that reactive Fallbacks on the path tried first (they were false).
     let mut path: Vec<CondId> = Vec::new();
     let mut failed: Vec<CondId> = Vec::new();
-    let mut stack: Vec<(NodeId, Vec<NodeId>, usize, (usize, usize))> =
-        vec![(bt.root, bt.children(bt.root), 0, (0, 0))];
+    let mut stack: Vec<Open> = vec![(bt.root, bt.children(bt.root), 0, (0, 0))];
     let mut seen = vec![u32::MAX; p.conditions.len()];
     let mut marks = vec![u32::MAX; p.conditions.len()];
     while let Some((n, kids, next, base)) = stack.last_mut() {
@@ -249,7 +252,7 @@ pub fn check_learned(bt: &Bt, p: &Program, diags: &mut crate::diag::Diags) {
 
 /// The most path steps [`AccTables::live`] walks for one action before it gives up deciding which
 /// occurrences can act (shared preconditions can give an action exponentially many paths).
-pub const MAX_LIVE_WALK: usize = 1_000_000;
+pub const MAX_LIVE_WALK: usize = 100_000;
 
 /// What [`AccTables::live`] found of an action's occurrences.
 #[derive(Clone, Debug, PartialEq)]
@@ -435,6 +438,74 @@ impl AccTables {
         self.ordered(p, action, union)
     }
 
+    /// Over every path up from the action's nodes, each link visited once: the conditions some
+    /// path needs true, those some path needs false, and the number of paths (saturating).
+    fn reach(
+        &self,
+        action: ActionId,
+    ) -> (
+        std::collections::BTreeSet<CondId>,
+        std::collections::BTreeSet<CondId>,
+        usize,
+    ) {
+        let mut held: std::collections::BTreeSet<CondId> = Default::default();
+        let mut failed: std::collections::BTreeSet<CondId> = Default::default();
+        let mut paths: std::collections::HashMap<u32, usize> = Default::default();
+        // Post-order over the links: a link's paths are known once those above it are.
+        let mut stack: Vec<(u32, bool)> = self.action_nodes[action.0 as usize]
+            .iter()
+            .filter_map(|n| self.above[n.index()])
+            .map(|l| (l, false))
+            .collect();
+        let count =
+            |a: Above, paths: &std::collections::HashMap<u32, usize>| a.map_or(1, |l| paths[&l]);
+        while let Some((l, done)) = stack.pop() {
+            if paths.contains_key(&l) {
+                continue;
+            }
+            let above: Vec<u32> = match &self.links[l as usize] {
+                Link::Left { rest, .. } => rest.iter().copied().collect(),
+                Link::Union(ls) => ls.iter().flatten().copied().collect(),
+            };
+            if !done {
+                stack.push((l, true));
+                stack.extend(above.into_iter().map(|a| (a, false)));
+                continue;
+            }
+            let n = match &self.links[l as usize] {
+                Link::Left {
+                    node,
+                    upto,
+                    side,
+                    rest,
+                } => {
+                    let left = &self.kids[node.index()][..*upto as usize];
+                    match side {
+                        Left::Succeeded => {
+                            for k in left {
+                                held.extend(self.succ[k.index()].iter().copied());
+                            }
+                        }
+                        Left::Failed => {
+                            failed.extend(left.iter().filter_map(|k| self.condition[k.index()]))
+                        }
+                    }
+                    count(*rest, &paths)
+                }
+                Link::Union(ls) => ls
+                    .iter()
+                    .fold(0usize, |n, &a| n.saturating_add(count(a, &paths))),
+            };
+            paths.insert(l, n);
+        }
+        let total = self.action_nodes[action.0 as usize]
+            .iter()
+            .fold(0usize, |n, a| {
+                n.saturating_add(count(self.above[a.index()], &paths))
+            });
+        (held, failed, total)
+    }
+
     /// The conditions of `union` but the action's preconditions, where the tick first meets them.
     fn ordered(
         &self,
@@ -457,6 +528,18 @@ impl AccTables {
     /// left), within [`MAX_LIVE_WALK`] steps.
     pub fn live(&self, p: &Program, action: ActionId) -> Live {
         let post = &p.action(action).post;
+        // Each link once: what any path needs true and false, and how many paths there are. With
+        // no condition in both, and the postconditions not all needed true, every path acts.
+        let (held, failed, paths) = self.reach(action);
+        if held.is_disjoint(&failed) && !(!post.is_empty() && post.iter().all(|c| held.contains(c)))
+        {
+            return Live {
+                acc: self.ordered(p, action, held),
+                acting: paths,
+                never: Vec::new(),
+                decided: true,
+            };
+        }
         let mut marks = vec![u32::MAX; p.conditions.len()];
         let mut union: std::collections::BTreeSet<CondId> = Default::default();
         let (mut acting, mut never) = (0, Vec::new());

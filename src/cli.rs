@@ -662,11 +662,6 @@ fn writable(out: &Path, sources: &[PathBuf]) -> Result<(), String> {
             "`{}` is not a regular file: outputs are written as regular files, to a new path or over one",
             out.display()
         )),
-        Ok(_) if training_result(out).is_some() => Err(format!(
-            "`{}` is {} that btc wrote: an output never replaces a training result; name another file",
-            out.display(),
-            training_result(out).unwrap_or_default()
-        )),
         Ok(m) => match sources.iter().find(|s| same_file(&m, s)) {
             Some(s) => Err(format!(
                 "`{}` is the {} `{}`, which this command reads: writing there would overwrite it",
@@ -678,7 +673,13 @@ fn writable(out: &Path, sources: &[PathBuf]) -> Result<(), String> {
                 },
                 s.display()
             )),
-            None => Ok(()),
+            None => match training_result(out) {
+                Some(what) => Err(format!(
+                    "`{}` is {what} that btc wrote: an output never replaces a training result; name another file",
+                    out.display()
+                )),
+                None => Ok(()),
+            },
         },
     }
 }

@@ -188,9 +188,11 @@ def check(bundle: os.PathLike | str, encoder: Optional[Encoder] = None, toleranc
     """Checks a bundle: every file of the manifest with its SHA-256; every ONNX model with
     `onnx.checker.check_model(full_check=True)` and its metadata; and every test vector: the
     conditions' ASTs give the recorded truth values, `encoder` (default: built from the bundle's
-    observation.json) gives the recorded observation, and onnxruntime the recorded logits and the
-    same most probable action, within `tolerance`. Raises BundleError at the first disagreement;
-    returns counts of what it checked."""
+    observation.json) gives the recorded observation within `tolerance`, and onnxruntime the
+    recorded logits within `tolerance` times the size of the largest (float32 inference in two
+    runtimes agrees to a few ulps of the logits, which reach about 25) and the same most probable
+    action wherever btc's top two logits are further apart than that. Raises BundleError at the
+    first disagreement; returns counts of what it checked."""
     try:
         return _check(Path(bundle), encoder, tolerance)
     except BundleError:
@@ -242,10 +244,20 @@ def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str
                 j = int(bad[0])
                 field = next((f["name"] for f in reversed(encoder.fields) if f["at"] <= j), "?")
                 raise BundleError(f"{where}: observation[{j}] (field `{field}`) is {obs[j]}, btc's is {want_obs[j]}")
-            logits = session.run(None, {"obs": obs[None, :]})[0][0]
-            want_logits = np.asarray(vec["logits"], dtype=np.float32)
-            if np.abs(logits - want_logits).max() > tolerance or logits.argmax() != want_logits.argmax():
-                raise BundleError(f"{where}: the model's logits are not btc's")
+            logits = session.run(None, {"obs": obs[None, :]})[0][0].astype(np.float64)
+            want_logits = np.asarray(vec["logits"], dtype=np.float64)
+            if logits.shape != want_logits.shape:
+                raise BundleError(f"{where}: the model gives {logits.size} logits, btc {want_logits.size}")
+            allowed = tolerance * max(1.0, float(np.abs(want_logits).max()))
+            off = float(np.abs(logits - want_logits).max())
+            if not off <= allowed:
+                raise BundleError(f"{where}: the model's logits are not btc's (off by {off:.3g}, "
+                                  f"{allowed:.3g} allowed)")
+            top = np.sort(want_logits)[::-1]
+            clear = top.size < 2 or top[0] - top[1] > 2 * allowed
+            if clear and logits.argmax() != want_logits.argmax():
+                raise BundleError(f"{where}: the model's most probable action is "
+                                  f"{int(logits.argmax())}, btc's {int(want_logits.argmax())}")
             counts["vectors"] += 1
         counts["models"] += 1
     return counts
@@ -348,7 +360,10 @@ def load(bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=
     the bundle's encoder of `state(action)` (what the world's observation_state holds), picks
     the most probable action (`pick="greedy"`) or samples it (`"sample"`, from `seed`), and returns
     RUNNING; every other action calls `skills[action]()`, which returns whether it acts (RUNNING)
-    or cannot (FAILURE). One `tick()` per control step."""
+    or cannot (FAILURE). One `tick()` per control step. The bundle is checked first, as `check`
+    checks it (its files, models and test vectors), and refused with `BundleError` where that
+    fails: a swapped or edited model never ticks."""
+    check(bundle)
     return Deployed(bundle, sensors, skills, observe, state, pick, seed)
 
 

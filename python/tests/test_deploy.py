@@ -164,3 +164,28 @@ def test_a_folder_that_is_not_a_bundle_is_named(tmp_path, bundles):
     (d / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(deploy.BundleError, match="not a bundle"):
         deploy.check(d)
+
+
+def test_load_refuses_what_check_refuses(bundles, tmp_path):
+    """`load` checks the bundle first: a model edited in place, or two models swapped with the
+    manifest's checksums made to match, never tick."""
+    import hashlib
+    import shutil
+
+    d = tmp_path / "b"
+    shutil.copytree(bundles["minecraft", "nr_ee"], d)
+    manifest = json.loads((d / "manifest.json").read_text())
+    a, b = (d / e["model"] for e in manifest["learned"][:2])
+    given = dict(sensors=lambda: [], skills={}, state=lambda n: {})
+    a_bytes, b_bytes = a.read_bytes(), b.read_bytes()
+    a.write_bytes(a_bytes + b"\0")
+    with pytest.raises(deploy.BundleError, match="SHA-256"):
+        deploy.load(d, **given)
+    a.write_bytes(b_bytes)
+    b.write_bytes(a_bytes)
+    for f in manifest["files"]:
+        data = (d / f["path"]).read_bytes()
+        f["bytes"], f["sha256"] = len(data), hashlib.sha256(data).hexdigest()
+    (d / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(deploy.BundleError, match="metadata"):
+        deploy.load(d, **given)

@@ -21,6 +21,14 @@ impl<'a> Cx<'a> {
                 None
             }
             ast::Expr::Number(v, _) => Some((I::Const(*v), Ty::Num)),
+            ast::Expr::Str(span) => {
+                self.diags.push(
+                    Diag::error("E0050", *span, "a quoted text in an expression")
+                        .label("conditions and potentials hold numbers and truth values, not text")
+                        .hint("write a number (`battery >= 20`), a truth value, or a sensor"),
+                );
+                None
+            }
             ast::Expr::Bool(v, _) => Some((I::Const(if *v { 1.0 } else { 0.0 }), Ty::Bool)),
             ast::Expr::Sensor { name, args, span } => self.sensor(name, args.as_deref(), *span),
             ast::Expr::Unary { ops, operand } => {

@@ -130,6 +130,8 @@ pub enum SumOp {
 pub enum Expr {
     Number(f64, Span),
     Bool(bool, Span),
+    /// A quoted text: no value a condition can use (the checker says so).
+    Str(Span),
     /// `hunger`, `dist(fire)`: `args` is `None` without parentheses.
     Sensor {
         name: Ident,
@@ -159,7 +161,9 @@ pub enum Expr {
 impl Expr {
     pub fn span(&self) -> Span {
         match self {
-            Expr::Number(_, s) | Expr::Bool(_, s) | Expr::Sensor { span: s, .. } => *s,
+            Expr::Number(_, s) | Expr::Bool(_, s) | Expr::Str(s) | Expr::Sensor { span: s, .. } => {
+                *s
+            }
             Expr::Unary { ops, operand } => ops[0].1.to(operand.span()),
             Expr::Sum { first, rest } => rest
                 .last()

@@ -664,6 +664,7 @@ impl Cx {
             }
             Rule::number => Expr::Number(number(pair.as_str()), self.span(&pair)),
             Rule::boolean => Expr::Bool(pair.as_str() == "true", self.span(&pair)),
+            Rule::string => Expr::Str(self.span(&pair)),
             Rule::sensor => {
                 let span = self.span(&pair);
                 let has_parens = pair.as_str().contains('(');
