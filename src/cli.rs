@@ -932,6 +932,22 @@ fn export_bundle(args: BundleArgs, color: Paint) -> Result<ExitCode, Stop> {
         return Ok(ExitCode::FAILURE);
     };
     let p = &tree.program;
+    if let Configs::One(name) = &args.config {
+        let mut names: Vec<&str> = p
+            .learned
+            .iter()
+            .flat_map(|l| l.configs.iter().map(|c| c.name.as_str()))
+            .collect();
+        names.sort_unstable();
+        names.dedup();
+        if !names.contains(&name.as_str()) {
+            return Err(Stop::Error(format!(
+                "the tree has no configuration `{}`; its configurations: {}, and `scripted`",
+                name.chars().take(100).collect::<String>(),
+                names.join(", ")
+            )));
+        }
+    }
     let (scenario, vectors_in) = match &args.scenario {
         Some(s) => (s.clone(), VectorsIn::Named),
         None => {

@@ -246,7 +246,10 @@ pub fn render(diags: &[Diag], unkept: Unkept, sources: &Sources, paint: Paint) -
             let mut d = d.clone();
             for l in std::iter::once(&mut d.primary).chain(&mut d.secondary) {
                 l.span = on_char_boundaries(&sources.get(l.span.file).text, l.span);
+                l.message = cut_text(&l.message);
             }
+            d.message = cut_text(&d.message);
+            d.hint = d.hint.as_deref().map(cut_text);
             d
         })
         .collect();
@@ -350,6 +353,22 @@ fn on_long_line(text: &str, span: Span) -> bool {
     });
     let to = on.unwrap_or(after.len());
     from + (end - start) + to > MAX_LINE
+}
+
+/// The longest message, label or hint shown, in characters: they quote names from the input,
+/// and a name may be megabytes long.
+pub const MAX_TEXT: usize = 400;
+
+/// `text` cut to [`MAX_TEXT`] characters, saying how long it was.
+fn cut_text(text: &str) -> String {
+    match text.char_indices().nth(MAX_TEXT) {
+        None => text.to_string(),
+        Some((at, _)) => format!(
+            "{}… ({} characters in all)",
+            &text[..at],
+            text.chars().count()
+        ),
+    }
 }
 
 /// `span` within `text`, its start moved back and its end forward to character boundaries.

@@ -255,7 +255,7 @@ impl ScenarioError {
     /// The error as shown: `FILE:LINE:COLUMN: [CODE] message`, the line with a caret under the
     /// place, and the hint.
     pub fn render(&self, path: &Path, text: &str) -> String {
-        let offset = match &self.at {
+        let mut offset = match &self.at {
             Where::LineCol(line, col) => {
                 text.split_inclusive('\n')
                     .take(line.saturating_sub(1))
@@ -266,6 +266,19 @@ impl ScenarioError {
             Where::Path(keys) => locate(text, keys),
         }
         .min(text.len());
+        // An error at the file's first word: the file is no scenario at all (another file named
+        // by mistake, perhaps one with secrets), so none of it is shown.
+        if offset <= first_word_end(text) {
+            return format!(
+                "{}: [{}] not a scenario file: its first word is not where a scenario begins (its text is not shown)\n  = hint: {}",
+                path.display(),
+                self.code,
+                self.hint
+            );
+        }
+        while !text.is_char_boundary(offset) {
+            offset -= 1;
+        }
         let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
         let line_no = text[..line_start].matches('\n').count() + 1;
         let line_text = text[line_start..].lines().next().unwrap_or("");
@@ -287,6 +300,28 @@ impl ScenarioError {
             self.hint
         )
     }
+}
+
+/// Where the first word of a RON text ends (past blanks and comments), or its first character
+/// that is no part of a word.
+fn first_word_end(text: &str) -> usize {
+    let mut at = 0;
+    loop {
+        let rest = &text[at..];
+        let trimmed = rest.trim_start();
+        at += rest.len() - trimmed.len();
+        if trimmed.starts_with("//") {
+            at += trimmed.find('\n').unwrap_or(trimmed.len());
+        } else if let Some(body) = trimmed.strip_prefix("/*") {
+            at += 2 + body.find("*/").map_or(body.len(), |e| e + 2);
+        } else {
+            break;
+        }
+    }
+    let word = text[at..]
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(text.len() - at);
+    at + word.max(1)
 }
 
 /// Parses RON into a scenario type, with the parser's errors as [`ScenarioError`]s.

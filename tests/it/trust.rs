@@ -462,3 +462,84 @@ fn outputs_never_replace_training_results() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("chase_cow"));
     assert!(!here.join("-").exists());
 }
+
+/// What an error echoes of its input is cut short: a 10 MB unknown name is not printed whole
+/// (it was, twice), and a file named as a scenario that is none is not shown at all (a file of
+/// secrets, `/proc/self/environ`, printed its first line).
+#[test]
+fn errors_cut_what_they_echo_and_show_no_file_that_is_not_a_scenario() {
+    let dir = temp("echo");
+    let big = dir.join("big.bts");
+    std::fs::write(
+        &big,
+        format!("world minecraft\ngoal {}\n", "x".repeat(10_000_000)),
+    )
+    .unwrap();
+    let (code, _, err) = btc(&["check", big.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("[E0040]"), "{}", &err[..err.len().min(2000)]);
+    assert!(err.len() < 10_000, "{} bytes of errors", err.len());
+    std::fs::write(dir.join("secret.txt"), "SECRET=hunter2 and more\n").unwrap();
+    let tree = dir.join("secret.bts");
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\nuse \"{}\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n\
+             learn {{ action chase_cow {{ scenario = [\"secret.txt\"] }} }}\n",
+            canonical("actions/minecraft.bts")
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = btc(&["train", tree.to_str().unwrap(), "--plan"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("not a scenario file"), "{err}");
+    assert!(!err.contains("hunter2") && !err.contains("SECRET"), "{err}");
+    // A scenario with an error further in still shows its line.
+    let bad = dir.join("bad.ron");
+    std::fs::write(&bad, "Scenario(\n    name: \"x\",\n    halff: 3,\n)\n").unwrap();
+    let (code, _, err) = btc(&[
+        "run",
+        "trees/minecraft.bts",
+        "--scenario",
+        bad.to_str().unwrap(),
+        "--episodes",
+        "1",
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("halff"), "{err}");
+}
+
+/// Smaller findings of a new user's first hour.
+#[test]
+fn first_hour_findings_stay_fixed() {
+    let dir = temp("first-hour");
+    // A configuration the tree does not have is named as such.
+    let (code, _, err) = btc(&[
+        "export",
+        "trees/minecraft.bts",
+        "--bundle",
+        dir.join("b").to_str().unwrap(),
+        "--config",
+        "nope",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("no configuration `nope`") && err.contains("nr_ee"),
+        "{err}"
+    );
+    assert!(!dir.join("b").exists());
+    // A quoted text compared with a number is one clear error, not a type error and a syntax error.
+    let t = dir.join("text.bts");
+    std::fs::write(&t, "world warehouse\ncondition full = battery >= \"x\"\n").unwrap();
+    let (code, _, err) = btc(&["check", t.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("[E0050] Error: a quoted text in an expression"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("E0001") && !err.contains("compare it"),
+        "{err}"
+    );
+    assert!(err.contains("(1 error)"), "{err}");
+}
