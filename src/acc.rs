@@ -531,8 +531,8 @@ impl AccTables {
         // Each link once: what any path needs true and false, and how many paths there are. With
         // no condition in both, and the postconditions not all needed true, every path acts.
         let (held, failed, paths) = self.reach(action);
-        if held.is_disjoint(&failed) && !(!post.is_empty() && post.iter().all(|c| held.contains(c)))
-        {
+        let posts_held = !post.is_empty() && post.iter().all(|c| held.contains(c));
+        if held.is_disjoint(&failed) && !posts_held {
             return Live {
                 acc: self.ordered(p, action, held),
                 acting: paths,
