@@ -202,25 +202,92 @@ def check(bundle: os.PathLike | str, encoder: Optional[Encoder] = None, toleranc
         raise BundleError(f"{bundle}: not a bundle btc wrote ({type(e).__name__}: {e})") from e
 
 
+# The largest manifest read: a few kilobytes for any tree.
+_MAX_MANIFEST = 16 << 20
+
+
+def _read(root: Path, rel: str, most: int) -> bytes:
+    """A bundle's file: a regular file inside the bundle (no link, device or FIFO, no path out of
+    it), read to at most `most` bytes and one more, so that a file longer than the manifest says
+    costs no more than that."""
+    if Path(rel).is_absolute() or ".." in Path(rel).parts:
+        raise BundleError(f"{rel}: a bundle's paths stay inside it")
+    path = root / rel
+    try:
+        st = os.lstat(path)
+    except OSError as e:
+        raise BundleError(f"{rel}: cannot read it ({e.strerror})") from e
+    import stat
+
+    if not stat.S_ISREG(st.st_mode):
+        raise BundleError(f"{rel}: not a regular file (a link, a device or a folder)")
+    with open(path, "rb") as f:
+        return f.read(most + 1)
+
+
+def _check_lists(manifest: Mapping[str, Any], listed: Mapping[str, bytes]) -> None:
+    """The manifest's own lists against its files and `tree.xml`: every file it names is one of
+    its checksummed `files`, and the XML binds each learned action to the model, observation and
+    command the manifest gives it, and no other action."""
+    import xml.etree.ElementTree as ET
+
+    named = [manifest["conditions"], manifest["xml"]["metadata"]]
+    if manifest.get("observation"):
+        named.append(manifest["observation"]["spec"])
+    if manifest["xml"].get("ports"):
+        named.append(manifest["xml"]["ports"])
+    for entry in manifest["learned"]:
+        named += [entry["model"], entry["vectors"]]
+    for n in named:
+        if n not in listed:
+            raise BundleError(f"{n}: named by the manifest but not one of its `files` (no checksum)")
+    xml = manifest["xml"]["metadata"]
+    learned = {}
+    for node in ET.fromstring(listed[xml].decode()).find("TreeNodesModel"):
+        if node.tag != "Action":
+            continue
+        meta = {}
+        for m in node.iter("Metadata"):
+            meta.update(m.attrib)
+        if meta.get("learned") == "true":
+            learned[node.get("ID")] = {k: meta.get(k) for k in ("model", "observation", "command")}
+    entries = {e["action"]: e for e in manifest["learned"]}
+    for action in sorted(set(learned) | set(entries)):
+        if action not in entries:
+            raise BundleError(f"{xml}: `{action}` is learned there, and not in the manifest's `learned`")
+        if action not in learned:
+            raise BundleError(f"{xml}: `{action}` is not learned there, though the manifest's `learned` has it")
+        for k, v in learned[action].items():
+            if v != entries[action][k]:
+                raise BundleError(f"{xml}: `{action}`'s {k} is {v!r} there, the manifest's is {entries[action][k]!r}")
+
+
 def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str, Any]:
     import onnx
     import onnxruntime as ort
 
-    manifest = json.loads((root / "manifest.json").read_text())
+    manifest = json.loads(_read(root, "manifest.json", _MAX_MANIFEST).decode())
     if manifest.get("format") != "btc-bundle/1":
         raise BundleError(f"{root}: not a btc-bundle/1 manifest")
+    listed = {}
     for f in manifest["files"]:
-        data = (root / f["path"]).read_bytes()
+        data = _read(root, f["path"], int(f["bytes"]))
         if len(data) != f["bytes"] or hashlib.sha256(data).hexdigest() != f["sha256"]:
             raise BundleError(f"{f['path']}: its bytes are not the manifest's (size or SHA-256)")
-    conditions = json.loads((root / manifest["conditions"]).read_text())["conditions"]
+        listed[f["path"]] = data
+    _check_lists(manifest, listed)
+    conditions = json.loads(listed[manifest["conditions"]].decode())["conditions"]
     if encoder is None and manifest.get("observation"):
-        encoder = Encoder.load(root / manifest["observation"]["spec"])
+        encoder = Encoder(json.loads(listed[manifest["observation"]["spec"]].decode()))
     counts = {"files": len(manifest["files"]), "models": 0, "vectors": 0}
     for entry in manifest["learned"]:
         model_path = root / entry["model"]
-        model = onnx.load(str(model_path))
-        onnx.checker.check_model(model, full_check=True)
+        try:
+            model = onnx.load_model_from_string(listed[entry["model"]])
+            onnx.checker.check_model(model, full_check=True)
+        except Exception as e:  # onnx raises its own errors (DecodeError, ValidationError, ...)
+            raise BundleError(f"{entry['model']}: not a valid ONNX model ({type(e).__name__}: "
+                              f"{str(e)[:200]})") from e
         meta = {p.key: p.value for p in model.metadata_props}
         want = {"btc.action": entry["action"], "btc.config": manifest["config"],
                 "btc.fingerprint": entry["fingerprint"], "btc.world": manifest["world"]["name"],
@@ -230,7 +297,9 @@ def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str
             if meta.get(k) != v:
                 raise BundleError(f"{entry['model']}: metadata `{k}` is {meta.get(k)!r}, the manifest says {v!r}")
         session = ort.InferenceSession(str(model_path), providers=["CPUExecutionProvider"])
-        vectors = json.loads((root / entry["vectors"]).read_text())["vectors"]
+        vectors = json.loads(listed[entry["vectors"]].decode())["vectors"]
+        if not vectors:
+            raise BundleError(f"{entry['vectors']}: no test vectors for `{entry['action']}`")
         for i, vec in enumerate(vectors):
             where = f"{entry['vectors']} vector {i}"
             for c in conditions:

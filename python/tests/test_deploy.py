@@ -3,6 +3,7 @@ vectors through the encoder built from observation.json alone), and the deployed
 BehaviorTree.CPP with onnxruntime decides what `btc run --greedy` decides on every tick."""
 
 import copy
+import re
 import json
 
 import pytest
@@ -189,3 +190,74 @@ def test_load_refuses_what_check_refuses(bundles, tmp_path):
     (d / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(deploy.BundleError, match="metadata"):
         deploy.load(d, **given)
+
+
+def _rehashed(d):
+    """The manifest with every listed file's size and SHA-256 made to match the files again."""
+    import hashlib
+
+    manifest = json.loads((d / "manifest.json").read_text())
+    for f in manifest["files"]:
+        data = (d / f["path"]).read_bytes()
+        f["bytes"], f["sha256"] = len(data), hashlib.sha256(data).hexdigest()
+    (d / "manifest.json").write_text(json.dumps(manifest))
+    return manifest
+
+
+def _swap_bindings(d):
+    xml = (d / "tree.xml").read_text()
+    a, b = "models/defeat_hostile.nr_ee.onnx", "models/chase_cow.nr_ee.onnx"
+    (d / "tree.xml").write_text(xml.replace(a, "@").replace(b, a).replace("@", b))
+    _rehashed(d)
+
+
+def _drop_xml_from_files(d):
+    m = _rehashed(d)
+    m["files"] = [f for f in m["files"] if f["path"] != "tree.xml"]
+    (d / "manifest.json").write_text(json.dumps(m))
+
+
+def _drop_learned(d):
+    m = _rehashed(d)
+    m["learned"] = m["learned"][1:]
+    (d / "manifest.json").write_text(json.dumps(m))
+
+
+def _truncate_model(d):
+    p = d / "models/chase_cow.nr_ee.onnx"
+    p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
+    _rehashed(d)
+
+
+def _empty_vectors(d):
+    p = d / "vectors/chase_cow.nr_ee.json"
+    v = json.loads(p.read_text())
+    v["vectors"] = []
+    p.write_text(json.dumps(v))
+    _rehashed(d)
+
+
+def _model_is_dev_zero(d):
+    p = d / "models/chase_cow.nr_ee.onnx"
+    p.unlink()
+    p.symlink_to("/dev/zero")
+
+
+@pytest.mark.parametrize("edit, says", [
+    (_swap_bindings, "model is 'models/defeat_hostile.nr_ee.onnx' there"),
+    (_drop_xml_from_files, "not one of its `files`"),
+    (_drop_learned, "not in the manifest's `learned`"),
+    (_truncate_model, "not a valid ONNX model"),
+    (_empty_vectors, "no test vectors"),
+    (_model_is_dev_zero, "not a regular file"),
+])
+def test_a_bundle_edited_where_checksums_do_not_reach_is_refused(bundles, tmp_path, edit, says):
+    """The check reads tree.xml's bindings and the manifest's own lists against the files, and
+    refuses a model it cannot read with a message, not a traceback or unbounded memory."""
+    import shutil
+
+    d = tmp_path / "b"
+    shutil.copytree(bundles["minecraft", "nr_ee"], d)
+    edit(d)
+    with pytest.raises(deploy.BundleError, match=re.escape(says)):
+        deploy.check(d)
