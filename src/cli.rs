@@ -138,9 +138,15 @@ struct RunArgs {
     /// Folder of trained policies (default: policies/<tree name> beside the tree's folder).
     #[arg(long, value_name = "DIR")]
     policies: Option<PathBuf>,
-    /// Trained actions take their policy's most probable action instead of sampling it.
-    #[arg(long)]
+    /// Trained actions take their policy's most probable action instead of sampling it
+    /// (`--decisions greedy`).
+    #[arg(long, conflicts_with = "decisions")]
     greedy: bool,
+    /// How trained actions decide: `sampled` from their policy (as in training), `greedy`
+    /// (its most probable action, as a deployed bundle decides by default), or `both`: a table
+    /// of each, on the same episodes.
+    #[arg(long, value_enum, conflicts_with_all = ["trace", "render", "btlog", "html"])]
+    decisions: Option<Decisions>,
     /// Write the first episode (of the first configuration) as a self-contained HTML replay.
     #[arg(long, value_name = "FILE")]
     html: Option<PathBuf>,
@@ -279,6 +285,14 @@ enum AnalyzeFormat {
 
 /// The most episodes one HTML report replays.
 const MAX_REPLAYS: usize = 16;
+
+/// `btc run --decisions`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Decisions {
+    Sampled,
+    Greedy,
+    Both,
+}
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum TableFormat {
@@ -763,14 +777,50 @@ impl RunArgs {
             config: &self.config,
             max_steps: self.max_steps,
             policies: self.policies.clone(),
-            pick: if self.greedy {
-                Pick::Greedy
-            } else {
-                Pick::Sample
-            },
+            pick: self.picks()[0],
         }
         .options(p)
     }
+
+    /// The decisions asked for, a table each.
+    fn picks(&self) -> &'static [Pick] {
+        match (self.decisions, self.greedy) {
+            (Some(Decisions::Both), _) => &[Pick::Sample, Pick::Greedy],
+            (Some(Decisions::Greedy), _) | (None, true) => &[Pick::Greedy],
+            (Some(Decisions::Sampled), _) | (None, false) => &[Pick::Sample],
+        }
+    }
+}
+
+/// Tables of one run per decision mode, as one output: text and Markdown one after another,
+/// JSON one report, or with both modes `{"sampled": REPORT, "greedy": REPORT}`.
+fn decided_tables<R: serde::Serialize>(
+    reports: &[(Pick, R)],
+    format: TableFormat,
+    text: fn(&R) -> String,
+    md: fn(&R) -> String,
+) -> Result<String, Stop> {
+    let json = |r: &R| serde_json::to_string(r).map_err(|e| Stop::Error(e.to_string()));
+    Ok(match (format, reports) {
+        (TableFormat::Json, [(_, r)]) => json(r)? + "\n",
+        (TableFormat::Json, _) => {
+            let parts: Vec<String> = reports
+                .iter()
+                .map(|(pick, r)| Ok(format!("\"{}\":{}", pick.word(), json(r)?)))
+                .collect::<Result<_, Stop>>()?;
+            format!("{{{}}}\n", parts.join(","))
+        }
+        (TableFormat::Text, _) => reports
+            .iter()
+            .map(|(_, r)| text(r))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        (TableFormat::Md, _) => reports
+            .iter()
+            .map(|(_, r)| md(r))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    })
 }
 
 fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
@@ -788,14 +838,20 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
     }
     let options = args.options(p)?.runs(args.restarts)?;
     if args.over_runs {
-        let r = Worlds::embedded()
-            .of(p)?
-            .evaluate_over_runs(&tree, &options)?;
-        let text = match args.format {
-            TableFormat::Text => eval::over_runs_text(&r),
-            TableFormat::Md => eval::over_runs_md(&r),
-            TableFormat::Json => serde_json::to_string(&r).map_err(|e| e.to_string())? + "\n",
-        };
+        let mut reports = Vec::new();
+        for &pick in args.picks() {
+            let o = options.clone().pick(pick);
+            reports.push((
+                pick,
+                Worlds::embedded().of(p)?.evaluate_over_runs(&tree, &o)?,
+            ));
+        }
+        let text = decided_tables(
+            &reports,
+            args.format,
+            eval::over_runs_text,
+            eval::over_runs_md,
+        )?;
         write_output(None, &text)?;
         return Ok(ExitCode::SUCCESS);
     }
@@ -833,6 +889,12 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         trace.as_mut().map(|t| t as &mut dyn Write),
     )?;
     shown?;
+    // `--decisions both`: the same episodes again, greedy (nothing else is written).
+    let mut reports = vec![(options.decisions(), e.report)];
+    for &pick in &args.picks()[1..] {
+        let o = options.clone().pick(pick);
+        reports.push((pick, worlds.of(p)?.evaluate(&tree, &o, None, None)?.report));
+    }
     if let Some(b) = &args.btlog {
         let bytes = worlds.of(p)?.btlog(&tree, &options)?;
         btc::atomic_write(b, &bytes)
@@ -856,11 +918,7 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
         file.commit()
             .map_err(|err| format!("cannot write `{}`: {err}", t.display()))?;
     }
-    let text = match args.format {
-        TableFormat::Text => eval::report_text(&e.report),
-        TableFormat::Md => eval::report_md(&e.report),
-        TableFormat::Json => serde_json::to_string(&e.report).map_err(|e| e.to_string())? + "\n",
-    };
+    let text = decided_tables(&reports, args.format, eval::report_text, eval::report_md)?;
     write_output(None, &text)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -1008,6 +1066,9 @@ fn export_bundle(args: BundleArgs, color: Paint) -> Result<ExitCode, Stop> {
     for (path, (_, bytes)) in paths.iter().zip(&b.files) {
         btc::atomic_write(path, bytes)
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    }
+    for w in &b.warnings {
+        eprint(&format!("warning: {w}\n"));
     }
     eprint(&format!(
         "wrote {} files into `{}` (manifest.json lists them with their SHA-256)\n",

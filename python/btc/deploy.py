@@ -22,7 +22,51 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["BundleError", "Deployed", "Encoder", "evaluate", "check", "load"]
+__all__ = ["BundleError", "Deployed", "Encoder", "evaluate", "check", "load", "controller_seed"]
+
+_MASK = (1 << 64) - 1
+
+
+class _SplitMix64:
+    """btc's one generator (src/rng.rs), so that a deployed tree samples as `btc run` does."""
+
+    def __init__(self, seed: int):
+        self.state = (seed ^ 0x9E3779B97F4A7C15) & _MASK
+
+    def next_u64(self) -> int:
+        self.state = (self.state + 0x9E3779B97F4A7C15) & _MASK
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
+        return z ^ (z >> 31)
+
+
+def _episode_seed(seed: int, i: int) -> int:
+    return _SplitMix64(((seed * 0x2545F4914F6CDD1D) & _MASK) ^ i).next_u64()
+
+
+def controller_seed(seed: int, episode: int) -> int:
+    """The seed btc's trained actions sample from in episode `episode` of a run seeded `seed`
+    (`btc run --seed`): `load(..., pick="sample", seed=controller_seed(seed, episode))` draws what
+    that episode drew."""
+    return _episode_seed(seed ^ 0xC0FFEE, episode)
+
+
+def _sample(logits, rng: _SplitMix64) -> int:
+    """btc's draw (`Policy::sample`): the softmax in float32, one uniform from the generator's
+    top 53 bits, the first action whose running sum passes it."""
+    logits = np.asarray(logits, dtype=np.float32)
+    e = np.exp(logits - logits.max()).astype(np.float32)
+    total = np.float32(0.0)
+    for x in e:
+        total = np.float32(total + x)
+    u = np.float32(np.float32(rng.next_u64() >> 11) / np.float32(1 << 53))
+    acc = np.float32(0.0)
+    for i, x in enumerate(e):
+        acc = np.float32(acc + np.float32(x / total))
+        if u < acc:
+            return i
+    return len(e) - 1
 
 
 class BundleError(Exception):
@@ -346,7 +390,7 @@ class Deployed:
         self._sensors, self._skills, self._observe, self._state = sensors, skills, observe, state
         if pick not in ("greedy", "sample"):
             raise ValueError("`pick` is `greedy` or `sample`")
-        self._pick, self._rng = pick, np.random.default_rng(seed)
+        self._pick, self._rng = pick, _SplitMix64(seed)
         self._learned = {}
         for entry in self.manifest["learned"]:
             session = ort.InferenceSession(str(root / entry["model"]), providers=["CPUExecutionProvider"])
@@ -388,12 +432,11 @@ class Deployed:
 
         def tick(node):
             obs = self._observe(name) if self._observe is not None else self.encoder.encode(self._state(name))
-            logits = session.run(None, {"obs": np.asarray(obs, dtype=np.float32)[None, :]})[0][0].astype(np.float64)
+            logits = session.run(None, {"obs": np.asarray(obs, dtype=np.float32)[None, :]})[0][0]
             if self._pick == "greedy":
                 choice = int(np.argmax(logits))
             else:
-                p = np.exp(logits - logits.max())
-                choice = int(self._rng.choice(len(p), p=p / p.sum()))
+                choice = _sample(logits, self._rng)
             self.ran = (name, ("primitive", choice))
             return self._bt.NodeStatus.RUNNING
         return tick
@@ -436,11 +479,13 @@ def load(bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=
     return Deployed(bundle, sensors, skills, observe, state, pick, seed)
 
 
-def parity(tree, bundle, scenario, episodes: int, seed: int, trace_lines, encoder: Optional[Encoder] = None):
+def parity(tree, bundle, scenario, episodes: int, seed: int, trace_lines, encoder: Optional[Encoder] = None,
+           pick: str = "greedy"):
     """Drives `bundle` in BehaviorTree.CPP with btc's own world (`btc._native.session`: btc
     supplies the sensors and the observation state and steps the world with the commands the
     deployed tree chose) for `episodes` episodes of `scenario`, and compares every tick with
-    `trace_lines` (`btc run --greedy --trace` of the same episodes, parsed): the action that ran and
+    `trace_lines` (`btc run --greedy --trace` of the same episodes, parsed; with `pick="sample"`,
+    `btc run --trace`, each episode's draws from `controller_seed`): the action that ran and
     its control. Returns per-configuration figures measured on the deployed side (success,
     completion, outcomes); raises BundleError at the first tick that differs."""
     from . import _native
@@ -461,7 +506,7 @@ def parity(tree, bundle, scenario, episodes: int, seed: int, trace_lines, encode
         world = _native.session(p._native, scenario_arg, seed, ep, None)
         skills = {n: (lambda n=n: world.act(n)) for n in (a["name"] for a in p.actions) if n not in learned}
         d = Deployed(root, sensors=lambda: zip(keys, world.sensors()), skills=skills,
-                     state=lambda n: json.loads(world.state(n)))
+                     state=lambda n: json.loads(world.state(n)), pick=pick, seed=controller_seed(seed, ep))
         if encoder is not None:
             d.encoder = encoder
         lines = by_episode.get(ep, [])

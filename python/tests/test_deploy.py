@@ -101,6 +101,33 @@ def test_bt_cpp_and_onnxruntime_decide_what_btc_decides(repo, cli, bundles, tmp_
 
 
 @pytest.mark.parametrize("world", WORLDS)
+def test_a_deployed_tree_samples_as_btc_run_does(repo, cli, bundles, tmp_path, world):
+    """`pick="sample"` draws from btc's generator with btc's draw: seeded with `controller_seed`,
+    the deployed tree samples on every tick what `btc run` (which samples) sampled."""
+    tree, scenarios, _ = WORLDS[world]
+    for scenario in scenarios:
+        trace = tmp_path / f"{scenario}.jsonl"
+        out = cli("run", tree, "--scenario", scenario, "--config", "nr_ee", "--episodes", 30, "--seed", 3,
+                  "--trace", trace, "--format", "json")
+        assert json.loads(out)["decisions"] == "sampled"
+        lines = [json.loads(l) for l in trace.read_text().splitlines()]
+        got = deploy.parity(repo / tree, bundles[world, "nr_ee"], scenario, 30, 3, lines, pick="sample")
+        assert got["success_pct"] == pytest.approx(json.loads(out)["rows"][0]["success_pct"], abs=1e-9)
+
+
+def test_a_bundle_records_greedy_and_sampled_evaluations(bundles):
+    """The manifest holds both evaluations of the bundle's configuration; scripted bundles one."""
+    for (world, config), d in bundles.items():
+        e = json.loads((d / "manifest.json").read_text())["evaluation"]
+        assert e["episodes"] == 200
+        if config == "scripted":
+            assert "scripted" in e and "greedy" not in e
+        else:
+            assert {"greedy", "sampled"} <= set(e)
+            assert e["greedy"]["config"] == e["sampled"]["config"] == config
+
+
+@pytest.mark.parametrize("world", WORLDS)
 def test_a_wrong_encoder_decides_otherwise(repo, cli, bundles, tmp_path, world):
     tree, scenarios, field = WORLDS[world]
     d = bundles[world, "nr_ee"]

@@ -26,9 +26,18 @@ pub const FORMAT: &str = "btc-bundle/1";
 /// The most episodes run to record test vectors.
 const MAX_VECTOR_EPISODES: usize = 1000;
 
-/// A bundle's files, by path relative to its folder, the manifest last.
+/// Episodes of each evaluation a bundle's manifest records (greedy and sampled).
+pub const EVALUATION_EPISODES: usize = 200;
+
+/// How many points of success (or of episodes with an ACC violation) greedy may lose against
+/// sampled before the export warns.
+const GREEDY_WORSE_BY: f64 = 10.0;
+
+/// A bundle's files, by path relative to its folder, the manifest last, and what its maker
+/// should know (greedy decisions much worse than sampled ones).
 pub struct Bundle {
     pub files: Vec<(String, Vec<u8>)>,
+    pub warnings: Vec<String>,
 }
 
 /// What the learned nodes read and write on the blackboard.
@@ -189,6 +198,7 @@ where
     if let Some(spec) = spec {
         files.push(("observation.json".into(), spec.as_bytes().to_vec()));
     }
+    let (evaluation, warnings) = evaluations::<W>(c, o, config, !learned.is_empty())?;
     files.sort_by(|x, y| x.0.cmp(&y.0));
     let listed: Vec<Value> = files
         .iter()
@@ -208,10 +218,66 @@ where
         "conditions": "conditions.json",
         "xml": {"metadata": "tree.xml", "ports": "tree.ports.xml"},
         "learned": learned_entries,
+        "evaluation": evaluation,
         "files": listed,
     });
     files.push(("manifest.json".into(), json_bytes(&manifest)));
-    Ok(Bundle { files })
+    Ok(Bundle { files, warnings })
+}
+
+/// The configuration's rows of `btc run` over [`EVALUATION_EPISODES`] of `o`'s scenario from its
+/// seed, its trained actions greedy (as the deployed tree decides by default) and sampled (as
+/// `btc run` and training do), and a warning where greedy is much worse.
+fn evaluations<W: World>(
+    c: &Compiled,
+    o: &EvalOptions,
+    config: &str,
+    learned: bool,
+) -> Result<(Value, Vec<String>), String>
+where
+    W::Scenario: Sync,
+{
+    let run = |pick: Pick| -> Result<crate::eval::tally::Row, String> {
+        let o = o.clone().episodes(EVALUATION_EPISODES as i64)?.pick(pick);
+        let e = crate::eval::evaluate::<W>(c, &o, None, None)?;
+        e.report
+            .rows
+            .into_iter()
+            .next()
+            .ok_or_else(|| format!("configuration `{config}` ran no episodes"))
+    };
+    let head = json!({
+        "scenario": o.scenario().report_value(),
+        "scenario_source": o.scenario_source(),
+        "episodes": EVALUATION_EPISODES,
+        "seed": o.seed,
+    });
+    if !learned {
+        let mut v = head;
+        v["scripted"] = serde_json::to_value(run(Pick::Sample)?).map_err(|e| e.to_string())?;
+        return Ok((v, Vec::new()));
+    }
+    let (greedy, sampled) = (run(Pick::Greedy)?, run(Pick::Sample)?);
+    let mut warnings = Vec::new();
+    let worse = |what: &str, g: f64, s: f64| {
+        format!(
+            "greedy decisions are much worse than sampled ones in configuration `{config}`: {what} {g:.1}% greedy against {s:.1}% sampled ({EVALUATION_EPISODES} episodes of scenario {}); the deployed tree decides greedily unless `pick=\"sample\"` (manifest.json's `evaluation` has both rows)",
+            o.scenario().report_value()
+        )
+    };
+    if greedy.success_pct < sampled.success_pct - GREEDY_WORSE_BY {
+        warnings.push(worse("success", greedy.success_pct, sampled.success_pct));
+    } else if greedy.violation_episodes_pct > sampled.violation_episodes_pct + GREEDY_WORSE_BY {
+        warnings.push(worse(
+            "episodes with an ACC violation",
+            greedy.violation_episodes_pct,
+            sampled.violation_episodes_pct,
+        ));
+    }
+    let mut v = head;
+    v["greedy"] = serde_json::to_value(&greedy).map_err(|e| e.to_string())?;
+    v["sampled"] = serde_json::to_value(&sampled).map_err(|e| e.to_string())?;
+    Ok((v, warnings))
 }
 
 fn json_bytes(v: &Value) -> Vec<u8> {

@@ -543,3 +543,66 @@ fn first_hour_findings_stay_fixed() {
     );
     assert!(err.contains("(1 error)"), "{err}");
 }
+
+/// `--decisions both` prints a table of each on the same episodes (each the table its mode alone
+/// prints), and a bundle's manifest records both evaluations, with a warning where greedy is much
+/// worse.
+#[test]
+fn both_decisions_side_by_side_and_in_the_bundle() {
+    let base = [
+        "run",
+        "trees/minecraft.bts",
+        "--scenario",
+        "1",
+        "--episodes",
+        "40",
+        "--config",
+        "nr_ee",
+    ];
+    let with = |extra: &[&str]| {
+        let mut a = base.to_vec();
+        a.extend(extra);
+        let (code, out, err) = btc(&a);
+        assert_eq!(code, 0, "{err}");
+        out
+    };
+    let (sampled, greedy) = (with(&[]), with(&["--greedy"]));
+    assert_eq!(
+        with(&["--decisions", "both"]),
+        format!("{sampled}\n{greedy}")
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&with(&["--decisions", "both", "--format", "json"])).unwrap();
+    assert_eq!(v["sampled"]["decisions"], "sampled");
+    assert_eq!(v["greedy"]["decisions"], "greedy");
+    let dir = temp("bundle-eval");
+    let b = dir.join("b");
+    let (code, _, err) = btc(&[
+        "export",
+        "trees/minecraft.bts",
+        "--bundle",
+        b.to_str().unwrap(),
+        "--config",
+        "nr_ee",
+        "--vectors",
+        "16",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("manifest.json")).unwrap()).unwrap();
+    let e = &m["evaluation"];
+    assert_eq!(e["episodes"], 200);
+    let (g, s) = (&e["greedy"], &e["sampled"]);
+    assert_eq!(
+        (g["config"].as_str(), s["config"].as_str()),
+        (Some("nr_ee"), Some("nr_ee"))
+    );
+    let f = |r: &serde_json::Value, k: &str| r[k].as_f64().unwrap();
+    let worse = f(g, "success_pct") < f(s, "success_pct") - 10.0
+        || f(g, "violation_episodes_pct") > f(s, "violation_episodes_pct") + 10.0;
+    assert_eq!(
+        err.contains("warning: greedy decisions are much worse"),
+        worse,
+        "{err}\n{e}"
+    );
+}
