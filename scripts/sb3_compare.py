@@ -82,7 +82,8 @@ def main():
     print(f"Table 6 (scenario 2), evaluated by btc: {a.episodes} episodes, seed {a.seed}, defeat_hostile on its shipped policy:")
     print(f"  {'':18} {'viol. %':>8} {'viol. steps (SD)':>17} {'completion (SD)':>17} {'success':>8} {'deaths':>7}")
     for name, r in rows.items():
-        comp = "-" if r["completion_steps_mean"] is None else f"{r['completion_steps_mean']:.1f} ({r['completion_steps_sd']:.1f})"
+        sd = "-" if r["completion_steps_sd"] is None else f"{r['completion_steps_sd']:.1f}"
+        comp = "-" if r["completion_steps_mean"] is None else f"{r['completion_steps_mean']:.1f} ({sd})"
         print(f"  {name:18} {r['violation_episodes_pct']:7.1f}% {r['violation_steps_mean']:8.1f} ({r['violation_steps_sd']:6.1f}) {comp:>17} {r['success_pct']:7.1f}% {r['death_pct']:6.1f}%")
 
 

@@ -176,6 +176,8 @@ impl<'a> Chainer<'a> {
         // (node, its parent and position there, the called tree it is the body of)
         let mut todo: Vec<Pending> = vec![(body, None, None)];
         let mut root = None;
+        // A tree built once per call (it remembers) is one text: its warnings are said once.
+        let mut warned: HashSet<Span> = HashSet::new();
         while let Some((w, parent, body_of)) = todo.pop() {
             let n = match w {
                 Written::Call(t, _) => match built[*t] {
@@ -187,7 +189,7 @@ impl<'a> Chainer<'a> {
                     }
                 },
                 Written::Achieve(c, span) => {
-                    if self.achievers[c.0 as usize].is_empty() {
+                    if self.achievers[c.0 as usize].is_empty() && warned.insert(*span) {
                         let cond = p.cond(*c);
                         self.diags.push(
                             Diag::warning(

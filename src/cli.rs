@@ -86,8 +86,9 @@ struct BundleArgs {
     /// training scenario).
     #[arg(long)]
     scenario: Option<ScenarioRef>,
-    /// Test vectors per learned action.
-    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    /// Test vectors per learned action, 1 to 2,000 (each holds the world's observation state:
+    /// 2,000 take about 300 MB while recorded, and 45 MB of bundle).
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(1..=2_000))]
     vectors: u32,
     #[arg(long, default_value_t = 0)]
     seed: u64,

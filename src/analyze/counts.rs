@@ -588,7 +588,12 @@ impl Collect {
                     accs: tables.acc_of(p, a).into_iter().map(cond).collect(),
                     post: p.action(a).post.iter().map(|&c| cond(c)).collect(),
                     learned: p.learned(a).is_some(),
-                    learn: super::report::learn_block(p, a, scenario),
+                    // None for an action the tree learns already: pasted, it would be E0030.
+                    learn: if p.learned(a).is_some() {
+                        String::new()
+                    } else {
+                        super::report::learn_block(p, a, scenario)
+                    },
                 }
             })
             .filter(|c| c.cost > 0)

@@ -13,17 +13,24 @@ const PAPER_CONFIGS: &str = "    config standard    { m_acc = 0 }
 ";
 
 /// A `learn` block that trains `a` in the analysed scenario under the paper's four
-/// configurations and its rewards (`m_p`, `m_t`), ready to paste into the tree.
+/// configurations and its rewards (`m_p`, `m_t`), ready to paste into a tree that learns nothing
+/// yet (one that has a learn block takes its `action` line).
 pub(super) fn learn_block(p: &Program, a: ActionId, scenario: &ScenarioRef) -> String {
     let name = &p.action(a).name;
-    let action = match scenario {
-        ScenarioRef::Numbered(n) => format!("    action {name} {{ scenario = {n} }}\n"),
+    let scenario = match scenario {
+        ScenarioRef::Numbered(n) => n.to_string(),
+        // A learn block names a file relative to the tree's folder; the path in full holds anywhere.
         ScenarioRef::File(f) => format!(
-            "    // analysed in `{}`: a learn block names a numbered scenario (scenarios/N.ron)\n    action {name} {{}}\n",
-            f.display()
+            "{:?}",
+            std::fs::canonicalize(f)
+                .unwrap_or_else(|_| f.clone())
+                .display()
+                .to_string()
         ),
     };
-    format!("learn {{\n{action}\n    m_p = 1000\n    m_t = -0.1\n\n{PAPER_CONFIGS}}}\n")
+    format!(
+        "learn {{\n    action {name} {{ scenario = {scenario} }}\n\n    m_p = 1000\n    m_t = -0.1\n    // Rewards of +-1000 make PPO's value loss huge; one factor on every reward keeps the best\n    // policy as it is (docs/learning.md). A first run of 1M steps; the default is 2M.\n    ppo {{ reward_scale = 0.001 }}\n    timesteps = 1000000\n\n{PAPER_CONFIGS}}}\n"
+    )
 }
 
 fn endings(e: &Endings, outcome: &str) -> String {
@@ -172,12 +179,16 @@ fn config_text(s: &mut String, a: &Analysis, c: &ConfigAnalysis) {
             }
         );
     }
-    let top = &c.learn[0];
-    let _ = write!(
-        s,
-        "\nto learn `{}`, add to the tree:\n\n{}",
-        top.action, top.learn
-    );
+    match c.learn.iter().find(|k| !k.learned) {
+        Some(top) => {
+            let _ = write!(
+                s,
+                "\nto learn `{}`, add to the tree:\n\n{}",
+                top.action, top.learn
+            );
+        }
+        None => s.push_str("\nthe tree learns every action above already\n"),
+    }
 }
 
 /// What ran while the violations lasted: `ACTION TICKS, …` (`(none)`: no action ran).
@@ -276,7 +287,9 @@ pub fn analysis_md(a: &Analysis) -> String {
                     list(&k.post)
                 );
             }
-            let _ = write!(s, "\n```\n{}```\n", c.learn[0].learn);
+            if let Some(top) = c.learn.iter().find(|k| !k.learned) {
+                let _ = write!(s, "\n```\n{}```\n", top.learn);
+            }
         }
     }
     s

@@ -48,8 +48,10 @@ pub fn report_text(r: &Report) -> String {
     );
     for row in &r.rows {
         let [vp, vm, vsd, cm, csd, ok, dead] = row.figures();
-        let completion = if row.completion_steps_mean.is_some() {
+        let completion = if row.completion_steps_sd.is_some() {
             format!("{cm:>13.1} ({csd:>6.1})")
+        } else if row.completion_steps_mean.is_some() {
+            format!("{cm:>13.1} ({:>6})", "-")
         } else {
             format!("{:>13} {:>8}", "-", "")
         };
@@ -93,8 +95,10 @@ pub fn report_md(r: &Report) -> String {
             Some([lo, hi]) => format!(" ({lo:.1}-{hi:.1})"),
             None => String::new(),
         });
-        let completion = if row.completion_steps_mean.is_some() {
+        let completion = if row.completion_steps_sd.is_some() {
             format!("{cm:.1}{ccm} | {csd:.1}")
+        } else if row.completion_steps_mean.is_some() {
+            format!("{cm:.1}{ccm} | -")
         } else {
             "- | -".to_string()
         };

@@ -13,6 +13,7 @@ pub struct Row {
     pub violation_steps_sd: f64,
     /// Over successful episodes; `None` (JSON `null`, `-` in tables) when none succeeded.
     pub completion_steps_mean: Option<f64>,
+    /// `None` with fewer than two successful episodes: one has no spread to speak of.
     pub completion_steps_sd: Option<f64>,
     pub success_pct: f64,
     pub death_pct: f64,
@@ -133,7 +134,7 @@ impl Tally {
             violation_steps_mean: r3(vm),
             violation_steps_sd: r3(vsd),
             completion_steps_mean: completion.map(|c| r3(c.0)),
-            completion_steps_sd: completion.map(|c| r3(c.1)),
+            completion_steps_sd: completion.filter(|_| self.succeeded >= 2).map(|c| r3(c.1)),
             success_pct: pct(self.succeeded),
             death_pct: pct(self.died),
             violation_episodes_pct_ci95: wilson(self.violated),

@@ -288,6 +288,12 @@ impl<'m, W: World> Run<'m, W> {
                 Choice::Fail => Status::Failure,
             }
         });
+        // Only an action keeps a tree running: an action that returned Running under a root that
+        // did not was halted within the tick (a completing Parallel), as BT.CPP halts it, and
+        // does not act.
+        if root != Status::Running {
+            chosen = None;
+        }
         if let Some((a, _)) = chosen {
             let pre = &m.pre[a.0 as usize];
             let ran = &mut self.ran_acc[a.0 as usize];

@@ -606,3 +606,107 @@ fn both_decisions_side_by_side_and_in_the_bundle() {
         "{err}\n{e}"
     );
 }
+
+/// `btc analyze`'s proposed learn block pastes into the tree as it is (a scenario file
+/// included), with PPO's reward scale and a step count, and is never offered for an action the
+/// tree learns already.
+#[test]
+fn the_proposed_learn_block_checks_once_pasted() {
+    let dir = temp("proposal");
+    let tree = dir.join("mine.bts");
+    let head = format!(
+        "world minecraft\nuse \"{}\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n",
+        canonical("actions/minecraft.bts")
+    );
+    std::fs::write(&tree, &head).unwrap();
+    for scenario in ["2", "tests/data/scenarios/fire-between.ron"] {
+        let (code, out, err) = btc(&[
+            "analyze",
+            tree.to_str().unwrap(),
+            "--scenario",
+            scenario,
+            "--episodes",
+            "20",
+            "--format",
+            "json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let block = v["configs"][0]["learn"][0]["learn"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        assert!(
+            block.contains("reward_scale") && block.contains("timesteps"),
+            "{block}"
+        );
+        let pasted = dir.join("pasted.bts");
+        std::fs::write(&pasted, format!("{head}{block}")).unwrap();
+        let (code, _, err) = btc(&["check", pasted.to_str().unwrap()]);
+        assert_eq!((code, err.as_str()), (0, ""), "{block}");
+    }
+    // The shipped tree learns its top candidates: none is offered as a block to paste.
+    let (code, out, err) = btc(&[
+        "analyze",
+        "trees/minecraft.bts",
+        "--scenario",
+        "2",
+        "--episodes",
+        "20",
+        "--config",
+        "scripted",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for line in out.lines().filter(|l| l.starts_with("to learn `")) {
+        let name = line
+            .trim_start_matches("to learn `")
+            .split('`')
+            .next()
+            .unwrap();
+        assert!(!["chase_cow", "defeat_hostile"].contains(&name), "{out}");
+    }
+}
+
+/// An action a completing Parallel halts within the tick does not step the world: BT.CPP halted
+/// it (btc stepped the world with it, 84 ticks in 117 random trees).
+#[test]
+fn a_halted_action_does_not_act() {
+    let dir = temp("halted");
+    let tree = dir.join("halt.bts");
+    std::fs::write(
+        &tree,
+        format!(
+            "world minecraft\nuse \"{}\"\ntree main {{ parallel(success = 2) {{ chase_cow close_to_apple }} }}\n",
+            canonical("actions/minecraft.bts")
+        ),
+    )
+    .unwrap();
+    let trace = dir.join("t.jsonl");
+    let (code, _, err) = btc(&[
+        "run",
+        tree.to_str().unwrap(),
+        "--scenario",
+        "2",
+        "--episodes",
+        "1",
+        "--max-steps",
+        "30",
+        "--config",
+        "scripted",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 31, "ticks 0 to 30");
+    for l in &lines {
+        assert_eq!(l["root"], "failure", "{l}");
+        assert!(l["action"].is_null(), "a halted action acted: {l}");
+        let at = |l: &serde_json::Value| (l["agent"]["x"].clone(), l["agent"]["z"].clone());
+        assert_eq!(at(l), at(&lines[0]), "the agent moved: {l}");
+    }
+}
