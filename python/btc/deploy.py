@@ -271,8 +271,9 @@ def _read(root: Path, rel: str, most: int) -> bytes:
 
 def _check_lists(manifest: Mapping[str, Any], listed: Mapping[str, bytes]) -> None:
     """The manifest's own lists against its files and `tree.xml`: every file it names is one of
-    its checksummed `files`, and the XML binds each learned action to the model, observation and
-    command the manifest gives it, and no other action."""
+    its checksummed `files`, and the XML binds each of the manifest's learned actions to the
+    model, observation and command the manifest gives it, and binds no other action to a model
+    (a scripted bundle's XML marks the tree's learned actions, bound to nothing)."""
     import xml.etree.ElementTree as ET
 
     named = [manifest["conditions"], manifest["xml"]["metadata"]]
@@ -293,14 +294,14 @@ def _check_lists(manifest: Mapping[str, Any], listed: Mapping[str, bytes]) -> No
         meta = {}
         for m in node.iter("Metadata"):
             meta.update(m.attrib)
-        if meta.get("learned") == "true":
+        if meta.get("learned") == "true" and "model" in meta:
             learned[node.get("ID")] = {k: meta.get(k) for k in ("model", "observation", "command")}
     entries = {e["action"]: e for e in manifest["learned"]}
     for action in sorted(set(learned) | set(entries)):
         if action not in entries:
-            raise BundleError(f"{xml}: `{action}` is learned there, and not in the manifest's `learned`")
+            raise BundleError(f"{xml}: `{action}` is bound to a model there, and not in the manifest's `learned`")
         if action not in learned:
-            raise BundleError(f"{xml}: `{action}` is not learned there, though the manifest's `learned` has it")
+            raise BundleError(f"{xml}: `{action}` is bound to no model there, though the manifest's `learned` has it")
         for k, v in learned[action].items():
             if v != entries[action][k]:
                 raise BundleError(f"{xml}: `{action}`'s {k} is {v!r} there, the manifest's is {entries[action][k]!r}")
@@ -310,6 +311,8 @@ def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str
     import onnx
     import onnxruntime as ort
 
+    if not (root / "manifest.json").is_file():
+        raise BundleError(f"{root}: not a bundle btc wrote (no manifest.json)")
     manifest = json.loads(_read(root, "manifest.json", _MAX_MANIFEST).decode())
     if manifest.get("format") != "btc-bundle/1":
         raise BundleError(f"{root}: not a btc-bundle/1 manifest")

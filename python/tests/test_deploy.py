@@ -273,7 +273,7 @@ def _model_is_dev_zero(d):
 @pytest.mark.parametrize("edit, says", [
     (_swap_bindings, "model is 'models/defeat_hostile.nr_ee.onnx' there"),
     (_drop_xml_from_files, "not one of its `files`"),
-    (_drop_learned, "not in the manifest's `learned`"),
+    (_drop_learned, "bound to a model there, and not in the manifest's `learned`"),
     (_truncate_model, "not a valid ONNX model"),
     (_empty_vectors, "no test vectors"),
     (_model_is_dev_zero, "not a regular file"),

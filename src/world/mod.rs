@@ -268,7 +268,7 @@ impl ScenarioError {
         .min(text.len());
         // An error at the file's first word: the file is no scenario at all (another file named
         // by mistake, perhaps one with secrets), so none of it is shown.
-        if offset <= first_word_end(text) {
+        if self.code == "S0001" && offset <= first_word_end(text) {
             return format!(
                 "{}: [{}] not a scenario file: its first word is not where a scenario begins (its text is not shown)\n  = hint: {}",
                 path.display(),
