@@ -6,9 +6,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 req=scripts/requirements.txt
 stamp=.venv/.requirements
-if [ -f "$stamp" ] && cmp -s "$req" "$stamp"; then
+# Both lists make the stamp: the deploy check's is included in the other.
+wanted=$(cat "$req" scripts/requirements-deploy.txt)
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$wanted" ]; then
     exit 0
 fi
 python3 -m venv .venv
 .venv/bin/pip install --quiet --disable-pip-version-check -r "$req"
-cp "$req" "$stamp"
+printf '%s' "$wanted" >"$stamp"

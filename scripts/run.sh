@@ -5,5 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/fetch-libtorch.sh
-cargo build --release --quiet --bins
+# Not --quiet: a build behind another cargo's lock says so ("Blocking waiting for file lock")
+# rather than sit silent for minutes.
+cargo build --release --bins
 exec target/release/btc "$@"

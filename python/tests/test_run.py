@@ -157,7 +157,10 @@ def test_analyze_is_the_cli_json(repo, cli, tree, scenario, seed):
     top = a["configs"][0]["learn"][0]
     want = {1: "defeat_hostile", 2: "chase_cow"}[scenario] if "minecraft" in tree else "drive_to_zone"
     assert top["action"] == want
-    assert top["learn"].startswith("learn {\n    action " + top["action"])
+    # The tree learns it already: no block to paste (pasted, it would be E0030).
+    assert top["learned"] and top["learn"] == ""
+    offered = [k for k in a["configs"][0]["learn"] if not k["learned"]]
+    assert all(k["learn"].startswith("learn {\n    action " + k["action"]) for k in offered)
 
 
 def test_analyze_html_is_the_cli_page(repo, cli):

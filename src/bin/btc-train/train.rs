@@ -31,8 +31,14 @@ impl Bars {
 impl btc::rl::sweep::Progress for Bars {
     fn plan(&self, runs: &[btc::rl::sweep::RunInfo], lanes: usize) {
         let steps: u64 = runs.iter().map(|r| r.timesteps).sum();
+        let done: u64 = runs.iter().map(|r| r.done.min(r.timesteps)).sum();
+        let resumed = if done > 0 {
+            format!(", {done} done before: {} to go", steps - done)
+        } else {
+            String::new()
+        };
         self.line(format!(
-            "training {} run{} ({steps} environment steps in all) in {lanes} lane{}\n",
+            "training {} run{} ({steps} environment steps in all{resumed}) in {lanes} lane{}\n",
             runs.len(),
             if runs.len() == 1 { "" } else { "s" },
             if lanes == 1 { "" } else { "s" },

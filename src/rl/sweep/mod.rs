@@ -189,17 +189,27 @@ where
     }
     super::lock::remove_stale_temps(out, &stems);
     let runs: Vec<&Run> = picked.iter().map(|&j| &all[j]).collect();
+    let mut infos = Vec::new();
+    for r in &runs {
+        let s = &pairs[r.pair].spec;
+        // What a resumed run has done already; a checkpoint that cannot be used is the
+        // training's own error to give, so it counts as nothing here.
+        let done = match o.start {
+            train::Start::Resume => match train::held(out, &job_of(&pairs, &missions, r), r.timesteps) {
+                Ok(train::Held::Unfinished(done)) => done,
+                Ok(train::Held::Finished(..)) => r.timesteps,
+                _ => 0,
+            },
+            train::Start::Fresh => 0,
+        };
+        infos.push(RunInfo {
+            name: train::stem(&s.action, &s.config, r.restart).replacen('.', "/", 1),
+            timesteps: r.timesteps,
+            done,
+        });
+    }
     progress.plan(
-        &runs
-            .iter()
-            .map(|r| {
-                let s = &pairs[r.pair].spec;
-                RunInfo {
-                    name: train::stem(&s.action, &s.config, r.restart).replacen('.', "/", 1),
-                    timesteps: r.timesteps,
-                }
-            })
-            .collect::<Vec<_>>(),
+        &infos,
         o.jobs.max(1).min(runs.len()),
     );
     let summaries = train_in_lanes(&pairs, &missions, &runs, o, progress)?;

@@ -10,6 +10,8 @@ pub struct RunInfo {
     /// `ACTION/CONFIG`, or `ACTION/CONFIG.rN` for restart N.
     pub name: String,
     pub timesteps: u64,
+    /// Steps its checkpoint in the folder has done already, where the run resumes from one.
+    pub done: u64,
 }
 
 /// Told how the sweep goes; lanes report from their own threads.
