@@ -252,7 +252,7 @@ pub fn check_learned(bt: &Bt, p: &Program, diags: &mut crate::diag::Diags) {
 
 /// The most path steps [`AccTables::live`] walks for one action before it gives up deciding which
 /// occurrences can act (shared preconditions can give an action exponentially many paths).
-pub const MAX_LIVE_WALK: usize = 100_000;
+pub const MAX_LIVE_WALK: usize = 2_000;
 
 /// What [`AccTables::live`] found of an action's occurrences.
 #[derive(Clone, Debug, PartialEq)]
@@ -280,10 +280,72 @@ pub struct AccTables {
     kids: Vec<Vec<NodeId>>,
     /// Per node, its condition if it is a condition check.
     condition: Vec<Option<CondId>>,
-    /// Per node, what the Sequences and Fallbacks above it put to the left of it, on every path
-    /// from the root.
+    /// What the Sequences above each node put to its left: all [`AccTables::union_of`] climbs
+    /// (a chain's Sequences have nothing to the left of the branch below, so it climbs little).
+    held: Links,
+    /// What the Sequences and the Fallbacks above each node put to its left: what
+    /// [`AccTables::live`] climbs.
+    all: Links,
+}
+
+/// Per node, what the composites above it put to the left of it, on every path from the root.
+struct Links {
     above: Vec<Above>,
     links: Vec<Link>,
+}
+
+/// Which composites' left children [`Links`] follows.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Sides {
+    /// Reactive Sequences' (what holds).
+    Sequences,
+    /// Reactive Sequences' and reactive Fallbacks' (what holds, and what failed).
+    Both,
+}
+
+impl Links {
+    fn new(bt: &Bt, order: &[NodeId], first_constraining: &[u32], sides: Sides) -> Links {
+        use petgraph::visit::EdgeRef;
+        use petgraph::Direction;
+        let mut above: Vec<Above> = vec![None; bt.graph.node_count()];
+        let mut links = Vec::new();
+        for &n in order {
+            let mut from: Vec<Above> = Vec::new();
+            for e in bt.graph.edges_directed(n, Direction::Incoming) {
+                let (parent, at) = (e.source(), *e.weight());
+                let rest = above[parent.index()];
+                let side = match (bt.node(parent), sides) {
+                    (Node::Sequence, _) => Some(Left::Succeeded),
+                    (Node::Fallback, Sides::Both) => Some(Left::Failed),
+                    _ => None,
+                };
+                let link = match side {
+                    Some(side) if at > first_constraining[parent.index()] => {
+                        links.push(Link::Left {
+                            node: parent,
+                            upto: at,
+                            side,
+                            rest,
+                        });
+                        Some(links.len() as u32 - 1)
+                    }
+                    _ => rest,
+                };
+                if !from.contains(&link) {
+                    from.push(link);
+                }
+            }
+            above[n.index()] = match from.len() {
+                0 => None,
+                1 => from[0],
+                _ => {
+                    links.push(Link::Union(from));
+                    Some(links.len() as u32 - 1)
+                }
+            };
+        }
+        Links { above, links }
+    }
 }
 
 /// What lies above a node: nothing, or one entry of [`AccTables::links`].
@@ -314,8 +376,6 @@ enum Link {
 
 impl AccTables {
     pub fn new(bt: &Bt, p: &Program) -> AccTables {
-        use petgraph::visit::EdgeRef;
-        use petgraph::Direction;
         let mut first_seen = vec![usize::MAX; p.conditions.len()];
         for (i, n) in bt.preorder().into_iter().enumerate() {
             if let Node::Condition(c) = bt.node(n) {
@@ -351,51 +411,16 @@ impl AccTables {
             })
             .collect();
         let order = petgraph::algo::toposort(&bt.graph, None).expect("backchain builds a DAG");
-        let mut above: Vec<Above> = vec![None; bt.graph.node_count()];
-        let mut links = Vec::new();
-        for &n in &order {
-            let mut from: Vec<Above> = Vec::new();
-            for e in bt.graph.edges_directed(n, Direction::Incoming) {
-                let (parent, at) = (e.source(), *e.weight());
-                let rest = above[parent.index()];
-                let side = match bt.node(parent) {
-                    Node::Sequence => Some(Left::Succeeded),
-                    Node::Fallback => Some(Left::Failed),
-                    _ => None,
-                };
-                let link = match side {
-                    Some(side) if at > first_constraining[parent.index()] => {
-                        links.push(Link::Left {
-                            node: parent,
-                            upto: at,
-                            side,
-                            rest,
-                        });
-                        Some(links.len() as u32 - 1)
-                    }
-                    _ => rest,
-                };
-                if !from.contains(&link) {
-                    from.push(link);
-                }
-            }
-            above[n.index()] = match from.len() {
-                0 => None,
-                1 => from[0],
-                _ => {
-                    links.push(Link::Union(from));
-                    Some(links.len() as u32 - 1)
-                }
-            };
-        }
+        let held = Links::new(bt, &order, &first_constraining, Sides::Sequences);
+        let all = Links::new(bt, &order, &first_constraining, Sides::Both);
         AccTables {
             succ,
             first_seen,
             action_nodes,
             kids,
             condition,
-            above,
-            links,
+            held,
+            all,
         }
     }
 
@@ -412,13 +437,13 @@ impl AccTables {
         let mut seen: std::collections::HashSet<u32> = Default::default();
         let mut stack: Vec<u32> = self.action_nodes[action.0 as usize]
             .iter()
-            .filter_map(|n| self.above[n.index()])
+            .filter_map(|n| self.held.above[n.index()])
             .collect();
         while let Some(l) = stack.pop() {
             if !seen.insert(l) {
                 continue;
             }
-            match &self.links[l as usize] {
+            match &self.held.links[l as usize] {
                 Link::Left {
                     node,
                     upto,
@@ -439,31 +464,38 @@ impl AccTables {
     }
 
     /// Over every path up from the action's nodes, each link visited once: the conditions some
-    /// path needs true, those some path needs false, and the number of paths (saturating).
+    /// path needs true, those some path needs false, and the number of paths (saturating);
+    /// `None` past [`MAX_LIVE_WALK`] links.
+    #[allow(clippy::type_complexity)]
     fn reach(
         &self,
         action: ActionId,
-    ) -> (
+    ) -> Option<(
         std::collections::BTreeSet<CondId>,
         std::collections::BTreeSet<CondId>,
         usize,
-    ) {
+    )> {
         let mut held: std::collections::BTreeSet<CondId> = Default::default();
         let mut failed: std::collections::BTreeSet<CondId> = Default::default();
         let mut paths: std::collections::HashMap<u32, usize> = Default::default();
         // Post-order over the links: a link's paths are known once those above it are.
         let mut stack: Vec<(u32, bool)> = self.action_nodes[action.0 as usize]
             .iter()
-            .filter_map(|n| self.above[n.index()])
+            .filter_map(|n| self.all.above[n.index()])
             .map(|l| (l, false))
             .collect();
         let count =
             |a: Above, paths: &std::collections::HashMap<u32, usize>| a.map_or(1, |l| paths[&l]);
+        let mut visits = 0usize;
         while let Some((l, done)) = stack.pop() {
             if paths.contains_key(&l) {
                 continue;
             }
-            let above: Vec<u32> = match &self.links[l as usize] {
+            visits += 1;
+            if visits > 2 * MAX_LIVE_WALK {
+                return None;
+            }
+            let above: Vec<u32> = match &self.all.links[l as usize] {
                 Link::Left { rest, .. } => rest.iter().copied().collect(),
                 Link::Union(ls) => ls.iter().flatten().copied().collect(),
             };
@@ -472,7 +504,7 @@ impl AccTables {
                 stack.extend(above.into_iter().map(|a| (a, false)));
                 continue;
             }
-            let n = match &self.links[l as usize] {
+            let n = match &self.all.links[l as usize] {
                 Link::Left {
                     node,
                     upto,
@@ -501,9 +533,9 @@ impl AccTables {
         let total = self.action_nodes[action.0 as usize]
             .iter()
             .fold(0usize, |n, a| {
-                n.saturating_add(count(self.above[a.index()], &paths))
+                n.saturating_add(count(self.all.above[a.index()], &paths))
             });
-        (held, failed, total)
+        Some((held, failed, total))
     }
 
     /// The conditions of `union` but the action's preconditions, where the tick first meets them.
@@ -530,7 +562,15 @@ impl AccTables {
         let post = &p.action(action).post;
         // Each link once: what any path needs true and false, and how many paths there are. With
         // no condition in both, and the postconditions not all needed true, every path acts.
-        let (held, failed, paths) = self.reach(action);
+        let undecided = || Live {
+            acc: self.union_of(p, action),
+            acting: 0,
+            never: Vec::new(),
+            decided: false,
+        };
+        let Some((held, failed, paths)) = self.reach(action) else {
+            return undecided();
+        };
         let posts_held = !post.is_empty() && post.iter().all(|c| held.contains(c));
         if held.is_disjoint(&failed) && !posts_held {
             return Live {
@@ -551,19 +591,14 @@ impl AccTables {
         let mut stack: Vec<(Above, usize, usize)> = self.action_nodes[action.0 as usize]
             .iter()
             .rev()
-            .map(|n| (self.above[n.index()], 0, 0))
+            .map(|n| (self.all.above[n.index()], 0, 0))
             .collect();
         while let Some((above, h, f)) = stack.pop() {
             held.truncate(h);
             failed.truncate(f);
             walked += 1;
             if walked > MAX_LIVE_WALK {
-                return Live {
-                    acc: self.union_of(p, action),
-                    acting: 0,
-                    never: Vec::new(),
-                    decided: false,
-                };
+                return undecided();
             }
             let Some(l) = above else {
                 match never_acts(&held, &failed, post, &mut marks, paths) {
@@ -576,7 +611,7 @@ impl AccTables {
                 paths += 1;
                 continue;
             };
-            match &self.links[l as usize] {
+            match &self.all.links[l as usize] {
                 Link::Left {
                     node,
                     upto,

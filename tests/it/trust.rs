@@ -716,16 +716,34 @@ fn a_halted_action_does_not_act() {
 #[test]
 fn a_resumed_training_says_what_is_left() {
     let dir = temp("resume");
-    let tree = learning(&dir, "minecraft", "safe_from_fire, safe_from_hostiles, not_hungry", "chase_cow", "2");
+    let tree = learning(
+        &dir,
+        "minecraft",
+        "safe_from_fire, safe_from_hostiles, not_hungry",
+        "chase_cow",
+        "2",
+    );
     let out = dir.join("policies");
-    let train = || btc(&["train", tree.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let train = || {
+        btc(&[
+            "train",
+            tree.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
     let (code, first, err) = train();
     assert_eq!(code, 0, "{err}");
-    assert!(first.starts_with("training 1 run (640 environment steps in all) in 1 lane"), "{first}");
+    assert!(
+        first.starts_with("training 1 run (640 environment steps in all) in 1 lane"),
+        "{first}"
+    );
     let (code, again, err) = train();
     assert_eq!(code, 0, "{err}");
     assert!(
-        again.starts_with("training 1 run (640 environment steps in all, 640 done before: 0 to go) in 1 lane"),
+        again.starts_with(
+            "training 1 run (640 environment steps in all, 640 done before: 0 to go) in 1 lane"
+        ),
         "{again}"
     );
 }

@@ -195,11 +195,13 @@ where
         // What a resumed run has done already; a checkpoint that cannot be used is the
         // training's own error to give, so it counts as nothing here.
         let done = match o.start {
-            train::Start::Resume => match train::held(out, &job_of(&pairs, &missions, r), r.timesteps) {
-                Ok(train::Held::Unfinished(done)) => done,
-                Ok(train::Held::Finished(..)) => r.timesteps,
-                _ => 0,
-            },
+            train::Start::Resume => {
+                match train::held(out, &job_of(&pairs, &missions, r), r.timesteps) {
+                    Ok(train::Held::Unfinished(done)) => done,
+                    Ok(train::Held::Finished(..)) => r.timesteps,
+                    _ => 0,
+                }
+            }
             train::Start::Fresh => 0,
         };
         infos.push(RunInfo {
@@ -208,10 +210,7 @@ where
             done,
         });
     }
-    progress.plan(
-        &infos,
-        o.jobs.max(1).min(runs.len()),
-    );
+    progress.plan(&infos, o.jobs.max(1).min(runs.len()));
     let summaries = train_in_lanes(&pairs, &missions, &runs, o, progress)?;
     let done = match o.select {
         Select::All => {
