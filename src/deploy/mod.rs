@@ -111,24 +111,41 @@ where
     let mut learned_entries = Vec::new();
     for &(a, pol) in &learned {
         let name = &p.action(a).name;
-        let training = p
+        let training: &[crate::ir::TrainingScenario] = p
             .learned(a)
             .and_then(|l| l.configs.iter().find(|x| x.name == config))
-            .and_then(|x| x.scenarios.first());
-        let (own, scenario) = match (vectors_in, training) {
-            (VectorsIn::Training, Some(n)) => {
+            .map_or(&[], |x| x.scenarios.as_slice());
+        // Each training scenario's share of the vectors (the first takes the remainder), or all
+        // from the scenario the options name.
+        let mut own = Vec::new();
+        if vectors_in == VectorsIn::Training {
+            for n in training {
                 let file = o.places.training.get(n).cloned().unwrap_or_else(|| {
                     Err(format!(
                         "the scenario {n} of `{name}`'s learn block was not found"
                     ))
                 })?;
                 let s = load_scenario::<W>(p.world, &file)?;
-                (Some(Mission::<W>::new(p, bt, s)?), json!(n))
+                own.push((Mission::<W>::new(p, bt, s)?, json!(n)));
             }
-            _ => (None, o.scenario().report_value()),
+        }
+        let scenario = match own.as_slice() {
+            [] => o.scenario().report_value(),
+            [(_, n)] => n.clone(),
+            many => Value::Array(many.iter().map(|(_, n)| n.clone()).collect()),
         };
-        let m = own.as_ref().unwrap_or(&mission);
-        let vs = record_vectors(m, &policies, a, o, vectors);
+        let mut vs = Vec::new();
+        if own.is_empty() {
+            vs = record_vectors(&mission, &policies, a, o, vectors);
+        }
+        for (k, (m, n)) in own.iter().enumerate() {
+            let share = vectors / own.len() + if k == 0 { vectors % own.len() } else { 0 };
+            let mut from = record_vectors(m, &policies, a, o, share);
+            for v in &mut from {
+                v["scenario"] = n.clone();
+            }
+            vs.extend(from);
+        }
         let (observation, command) = entries(name);
         let model = format!("models/{name}.{config}.onnx");
         let vector_file = format!("vectors/{name}.{config}.json");
@@ -299,6 +316,15 @@ struct Recording<'p> {
     kept: Vec<Value>,
     cap: usize,
     episode: usize,
+    /// The action's decisions so far in this episode, the vectors kept from it, at most how many,
+    /// and one decision in how many is kept.
+    decisions: usize,
+    in_episode: usize,
+    per_episode: usize,
+    stride: usize,
+    /// The (episode, decision) of every vector kept: a second pass over the episodes takes none
+    /// twice.
+    taken: std::collections::HashSet<(usize, usize)>,
     obs: Vec<f32>,
     /// The sensor slots' names, as the vectors key them.
     slot_keys: Vec<String>,
@@ -307,7 +333,14 @@ struct Recording<'p> {
 impl<W: World> Controller<W> for Recording<'_> {
     fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
         if let Some(pol) = self.inner.policies[action.0 as usize].filter(|_| action == self.of) {
-            if self.kept.len() < self.cap {
+            let at = (self.episode, self.decisions);
+            let take = self.decisions.is_multiple_of(self.stride)
+                && self.in_episode < self.per_episode
+                && !self.taken.contains(&at);
+            self.decisions += 1;
+            if self.kept.len() < self.cap && take {
+                self.in_episode += 1;
+                self.taken.insert(at);
                 let skill = m.skills[action.0 as usize];
                 self.obs.resize(m.world.observation_size, 0.0);
                 world.observe(skill, &mut self.obs);
@@ -354,23 +387,45 @@ fn record_vectors<W: World>(
         kept: Vec::new(),
         cap,
         episode: 0,
+        decisions: 0,
+        in_episode: 0,
+        per_episode: cap,
+        stride: 1,
+        taken: Default::default(),
         obs: Vec::new(),
         slot_keys: (conditions::slot_names(m.world).iter())
             .map(conditions::slot_key)
             .collect(),
     };
-    for i in 0..MAX_VECTOR_EPISODES {
-        if rec.kept.len() >= cap || crate::interrupt::requested() {
+    // Spread over episodes and over each one: at most `cap / 32` vectors (at least one) an
+    // episode, a decision in every `VECTOR_STRIDE`, so that no one episode or stretch of one
+    // (one facing, one approach) makes up the vectors; then, if episodes ran out first, the rest
+    // from every decision.
+    for (per_episode, stride) in [(cap.div_ceil(32), VECTOR_STRIDE), (cap, 1)] {
+        rec.per_episode = per_episode;
+        rec.stride = stride;
+        for i in 0..MAX_VECTOR_EPISODES {
+            if rec.kept.len() >= cap || crate::interrupt::requested() {
+                break;
+            }
+            rec.episode = i;
+            rec.decisions = 0;
+            rec.in_episode = 0;
+            run_episode(
+                m,
+                m.world(episode_seed(o.seed, i)),
+                &mut rec,
+                max_steps,
+                &mut (),
+            );
+        }
+        if rec.kept.len() >= cap || rec.kept.is_empty() {
             break;
         }
-        rec.episode = i;
-        run_episode(
-            m,
-            m.world(episode_seed(o.seed, i)),
-            &mut rec,
-            max_steps,
-            &mut (),
-        );
     }
+    rec.kept.truncate(cap);
     rec.kept
 }
+
+/// A test vector is taken at one decision in this many of a learned action's.
+const VECTOR_STRIDE: usize = 7;

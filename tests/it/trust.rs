@@ -747,3 +747,41 @@ fn a_resumed_training_says_what_is_left() {
         "{again}"
     );
 }
+
+/// A bundle's test vectors come from many episodes (at most N/32 from one, one decision in
+/// seven) and from every scenario the action trains in: all of `defeat_hostile`'s came from one
+/// episode, 123 of 128 facing south.
+#[test]
+fn test_vectors_spread_over_episodes_and_training_scenarios() {
+    let dir = temp("vectors");
+    for (tree, action, scenarios) in [
+        ("trees/minecraft.bts", "defeat_hostile", 1),
+        ("trees/warehouse.bts", "drive_to_zone", 2),
+    ] {
+        let b = dir.join(action);
+        let (code, _, err) = btc(&[
+            "export",
+            tree,
+            "--bundle",
+            b.to_str().unwrap(),
+            "--config",
+            "nr_ee",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(b.join(format!("vectors/{action}.nr_ee.json"))).unwrap(),
+        )
+        .unwrap();
+        let vs = v["vectors"].as_array().unwrap();
+        assert_eq!(vs.len(), 128);
+        let mut per: std::collections::BTreeMap<String, usize> = Default::default();
+        for x in vs {
+            *per.entry(format!("{}/{}", x["scenario"], x["episode"]))
+                .or_default() += 1;
+        }
+        assert!(per.len() >= 32 && per.values().all(|&n| n <= 4), "{per:?}");
+        let from: std::collections::BTreeSet<String> =
+            vs.iter().map(|x| x["scenario"].to_string()).collect();
+        assert_eq!(from.len(), scenarios, "{from:?}");
+    }
+}
