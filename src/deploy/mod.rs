@@ -215,7 +215,7 @@ where
     if let Some(spec) = spec {
         files.push(("observation.json".into(), spec.as_bytes().to_vec()));
     }
-    let (evaluation, warnings) = evaluations::<W>(c, o, config, !learned.is_empty())?;
+    let (evaluation, warnings) = evaluations::<W>(c, o, config, &learned)?;
     files.sort_by(|x, y| x.0.cmp(&y.0));
     let listed: Vec<Value> = files
         .iter()
@@ -249,7 +249,7 @@ fn evaluations<W: World>(
     c: &Compiled,
     o: &EvalOptions,
     config: &str,
-    learned: bool,
+    learned: &[(ActionId, &Policy)],
 ) -> Result<(Value, Vec<String>), String>
 where
     W::Scenario: Sync,
@@ -269,7 +269,7 @@ where
         "episodes": EVALUATION_EPISODES,
         "seed": o.seed,
     });
-    if !learned {
+    if learned.is_empty() {
         let mut v = head;
         v["scripted"] = serde_json::to_value(run(Pick::Sample)?).map_err(|e| e.to_string())?;
         return Ok((v, Vec::new()));

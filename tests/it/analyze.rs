@@ -213,9 +213,14 @@ fn the_minecraft_analysis_names_the_paper_s_actions_and_their_acc() {
     );
     assert_eq!(v.repair[0].action.as_deref(), Some("defeat_hostile"));
     assert_eq!(c.learn[0].action, "chase_cow");
-    // The learn block proposed is the tree's own for the action: scenario 2 and the paper's four
-    // configurations with the tree's m_acc and end_on_acc.
-    let proposed = compile_with_learn_block(&c.learn[0].learn);
+    // The tree learns it already: no block is proposed (pasted, it would be E0030).
+    assert!(c.learn[0].learned && c.learn[0].learn.is_empty());
+    // Of the same table without a learn block, the block proposed is the tree's own for the
+    // action: scenario 2 and the paper's four configurations with the tree's m_acc and end_on_acc.
+    let plain = analyse(&worlds, &goals_only(), ScenarioRef::Numbered(2), 100);
+    let top = &plain.configs[0].learn[0];
+    assert_eq!((top.action.as_str(), top.learned), ("chase_cow", false));
+    let proposed = compile_with_learn_block(&top.learn);
     let (mine, theirs) = (
         learned(&proposed, "chase_cow"),
         learned(&tree.program, "chase_cow"),
@@ -249,6 +254,26 @@ fn learned(p: &btc::ir::Program, action: &str) -> Vec<(String, Vec<TrainingScena
 
 /// The minecraft table and goals without a learn block, then `block`, compiled as `btc check`
 /// compiles it.
+/// The minecraft table and goals, learning nothing.
+fn goals_only() -> Compiled {
+    let dir = std::env::temp_dir().join(format!("btc-analyze-plain-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let actions = std::fs::canonicalize("actions/minecraft.bts").unwrap();
+    let file = dir.join("plain.bts");
+    std::fs::write(
+        &file,
+        format!(
+            "world minecraft\nuse \"{}\"\ngoal safe_from_fire, safe_from_hostiles, not_hungry\n",
+            actions.display()
+        ),
+    )
+    .unwrap();
+    btc::compile_file(&file)
+        .unwrap()
+        .into_compiled(&file)
+        .unwrap()
+}
+
 fn compile_with_learn_block(block: &str) -> btc::ir::Program {
     let dir = std::env::temp_dir().join(format!("btc-analyze-paste-{}", std::process::id()));
     std::fs::create_dir_all(dir.join("trees")).unwrap();
@@ -318,9 +343,26 @@ fn a_fire_between_the_agent_and_the_cow_is_the_paper_s_chase_and_escape_loop() {
     assert_eq!((l.episodes, l.ended.step_limit), (20, 20));
     assert!(l.most_cycles >= 100, "{l:?}");
     assert_eq!(c.learn[0].action, "chase_cow");
-    // A file scenario cannot be named in a learn block: the block says so and names none.
-    assert!(c.learn[0].learn.contains("action chase_cow {}"));
-    compile_with_learn_block(&c.learn[0].learn);
+    // Of the table learning nothing, the block proposed names the file scenario by its full path
+    // (a learn block names files relative to the tree's folder), and pastes as it is.
+    let plain = analyse(
+        &Worlds::embedded(),
+        &goals_only(),
+        ScenarioRef::File("tests/data/scenarios/fire-between.ron".into()),
+        20,
+    );
+    let top = &plain.configs[0].learn[0];
+    assert_eq!(top.action, "chase_cow");
+    let path = std::fs::canonicalize("tests/data/scenarios/fire-between.ron").unwrap();
+    assert!(
+        top.learn.contains(&format!(
+            "action chase_cow {{ scenario = {:?} }}",
+            path.display().to_string()
+        )),
+        "{}",
+        top.learn
+    );
+    compile_with_learn_block(&top.learn);
 }
 
 #[test]
