@@ -383,7 +383,9 @@ pub(crate) fn run(train: Train) -> ExitCode {
         }
         Color::Auto => Paint::Plain,
     };
-    let result = match cli.command {
+    // A world written in Python that raised, or whose worker died, unwinds (the world's methods
+    // cannot fail): its message ends the command as any error does.
+    let command = std::panic::AssertUnwindSafe(|| match cli.command {
         Command::Compile(args) => compile(args, color),
         Command::Check { file } => check(&file, color),
         Command::Run(args) => {
@@ -401,6 +403,13 @@ pub(crate) fn run(train: Train) -> ExitCode {
             export_bundle(args, color)
         }
         Command::Import(args) => import(args, color),
+    });
+    let result = match std::panic::catch_unwind(command) {
+        Ok(result) => result,
+        Err(payload) => match payload.downcast::<btc::world::hosted::WorldFailed>() {
+            Ok(failed) => Err(Stop::Error(failed.0)),
+            Err(other) => std::panic::resume_unwind(other),
+        },
     };
     match result {
         Ok(code) => code,

@@ -6,7 +6,7 @@
 //! linker leaves it out; a world is written once and listed once.
 
 use crate::ir::Program;
-use crate::world::{minecraft, warehouse, Vocabulary, World};
+use crate::world::{hosted, minecraft, warehouse, Vocabulary, World};
 use std::marker::PhantomData;
 use std::sync::Arc;
 
@@ -23,11 +23,21 @@ pub trait Register {
     fn register<W: World>(&mut self, world: &'static Vocabulary) -> Result<&mut Self, String>;
 }
 
-/// The worlds btc embeds, `minecraft` and `warehouse`, added to `r`.
+/// The worlds btc embeds, `minecraft` and `warehouse`, added to `r`, then the world files this
+/// process has read (`world NAME in "FILE.py"`, see [`hosted`]), which were checked as they were.
 pub fn embedded<R: Register>(r: &mut R) {
     r.register::<minecraft::Minecraft>(&minecraft::VOCABULARY)
         .and_then(|r| r.register::<warehouse::Warehouse>(&warehouse::VOCABULARY))
         .expect("the embedded worlds register");
+    for v in hosted::all() {
+        r.register::<hosted::HostedWorld>(v)
+            .expect("a world file's world registers: it was checked when it was read");
+    }
+}
+
+/// Whether `v` is the vocabulary of a world btc embeds.
+pub fn is_embedded(v: &Vocabulary) -> bool {
+    std::ptr::eq(v, &minecraft::VOCABULARY) || std::ptr::eq(v, &warehouse::VOCABULARY)
 }
 
 /// Objects of type `D`, one per registered world, found by the world's name.

@@ -110,7 +110,18 @@ pub fn compile_bytes(path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
 /// As [`compile_bytes`], for the worlds registered in `worlds`.
 pub fn compile_bytes_in(worlds: &Worlds, path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
     let (loaded, mut diags) = load::load_bytes(path, name, bytes);
-    let program = check::check(&loaded, &worlds.vocabularies(), &mut diags);
+    let mut vocabularies = worlds.vocabularies();
+    let program = match world::hosted::declared(&loaded, &vocabularies, &mut diags) {
+        // The world's file could not be read: what the checker would say of names in a world it
+        // does not know is no news.
+        Err(()) => None,
+        Ok(file) => {
+            if let Some(v) = file.filter(|v| !vocabularies.iter().any(|w| std::ptr::eq(*w, *v))) {
+                vocabularies.push(v);
+            }
+            check::check(&loaded, &vocabularies, &mut diags)
+        }
+    };
     if let Some(p) = &program {
         project::check_learn_scenarios(path, &loaded, p.world, &mut diags);
     }

@@ -8,17 +8,26 @@ train their learned leaves with any Gymnasium learner, and write worlds in Pytho
 
 `gymnasium.make("btc/LearnedAction-v0", tree=..., action=..., config=...)` makes `btc.Env`s too.
 
-Training through btc's own PPO is the `btc train` command of the binary (built with libtorch);
-this package links no libtorch, so from Python the learner is yours (Stable-Baselines3, ...).
+`btc.train(tree, ...)` trains the learned leaves with btc's own PPO by running the `btc train`
+command (this package links no libtorch); the environments serve any Gymnasium learner too.
 """
 
 from .compiler import CompileError, Diagnostic, Program, compile
 from .envs import Env, VecEnv, make_env, make_vec_env
 from .policy import Policy
 from .running import analyze, analyze_html, run, run_over_runs
+from .training import TrainError, Trained, train
 from .world import Outcome, Reward, ScenarioError, Sensor, Skill, Vocabulary, World, register_world, worlds
 
+import sys as _sys
+
 import gymnasium as _gym
+
+from . import _native
+
+# A tree whose world is read from a file (`world NAME in "FILE.py"`) steps it in processes of this
+# Python, which has this package.
+_native.run_workers_in(_sys.executable)
 
 # `gymnasium.make("btc/LearnedAction-v0", tree=..., action=..., config=...)` and `gymnasium.make_vec`
 # (with `vectorization_mode="vector_entry_point"`) build the same environments.
@@ -35,6 +44,8 @@ __all__ = [
     "ScenarioError",
     "Sensor",
     "Skill",
+    "TrainError",
+    "Trained",
     "VecEnv",
     "Vocabulary",
     "World",
@@ -46,5 +57,6 @@ __all__ = [
     "register_world",
     "run",
     "run_over_runs",
+    "train",
     "worlds",
 ]

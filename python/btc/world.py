@@ -165,11 +165,15 @@ def register_world(cls: type) -> type:
         raise TypeError(f"{cls.__name__}.vocabulary must be a btc.Vocabulary")
     _native.register_world(cls)
     _modules[cls.vocabulary.name] = cls.__module__
+    _classes[cls.vocabulary.name] = cls
     return cls
 
 
 # The module each Python world was registered from, for pickled programs to import first.
 _modules: Dict[str, str] = {}
+
+# The class registered under each world's name.
+_classes: Dict[str, type] = {}
 
 
 def _module_of(world: str) -> Optional[str]:

@@ -48,7 +48,10 @@ fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> PyResult<T> {
         Ok(Err(msg)) => Err(PyValueError::new_err(msg)),
         Err(payload) => match payload.downcast::<Raised>() {
             Ok(r) => Err(r.0),
-            Err(other) => std::panic::resume_unwind(other),
+            Err(other) => match other.downcast::<btc::world::hosted::WorldFailed>() {
+                Ok(failed) => Err(PyRuntimeError::new_err(failed.0)),
+                Err(other) => std::panic::resume_unwind(other),
+            },
         },
     }
 }
@@ -243,6 +246,9 @@ fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String,
         serde_json::to_string(&diags).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let digest = sources_digest(&c.sources);
     let errors = c.errors();
+    if let Some((p, _)) = &c.output {
+        register_hosted(p.world)?;
+    }
     let tree = match c.output {
         Some((program, bt)) if !c.has_errors() => Some(Py::new(
             py,
@@ -254,6 +260,25 @@ fn compile(py: Python<'_>, path: PathBuf) -> PyResult<(Option<Py<Tree>>, String,
         _ => None,
     };
     Ok((tree, rendered, diags, errors))
+}
+
+/// The Python whose processes step worlds read from files (`sys.executable`: this package is
+/// installed in it), unless `$BTC_PYTHON` names another.
+#[pyfunction]
+fn run_workers_in(python: PathBuf) {
+    btc::world::hosted::run_workers_in(python.into_os_string());
+}
+
+/// A world the compilation read from its file (`world NAME in "FILE.py"`, stepped in worker
+/// processes) joins this process's registry, where it was not yet.
+fn register_hosted(v: &'static btc::world::Vocabulary) -> PyResult<()> {
+    if btc::world::hosted::host_of(v).is_none() || worlds().get(v.name).is_some() {
+        return Ok(());
+    }
+    let mut w = WORLDS.write().unwrap_or_else(|e| e.into_inner());
+    w.register::<btc::world::hosted::HostedWorld>(v)
+        .map(|_| ())
+        .map_err(PyValueError::new_err)
 }
 
 /// A Python callable as a policy: `f(obs) -> int`, `obs` a list of floats.
@@ -805,6 +830,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(session, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::register_world, m)?)?;
+    m.add_function(wrap_pyfunction!(run_workers_in, m)?)?;
     m.add_function(wrap_pyfunction!(pyworld::world_names, m)?)?;
     Ok(())
 }

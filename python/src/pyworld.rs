@@ -4,10 +4,11 @@
 //! address) finds the class again.
 
 use crate::{raise, WORLDS};
-use btc::world::{
-    Act, Nouns, OutcomeSpec, Param, RewardSpec, Scenario, ScenarioError, SensorSpec, Shape,
-    ShapeKind, Sign, SkillRef, SkillSpec, Ty, Vocabulary, World,
+use btc::world::described::{
+    drawn_shapes, refusal, slot_names, Description, DictScenario, OutcomeDescription,
+    RewardDescription, SensorDescription, SkillDescription,
 };
+use btc::world::{Act, Param, ScenarioError, Shape, SkillRef, Vocabulary, World};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::{Arc, RwLock};
@@ -38,121 +39,76 @@ pub fn is_python(v: &Vocabulary) -> bool {
     registration(v).is_some()
 }
 
-fn leak(s: String) -> &'static str {
-    Box::leak(s.into_boxed_str())
-}
-
-fn leak_all<T>(v: Vec<T>) -> &'static [T] {
-    Box::leak(v.into_boxed_slice())
-}
-
-/// The vocabulary a class declares (`btc.Vocabulary`), as read: what only Python can get wrong
-/// (a type or sign spelt otherwise, a noun list that is not there) is refused here; the rest is
-/// the registry's check ([`Vocabulary::problems`]).
+/// The vocabulary a class declares (`btc.Vocabulary`), read into its description: what only
+/// Python can get wrong (an attribute of another type) raises here; the rest is the
+/// description's check ([`Description::into_vocabulary`]) and the registry's
+/// ([`Vocabulary::problems`]).
 fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
     let text =
         |o: &Bound<'_, PyAny>, attr: &str| -> PyResult<String> { o.getattr(attr)?.extract() };
-    let name = text(v, "name")?;
-    let nouns_py: Vec<(String, Vec<String>)> = v
+    let each =
+        |attr: &str| -> PyResult<Vec<Bound<'_, PyAny>>> { v.getattr(attr)?.try_iter()?.collect() };
+    let nouns: Vec<(String, Vec<String>)> = v
         .getattr("nouns")?
         .call_method0("items")?
         .try_iter()?
         .map(|kv| kv.and_then(|kv| kv.extract()))
         .collect::<PyResult<_>>()?;
-    let bad = |m: String| PyValueError::new_err(format!("world `{name}`: {m}"));
-    let param = |p: Option<String>| -> Result<Param, String> {
-        match p {
-            None => Ok(Param::None),
-            Some(kind) => nouns_py
-                .iter()
-                .position(|(k, _)| *k == kind)
-                .map(Param::Noun)
-                .ok_or_else(|| format!("no noun list `{kind}` in `nouns`")),
-        }
-    };
-    let mut sensors = Vec::new();
-    for s in v.getattr("sensors")?.try_iter()? {
-        let s = s?;
-        let sname = text(&s, "name")?;
-        let ty = match text(&s, "type")?.as_str() {
-            "num" => Ty::Num,
-            "bool" => Ty::Bool,
-            t => {
-                return Err(bad(format!(
-                    "sensor `{sname}` has type `{t}`: use \"num\" or \"bool\""
-                )))
-            }
-        };
-        sensors.push(SensorSpec {
-            name: leak(sname),
-            param: param(s.getattr("param")?.extract()?).map_err(bad)?,
-            ty,
-            doc: leak(text(&s, "doc")?),
-        });
-    }
-    let mut skills = Vec::new();
-    for s in v.getattr("skills")?.try_iter()? {
-        let s = s?;
-        let sname = text(&s, "name")?;
-        skills.push(SkillSpec {
-            name: leak(sname),
-            param: param(s.getattr("param")?.extract()?).map_err(bad)?,
-            doc: leak(text(&s, "doc")?),
-        });
-    }
-    let primitives: Vec<String> = v.getattr("primitive_actions")?.extract()?;
-    let observation: Vec<String> = v.getattr("observation")?.extract()?;
-    let mut outcomes = Vec::new();
-    for o in v.getattr("outcomes")?.try_iter()? {
-        let o = o?;
-        let oname = text(&o, "name")?;
-        outcomes.push(OutcomeSpec {
-            name: leak(oname),
-            doc: leak(text(&o, "doc")?),
-        });
-    }
-    let mut rewards = Vec::new();
-    for r in v.getattr("rewards")?.try_iter()? {
-        let r = r?;
-        let setting = text(&r, "setting")?;
-        let sign = match text(&r, "sign")?.as_str() {
-            "nonnegative" => Sign::NonNegative,
-            "nonpositive" => Sign::NonPositive,
-            s => {
-                return Err(bad(format!(
-                    "reward `{setting}` has sign `{s}`: use \"nonnegative\" or \"nonpositive\""
-                )))
-            }
-        };
-        rewards.push(RewardSpec {
-            setting: leak(setting),
-            doc: leak(text(&r, "doc")?),
-            sign,
-            why: leak(text(&r, "why")?),
-        });
-    }
-    let version = text(v, "version")?;
-    let nouns = nouns_py
-        .into_iter()
-        .map(|(kind, names)| Nouns {
-            kind: leak(kind),
-            names: leak_all(names.into_iter().map(leak).collect()),
+    let sensors = each("sensors")?
+        .iter()
+        .map(|s| {
+            Ok(SensorDescription {
+                name: text(s, "name")?,
+                ty: text(s, "type")?,
+                param: s.getattr("param")?.extract()?,
+                doc: text(s, "doc")?,
+            })
         })
-        .collect();
-    Ok(Vocabulary {
-        name: leak(name.clone()),
-        sensors: leak_all(sensors),
-        skills: leak_all(skills),
-        nouns: leak_all(nouns),
-        primitive_actions: leak_all(primitives.into_iter().map(leak).collect()),
-        observation_size: observation.len(),
-        observation: leak_all(observation.into_iter().map(leak).collect()),
-        outcomes: leak_all(outcomes),
-        outcome_heading: leak(text(v, "outcome_heading")?),
-        rewards: leak_all(rewards),
-        version: leak(version),
-        scenarios: &[],
-    })
+        .collect::<PyResult<_>>()?;
+    let skills = each("skills")?
+        .iter()
+        .map(|s| {
+            Ok(SkillDescription {
+                name: text(s, "name")?,
+                param: s.getattr("param")?.extract()?,
+                doc: text(s, "doc")?,
+            })
+        })
+        .collect::<PyResult<_>>()?;
+    let outcomes = each("outcomes")?
+        .iter()
+        .map(|o| {
+            Ok(OutcomeDescription {
+                name: text(o, "name")?,
+                doc: text(o, "doc")?,
+            })
+        })
+        .collect::<PyResult<_>>()?;
+    let rewards = each("rewards")?
+        .iter()
+        .map(|r| {
+            Ok(RewardDescription {
+                setting: text(r, "setting")?,
+                sign: text(r, "sign")?,
+                doc: text(r, "doc")?,
+                why: text(r, "why")?,
+            })
+        })
+        .collect::<PyResult<_>>()?;
+    Description {
+        name: text(v, "name")?,
+        version: text(v, "version")?,
+        sensors,
+        skills,
+        primitive_actions: v.getattr("primitive_actions")?.extract()?,
+        observation: v.getattr("observation")?.extract()?,
+        nouns,
+        outcomes,
+        outcome_heading: text(v, "outcome_heading")?,
+        rewards,
+    }
+    .into_vocabulary()
+    .map_err(PyValueError::new_err)
 }
 
 /// `btc.register_world(cls)`: makes `world NAME` in `.bts` files name the class.
@@ -161,9 +117,16 @@ pub fn register_world(class: Bound<'_, PyAny>) -> PyResult<()> {
     let declared = class.getattr("vocabulary")?;
     let name: String = declared.getattr("name")?.extract()?;
     let mut w = WORLDS.write().unwrap_or_else(|e| e.into_inner());
-    if w.get(&name).is_some() {
+    if let Some(d) = w.get(&name) {
+        let from = match btc::world::hosted::host_of(d.vocabulary()) {
+            Some(h) => format!(
+                ", read from `{}` by a tree that names that file; import the world's module before compiling such a tree to run it in this process",
+                h.file.display()
+            ),
+            None => String::new(),
+        };
         return Err(PyValueError::new_err(format!(
-            "a world named `{name}` is registered already (a process registers a world once)"
+            "a world named `{name}` is registered already (a process registers a world once){from}"
         )));
     }
     // The vocabulary's strings are leaked as they are read (a vocabulary lives as long as the
@@ -183,94 +146,6 @@ pub fn register_world(class: Bound<'_, PyAny>) -> PyResult<()> {
 #[pyfunction]
 pub fn world_names() -> Vec<&'static str> {
     crate::worlds().names()
-}
-
-/// A Python world's scenario: a RON struct with at least `name` and `max_steps`, handed to the
-/// class as a dict (`description` and the rest as written), and checked by the class's
-/// `check_scenario` when it has one.
-#[derive(Clone, Debug)]
-pub struct PyScenario {
-    name: String,
-    max_steps: u32,
-    /// The whole scenario as JSON, for the class.
-    json: String,
-    /// The JSON without `name` and `description`: what a policy trained in it depends on.
-    contents: String,
-}
-
-impl Scenario for PyScenario {
-    fn from_ron(text: &str) -> Result<PyScenario, ScenarioError> {
-        use btc::world::{Key, Where};
-        let value: ron::Value = btc::world::parse_ron(text)?;
-        const SHAPE: &str =
-            "a Python world's scenario is a RON struct, `(name: \"...\", max_steps: N, ...)`";
-        let error = |code, at: Where, message: String| ScenarioError {
-            code,
-            message,
-            at,
-            hint: SHAPE.into(),
-        };
-        let top = |m: &str| error("S0001", Where::LineCol(1, 1), m.to_string());
-        let json = serde_json::to_value(&value).map_err(|e| top(&e.to_string()))?;
-        let serde_json::Value::Object(mut map) = json else {
-            return Err(top("the scenario is not a struct"));
-        };
-        let field = |name: &'static str| Where::Path(vec![Key::Field(name)]);
-        let name = match map.get("name") {
-            Some(serde_json::Value::String(s)) => s.clone(),
-            Some(_) => {
-                return Err(error(
-                    "S0010",
-                    field("name"),
-                    "`name` must be a string".into(),
-                ))
-            }
-            None => {
-                return Err(error(
-                    "S0003",
-                    Where::LineCol(1, 1),
-                    "missing field `name`".into(),
-                ))
-            }
-        };
-        let max_steps = match map.get("max_steps") {
-            Some(v) => match v.as_u64() {
-                Some(n) => u32::try_from(n).unwrap_or(u32::MAX),
-                None => {
-                    return Err(error(
-                        "S0010",
-                        field("max_steps"),
-                        format!("`max_steps` must be a whole number, got {v}"),
-                    ))
-                }
-            },
-            None => {
-                return Err(error(
-                    "S0003",
-                    Where::LineCol(1, 1),
-                    "missing field `max_steps`".into(),
-                ))
-            }
-        };
-        let whole = serde_json::Value::Object(map.clone()).to_string();
-        map.remove("name");
-        map.remove("description");
-        Ok(PyScenario {
-            name,
-            max_steps,
-            json: whole,
-            contents: serde_json::Value::Object(map).to_string(),
-        })
-    }
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn max_steps(&self) -> u32 {
-        self.max_steps
-    }
-    fn contents(&self) -> String {
-        self.contents.clone()
-    }
 }
 
 /// The class's own check of a scenario (`check_scenario(dict)`, if it has one): what it raises
@@ -305,36 +180,14 @@ fn check_scenario(r: &Registered, text: &str, json: &str) -> Result<(), Scenario
         hint: "a world's `check_scenario` raises an exception for a scenario it refuses".into(),
     })?
     .map_or(Ok(()), |(field, message, kind)| {
-        let name = r.vocab.name;
-        Err(ScenarioError {
-            code: "S0010",
+        Err(refusal(
+            r.vocab.name,
+            text,
+            field.as_deref(),
             message,
-            at: field
-                .and_then(|f| field_position(text, &f))
-                .map_or(Where::LineCol(1, 1), |(line, col)| {
-                    Where::LineCol(line, col)
-                }),
-            hint: format!("refused by world `{name}`'s `check_scenario` ({kind})"),
-        })
+            &kind,
+        ))
     })
-}
-
-/// Where `field: ...` is first written in RON text (1-based line and column), outside comments.
-fn field_position(text: &str, field: &str) -> Option<(usize, usize)> {
-    for (n, line) in text.lines().enumerate() {
-        let code = line.split("//").next().unwrap_or("");
-        let mut from = 0;
-        while let Some(i) = code[from..].find(field).map(|i| i + from) {
-            let before = code[..i].chars().next_back();
-            let after = code[i + field.len()..].trim_start();
-            let starts = before.is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
-            if starts && after.starts_with(':') {
-                return Some((n + 1, code[..i].chars().count() + 1));
-            }
-            from = i + field.len();
-        }
-    }
-    None
 }
 
 /// What a Python world's `act` returns and `step` takes: the world's own integer code (a
@@ -373,26 +226,6 @@ pub struct PyLayout {
     reg: &'static Registered,
 }
 
-/// A shape as a Python world's `backdrop()` and `shapes()` give it.
-#[derive(serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct DrawnShape {
-    kind: ShapeKind,
-    x: f64,
-    y: f64,
-    #[serde(default = "one")]
-    w: f64,
-    #[serde(default = "one")]
-    h: f64,
-    fill: String,
-    #[serde(default)]
-    label: Option<String>,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
 impl PyWorld {
     /// The shapes `method` (`backdrop` or `shapes`) returns: a list of dicts, each a shape.
     fn drawn(&self, py: Python<'_>, method: &str, out: &mut Vec<Shape>) -> PyResult<()> {
@@ -400,30 +233,7 @@ impl PyWorld {
             .import("json")?
             .call_method1("dumps", (self.obj.call_method0(py, method)?,))?
             .extract()?;
-        let shapes: Vec<DrawnShape> = serde_json::from_str(&text).map_err(|e| {
-            PyValueError::new_err(format!(
-                "world `{}`: `{method}()` must return a list of shapes, each {{\"kind\": \"rect\" or \"circle\", \"x\", \"y\", \"w\", \"h\", \"fill\", \"label\"}}: {e}",
-                self.reg.vocab.name
-            ))
-        })?;
-        for s in shapes {
-            if ![s.x, s.y, s.w, s.h].iter().all(|v| v.is_finite()) {
-                return Err(PyValueError::new_err(format!(
-                    "world `{}`: `{method}()` gave a shape at a place that is not a finite number",
-                    self.reg.vocab.name
-                )));
-            }
-            out.push(Shape {
-                kind: s.kind,
-                x: s.x,
-                y: s.y,
-                w: s.w,
-                h: s.h,
-                fill: s.fill.into(),
-                label: s.label.map(Into::into),
-            });
-        }
-        Ok(())
+        drawn_shapes(self.reg.vocab.name, method, &text, out).map_err(PyValueError::new_err)
     }
 
     /// Reads the sensors, the outcome and the reward terms after a reset or a step.
@@ -496,46 +306,31 @@ impl PyWorld {
     }
 }
 
-/// The sensor slots' names in order (`at(door)` for a parameterised sensor).
-pub fn slot_names(v: &Vocabulary) -> Vec<String> {
-    v.sensors
-        .iter()
-        .flat_map(|s| match s.param {
-            Param::None => vec![s.name.to_string()],
-            p => v
-                .params(p)
-                .iter()
-                .map(|n| format!("{}({n})", s.name))
-                .collect(),
-        })
-        .collect()
-}
-
 impl World for PyWorld {
-    type Scenario = PyScenario;
+    type Scenario = DictScenario;
     type Layout = PyLayout;
     type Control = PyControl;
     type Skill = SkillRef;
     type Trace = serde_json::Value;
 
-    fn layout(world: &'static Vocabulary, scenario: &PyScenario) -> PyLayout {
+    fn layout(world: &'static Vocabulary, scenario: &DictScenario) -> PyLayout {
         let reg = registered(world);
         with_gil(|py| {
             let scenario = py
                 .import("json")?
-                .call_method1("loads", (scenario.json.as_str(),))?
+                .call_method1("loads", (scenario.json(),))?
                 .unbind();
             Ok(PyLayout { scenario, reg })
         })
     }
     fn check_scenario(
         world: &'static Vocabulary,
-        scenario: &PyScenario,
+        scenario: &DictScenario,
         text: &str,
     ) -> Result<(), ScenarioError> {
-        check_scenario(registered(world), text, &scenario.json)
+        check_scenario(registered(world), text, scenario.json())
     }
-    fn reset(_: &PyScenario, layout: &Arc<PyLayout>, seed: u64) -> Self {
+    fn reset(_: &DictScenario, layout: &Arc<PyLayout>, seed: u64) -> Self {
         let reg = layout.reg;
         with_gil(|py| {
             let obj = reg.class.call1(py, (layout.scenario.clone_ref(py), seed))?;

@@ -74,7 +74,7 @@ fn world_of(
             .items
             .iter()
             .filter_map(|i| match i {
-                Item::World(w) => Some(w),
+                Item::World(w) => Some(&w.name),
                 _ => None,
             })
             .collect();
@@ -134,7 +134,7 @@ fn world_of(
     let mut ok = true;
     for (id, ast) in &loaded.files {
         for item in &ast.items {
-            if let Item::World(w) = item {
+            if let Item::World(ast::WorldDecl { name: w, .. }) = item {
                 if *id != loaded.root && w.name != root.name {
                     ok = false;
                     diags.push(

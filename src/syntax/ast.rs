@@ -26,13 +26,22 @@ pub enum SourceFormat {
 #[derive(Debug)]
 /// The large declarations are boxed: a file may hold millions of small items.
 pub enum Item {
-    World(Ident),
+    World(WorldDecl),
     Use { path: String, span: Span },
     Condition(Box<ConditionDecl>),
     Action(Box<ActionDecl>),
     Goal(Vec<Ident>),
     Learn(Box<LearnDecl>),
     Tree(Box<TreeDecl>),
+}
+
+/// `world NAME`, or `world NAME in "FILE"`.
+#[derive(Debug)]
+pub struct WorldDecl {
+    pub name: Ident,
+    /// The file a world written in Python is read from, as written (relative to this file's
+    /// folder), and where it is written.
+    pub file: Option<(String, Span)>,
 }
 
 /// `tree NAME { NODE }`.

@@ -377,7 +377,15 @@ impl Cx {
     fn item(&self, pair: Pair<Rule>) -> Item {
         let span = self.span(&pair);
         match pair.as_rule() {
-            Rule::world_decl => Item::World(self.ident(pair.into_inner().next().unwrap())),
+            Rule::world_decl => {
+                let mut it = pair.into_inner();
+                let name = self.ident(it.next().unwrap());
+                let file = it.next().map(|s| {
+                    let raw = s.as_str();
+                    (raw[1..raw.len() - 1].to_string(), self.span(&s))
+                });
+                Item::World(WorldDecl { name, file })
+            }
             Rule::use_decl => {
                 let s = pair.into_inner().next().unwrap();
                 let raw = s.as_str();

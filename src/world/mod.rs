@@ -4,7 +4,9 @@
 //! evaluation and the learner are generic over [`World`]; nothing here knows the `.bts` syntax.
 //! The registry module picks a world by name.
 
+pub mod described;
 pub mod grid;
+pub mod hosted;
 pub mod minecraft;
 mod training_scenario;
 pub mod vocab;
