@@ -446,7 +446,11 @@ pub(crate) fn compiled(file: &Path, color: Paint) -> Result<Option<Compiled>, St
         ));
         return Ok(None);
     }
-    let sources = c.sources.iter().map(|(_, f)| f.path.clone()).collect();
+    let mut sources: Vec<PathBuf> = c.sources.iter().map(|(_, f)| f.path.clone()).collect();
+    // A world read from its file is read too: no output may be written over it.
+    if let Some(h) = (c.output.as_ref()).and_then(|(p, _)| btc::world::hosted::host_of(p.world)) {
+        sources.push(h.file.clone());
+    }
     Ok(c.output.map(|(program, bt)| Compiled {
         tree: btc::Compiled {
             path: file.to_path_buf(),

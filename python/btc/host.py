@@ -14,6 +14,7 @@ import importlib.util
 import json
 import math
 import os
+import signal
 import sys
 import traceback
 from pathlib import Path
@@ -182,6 +183,8 @@ def main(argv: List[str]) -> int:
         print("usage: python -m btc.host FILE NAME", file=sys.stderr)
         return 2
     file, name = argv
+    # btc stops its workers by closing their input: a Ctrl-C at the terminal is btc's to handle.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     # The protocol keeps the process's stdout; everything else printed goes to stderr.
     out = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)

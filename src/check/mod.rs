@@ -124,7 +124,7 @@ fn world_of(
         d = match did_you_mean(&root.name, names.iter().copied()) {
             Some(m) => d.hint(format!("did you mean `{m}`?")),
             None => d.hint(format!(
-                "the registered worlds are: {}; a world written in Python is registered by importing its module (which calls `btc.register_world`) before compiling (python/README.md), one in Rust as docs/your-own-world.md says",
+                "the registered worlds are: {}; a world written in Python is read from its file (`world NAME in \"FILE.py\"`), or registered by importing its module (which calls `btc.register_world`) before compiling (docs/python.md), one in Rust as docs/your-own-world.md says",
                 names.join(", ")
             )),
         };
