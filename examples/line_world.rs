@@ -53,6 +53,7 @@ static VOCABULARY: Vocabulary = Vocabulary {
     outcome_heading: "failed",
     rewards: &[],
     version: "line-1",
+    figures: &[],
     scenarios: &[],
 };
 

@@ -17,7 +17,7 @@ from .envs import Env, VecEnv, make_env, make_vec_env
 from .policy import Policy
 from .running import analyze, analyze_html, run, run_over_runs
 from .training import TrainError, Trained, train
-from .world import Outcome, Reward, ScenarioError, Sensor, Skill, Vocabulary, World, register_world, worlds
+from .world import Figure, Outcome, Reward, ScenarioError, Sensor, Skill, Vocabulary, World, register_world, worlds
 
 import sys as _sys
 
@@ -37,6 +37,7 @@ __all__ = [
     "CompileError",
     "Diagnostic",
     "Env",
+    "Figure",
     "Outcome",
     "Policy",
     "Program",

@@ -56,7 +56,7 @@ def describe(cls: type) -> Dict[str, Any]:
     v = cls.vocabulary
     d = dataclasses.asdict(v)
     d["nouns"] = [[k, list(ns)] for k, ns in v.nouns.items()]
-    for key in ("sensors", "skills", "primitive_actions", "observation", "outcomes", "rewards"):
+    for key in ("sensors", "skills", "primitive_actions", "observation", "outcomes", "rewards", "figures"):
         d[key] = list(d[key])
     return d
 
@@ -154,6 +154,12 @@ class Session:
                         f"world `{self.v.name}`: `observe()` returned {_py(x)} at index {i} of the observation at tick {self.tick}; observations must be finite numbers"
                     )
             return out
+        if op == "figures":
+            names = [f.name for f in self.v.figures]
+            figures = list(w.figures()) if names else []
+            if len(figures) != len(names):
+                raise Refused(f"world `{self.v.name}`: `figures()` returned {len(figures)} values for {len(names)} figures")
+            return _finite(figures, "figures", names, self.v.name, self.tick)
         if op == "trace":
             t = w.trace()
             if not isinstance(t, dict):

@@ -49,6 +49,17 @@ class Reward:
 
 
 @dataclass(frozen=True)
+class Figure:
+    """A figure the world reports at each episode's end (`World.figures()`), which `btc run`
+    summarises per configuration: `kind` "share" (the episode had it, a value other than 0: the
+    percentage of episodes, as Crafter's achievements) or "mean" (a number: its mean)."""
+
+    name: str
+    kind: str = "mean"
+    doc: str = ""
+
+
+@dataclass(frozen=True)
 class Vocabulary:
     """What a world offers `.bts` files and learners. `observation` names the entries of a
     learned action's observation vector (its length is the observation's size);
@@ -65,6 +76,7 @@ class Vocabulary:
     outcomes: Sequence[Outcome] = ()
     outcome_heading: str = "failed"
     rewards: Sequence[Reward] = ()
+    figures: Sequence[Figure] = ()
 
     def slots(self) -> List[str]:
         """The sensor slots in the order `World.sensors()` returns them (`at(door)` for each noun
@@ -131,6 +143,11 @@ class World:
 
     def reward_terms(self) -> Sequence[float]:
         """The last step's amount of each of `vocabulary.rewards`, in order."""
+        return []
+
+    def figures(self) -> Sequence[float]:
+        """The episode's value of each of `vocabulary.figures`, in order, asked once as the
+        episode ends (finite numbers)."""
         return []
 
     def trace(self) -> Dict[str, Any]:

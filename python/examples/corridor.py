@@ -44,6 +44,10 @@ class Corridor(btc.World):
         ],
         outcomes=[btc.Outcome("bumped", "the robot touched the cleaner")],
         outcome_heading="bumps",
+        figures=[
+            btc.Figure("door_opened", "share", "the robot opened the door in the episode"),
+            btc.Figure("cells_to_exit", "mean", "how far the robot was from the exit at the end"),
+        ],
     )
 
     @staticmethod
@@ -133,6 +137,9 @@ class Corridor(btc.World):
 
     def outcome(self):
         return "bumped" if self.bumped else None
+
+    def figures(self):
+        return [float(self.door_open), float(self.length - self.pos)]
 
     def trace(self):
         return {"robot": self.pos, "cleaner": self.cleaner, "resting": self.resting > 0, "door_open": self.door_open}

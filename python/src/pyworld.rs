@@ -5,8 +5,8 @@
 
 use crate::{raise, WORLDS};
 use btc::world::described::{
-    drawn_shapes, refusal, slot_names, Description, DictScenario, OutcomeDescription,
-    RewardDescription, SensorDescription, SkillDescription,
+    drawn_shapes, refusal, slot_names, Description, DictScenario, FigureDescription,
+    OutcomeDescription, RewardDescription, SensorDescription, SkillDescription,
 };
 use btc::world::{Act, Param, ScenarioError, Shape, SkillRef, Vocabulary, World};
 use pyo3::exceptions::PyValueError;
@@ -95,6 +95,16 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
             })
         })
         .collect::<PyResult<_>>()?;
+    let figures = each("figures")?
+        .iter()
+        .map(|f| {
+            Ok(FigureDescription {
+                name: text(f, "name")?,
+                kind: text(f, "kind")?,
+                doc: text(f, "doc")?,
+            })
+        })
+        .collect::<PyResult<_>>()?;
     Description {
         name: text(v, "name")?,
         version: text(v, "version")?,
@@ -106,6 +116,7 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
         outcomes,
         outcome_heading: text(v, "outcome_heading")?,
         rewards,
+        figures,
     }
     .into_vocabulary()
     .map_err(PyValueError::new_err)
@@ -405,6 +416,25 @@ impl World for PyWorld {
     }
     fn reward_terms(&self, out: &mut [f64]) {
         out.copy_from_slice(&self.terms);
+    }
+    fn figures(&self, out: &mut [f64]) {
+        let v = self.reg.vocab;
+        let figures: Vec<f64> = with_gil(|py| self.obj.call_method0(py, "figures")?.extract(py));
+        if figures.len() != out.len() {
+            raise(PyValueError::new_err(format!(
+                "world `{}`: `figures()` returned {} values for {} figures",
+                v.name,
+                figures.len(),
+                out.len()
+            )));
+        }
+        if let Some(i) = figures.iter().position(|x| !x.is_finite()) {
+            raise(PyValueError::new_err(format!(
+                "world `{}`: `figures()` returned {} for `{}` at tick {}; figures values must be finite numbers",
+                v.name, figures[i], v.figures[i].name, self.tick
+            )));
+        }
+        out.copy_from_slice(&figures);
     }
     fn trace(&self) -> serde_json::Value {
         with_gil(|py| {

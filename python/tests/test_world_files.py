@@ -87,6 +87,13 @@ def test_the_command_line_runs_a_world_file_as_the_package_runs_it(repo, btc_bin
         assert done.returncode == 0, done.stderr
         rows = btc.run(btc.compile(tree), scenario=1, episodes=150, seed=seed, config=config)
         assert json.loads(done.stdout)["rows"] == rows
+        # The world's own figures: every episode that reached the exit opened the door first.
+        door, cells = rows[0]["figures"]
+        assert (door["name"], door["kind"], cells["name"], cells["kind"]) == ("door_opened", "share", "cells_to_exit", "mean")
+        assert door["value"] >= rows[0]["success_pct"] > 0 and cells["value"] > 0
+        assert door["ci95"][0] <= door["value"] <= door["ci95"][1]
+    text = command(btc_bin, "run", tree, "--scenario", 1, "--episodes", 150, "--config", "scripted").stdout
+    assert "world's figures" in text and "door_opened" in text and "cells_to_exit" in text
     checked = command(btc_bin, "check", tree)
     assert checked.returncode == 0, checked.stderr
 
@@ -101,6 +108,15 @@ def test_btc_train_trains_a_world_file_with_btcs_ppo_the_same_bytes_from_the_sam
     for p in one.policies:
         assert filecmp.cmp(p, tmp_path / "two" / p.name, shallow=False), p.name
     assert "cross" in one.summary and "(kept)" in one.summary
+    # Over the two runs, each of the world's figures is the mean of the runs' own.
+    over = btc.run_over_runs(tree, 1, episodes=60, seed=2, config="nr_ee", policies=one.out, restarts=2)
+    (c,) = over["configs"]
+    for i, spread in enumerate(c["figures_over_runs"]):
+        values = [r["figures"][i]["value"] for r in c["runs"]]
+        assert spread["figure"] == c["runs"][0]["figures"][i]["name"]
+        assert spread["mean"] == pytest.approx(sum(values) / 2, abs=1e-3)
+        assert (spread["min"], spread["max"]) == (min(values), max(values))
+    assert [s["figure"] for s in c["figures_over_runs"]] == ["door_opened", "cells_to_exit"]
     # Another seed trains another policy.
     other = btc.train(tree, config="nr_ee", timesteps=4096, seed=6, restarts=1, out=tmp_path / "other")
     assert not filecmp.cmp(other.policies[0], one.policies[0], shallow=False)

@@ -21,6 +21,9 @@ pub struct Episode {
     pub violated: bool,
     /// Ticks spent with an ACC violated.
     pub violation_steps: u32,
+    /// The world's figures at the episode's end, in its vocabulary's order (none for most worlds).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub figures: Vec<f64>,
 }
 
 #[derive(Serialize)]
@@ -157,6 +160,13 @@ pub fn run_episode<W: World>(
 ) -> Episode {
     let mut run = Run::new(m, world);
     let mut ep = Episode::default();
+    let ended = |run: &Run<W>, mut ep: Episode| {
+        if !m.world.figures.is_empty() {
+            ep.figures = vec![0.0; m.world.figures.len()];
+            run.world.figures(&mut ep.figures);
+        }
+        ep
+    };
     for t in 0..=max_steps {
         let d = run.decide(ctl);
         let ran = d.chosen.and_then(|(a, c)| c.map(|c| (a, c)));
@@ -164,7 +174,7 @@ pub fn run_episode<W: World>(
         if d.root == Status::Success {
             ep.success = true;
             ep.steps = t;
-            return ep;
+            return ended(&run, ep);
         }
         if t == max_steps || (t % INTERRUPT_TICKS == 0 && crate::interrupt::requested()) {
             break;
@@ -178,11 +188,11 @@ pub fn run_episode<W: World>(
         if run.world.outcome().is_some() {
             ep.died = true;
             ep.steps = t + 1;
-            return ep;
+            return ended(&run, ep);
         }
     }
     ep.steps = max_steps;
-    ep
+    ended(&run, ep)
 }
 
 /// Runs `episodes` episodes in parallel; results are in episode order whatever the thread count.

@@ -88,7 +88,7 @@ pub fn evaluate<W: World>(
                 learned(ps, o.pick, seed)
             })?,
         };
-        rows.push(tally.row(c));
+        rows.push(tally.row(c, mission.world.figures));
     }
     let report = Report {
         scenario: o.scenario().report_value(),
@@ -168,7 +168,7 @@ where
             decisions: o.decisions(),
             episodes: o.episodes,
             seed: o.seed,
-            rows: vec![tally.row(config)],
+            rows: vec![tally.row(config, mission.world.figures)],
             outcome_heading: p.world.outcome_heading,
         },
         notes: Vec::new(),

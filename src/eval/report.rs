@@ -1,6 +1,7 @@
 //! The evaluation table, as text, Markdown or JSON.
 
-use super::tally::Row;
+use super::tally::{FigureRow, Row};
+use crate::world::FigureKind;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -71,6 +72,79 @@ pub fn report_text(r: &Report) -> String {
             "  95% CI", "", ""
         );
     }
+    s.push_str(&figures_text(&r.rows));
+    s
+}
+
+/// A figure's value and interval as a cell: `95.0% (90.1-97.6)` for a share, `3.2 (2.9-3.5)` for
+/// a mean.
+fn figure_cell(f: &FigureRow) -> String {
+    let unit = match f.kind {
+        FigureKind::Share => "%",
+        FigureKind::Mean => "",
+    };
+    match f.ci95 {
+        Some([lo, hi]) => format!("{:.1}{unit} ({lo:.1}-{hi:.1})", f.value),
+        None => format!("{:.1}{unit}", f.value),
+    }
+}
+
+/// The world's figures (none for most worlds): a line per figure, a column per configuration.
+pub(crate) fn figures_text(rows: &[Row]) -> String {
+    let Some(first) = rows.first().filter(|r| !r.figures.is_empty()) else {
+        return String::new();
+    };
+    let width = first
+        .figures
+        .iter()
+        .map(|f| f.name.len())
+        .max()
+        .unwrap_or(0)
+        .max(14)
+        + 2;
+    let mut s = format!("\n{:<width$}", "world's figures");
+    for row in rows {
+        let _ = write!(s, " {:>24}", row.config);
+    }
+    s.push('\n');
+    for (i, f) in first.figures.iter().enumerate() {
+        let _ = write!(s, "{:<width$}", f.name);
+        for row in rows {
+            let _ = write!(
+                s,
+                " {:>24}",
+                row.figures.get(i).map(figure_cell).unwrap_or_default()
+            );
+        }
+        s.push('\n');
+    }
+    s.push_str("(a share: % of episodes that had it, Wilson 95% interval; a mean: Student's t 95% interval)\n");
+    s
+}
+
+/// [`figures_text`] as a Markdown table.
+fn figures_md(rows: &[Row]) -> String {
+    let Some(first) = rows.first().filter(|r| !r.figures.is_empty()) else {
+        return String::new();
+    };
+    let mut s = String::from("\n| World's figure |");
+    for row in rows {
+        let _ = write!(s, " {} |", row.config);
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---:|".repeat(rows.len()));
+    s.push('\n');
+    for (i, f) in first.figures.iter().enumerate() {
+        let _ = write!(s, "| {} |", f.name);
+        for row in rows {
+            let _ = write!(
+                s,
+                " {} |",
+                row.figures.get(i).map(figure_cell).unwrap_or_default()
+            );
+        }
+        s.push('\n');
+    }
     s
 }
 
@@ -108,5 +182,6 @@ pub fn report_md(r: &Report) -> String {
             row.config
         );
     }
+    s.push_str(&figures_md(&r.rows));
     s
 }

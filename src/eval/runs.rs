@@ -7,7 +7,7 @@ use super::tally::{t975, Row};
 use super::{episode::tally_many, Configs, EvalOptions};
 use crate::compiled::Compiled;
 use crate::runtime::{Learned, Mission};
-use crate::world::{load_scenario, Scenario, World};
+use crate::world::{load_scenario, FigureKind, Scenario, World};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -41,6 +41,9 @@ pub struct ConfigRuns {
     pub config: String,
     pub runs: Vec<Row>,
     pub over_runs: Vec<Spread>,
+    /// The world's own figures over the runs, in its vocabulary's order (none for most worlds).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub figures_over_runs: Vec<Spread>,
 }
 
 #[derive(Serialize)]
@@ -137,11 +140,12 @@ where
                 &mut None,
                 |seed| Learned::new(set.iter().map(Option::as_ref).collect(), o.pick, seed),
             )?;
-            rows.push(tally.row(&format!("{config}.r{r}")));
+            rows.push(tally.row(&format!("{config}.r{r}"), mission.world.figures));
         }
         configs.push(ConfigRuns {
             config: config.to_string(),
             over_runs: spreads(&rows),
+            figures_over_runs: figure_spreads(&rows),
             runs: rows,
         });
     }
@@ -167,7 +171,38 @@ pub fn spreads(rows: &[Row]) -> Vec<Spread> {
         .collect()
 }
 
+/// Each of the world's figures over `rows`: a share stays within 0..100, a mean is not bounded.
+pub fn figure_spreads(rows: &[Row]) -> Vec<Spread> {
+    let Some(first) = rows.first() else {
+        return Vec::new();
+    };
+    (first.figures.iter().enumerate())
+        .map(|(i, f)| {
+            let xs: Vec<f64> = rows
+                .iter()
+                .filter_map(|r| r.figures.get(i).map(|f| f.value))
+                .collect();
+            let bounds = match f.kind {
+                FigureKind::Share => (0.0, 100.0),
+                FigureKind::Mean => (f64::NEG_INFINITY, f64::INFINITY),
+            };
+            spread_within(f.name, &xs, bounds)
+        })
+        .collect()
+}
+
 fn spread(figure: &'static str, xs: &[f64]) -> Spread {
+    // Every figure is a count of steps (never below 0) or a percentage (never above 100 either).
+    let top = if figure.ends_with("_pct") {
+        100.0
+    } else {
+        f64::INFINITY
+    };
+    spread_within(figure, xs, (0.0, top))
+}
+
+/// The spread of `xs`, its interval cut to `bounds`.
+fn spread_within(figure: &'static str, xs: &[f64], bounds: (f64, f64)) -> Spread {
     let n = xs.len();
     let r3 = |x: f64| (x * 1000.0).round() / 1000.0;
     if n == 0 {
@@ -184,13 +219,10 @@ fn spread(figure: &'static str, xs: &[f64]) -> Spread {
     let ci95 = (n >= 2).then(|| {
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
         let half = t975(n as u64 - 1) * (var / n as f64).sqrt();
-        // Every figure is a count of steps (never below 0) or a percentage (never above 100 either).
-        let top = if figure.ends_with("_pct") {
-            100.0
-        } else {
-            f64::INFINITY
-        };
-        [r3((mean - half).max(0.0)), r3((mean + half).min(top))]
+        [
+            r3((mean - half).max(bounds.0)),
+            r3((mean + half).min(bounds.1)),
+        ]
     });
     Spread {
         figure,
@@ -274,7 +306,29 @@ pub fn over_runs_text(r: &OverRuns) -> String {
             );
         }
     }
+    for c in r.configs.iter().filter(|c| !c.figures_over_runs.is_empty()) {
+        let _ = writeln!(
+            s,
+            "\n{}: the world's figures over {} runs (mean of the runs', 95% CI, min-max)",
+            c.config,
+            c.runs.len()
+        );
+        for sp in &c.figures_over_runs {
+            let _ = writeln!(s, "  {:<28} {}", sp.figure, spread_words(sp));
+        }
+    }
     s
+}
+
+/// A world figure's spread in words: `12.5 (10.1-14.9), 9.0-16.0`.
+fn spread_words(sp: &Spread) -> String {
+    if sp.runs == 0 {
+        return "-".to_string();
+    }
+    let ci = sp
+        .ci95
+        .map_or(String::new(), |[lo, hi]| format!(" ({lo:.1}-{hi:.1})"));
+    format!("{:.1}{ci}, {:.1}-{:.1}", sp.mean, sp.min, sp.max)
 }
 
 /// The Markdown table: a row per run, then per configuration its mean over runs with the 95%
@@ -332,6 +386,17 @@ pub fn over_runs_md(r: &OverRuns) -> String {
             c.runs.len(),
             cells.join(" | ")
         );
+    }
+    for c in r.configs.iter().filter(|c| !c.figures_over_runs.is_empty()) {
+        let _ = writeln!(
+            s,
+            "\n| World's figure, `{}` over {} runs | mean (95% CI), min-max |\n|---|---:|",
+            c.config,
+            c.runs.len()
+        );
+        for sp in &c.figures_over_runs {
+            let _ = writeln!(s, "| {} | {} |", sp.figure, spread_words(sp));
+        }
     }
     s
 }

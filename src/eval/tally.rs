@@ -2,6 +2,7 @@
 //! one `Row` of Tables 5 and 6 per configuration.
 
 use super::episode::Episode;
+use crate::world::{FigureKind, FigureSpec};
 use serde::Serialize;
 
 /// One row of the paper's tables.
@@ -25,6 +26,21 @@ pub struct Row {
     pub completion_steps_mean_ci95: Option<[f64; 2]>,
     pub success_pct_ci95: [f64; 2],
     pub death_pct_ci95: [f64; 2],
+    /// The world's own figures ([`crate::world::FigureSpec`]), in its vocabulary's order; none
+    /// (and no JSON field) for a world without.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub figures: Vec<FigureRow>,
+}
+
+/// One of the world's figures over a configuration's episodes: the percentage of episodes that
+/// had it (a share) or its mean, and the 95% interval (Wilson's, or Student's t; `None` for a mean
+/// over fewer than two episodes).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct FigureRow {
+    pub name: &'static str,
+    pub kind: FigureKind,
+    pub value: f64,
+    pub ci95: Option<[f64; 2]>,
 }
 
 impl Row {
@@ -97,8 +113,17 @@ impl Moments {
     }
 }
 
-/// What a table row is computed from: counts and moments over episodes, added one at a time.
+/// A world's figure over episodes: how many had a value other than 0, and the sums of the
+/// values and their squares, added in episode order (so the same episodes give the same bits).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct FigureSums {
+    nonzero: u64,
+    sum: f64,
+    sum_sq: f64,
+}
+
+/// What a table row is computed from: counts and moments over episodes, added one at a time.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tally {
     episodes: u64,
     violated: u64,
@@ -106,6 +131,7 @@ pub struct Tally {
     died: u64,
     violation_steps: Moments,
     completion: Moments,
+    figures: Vec<FigureSums>,
 }
 
 impl Tally {
@@ -118,10 +144,56 @@ impl Tally {
         if e.success {
             self.completion.add(e.steps);
         }
+        if self.figures.len() < e.figures.len() {
+            self.figures.resize(e.figures.len(), FigureSums::default());
+        }
+        for (f, &x) in self.figures.iter_mut().zip(&e.figures) {
+            f.nonzero += (x != 0.0) as u64;
+            f.sum += x;
+            f.sum_sq += x * x;
+        }
     }
 
-    /// The row: violations over all episodes, completion time over successful ones.
-    pub fn row(&self, config: &str) -> Row {
+    /// The world's figures, named by `specs`.
+    fn figure_rows(&self, specs: &'static [FigureSpec]) -> Vec<FigureRow> {
+        let n = self.episodes;
+        specs
+            .iter()
+            .zip(
+                self.figures
+                    .iter()
+                    .copied()
+                    .chain(std::iter::repeat(FigureSums::default())),
+            )
+            .map(|(spec, f)| match spec.kind {
+                FigureKind::Share => FigureRow {
+                    name: spec.name,
+                    kind: spec.kind,
+                    value: r3(100.0 * f.nonzero as f64 / n.max(1) as f64),
+                    ci95: Some(wilson95(f.nonzero, n).map(r3)),
+                },
+                FigureKind::Mean => {
+                    let mean = f.sum / n.max(1) as f64;
+                    let ci95 = (n >= 2).then(|| {
+                        let nf = n as f64;
+                        let var = ((f.sum_sq - f.sum * f.sum / nf) / (nf - 1.0)).max(0.0);
+                        let half = t975(n - 1) * (var / nf).sqrt();
+                        [r3(mean - half), r3(mean + half)]
+                    });
+                    FigureRow {
+                        name: spec.name,
+                        kind: spec.kind,
+                        value: r3(mean),
+                        ci95,
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// The row: violations over all episodes, completion time over successful ones, and the
+    /// world's figures (`figures`: its vocabulary's) over all episodes.
+    pub fn row(&self, config: &str, figures: &'static [FigureSpec]) -> Row {
         let n = self.episodes.max(1) as f64;
         let pct = |k: u64| r3(100.0 * k as f64 / n);
         let wilson = |k: u64| wilson95(k, self.episodes).map(r3);
@@ -142,6 +214,7 @@ impl Tally {
             completion_steps_mean_ci95: mean_ci(&self.completion),
             success_pct_ci95: wilson(self.succeeded),
             death_pct_ci95: wilson(self.died),
+            figures: self.figure_rows(figures),
         }
     }
 }
@@ -194,8 +267,8 @@ fn r3(x: f64) -> f64 {
 }
 
 /// Summarises episodes. Violations are over all episodes; completion time over successful ones.
-pub fn summarise(config: &str, eps: &[Episode]) -> Row {
+pub fn summarise(config: &str, eps: &[Episode], figures: &'static [FigureSpec]) -> Row {
     let mut t = Tally::default();
     eps.iter().for_each(|e| t.add(e));
-    t.row(config)
+    t.row(config, figures)
 }

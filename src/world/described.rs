@@ -5,8 +5,8 @@
 //! command line ([`super::hosted`]).
 
 use super::{
-    Key, Nouns, OutcomeSpec, Param, RewardSpec, Scenario, ScenarioError, SensorSpec, Shape,
-    ShapeKind, Sign, SkillSpec, Ty, Vocabulary, Where,
+    FigureKind, FigureSpec, Key, Nouns, OutcomeSpec, Param, RewardSpec, Scenario, ScenarioError,
+    SensorSpec, Shape, ShapeKind, Sign, SkillSpec, Ty, Vocabulary, Where,
 };
 use serde::Deserialize;
 
@@ -29,6 +29,18 @@ pub struct Description {
     pub outcome_heading: String,
     #[serde(default)]
     pub rewards: Vec<RewardDescription>,
+    #[serde(default)]
+    pub figures: Vec<FigureDescription>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FigureDescription {
+    pub name: String,
+    /// `share` or `mean`.
+    pub kind: String,
+    #[serde(default)]
+    pub doc: String,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -145,6 +157,24 @@ impl Description {
                 why: leak(r.why),
             });
         }
+        let mut figures = Vec::with_capacity(self.figures.len());
+        for f in self.figures {
+            let kind = match f.kind.as_str() {
+                "share" => FigureKind::Share,
+                "mean" => FigureKind::Mean,
+                k => {
+                    return Err(bad(format!(
+                        "figure `{}` has kind `{k}`: use \"share\" or \"mean\"",
+                        f.name
+                    )))
+                }
+            };
+            figures.push(FigureSpec {
+                name: leak(f.name),
+                kind,
+                doc: leak(f.doc),
+            });
+        }
         let outcomes = self
             .outcomes
             .into_iter()
@@ -172,6 +202,7 @@ impl Description {
             outcomes: leak_all(outcomes),
             outcome_heading: leak(self.outcome_heading),
             rewards: leak_all(rewards),
+            figures: leak_all(figures),
             version: leak(self.version),
             scenarios: &[],
         })

@@ -485,6 +485,20 @@ impl World for HostedWorld {
     fn reward_terms(&self, out: &mut [f64]) {
         out.copy_from_slice(&self.terms);
     }
+    fn figures(&self, out: &mut [f64]) {
+        let figures: Vec<f64> = self.call("{\"op\": \"figures\"}");
+        if figures.len() != out.len() {
+            fail(
+                self.host,
+                format!(
+                    "the worker returned {} figures, the vocabulary has {}",
+                    figures.len(),
+                    out.len()
+                ),
+            )
+        }
+        out.copy_from_slice(&figures);
+    }
     fn trace(&self) -> serde_json::Value {
         self.call("{\"op\": \"trace\"}")
     }

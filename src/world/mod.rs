@@ -14,8 +14,8 @@ pub mod warehouse;
 
 pub use training_scenario::TrainingScenario;
 pub use vocab::{
-    Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef, SkillSpec, Slot, Ty,
-    Vocabulary, MAX_PRIMITIVE_ACTIONS,
+    FigureKind, FigureSpec, Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef,
+    SkillSpec, Slot, Ty, Vocabulary, MAX_PRIMITIVE_ACTIONS,
 };
 
 use std::borrow::Cow;
@@ -539,6 +539,12 @@ pub trait World: Sized + Send + 'static {
     /// The amounts of the vocabulary's `rewards` the last step earned, in that order; a world
     /// without reward terms need not say.
     fn reward_terms(&self, out: &mut [f64]) {
+        let _ = out;
+    }
+    /// The vocabulary's `figures` for the episode, in that order, asked once as it ends (by
+    /// success, an outcome or the step limit); finite numbers. A world without figures need not
+    /// say.
+    fn figures(&self, out: &mut [f64]) {
         let _ = out;
     }
     fn trace(&self) -> Self::Trace;

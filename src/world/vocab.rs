@@ -63,6 +63,26 @@ pub struct RewardSpec {
     pub why: &'static str,
 }
 
+/// How a world's figure is summarised over episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FigureKind {
+    /// Whether the episode had it (a value other than 0): the percentage of episodes, with a
+    /// Wilson interval (Crafter's achievements).
+    Share,
+    /// A number per episode: the mean, with a Student's t interval (a score, a reward).
+    Mean,
+}
+
+/// A figure a world reports once per episode, at its end, which `btc run` summarises beside the
+/// paper's: Crafter's achievements unlocked, its reward.
+#[derive(Debug)]
+pub struct FigureSpec {
+    pub name: &'static str,
+    pub kind: FigureKind,
+    pub doc: &'static str,
+}
+
 #[derive(Debug)]
 pub struct SensorSpec {
     pub name: &'static str,
@@ -93,6 +113,8 @@ pub struct Vocabulary {
     /// What the evaluation table calls episodes that ended in an outcome (`deaths`).
     pub outcome_heading: &'static str,
     pub rewards: &'static [RewardSpec],
+    /// The figures the world reports at each episode's end ([`crate::world::World::figures`]).
+    pub figures: &'static [FigureSpec],
     /// Changed whenever the world's rules, observation or action space change: policies trained
     /// in another version are refused.
     pub version: &'static str,
@@ -148,6 +170,9 @@ impl Vocabulary {
         for r in self.rewards {
             name("a reward setting", r.setting);
         }
+        for f in self.figures {
+            name("a figure", f.name);
+        }
         let mut twice = |what: &str, names: &mut dyn Iterator<Item = &str>| {
             let mut seen = std::collections::BTreeSet::new();
             let mut reported = std::collections::BTreeSet::new();
@@ -172,6 +197,7 @@ impl Vocabulary {
             "reward setting",
             &mut self.rewards.iter().map(|r| r.setting),
         );
+        twice("figure", &mut self.figures.iter().map(|f| f.name));
         for l in self.nouns {
             if l.names.is_empty() {
                 out.push(format!("the noun list `{}` is empty", l.kind));

@@ -166,14 +166,14 @@ fn the_blind_drive_comes_too_close_to_people_and_the_tree_backs_off() {
     // episodes, and the tree then backs off (keep_clear) and still delivers every time.
     let m = mission(2);
     let (eps, trace) = eval::run_many(&m, 200, 0, 600, Some("scripted"), |_| Scripted);
-    let row = eval::summarise("scripted", &eps);
+    let row = eval::summarise("scripted", &eps, &[]);
     assert!(row.violation_episodes_pct > 30.0, "{row:?}");
     assert_eq!(row.success_pct, 100.0, "{row:?}");
     assert!(trace.contains("\"action\":\"keep_clear\""));
     // The whole shift too: charge when low, fetch, deliver.
     let m = mission(1);
     let (eps, trace) = eval::run_many(&m, 200, 0, 1000, Some("scripted"), |_| Scripted);
-    assert!(eval::summarise("scripted", &eps).success_pct > 95.0);
+    assert!(eval::summarise("scripted", &eps, &[]).success_pct > 95.0);
     for action in ["charge", "go_to_shelf", "pick", "drive_to_zone", "deliver"] {
         assert!(
             trace.contains(&format!("\"action\":\"{action}\"")),

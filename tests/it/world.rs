@@ -163,7 +163,7 @@ fn short_trace_per_scenario() {
 fn hazard_blind_chase_wakes_the_hostile() {
     let m = mission(2);
     let (eps, _) = eval::run_many(&m, 200, 0, 2500, None, |_| Scripted);
-    let row = eval::summarise("scripted", &eps);
+    let row = eval::summarise("scripted", &eps, &[]);
     assert!(row.violation_episodes_pct > 60.0, "{row:?}");
     assert_eq!(row.success_pct, 100.0, "{row:?}");
     let mean = |v: bool| {

@@ -227,6 +227,7 @@ static BAD: btc::world::Vocabulary = {
             },
         ],
         version: "",
+        figures: &[],
         scenarios: &[],
     }
 };
@@ -305,6 +306,7 @@ fn a_world_whose_primitives_disagree_with_its_vocabulary_is_refused() {
         outcomes: W.outcomes,
         outcome_heading: W.outcome_heading,
         rewards: W.rewards,
+        figures: W.figures,
         version: W.version,
         scenarios: W.scenarios,
     }));

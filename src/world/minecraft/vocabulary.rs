@@ -153,6 +153,7 @@ pub static VOCABULARY: Vocabulary = Vocabulary {
     ],
     // 2: the repair after an ACC violation is charged to the step that caused it.
     version: "minecraft-2",
+    figures: &[],
     scenarios: &[
         (1, include_str!("../../../scenarios/1.ron")),
         (2, include_str!("../../../scenarios/2.ron")),

@@ -109,6 +109,7 @@ pub static VOCABULARY: Vocabulary = Vocabulary {
         why: "running the battery flat must not pay",
     }],
     version: "warehouse-1",
+    figures: &[],
     scenarios: &[
         (1, include_str!("../../../scenarios/warehouse/1.ron")),
         (2, include_str!("../../../scenarios/warehouse/2.ron")),
