@@ -134,24 +134,38 @@ class Crafter(btc.World):
     def world(self):
         return self.env._world
 
+    def _snapshot(self) -> None:
+        """The world's cells as plain lists, read once a step: the search below reads thousands of
+        cells, and Crafter's `world[pos]` costs more than the step itself."""
+        w = self.world
+        self._materials = w._mat_map.tolist()
+        self._names = [w._mat_names[i] for i in range(len(w._mat_names))]
+        self._size = (len(self._materials), len(self._materials[0]))
+        kinds: Dict[Tuple[int, int], str] = {}
+        for obj in w.objects:
+            if obj is self.player:
+                continue
+            if isinstance(obj, objects.Plant):
+                kind = "ripe_plant" if obj.ripe else "plant"
+            elif isinstance(obj, objects.Arrow):
+                kind = "arrow"
+            else:
+                kind = next((n for n, cls in CREATURES.items() if isinstance(obj, cls)), "other")
+            kinds[(int(obj.pos[0]), int(obj.pos[1]))] = kind
+        self._kinds = kinds
+
     def _kind(self, pos) -> Tuple[Optional[str], Optional[str]]:
-        """The material at `pos` and the kind of creature on it, if any."""
-        material, obj = self.world[pos]
-        if obj is None or obj is self.player:
-            return material, None
-        if isinstance(obj, objects.Plant):
-            return material, "ripe_plant" if obj.ripe else "plant"
-        for name, cls in CREATURES.items():
-            if isinstance(obj, cls):
-                return material, name
-        if isinstance(obj, objects.Arrow):
-            return material, "arrow"
-        return material, "other"
+        """The material at `pos` and the kind of creature on it, if any (as of this step)."""
+        x, y = pos
+        if not (0 <= x < self._size[0] and 0 <= y < self._size[1]):
+            return None, None
+        return self._names[self._materials[x][y]], self._kinds.get((x, y))
 
     def _look(self) -> None:
         """One breadth-first search from the player over the cells it can walk (within `sight`
         steps): for each thing, the steps to stand next to the nearest one and the first move
         there, and the target's cell."""
+        self._snapshot()
         start = tuple(int(v) for v in self.player.pos)
         self.found: Dict[str, Tuple[int, Tuple[int, int], Optional[Tuple[int, int]]]] = {}
         first: Dict[Tuple[int, int], Optional[Tuple[int, int]]] = {start: None}
