@@ -35,11 +35,6 @@ pub fn embedded<R: Register>(r: &mut R) {
     }
 }
 
-/// Whether `v` is the vocabulary of a world btc embeds.
-pub fn is_embedded(v: &Vocabulary) -> bool {
-    std::ptr::eq(v, &minecraft::VOCABULARY) || std::ptr::eq(v, &warehouse::VOCABULARY)
-}
-
 /// Objects of type `D`, one per registered world, found by the world's name.
 pub struct Registry<D: ?Sized> {
     entries: Vec<Arc<D>>,

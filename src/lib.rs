@@ -111,7 +111,7 @@ pub fn compile_bytes(path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
 pub fn compile_bytes_in(worlds: &Worlds, path: &Path, name: String, bytes: Vec<u8>) -> Compilation {
     let (loaded, mut diags) = load::load_bytes(path, name, bytes);
     let mut vocabularies = worlds.vocabularies();
-    let program = match world::hosted::declared(&loaded, &vocabularies, &mut diags) {
+    let program = match project::world_file(&loaded, &vocabularies, &mut diags) {
         // The world's file could not be read: what the checker would say of names in a world it
         // does not know is no news.
         Err(()) => None,

@@ -185,3 +185,109 @@ pub fn check_learn_scenarios(
         }
     }
 }
+
+/// The world a loaded tree reads from a file, registered: the root's world, where one of the
+/// loaded files declares it `world NAME in "FILE"` (the file relative to that declaration's
+/// folder). `Ok(None)` when no file names one (the checker resolves the name among `worlds` as
+/// for any tree); `Err` when the file cannot be read (E0013, with the reason).
+pub(crate) fn world_file(
+    loaded: &crate::load::Loaded,
+    worlds: &[&'static crate::world::Vocabulary],
+    diags: &mut crate::diag::Diags,
+) -> Result<Option<&'static crate::world::Vocabulary>, ()> {
+    use crate::diag::Diag;
+    use crate::syntax::ast::{Item, WorldDecl};
+    use crate::world::hosted;
+    let decls = |id| {
+        loaded
+            .files
+            .iter()
+            .filter(move |(f, _)| *f == id)
+            .flat_map(|(_, a)| a.items.iter())
+            .filter_map(|i| match i {
+                Item::World(w) => Some(w),
+                _ => None,
+            })
+    };
+    let Some(root) = decls(loaded.root).next().map(|w| &w.name) else {
+        return Ok(None);
+    };
+    let mut named: Vec<(&WorldDecl, std::path::PathBuf)> = Vec::new();
+    for (id, _) in &loaded.files {
+        let folder = loaded
+            .sources
+            .get(*id)
+            .path
+            .parent()
+            .map(std::path::Path::to_path_buf);
+        for w in decls(*id) {
+            if let (Some((file, _)), true) = (&w.file, w.name.name == root.name) {
+                let folder = folder.clone().filter(|d| !d.as_os_str().is_empty());
+                let path = folder.map_or_else(|| std::path::PathBuf::from(file), |d| d.join(file));
+                named.push((w, path));
+            }
+        }
+    }
+    let Some((first, path)) = named.first() else {
+        return Ok(None);
+    };
+    let (_, span) = first.file.as_ref().expect("a file");
+    let hint = "a world file is a Python module whose `btc.World` subclass is registered with `btc.register_world` (docs/python.md, \"Worlds in files\")";
+    let canonical = |p: &std::path::Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
+    for (w, other) in &named[1..] {
+        if canonical(other) != canonical(path) {
+            let (_, at) = w.file.as_ref().expect("a file");
+            diags.push(
+                Diag::error(
+                    "E0013",
+                    *at,
+                    format!("world `{}` is read from two files", root.name),
+                )
+                .label(format!("`{}` here", other.display()))
+                .secondary(*span, format!("`{}` here", path.display()))
+                .hint("a world is read from one file: name the same file, or name it once"),
+            );
+            return Err(());
+        }
+    }
+    let registered = worlds.iter().find(|v| v.name == root.name);
+    if registered.is_some_and(|v| crate::world::is_embedded(v)) {
+        diags.push(
+            Diag::error(
+                "E0013",
+                *span,
+                format!("world `{}` is built into btc", root.name),
+            )
+            .label("not read from a file")
+            .hint(format!(
+                "write `world {}` alone, or give the world in the file another name",
+                root.name
+            )),
+        );
+        return Err(());
+    }
+    // Registered in this process already (a Python program imported the world's module): that
+    // registration is the world.
+    if registered.is_some_and(|v| hosted::host_of(v).is_none()) {
+        return Ok(None);
+    }
+    match hosted::open(&root.name, path) {
+        Ok(v) => Ok(Some(v)),
+        Err(e) => {
+            diags.push(
+                Diag::error(
+                    "E0013",
+                    *span,
+                    format!(
+                        "cannot read world `{}` from `{}`",
+                        root.name,
+                        path.display()
+                    ),
+                )
+                .label(e)
+                .hint(hint),
+            );
+            Err(())
+        }
+    }
+}

@@ -63,6 +63,11 @@ impl std::fmt::Display for ScenarioSource {
     }
 }
 
+/// Whether `v` is the vocabulary of a world btc embeds (minecraft, warehouse).
+pub fn is_embedded(v: &Vocabulary) -> bool {
+    std::ptr::eq(v, &minecraft::VOCABULARY) || std::ptr::eq(v, &warehouse::VOCABULARY)
+}
+
 /// A skill's answer for this tick.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Act<C> {

@@ -795,11 +795,18 @@ fn xml_descriptions(xml: &str) -> Vec<(String, String)> {
 
 #[test]
 fn every_expression_is_exported_as_written_and_reparses_to_itself() {
+    // Trees whose world is read from a Python file (Crafter's) need a Python with btc's package:
+    // python/tests/test_crafter.py compiles and runs them.
+    let python_world = |p: &std::path::Path| {
+        let text = std::fs::read_to_string(p).unwrap();
+        text.contains("world crafter")
+    };
     let mut files: Vec<std::path::PathBuf> = ["tests/data/valid", "trees", "actions"]
         .iter()
         .flat_map(|d| std::fs::read_dir(d).unwrap())
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "bts"))
+        .filter(|p| !python_world(p))
         .collect();
     // Parentheses round the first and the last operand, comments after, as written.
     let dir = std::env::temp_dir().join(format!("btc-exprs-{}", std::process::id()));
