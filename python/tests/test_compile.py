@@ -89,13 +89,14 @@ def test_a_program_pickles_by_compiling_again(repo):
     assert q is not p and q.specs == p.specs and q.dot == p.dot
 
 
-def test_an_unknown_world_says_how_a_python_world_is_registered(tmp_path):
+def test_an_unknown_world_says_how_a_python_world_is_registered_or_read_from_its_file(tmp_path):
     path = tmp_path / "t.bts"
     path.write_text("world qqqqqqqqqq\ngoal g\n")
     with pytest.raises(btc.CompileError) as e:
         btc.compile(path)
     (d,) = [d for d in e.value.diagnostics if d.code == "E0010"]
-    assert "btc.register_world" in d.hint and "python/README.md" in d.hint
+    assert "btc.register_world" in d.hint and "docs/python.md" in d.hint
+    assert 'world NAME in \"FILE.py\"' in d.hint
 
 
 def test_a_pickled_program_is_its_file_by_absolute_path_and_refuses_an_edited_one(repo, tmp_path, monkeypatch):
