@@ -159,6 +159,30 @@ struct RunArgs {
     /// whatever the learn block's `restarts`.
     #[arg(long, requires = "over_runs", value_name = "K")]
     restarts: Option<u32>,
+    /// Serve the first configuration's episodes live over BehaviorTree.CPP's Groot2 protocol, on
+    /// PORT (default 1667, as Groot2Publisher's) and PORT + 1, one episode after another (write
+    /// `--groot2=PORT` before the tree's file).
+    #[arg(long, value_name = "PORT", num_args = 0..=1, default_missing_value = "1667",
+          conflicts_with_all = ["over_runs", "render"])]
+    groot2: Option<u16>,
+    /// With `--groot2`: ticks a second, so that a person can follow (default 10; 0: as fast as
+    /// the run goes).
+    #[arg(long, requires = "groot2", value_name = "HZ", value_parser = tick_rate)]
+    tick_rate: Option<f64>,
+    /// With `--groot2`: wait for a client's first request before the first tick.
+    #[arg(long, requires = "groot2")]
+    pause: bool,
+}
+
+/// A tick rate: a finite number of ticks a second, 0 (unpaced) up to 10,000.
+fn tick_rate(arg: &str) -> Result<f64, String> {
+    let hz: f64 = arg.parse().map_err(|e| format!("{e}"))?;
+    if !(0.0..=10_000.0).contains(&hz) {
+        return Err(format!(
+            "{arg} ticks a second: give 0 (as fast as the run goes) to 10000"
+        ));
+    }
+    Ok(hz)
 }
 
 /// `btc train`'s flags, read by the `btc-train` helper (in `btc` itself they are parsed only to
@@ -850,7 +874,28 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
             )));
         }
     }
-    let options = args.options(p)?.runs(args.restarts)?;
+    let mut options = args.options(p)?.runs(args.restarts)?;
+    if let Some(port) = args.groot2 {
+        let server = btc::monitor::Groot2::serve(port)?;
+        eprint(&format!(
+            "serving the Groot2 protocol on port {port} (and {}){}\n",
+            port as u32 + 1,
+            if args.pause {
+                "; the first tick waits for a client"
+            } else {
+                ""
+            }
+        ));
+        options = options.live(Some(btc::monitor::Live {
+            server: std::sync::Arc::new(server),
+            tick_rate: args.tick_rate.unwrap_or(10.0),
+            start: if args.pause {
+                btc::monitor::Start::OnFirstRequest
+            } else {
+                btc::monitor::Start::AtOnce
+            },
+        }));
+    }
     if args.over_runs {
         let mut reports = Vec::new();
         for &pick in args.picks() {
@@ -906,7 +951,7 @@ fn run_scenario(args: RunArgs, color: Paint) -> Result<ExitCode, Stop> {
     // `--decisions both`: the same episodes again, greedy (nothing else is written).
     let mut reports = vec![(options.decisions(), e.report)];
     for &pick in &args.picks()[1..] {
-        let o = options.clone().pick(pick);
+        let o = options.clone().pick(pick).live(None);
         reports.push((pick, worlds.of(p)?.evaluate(&tree, &o, None, None)?.report));
     }
     if let Some(b) = &args.btlog {

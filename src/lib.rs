@@ -22,6 +22,7 @@ pub mod gen;
 pub mod interrupt;
 pub mod ir;
 pub mod load;
+pub mod monitor;
 pub mod names;
 pub mod options;
 pub mod project;

@@ -208,6 +208,8 @@ pub struct EvalOptions {
     pub(crate) pick: Pick,
     /// How many training runs `--over-runs` evaluates (`None`: the learn block's `restarts`).
     pub(crate) runs: Option<u32>,
+    /// Serve the first configuration's episodes live to Groot2 clients (`--groot2`).
+    pub(crate) live: Option<crate::monitor::Live>,
 }
 
 impl EvalOptions {
@@ -222,7 +224,15 @@ impl EvalOptions {
             max_steps: None,
             pick: Pick::Sample,
             runs: None,
+            live: None,
         }
+    }
+
+    /// Serves the first configuration's episodes live, one after another at `live`'s pace
+    /// (the others run as they would).
+    pub fn live(mut self, live: Option<crate::monitor::Live>) -> EvalOptions {
+        self.live = live;
+        self
     }
 
     /// 1 to [`MAX_EPISODES`] episodes ([`check_episodes`]).

@@ -4,7 +4,8 @@ use super::episode::{nth_episode, Hooks, Tick};
 use super::policies::Selected;
 use super::{prepare, EvalOptions};
 use crate::compiled::Compiled;
-use crate::tick::{Status, Ticker};
+use crate::ir::{ActionId, CondId};
+use crate::tick::{FlatTree, Status, Ticker};
 use crate::world::{Scenario, World};
 
 /// One episode as a Groot2 replay, in BehaviorTree.CPP's `FileLogger2` format: the magic
@@ -51,38 +52,13 @@ where
         for &(c, v) in &tick.conditions {
             values[c.0 as usize] = Some(v);
         }
-        let ran = tick.action;
-        let unrecorded = std::cell::Cell::new(false);
-        let cond = |c: crate::ir::CondId| {
-            values[c.0 as usize].unwrap_or_else(|| {
-                unrecorded.set(true);
-                false
-            })
-        };
-        let statuses = if mission.tree.replayable() {
-            mission.tree.unfolded_statuses(&sizes, cond, ran)
-        } else {
-            let mut statuses = vec![None; sizes[0] as usize];
-            again.tick_unfolded(
-                &mission.tree,
-                &sizes,
-                cond,
-                |a| {
-                    if Some(a) == ran {
-                        Status::Running
-                    } else if tick.succeeded.contains(&a) {
-                        Status::Success
-                    } else {
-                        Status::Failure
-                    }
-                },
-                |_, at, st| statuses[at as usize] = Some(st),
-            );
-            statuses
-        };
-        assert!(
-            !unrecorded.get(),
-            "a replayed tick reaches only conditions its tick evaluated"
+        let statuses = tick_statuses(
+            &mission.tree,
+            &sizes,
+            &mut again,
+            &values,
+            tick.action,
+            &tick.succeeded,
         );
         let micros = tick.t as u64 * 1000;
         for (i, st) in statuses.iter().enumerate() {
@@ -101,4 +77,51 @@ where
         }
     }
     Ok(out)
+}
+
+/// The status each node of the unfolded tree returned in a tick (`None`: not ticked), from what
+/// the tick recorded: the conditions it evaluated (`values`, by condition), the action that ran
+/// and the actions that returned Success. A tree with memory is ticked again by `again`, which
+/// must have ticked the episode's ticks before, since its nodes' statuses depend on them.
+pub(super) fn tick_statuses(
+    tree: &FlatTree,
+    sizes: &[u64],
+    again: &mut Ticker,
+    values: &[Option<bool>],
+    ran: Option<ActionId>,
+    succeeded: &[ActionId],
+) -> Vec<Option<Status>> {
+    let unrecorded = std::cell::Cell::new(false);
+    let cond = |c: CondId| {
+        values[c.0 as usize].unwrap_or_else(|| {
+            unrecorded.set(true);
+            false
+        })
+    };
+    let statuses = if tree.replayable() {
+        tree.unfolded_statuses(sizes, cond, ran)
+    } else {
+        let mut statuses = vec![None; sizes[0] as usize];
+        again.tick_unfolded(
+            tree,
+            sizes,
+            cond,
+            |a| {
+                if Some(a) == ran {
+                    Status::Running
+                } else if succeeded.contains(&a) {
+                    Status::Success
+                } else {
+                    Status::Failure
+                }
+            },
+            |_, at, st| statuses[at as usize] = Some(st),
+        );
+        statuses
+    };
+    assert!(
+        !unrecorded.get(),
+        "a replayed tick reaches only conditions its tick evaluated"
+    );
+    statuses
 }

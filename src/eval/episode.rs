@@ -70,7 +70,13 @@ pub struct Tick<T> {
 
 impl<T: Serialize> Tick<T> {
     /// The tick as one `--trace` line (with its newline), names spelt out.
-    fn write_line<W: World>(&self, m: &Mission<W>, config: &str, episode: usize, out: &mut String) {
+    pub(super) fn write_line<W: World>(
+        &self,
+        m: &Mission<W>,
+        config: &str,
+        episode: usize,
+        out: &mut String,
+    ) {
         let name = |c: CondId| m.condition_names[c.0 as usize].as_str();
         let line = TraceLine {
             config,
@@ -114,6 +120,18 @@ pub trait Watch<W: World> {
 }
 
 impl<W: World> Watch<W> for () {}
+
+/// Two watchers, told in turn.
+impl<W: World, A: Watch<W>, B: Watch<W>> Watch<W> for (&mut A, &mut B) {
+    fn decided(&mut self, run: &Run<W>, t: u32, d: &Decision<W::Control>) {
+        self.0.decided(run, t, d);
+        self.1.decided(run, t, d);
+    }
+    fn stepped(&mut self, run: &Run<W>, t: u32, s: Stepped) {
+        self.0.stepped(run, t, s);
+        self.1.stepped(run, t, s);
+    }
+}
 
 /// The trace's and the replays' watcher: each tick's record to `on_tick`, each frame to `on_frame`.
 pub struct Hooks<'a, 'b, W: World> {

@@ -3,6 +3,7 @@
 
 mod btlog;
 mod episode;
+pub mod live;
 mod policies;
 mod report;
 mod runs;
@@ -41,12 +42,12 @@ pub type Render<'a> = dyn FnMut(&str) + 'a;
 /// `render`, the first configuration's first episode is shown frame by frame first; with `trace`,
 /// one JSON line per tick of every episode is written there, configuration by configuration.
 pub fn evaluate<W: World>(
-    c: &Compiled,
+    compiled: &Compiled,
     o: &EvalOptions,
     render: Option<&mut Render>,
     mut trace: Option<&mut dyn std::io::Write>,
 ) -> Result<Evaluation, String> {
-    let (p, bt) = (&c.program, &c.bt);
+    let (p, bt) = (&compiled.program, &compiled.bt);
     let (
         mission,
         Selected {
@@ -78,15 +79,28 @@ pub fn evaluate<W: World>(
         nth_episode(&mission, first, o.pick, o.seed, 0, max_steps, &mut hooks);
     }
     let mut rows = Vec::new();
-    for (c, pols) in configs.iter().zip(&policies) {
+    for (k, (c, pols)) in configs.iter().zip(&policies).enumerate() {
         let sink = &mut trace;
-        let tally = match pols {
-            None => tally_many(&mission, c, o.episodes, o.seed, max_steps, sink, |_| {
-                Scripted
-            })?,
-            Some(ps) => tally_many(&mission, c, o.episodes, o.seed, max_steps, sink, |seed| {
-                learned(ps, o.pick, seed)
-            })?,
+        let served = o.live.as_ref().filter(|_| k == 0);
+        let tally = match (served, pols) {
+            (Some(live), _) => live_tally(
+                compiled,
+                c,
+                &mission,
+                pols.as_deref(),
+                o,
+                max_steps,
+                live,
+                sink,
+            )?,
+            (None, pols) => match pols {
+                None => tally_many(&mission, c, o.episodes, o.seed, max_steps, sink, |_| {
+                    Scripted
+                })?,
+                Some(ps) => tally_many(&mission, c, o.episodes, o.seed, max_steps, sink, |seed| {
+                    learned(ps, o.pick, seed)
+                })?,
+            },
         };
         rows.push(tally.row(c, mission.world.figures));
     }
@@ -100,6 +114,76 @@ pub fn evaluate<W: World>(
         outcome_heading: p.world.outcome_heading,
     };
     Ok(Evaluation { report, notes })
+}
+
+/// The episodes of configuration `config` one after another, each tick served to Groot2 clients
+/// as `live` says (and written to `trace`): the same episodes, in the same order, as
+/// [`tally_many`] runs in parallel.
+#[allow(clippy::too_many_arguments)]
+fn live_tally<W: World>(
+    compiled: &Compiled,
+    config: &str,
+    mission: &Mission<W>,
+    policies: Option<&[Option<Policy>]>,
+    o: &EvalOptions,
+    max_steps: u32,
+    live: &crate::monitor::Live,
+    trace: &mut Option<&mut dyn std::io::Write>,
+) -> Result<Tally, String> {
+    let sizes = mission.tree.unfolded_sizes(crate::emit::MAX_UNFOLDED + 1);
+    let layout = live::Layout::new(compiled, &mission.tree)?;
+    live.server.publish(|s| {
+        s.uuid = layout.uuid;
+        s.xml.clone_from(&layout.xml);
+        s.status.clear();
+        s.blackboards.clear();
+    });
+    if live.start == crate::monitor::Start::OnFirstRequest
+        && !live.server.wait_for_request(crate::interrupt::requested)
+    {
+        return Err(crate::interrupt::MESSAGE.to_string());
+    }
+    let slots = crate::world::described::slot_names(mission.world);
+    let mut serve = live::Serve {
+        live,
+        mirror: live::Mirror::new(&layout),
+        layout: &layout,
+        again: crate::tick::Ticker::new(),
+        sizes: &sizes,
+        config,
+        episode: 0,
+        buffer: Vec::new(),
+        due: None,
+        slots: &slots,
+    };
+    let mut t = Tally::default();
+    for i in 0..o.episodes {
+        if crate::interrupt::requested() {
+            return Err(crate::interrupt::MESSAGE.to_string());
+        }
+        serve.episode = i;
+        let mut lines = String::new();
+        let mut line = |tick: Tick<W::Trace>| tick.write_line(mission, config, i, &mut lines);
+        let mut hooks = Hooks {
+            on_tick: trace.is_some().then_some(&mut line as &mut OnTick<W>),
+            on_frame: None,
+        };
+        let ep = nth_episode(
+            mission,
+            policies,
+            o.pick,
+            o.seed,
+            i,
+            max_steps,
+            &mut (&mut serve, &mut hooks),
+        );
+        t.add(&ep);
+        if let Some(w) = trace.as_mut() {
+            w.write_all(lines.as_bytes())
+                .map_err(|e| format!("cannot write the trace: {e}"))?;
+        }
+    }
+    Ok(t)
 }
 
 /// Evaluates one configuration in which the learned actions named in `policies` act on those

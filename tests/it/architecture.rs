@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 /// The library's modules, bottom layer first: a module may use only modules of lower layers.
 /// ARCHITECTURE.md draws the same picture.
 const LAYERS: &[&[&str]] = &[
-    &["files", "rng", "source", "interrupt", "names"],
+    &["files", "rng", "source", "interrupt", "names", "monitor"],
     &["diag", "gen"],
     &["world", "syntax"],
     &["options", "ir", "load"],
