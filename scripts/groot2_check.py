@@ -1,6 +1,9 @@
 #!/usr/bin/env python3
 """`btc run --groot2` checked by two real clients of the Groot2 protocol:
-`python scripts/groot2_check.py BTC TREE SCENARIO CONFIG EPISODES PORT`.
+`python scripts/groot2_check.py BTC TREE SCENARIO CONFIG EPISODES PORT [HZ [MAX_STEPS [late]]]`
+(PORT and PORT + 1 for btc, PORT + 2 and up for BT.CPP's publishers; HZ the tick rate, default 40;
+`late`: the client connects a second into the run, not paused, so that what it is first shown is
+the run's state caught up mid-episode).
 
 1. btview's own Groot2 client (`btview.client.Groot2Client`) connects to a paced `btc run
    --groot2 --pause --trace`, fetches the tree (parsed by btview's own parser) and polls the status
@@ -106,18 +109,23 @@ def harass_once(port):
 def main():
     btc, tree, scenario, config, episodes, port = sys.argv[1:7]
     port = int(port)
+    hz = sys.argv[7] if len(sys.argv) > 7 else "40"
+    limit = ["--max-steps", sys.argv[8]] if len(sys.argv) > 8 and sys.argv[8] != "-" else []
+    late = len(sys.argv) > 9 and sys.argv[9] == "late"
     work = tempfile.mkdtemp()
     xml_path = os.path.join(work, "tree.xml")
     subprocess.run([btc, "compile", tree, "--emit", "btcpp", "-o", xml_path], check=True)
     common = ["run", tree, "--scenario", scenario, "--config", config, "--episodes", episodes,
-              "--seed", "3", "--format", "json"]
+              "--seed", "3", "--format", "json", *limit]
     plain_trace = os.path.join(work, "plain.jsonl")
     plain = subprocess.run([btc, *common, "--trace", plain_trace], check=True,
                            capture_output=True, text=True).stdout
     live_trace = os.path.join(work, "live.jsonl")
     proc = subprocess.Popen([btc, *common, "--trace", live_trace, f"--groot2={port}",
-                             "--tick-rate", "40", "--pause"],
+                             "--tick-rate", hz, *([] if late else ["--pause"])],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if late:
+        time.sleep(1.0)
     client = Groot2Client(port=port, timeout_ms=5000)
     deadline = time.monotonic() + 20
     while True:
@@ -213,9 +221,12 @@ def main():
         assert running_leaves == ([trace_action] if trace_action else []), (key, running_leaves, trace_action)
         assert running == (trace_action or ""), (key, running, trace_action)
     share = len(samples) / len(lines)
-    assert share >= 0.5, f"only {len(samples)} of {len(lines)} ticks sampled"
+    assert share >= (0.2 if late else 0.5), f"only {len(samples)} of {len(lines)} ticks sampled"
+    if late:
+        first = min(samples)
+        assert first > (0, 0), "a late client saw the first tick"
     n_nodes = sum(len(n) for _, _, n in ours_s)
-    print(f"{tree}: {len(lines)} ticks served live, {len(samples)} sampled by btview "
+    print(f"{tree}{' (client connected late)' if late else ''}: {len(lines)} ticks served live, {len(samples)} sampled by btview "
           f"({100 * share:.0f}%), each the status buffer BT.CPP's Groot2Publisher gives "
           f"({n_nodes} nodes, {len(ours_s)} tree instances, the same FULLTREE); "
           f"table and trace as without --groot2; {len(rounds)} rounds of garbage and dropped clients harmless")

@@ -23,6 +23,7 @@ def run(
     greedy: bool,
     folder: Optional[str],
     callables: Optional[List[Tuple[str, object]]],
+    groot2: Optional[Tuple[int, float, bool]],
 ) -> str: ...
 def run_over_runs(
     tree: Tree,

@@ -382,7 +382,7 @@ def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str
 class Deployed:
     """A bundle's tree in BehaviorTree.CPP (behaviortreepy): see `load`."""
 
-    def __init__(self, bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=0):
+    def __init__(self, bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=0, groot2=None):
         import behaviortreepy as bt
         import onnxruntime as ort
 
@@ -421,6 +421,13 @@ class Deployed:
                     raise ValueError(f"no skill given for action `{name}`")
                 factory.register_simple_stateful_action(name, self._skill_node(name), self._skill_node(name))
         self.tree = factory.create_tree_from_text(xml)
+        # BT.CPP's own publisher, so that a monitor sees the deployed tree as it sees `btc run
+        # --groot2`; kept as long as the tree.
+        self.groot2 = None
+        if groot2 is not None:
+            if not self._bt.GROOT2_AVAILABLE:
+                raise BundleError("this behaviortreepy was built without Groot2Publisher")
+            self.groot2 = self._bt.Groot2Publisher(self.tree, int(groot2))
 
     def _condition(self, name):
         expr = self._exprs[name]
@@ -467,7 +474,7 @@ class Deployed:
         return names[status], self.ran
 
 
-def load(bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=0) -> Deployed:
+def load(bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=0, groot2=None) -> Deployed:
     """The bundle's tree (`tree.xml`) in BehaviorTree.CPP, through behaviortreepy, loaded
     unchanged. Every condition node evaluates its `conditions.json` expression over
     `sensors()` (a mapping keyed `dist(fire)`, `attacked`, ..., read once per tick); every learned
@@ -477,9 +484,11 @@ def load(bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=
     RUNNING; every other action calls `skills[action]()`, which returns whether it acts (RUNNING)
     or cannot (FAILURE). One `tick()` per control step. The bundle is checked first, as `check`
     checks it (its files, models and test vectors), and refused with `BundleError` where that
-    fails: a swapped or edited model never ticks."""
+    fails: a swapped or edited model never ticks. With `groot2=PORT`, BT.CPP's own
+    `Groot2Publisher` serves the tree on PORT and PORT + 1 for Groot2 and other monitors, as
+    `btc run --groot2=PORT` serves btc's run."""
     check(bundle)
-    return Deployed(bundle, sensors, skills, observe, state, pick, seed)
+    return Deployed(bundle, sensors, skills, observe, state, pick, seed, groot2)
 
 
 def parity(tree, bundle, scenario, episodes: int, seed: int, trace_lines, encoder: Optional[Encoder] = None,

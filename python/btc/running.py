@@ -32,6 +32,9 @@ def run(
     max_steps: Optional[int] = None,
     greedy: bool = False,
     policy_dir: Optional[PathLike] = None,
+    groot2: Optional[int] = None,
+    tick_rate: float = 10.0,
+    pause: bool = False,
 ) -> List[Dict[str, Any]]:
     """Runs `episodes` episodes of `tree` in `scenario` (a number: `scenarios/N.ron` beside the
     tree's folder, or a scenario file) and returns the report's rows, the same numbers as
@@ -49,7 +52,12 @@ def run(
     state of their own see the same calls every run.
 
     `greedy` makes `.btp` policies take their most probable action instead of sampling.
-    Configurations left out of `all` for want of trained policies are reported as warnings."""
+    Configurations left out of `all` for want of trained policies are reported as warnings.
+
+    `groot2=PORT` serves the first configuration's episodes live over BehaviorTree.CPP's Groot2
+    protocol on PORT and PORT + 1, `tick_rate` ticks a second (0: unpaced), `pause` waiting for a
+    client's first request, as `btc run --groot2=PORT --tick-rate HZ [--pause]` does (not with
+    callable policies); the rows are the same."""
     # Episodes, the step limit and the configuration are checked by the library, as for the CLI.
     if seed < 0:
         raise ValueError("`seed` must not be negative")
@@ -79,6 +87,7 @@ def run(
             greedy,
             folder,
             callables,
+            None if groot2 is None else (int(groot2), float(tick_rate), bool(pause)),
         )
     )
     for note in out["notes"]:

@@ -311,7 +311,7 @@ impl ExternalPolicy for PyPolicy {
 /// (`None`: the tree's default) or, with `callables`, one Python callable per learned action of
 /// the one configuration named.
 #[pyfunction]
-#[pyo3(signature = (tree, scenario, episodes, seed, config, max_steps, greedy, folder, callables))]
+#[pyo3(signature = (tree, scenario, episodes, seed, config, max_steps, greedy, folder, callables, groot2))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
@@ -324,12 +324,35 @@ fn run(
     greedy: bool,
     folder: Option<PathBuf>,
     callables: Option<Vec<(String, Py<PyAny>)>>,
+    groot2: Option<(u16, f64, bool)>,
 ) -> PyResult<String> {
     let t = &tree.tree;
     let pick = if greedy { Pick::Greedy } else { Pick::Sample };
-    let o = eval_options(
+    let mut o = eval_options(
         t, &scenario, episodes, seed, &config, max_steps, pick, folder,
     )?;
+    if let Some((port, tick_rate, pause)) = groot2 {
+        if callables.is_some() {
+            return Err(PyValueError::new_err(
+                "`groot2` serves runs of trained or scripted policies, not of callable `policies`",
+            ));
+        }
+        if !(0.0..=10_000.0).contains(&tick_rate) {
+            return Err(PyValueError::new_err(format!(
+                "`tick_rate` {tick_rate}: give 0 (as fast as the run goes) to 10000"
+            )));
+        }
+        let server = btc::monitor::Groot2::serve(port).map_err(PyValueError::new_err)?;
+        o = o.live(Some(btc::monitor::Live {
+            server: std::sync::Arc::new(server),
+            tick_rate,
+            start: if pause {
+                btc::monitor::Start::OnFirstRequest
+            } else {
+                btc::monitor::Start::AtOnce
+            },
+        }));
+    }
     // The registry's lock is not held while the world runs: a Python world may compile or register.
     let driver = worlds().shared(&t.program).map_err(PyValueError::new_err)?;
     let n_actions = t.program.world.primitive_actions.len();

@@ -7,11 +7,12 @@
 //! it is ticked again. [`Mirror`] keeps those bytes from btc's own tick of each node.
 
 use super::btlog::tick_statuses;
-use super::episode::Watch;
+use super::episode::{nth_episode, Watch};
 use crate::compiled::Compiled;
 use crate::ir::CondId;
 use crate::monitor::Live;
-use crate::runtime::{Decision, Run};
+use crate::runtime::policy::Policy;
+use crate::runtime::{Decision, Pick, Run};
 use crate::tick::{FlatTree, NodeKind, Status, Ticker};
 use crate::world::World;
 use serde_json::{json, Map, Value};
@@ -118,6 +119,13 @@ impl Layout {
             xml,
             uuid,
         })
+    }
+
+    /// The status buffer of a tree not ticked yet: every node IDLE.
+    pub fn idle_buffer(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        self.buffer(&vec![IDLE; self.nodes.len()], &mut out);
+        out
     }
 
     /// The status buffer of `codes` (one per node, by uid - 1).
@@ -329,15 +337,68 @@ impl Mirror {
     }
 }
 
+/// Keeps a [`Mirror`] along an episode's ticks.
+pub(super) struct Follow<'a> {
+    pub layout: &'a Layout,
+    pub sizes: &'a [u64],
+    pub mirror: Mirror,
+    /// Ticks trees with memory again (their statuses depend on the ticks before).
+    pub again: Ticker,
+    values: Vec<Option<bool>>,
+}
+
+impl<'a> Follow<'a> {
+    pub fn new(layout: &'a Layout, sizes: &'a [u64]) -> Follow<'a> {
+        Follow {
+            layout,
+            sizes,
+            mirror: Mirror::new(layout),
+            again: Ticker::new(),
+            values: Vec::new(),
+        }
+    }
+}
+
+impl<W: World> Watch<W> for Follow<'_> {
+    fn decided(&mut self, run: &Run<W>, t: u32, d: &Decision<W::Control>) {
+        let m = run.mission;
+        if t == 0 {
+            self.mirror.reset();
+            self.again = Ticker::new();
+        }
+        self.values.clear();
+        self.values
+            .extend((0..m.conditions.len() as u32).map(|c| run.evaluated(CondId(c))));
+        let statuses = tick_statuses(
+            &m.tree,
+            self.sizes,
+            &mut self.again,
+            &self.values,
+            d.chosen.map(|(a, _)| a),
+            run.succeeded(),
+        );
+        self.mirror.tick(self.layout, &statuses);
+    }
+}
+
+/// The episode being served: which it is, and what runs it again (a client that connects
+/// mid-episode is shown the statuses of every tick before, which the run keeps only while
+/// watched: an unwatched run does no more than ask whether anyone is connected).
+pub(super) struct Episode<'a> {
+    pub config: &'a str,
+    pub index: usize,
+    pub policies: Option<&'a [Option<Policy>]>,
+    pub pick: Pick,
+    pub seed: u64,
+}
+
 /// The watcher that serves each tick: statuses, the blackboard, then the pause the tick rate asks.
 pub(super) struct Serve<'a> {
     pub live: &'a Live,
-    pub layout: &'a Layout,
-    pub mirror: Mirror,
-    pub again: Ticker,
-    pub sizes: &'a [u64],
-    pub config: &'a str,
-    pub episode: usize,
+    pub follow: Follow<'a>,
+    pub episode: Episode<'a>,
+    /// Whether `follow` has seen every tick of this episode so far.
+    pub synced: bool,
     pub buffer: Vec<u8>,
     /// When the next tick is due (paced runs).
     pub due: Option<Instant>,
@@ -348,28 +409,32 @@ impl<W: World> Watch<W> for Serve<'_> {
     fn decided(&mut self, run: &Run<W>, t: u32, d: &Decision<W::Control>) {
         let m = run.mission;
         if t == 0 {
-            self.mirror.reset();
-            self.again = Ticker::new();
+            self.synced = true;
         }
-        let values: Vec<Option<bool>> = (0..m.conditions.len() as u32)
-            .map(|c| run.evaluated(CondId(c)))
-            .collect();
-        let ran = d.chosen.map(|(a, _)| a);
-        let statuses = tick_statuses(
-            &m.tree,
-            self.sizes,
-            &mut self.again,
-            &values,
-            ran,
-            run.succeeded(),
-        );
-        self.mirror.tick(self.layout, &statuses);
-        self.layout.buffer(&self.mirror.codes, &mut self.buffer);
-        let blackboard = self.live.server.watched().then(|| {
+        if self.live.server.watched() {
+            if !self.synced && t > 0 {
+                // The ticks before this one again, from the episode's own seeds: the same ticks.
+                let e = &self.episode;
+                nth_episode(
+                    m,
+                    e.policies,
+                    e.pick,
+                    e.seed,
+                    e.index,
+                    t - 1,
+                    &mut self.follow,
+                );
+            }
+            self.synced = true;
+            Watch::<W>::decided(&mut self.follow, run, t, d);
+            self.follow
+                .layout
+                .buffer(&self.follow.mirror.codes, &mut self.buffer);
+            let ran = d.chosen.map(|(a, _)| a);
             let sensors = run.world.sensors();
             let mut bb = Map::new();
-            bb.insert("configuration".into(), json!(self.config));
-            bb.insert("episode".into(), json!(self.episode));
+            bb.insert("configuration".into(), json!(self.episode.config));
+            bb.insert("episode".into(), json!(self.episode.index));
             bb.insert("tick".into(), json!(t));
             bb.insert(
                 "running".into(),
@@ -381,15 +446,14 @@ impl<W: World> Watch<W> for Serve<'_> {
             for (n, e) in m.condition_names.iter().zip(&m.conditions) {
                 bb.insert(n.clone(), json!(e.holds(sensors)));
             }
-            Value::Object(bb)
-        });
-        let buffer = &self.buffer;
-        self.live.server.publish(|s| {
-            s.status.clone_from(buffer);
-            if let Some(bb) = blackboard {
-                s.blackboards = vec![(String::new(), bb)];
-            }
-        });
+            let buffer = &self.buffer;
+            self.live.server.publish(|s| {
+                s.status.clone_from(buffer);
+                s.blackboards = vec![(String::new(), Value::Object(bb))];
+            });
+        } else {
+            self.synced = false;
+        }
         if self.live.tick_rate > 0.0 {
             let period = Duration::from_secs_f64(1.0 / self.live.tick_rate);
             let now = Instant::now();

@@ -135,7 +135,7 @@ fn live_tally<W: World>(
     live.server.publish(|s| {
         s.uuid = layout.uuid;
         s.xml.clone_from(&layout.xml);
-        s.status.clear();
+        s.status = layout.idle_buffer();
         s.blackboards.clear();
     });
     if live.start == crate::monitor::Start::OnFirstRequest
@@ -146,12 +146,15 @@ fn live_tally<W: World>(
     let slots = crate::world::described::slot_names(mission.world);
     let mut serve = live::Serve {
         live,
-        mirror: live::Mirror::new(&layout),
-        layout: &layout,
-        again: crate::tick::Ticker::new(),
-        sizes: &sizes,
-        config,
-        episode: 0,
+        follow: live::Follow::new(&layout, &sizes),
+        episode: live::Episode {
+            config,
+            index: 0,
+            policies,
+            pick: o.pick,
+            seed: o.seed,
+        },
+        synced: true,
         buffer: Vec::new(),
         due: None,
         slots: &slots,
@@ -161,7 +164,7 @@ fn live_tally<W: World>(
         if crate::interrupt::requested() {
             return Err(crate::interrupt::MESSAGE.to_string());
         }
-        serve.episode = i;
+        serve.episode.index = i;
         let mut lines = String::new();
         let mut line = |tick: Tick<W::Trace>| tick.write_line(mission, config, i, &mut lines);
         let mut hooks = Hooks {
