@@ -183,7 +183,10 @@ def main():
     expected = {}
     theirs_xml = None
     episode, tree_, publisher, theirs = None, None, None, None
+    sampled = {e for e, _ in samples}
     for k, line in enumerate(lines):
+        if line["episode"] not in sampled:
+            continue
         if line["episode"] != episode:
             if theirs is not None:
                 theirs.close()
@@ -221,7 +224,12 @@ def main():
         assert running_leaves == ([trace_action] if trace_action else []), (key, running_leaves, trace_action)
         assert running == (trace_action or ""), (key, running, trace_action)
     share = len(samples) / len(lines)
-    assert share >= (0.2 if late else 0.5), f"only {len(samples)} of {len(lines)} ticks sampled"
+    if hz == "0":
+        # Unpaced, episodes run in parallel and whichever starts while none is shown is shown:
+        # a poll catches a tick now and then.
+        assert len(samples) >= 10, f"only {len(samples)} ticks sampled"
+    else:
+        assert share >= (0.2 if late else 0.5), f"only {len(samples)} of {len(lines)} ticks sampled"
     if late:
         first = min(samples)
         assert first > (0, 0), "a late client saw the first tick"

@@ -243,6 +243,22 @@ pub(super) fn run_range<W: World, C: Controller<W>>(
 where
     W::Scenario: Sync,
 {
+    run_range_watched(m, range, seed, max_steps, trace, make, &|_| ())
+}
+
+/// [`run_range`], each episode `i` also watched by `watch(i)`.
+pub(super) fn run_range_watched<W: World, C: Controller<W>, A: Watch<W>>(
+    m: &Mission<W>,
+    range: std::ops::Range<usize>,
+    seed: u64,
+    max_steps: u32,
+    trace: Option<&str>,
+    make: &(impl Fn(u64) -> C + Sync),
+    watch: &(impl Fn(usize) -> A + Sync),
+) -> (Vec<Episode>, String)
+where
+    W::Scenario: Sync,
+{
     let results: Vec<(Episode, String)> = range
         .into_par_iter()
         .map(|i| {
@@ -262,7 +278,9 @@ where
                 on_tick: trace.is_some().then_some(&mut line as &mut OnTick<W>),
                 on_frame: None,
             };
-            let ep = run_episode(m, world, &mut ctl, max_steps, &mut hooks);
+            let mut mine = watch(i);
+            let ep = run_episode(m, world, &mut ctl, max_steps, &mut (&mut mine, &mut hooks));
+            drop(mine);
             (ep, buf)
         })
         .collect();
@@ -297,16 +315,35 @@ pub(super) fn tally_many<W: World, C: Controller<W>>(
 where
     W::Scenario: Sync,
 {
+    tally_many_watched(m, config, episodes, seed, max_steps, trace, make, &|_| ())
+}
+
+/// [`tally_many`], each episode `i` also watched by `watch(i)`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn tally_many_watched<W: World, C: Controller<W>, A: Watch<W>>(
+    m: &Mission<W>,
+    config: &str,
+    episodes: usize,
+    seed: u64,
+    max_steps: u32,
+    trace: &mut Option<&mut dyn std::io::Write>,
+    make: impl Fn(u64) -> C + Sync,
+    watch: &(impl Fn(usize) -> A + Sync),
+) -> Result<Tally, String>
+where
+    W::Scenario: Sync,
+{
     let mut t = Tally::default();
     for start in (0..episodes).step_by(CHUNK) {
         let range = start..(start + CHUNK).min(episodes);
-        let (eps, lines) = run_range(
+        let (eps, lines) = run_range_watched(
             m,
             range,
             seed,
             max_steps,
             trace.is_some().then_some(config),
             &make,
+            watch,
         );
         if crate::interrupt::requested() {
             return Err(crate::interrupt::MESSAGE.to_string());

@@ -16,6 +16,7 @@ use crate::runtime::{Decision, Pick, Run};
 use crate::tick::{FlatTree, NodeKind, Status, Ticker};
 use crate::world::World;
 use serde_json::{json, Map, Value};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// What a child's status does to the node above it in BT.CPP, by the parent's kind.
@@ -464,6 +465,39 @@ impl<W: World> Watch<W> for Serve<'_> {
                 std::thread::sleep(due - now);
             }
             self.due = Some(due);
+        }
+    }
+}
+
+/// No episode holds the stage.
+pub(super) const FREE: usize = usize::MAX;
+
+/// Unpaced, the served configuration's episodes run in parallel as any other's, and the one shown
+/// is whichever episode finds the stage free as it starts: it holds it to its end.
+pub(super) struct Staged<'a> {
+    pub serve: Serve<'a>,
+    pub stage: &'a AtomicUsize,
+    pub held: bool,
+}
+
+impl<W: World> Watch<W> for Staged<'_> {
+    fn decided(&mut self, run: &Run<W>, t: u32, d: &Decision<W::Control>) {
+        if t == 0 {
+            let me = self.serve.episode.index;
+            self.held = (self.stage)
+                .compare_exchange(FREE, me, Ordering::AcqRel, Ordering::Acquire)
+                .is_ok();
+        }
+        if self.held {
+            Watch::<W>::decided(&mut self.serve, run, t, d);
+        }
+    }
+}
+
+impl Drop for Staged<'_> {
+    fn drop(&mut self) {
+        if self.held {
+            self.stage.store(FREE, Ordering::Release);
         }
     }
 }

@@ -22,7 +22,7 @@ use crate::runtime::policy::Policy;
 use crate::runtime::{External, ExternalPolicy, Learned, Mission, Pick, Scripted};
 use crate::world::{load_scenario, Scenario, World};
 pub(crate) use episode::nth_episode;
-use episode::tally_many;
+use episode::{tally_many, tally_many_watched};
 pub(crate) use policies::Selected;
 use policies::{load_policies, Run};
 
@@ -144,12 +144,12 @@ fn live_tally<W: World>(
         return Err(crate::interrupt::MESSAGE.to_string());
     }
     let slots = crate::world::described::slot_names(mission.world);
-    let mut serve = live::Serve {
+    let serve = |index: usize| live::Serve {
         live,
         follow: live::Follow::new(&layout, &sizes),
         episode: live::Episode {
             config,
-            index: 0,
+            index,
             policies,
             pick: o.pick,
             seed: o.seed,
@@ -159,6 +159,38 @@ fn live_tally<W: World>(
         due: None,
         slots: &slots,
     };
+    if live.tick_rate == 0.0 {
+        let stage = std::sync::atomic::AtomicUsize::new(live::FREE);
+        let staged = |i: usize| live::Staged {
+            serve: serve(i),
+            stage: &stage,
+            held: false,
+        };
+        return match policies {
+            None => tally_many_watched(
+                mission,
+                config,
+                o.episodes,
+                o.seed,
+                max_steps,
+                trace,
+                |_| Scripted,
+                &staged,
+            ),
+            Some(ps) => tally_many_watched(
+                mission,
+                config,
+                o.episodes,
+                o.seed,
+                max_steps,
+                trace,
+                |seed| Learned::new(ps.iter().map(Option::as_ref).collect(), o.pick, seed),
+                &staged,
+            ),
+        };
+    }
+    // Paced: one episode after another, each shown whole.
+    let mut serve = serve(0);
     let mut t = Tally::default();
     for i in 0..o.episodes {
         if crate::interrupt::requested() {
