@@ -82,8 +82,11 @@ def harass_once(port):
         with socket.create_connection(("127.0.0.1", port)) as s:
             s.settimeout(2)
             s.sendall(b"\xff" + b"\0" * 8 + b"\x7f\x03\x00NULL" + b"\0" * 48)
-            s.sendall(b"\x04\x1a\x05READY\x0bSocket-Type\x00\x00\x00\x03REQ")
+            s.sendall(b"\x04\x19\x05READY\x0bSocket-Type\x00\x00\x00\x03REQ")
             s.sendall(b"\x02" + (1 << 40).to_bytes(8, "big"))
+            # The server drops it (its greeting and READY first) rather than wait for a terabyte.
+            while s.recv(4096):
+                pass
         # Requests with a wrong header, one btc does not serve, and a client that never reads.
         req = ctx.socket(zmq.REQ)
         req.setsockopt(zmq.LINGER, 0)

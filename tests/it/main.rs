@@ -6,6 +6,7 @@ mod cli;
 mod compiler;
 mod intervals;
 mod learn;
+mod monitor;
 mod robust;
 mod sweep;
 mod tick;
