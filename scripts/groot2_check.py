@@ -215,7 +215,9 @@ def main():
     for _, _, nodes in ours_s:
         for tag, attrs in nodes:
             uids[int(attrs["_uid"])] = tag
-    actions = {u for u, tag in uids.items() if tag not in INNER and tag in {l["action"] for l in lines if l["action"]} | set()}
+    # btview's own parser unfolds the reply into the nodes BT.CPP built, in uid order.
+    walked = [(n.uid, n.registration) for n in model.walk()]
+    assert walked == sorted(uids.items()), f"btview parses {walked[:5]}..., the reply holds {sorted(uids.items())[:5]}..."
     by_tick = {(l["episode"], l["t"]): l for l in lines}
     assert samples, "no tick sampled"
     for key, (status, running) in samples.items():
