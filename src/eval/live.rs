@@ -461,8 +461,14 @@ impl<W: World> Watch<W> for Serve<'_> {
             let due = self
                 .due
                 .map_or(now + period, |d| d.max(now - period) + period);
-            if due > now {
-                std::thread::sleep(due - now);
+            // In slices, so that Ctrl-C ends the pause at once (the episode then runs out
+            // unpaced, and the run stops with its error).
+            while !crate::interrupt::requested() {
+                let left = due.saturating_duration_since(Instant::now());
+                if left.is_zero() {
+                    break;
+                }
+                std::thread::sleep(left.min(Duration::from_millis(50)));
             }
             self.due = Some(due);
         }

@@ -127,3 +127,46 @@ fn test_garbage_and_dropped_peers_leave_the_server_answering() {
     let again = Groot2::serve(port).unwrap();
     drop(again);
 }
+
+/// Ctrl-C ends a paced `--groot2` run at once (before, a run at 1 tick a second would have gone
+/// on until its episode's 4,096th tick), and a `--pause`d one that no client ever asked.
+#[cfg(unix)]
+#[test]
+fn test_a_signal_ends_a_paced_or_waiting_run() {
+    for (port, pace) in [
+        ("--groot2=26767", "--tick-rate=1"),
+        ("--groot2=26769", "--pause"),
+    ] {
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_btc"))
+            .args([
+                "run",
+                "--scenario",
+                "2",
+                "--episodes",
+                "3",
+                "--config",
+                "scripted",
+            ])
+            .args([port, pace])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(1500));
+        let status = std::process::Command::new("kill")
+            .arg("-INT")
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let sent = std::time::Instant::now();
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            sent.elapsed().as_secs() < 5,
+            "{pace}: took {:?}",
+            sent.elapsed()
+        );
+        assert_eq!(out.status.code(), Some(130), "{pace}: {out:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+    }
+}
