@@ -795,11 +795,20 @@ fn xml_descriptions(xml: &str) -> Vec<(String, String)> {
 
 #[test]
 fn every_expression_is_exported_as_written_and_reparses_to_itself() {
-    // Trees whose world is read from a Python file (Crafter's) need a Python with btc's package:
-    // python/tests/test_crafter.py compiles and runs them.
+    // Trees whose world is not built into btc (one read from a Python file, as Crafter's) need a
+    // Python with btc's package: python/tests/ compiles and runs them. Known by the world the
+    // file declares, as parsed.
+    let embedded = [
+        btc::world::minecraft::VOCABULARY.name,
+        btc::world::warehouse::VOCABULARY.name,
+    ];
     let python_world = |p: &std::path::Path| {
         let text = std::fs::read_to_string(p).unwrap();
-        text.contains("world crafter")
+        let mut diags = btc::diag::Diags::default();
+        let ast = btc::syntax::parse(btc::source::FileId(0), &text, &mut diags);
+        ast.items.iter().any(|i| {
+            matches!(i, btc::syntax::ast::Item::World(w) if !embedded.contains(&w.name.name.as_str()))
+        })
     };
     let mut files: Vec<std::path::PathBuf> = ["tests/data/valid", "trees", "actions"]
         .iter()
