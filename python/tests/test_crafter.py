@@ -89,3 +89,38 @@ def test_the_random_agent_unlocks_only_what_chance_does(repo, btc_bin):
     # Tools need a table, which needs wood first: 17 uniform actions do not make an iron pickaxe.
     assert rates["make_iron_pickaxe"] == rates["collect_diamond"] == 0.0
     assert rates["length"] > 0
+    # And what chance does unlock, so that an agent reporting no achievements would fail: a
+    # random agent wakes up in most episodes (91% over the 200 of docs/crafter.md) and collects
+    # a sapling in about half (55%); these 3 episodes (seed 0) do both.
+    assert rates["wake_up"] > 0 and rates["collect_sapling"] > 0
+
+
+def test_lava_is_seen_near_the_map_s_edges_too(repo):
+    """threat(lava) is the Manhattan distance to the nearest lava within 12 cells, wherever the
+    player stands (Crafter's `nearby` slices from x - 12, empty within 12 cells of the top or left
+    edge: read through it, lava there was 99 away)."""
+    script = textwrap.dedent(
+        f"""
+        import sys
+        import numpy as np
+        sys.path.insert(0, {str(repo / "worlds" / "crafter")!r})
+        import crafter_world
+        scenario = dict(name="t", max_steps=10, area=64, length=10, sight=24)
+        ours = crafter_world.Crafter(scenario, 0)
+        w = ours.world
+        lava_id = w._mat_ids["lava"]
+        w._mat_map[w._mat_map == lava_id] = w._mat_ids["grass"]
+        for at, lava in (((3, 3), (6, 3)), ((32, 32), (32, 37)), ((60, 1), (60, 9))):
+            ours.player.pos = np.array(at)
+            w._mat_map[lava] = lava_id
+            ours._snapshot()
+            ours._look()
+            want = abs(at[0] - lava[0]) + abs(at[1] - lava[1])
+            assert ours.threats["lava"] == want, (at, ours.threats["lava"], want)
+            w._mat_map[lava] = w._mat_ids["grass"]
+        print("seen")
+        """
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "seen"

@@ -190,7 +190,6 @@ class Crafter(btc.World):
                 steps[nxt] = d + 1
                 first[nxt] = first[cell] if first[cell] is not None else (dx, dy)
                 queue.append(nxt)
-        self.reachable = list(steps)
         # A ripe plant is a plant too.
         if "ripe_plant" in self.found and "plant" not in self.found:
             self.found["plant"] = self.found["ripe_plant"]
@@ -202,12 +201,12 @@ class Crafter(btc.World):
                 d = abs(int(obj.pos[0]) - px) + abs(int(obj.pos[1]) - py)
                 if d <= 12:
                     self.threats[kind] = min(self.threats[kind], float(d))
-        near, _ = self.world.nearby(self.player.pos, 12)
-        if "lava" in near:
-            lava = np.argwhere(self.world._mat_map[max(0, px - 12): px + 13, max(0, py - 12): py + 13] == self.world._mat_ids["lava"])
-            if len(lava):
-                offset = np.array([max(0, px - 12), max(0, py - 12)])
-                self.threats["lava"] = float(np.abs(lava + offset - np.array(start)).sum(axis=1).min())
+        # The window clamped at the map's edges (Crafter's own `nearby` slices from x - 12, which
+        # is empty within 12 cells of the top or left edge).
+        x0, y0 = max(0, px - 12), max(0, py - 12)
+        lava = np.argwhere(self.world._mat_map[x0: px + 13, y0: py + 13] == self.world._mat_ids["lava"])
+        if len(lava):
+            self.threats["lava"] = float(np.abs(lava + np.array([x0, y0]) - np.array(start)).sum(axis=1).min())
 
     def sensors(self):
         p = self.player
