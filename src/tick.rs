@@ -102,27 +102,28 @@ impl FlatTree {
     /// saturating at `cap`.
     pub fn unfolded_sizes(&self, cap: u64) -> Vec<u64> {
         // A shared child may come before a later parent in depth-first order: children first, by
-        // an explicit post-order walk.
+        // an explicit post-order walk, each frame with the next of its children to look at (a
+        // node with many children is not searched from its first child again after each one).
         const TODO: u64 = u64::MAX;
         let mut size = vec![TODO; self.nodes.len()];
-        let mut stack = vec![0u32];
-        while let Some(&n) = stack.last() {
-            let (lo, hi) = (
-                self.first[n as usize] as usize,
-                self.first[n as usize + 1] as usize,
-            );
-            let kids = &self.children[lo..hi];
-            match kids.iter().find(|&&k| size[k as usize] == TODO) {
-                Some(&k) => stack.push(k),
-                None => {
-                    let sum = kids
-                        .iter()
-                        .map(|&k| size[k as usize])
-                        .fold(1u64, |a, b| a.saturating_add(b));
-                    size[n as usize] = sum.min(cap);
-                    stack.pop();
-                }
+        let mut stack = vec![(0u32, self.first[0])];
+        while let Some(&mut (n, ref mut next)) = stack.last_mut() {
+            let hi = self.first[n as usize + 1];
+            while *next < hi && size[self.children[*next as usize] as usize] != TODO {
+                *next += 1;
             }
+            if *next < hi {
+                let k = self.children[*next as usize];
+                stack.push((k, self.first[k as usize]));
+                continue;
+            }
+            let lo = self.first[n as usize] as usize;
+            let sum = self.children[lo..hi as usize]
+                .iter()
+                .map(|&k| size[k as usize])
+                .fold(1u64, |a, b| a.saturating_add(b));
+            size[n as usize] = sum.min(cap);
+            stack.pop();
         }
         size
     }
@@ -266,6 +267,12 @@ pub struct Ticker {
     /// out): what every child to its left under each Sequence above it stands for, root first.
     path_acc: Vec<CondId>,
     memory: Memory,
+    /// Per child slot, the unfolded size of its left siblings, for the `sizes` they were counted
+    /// from (told apart by their length and the root's size, which the caps a caller may pass
+    /// change): a child's unfolded index in constant time, where counting its left siblings made
+    /// a node with N children cost N^2 a tick.
+    offsets: Vec<u64>,
+    offsets_of: (usize, u64),
 }
 
 /// What the nodes of a tree that [`Node::remembers`] keep between ticks.
@@ -431,13 +438,29 @@ impl Ticker {
             resetting: false,
             at,
         };
+        if let Some(sizes) = sizes {
+            let key = (sizes.len(), sizes.first().copied().unwrap_or(0));
+            if self.offsets.len() != tree.children.len() || self.offsets_of != key {
+                self.offsets.clear();
+                for n in 0..tree.nodes.len() {
+                    let (lo, hi) = (tree.first[n] as usize, tree.first[n + 1] as usize);
+                    let mut left = 0u64;
+                    for &k in &tree.children[lo..hi] {
+                        self.offsets.push(left);
+                        left = left.saturating_add(sizes[k as usize]);
+                    }
+                }
+                self.offsets_of = key;
+            }
+        }
+        let offsets = &self.offsets;
         // The unfolded index of the child at `f.cursor`: past its parent and its left siblings.
         let child_at = |f: &Frame| -> u64 {
-            let Some(sizes) = sizes else { return 0 };
-            let lo = tree.first[f.node as usize];
-            (0..f.cursor).fold(f.at + 1, |at, j| {
-                at.saturating_add(sizes[tree.children[(lo + j) as usize] as usize])
-            })
+            if sizes.is_none() {
+                return 0;
+            }
+            let slot = (tree.first[f.node as usize] + f.cursor) as usize;
+            (f.at + 1).saturating_add(offsets[slot])
         };
         // A leaf answers at once, without a frame.
         let mut answer =
