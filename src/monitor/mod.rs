@@ -88,12 +88,12 @@ impl Groot2 {
     pub fn serve(port: u16) -> Result<Groot2, String> {
         let Some(pub_port) = port.checked_add(1) else {
             return Err(format!(
-                "port {port}: the Groot2 protocol also needs port {port} + 1"
+                "port {port}: the Groot2 protocol also needs PORT + 1, past the last port (65535): give a lower one"
             ));
         };
         let bind = |p: u16| {
             TcpListener::bind(("0.0.0.0", p)).map_err(|e| {
-                format!("cannot serve the Groot2 protocol on port {p}: {e} (`--groot2 PORT` takes another; PORT + 1 is used too)")
+                format!("cannot serve the Groot2 protocol on port {p}: {e} (give another port: PORT and PORT + 1 are both used)")
             })
         };
         let (rep, publ) = (bind(port)?, bind(pub_port)?);

@@ -170,3 +170,41 @@ fn test_a_signal_ends_a_paced_or_waiting_run() {
         assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
     }
 }
+
+/// A port already taken is an error that names it and the way out, before any episode runs.
+#[test]
+fn test_a_taken_port_is_named() {
+    let _taken = std::net::TcpListener::bind(("0.0.0.0", 26871)).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_btc"))
+        .args([
+            "run",
+            "--scenario",
+            "1",
+            "--episodes",
+            "1",
+            "--config",
+            "scripted",
+        ])
+        .args(["--groot2=26870", "--tick-rate=0"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("port 26871") && err.contains("give another port"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+    let top = std::process::Command::new(env!("CARGO_BIN_EXE_btc"))
+        .args([
+            "run",
+            "--scenario",
+            "1",
+            "--episodes",
+            "1",
+            "--groot2=65535",
+        ])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&top.stderr).contains("give a lower one"));
+}
