@@ -19,7 +19,7 @@ port=${BTC_GROOT2_TEST_PORT:-21667}
 "$py" scripts/groot2_check.py "$btc" trees/warehouse.bts 1 scripted 1 "$port"
 "$py" scripts/groot2_check.py "$btc" trees/patrol.bts 2 scripted 2 "$port"
 # Unpaced: the configuration's episodes in parallel, whichever starts while none is shown shown.
-"$py" scripts/groot2_check.py "$btc" trees/minecraft.bts 2 scripted 600 "$port" 0
+"$py" scripts/groot2_check.py "$btc" trees/minecraft.bts 2 scripted 1000 "$port" 0
 # A client that connects mid-episode is shown what BT.CPP's publisher would show then.
 "$py" scripts/groot2_check.py "$btc" trees/minecraft.bts 1 scripted 2 "$port" 40 - late
 "$py" scripts/groot2_check.py "$btc" trees/patrol.bts 2 scripted 2 "$port" 40 - late
