@@ -88,11 +88,34 @@ use super::blob::{self, fnv};
 /// The widest layer a policy file may describe (the observation included).
 const MAX_LAYER: usize = 1 << 16;
 
+/// Observation labels corrected after policies were trained under them, each with the text the
+/// fingerprint still hashes: a label says what a field holds, so correcting one retires no policy.
+const LABELS_AS_FIRST_HASHED: &[(&str, &str)] = &[(
+    "hostile health / its health at the start (0 when none)",
+    "hostile health/20",
+)];
+
 /// The fingerprint of a spec trained in world version `version`, in a scenario with `contents`
 /// ([`crate::world::Scenario::contents`]): a policy trained for it fits it exactly. Editing the
 /// arena or its start ranges retires the policies trained in it; renaming it does not.
 pub fn fingerprint(spec: &RlSpec, version: &str, training: Option<&str>) -> String {
-    let text = serde_json::to_string(spec).expect("specs serialise");
+    let text = if spec
+        .observation
+        .fields
+        .iter()
+        .any(|f| LABELS_AS_FIRST_HASHED.iter().any(|(now, _)| f == now))
+    {
+        let mut first = spec.clone();
+        for f in &mut first.observation.fields {
+            if let Some((_, was)) = LABELS_AS_FIRST_HASHED.iter().find(|(now, _)| f == now) {
+                *f = was.to_string();
+            }
+        }
+        serde_json::to_string(&first)
+    } else {
+        serde_json::to_string(spec)
+    }
+    .expect("specs serialise");
     let arena = training.unwrap_or_default();
     format!(
         "{:016x}",

@@ -191,6 +191,12 @@ fn a_scenario_sets_its_hostiles_health_and_policies_see_the_fraction_left() {
     w.hostiles[0].health = 30.0;
     w.observation(Kind::Cow, &mut obs);
     assert_eq!(obs[10], 0.25);
+    // The spec's label says so: the field is no health out of 20.
+    let labels = btc::world::minecraft::VOCABULARY.observation;
+    assert!(
+        labels.contains(&"hostile health / its health at the start (0 when none)"),
+        "{labels:?}"
+    );
     let bad =
         "Scenario(name: \"t\", half: 10, agent: (x: Range(0, 0), z: Range(0, 0), facing: East),
         hostiles: [(x: Range(3, 3), z: Range(0, 0), health: 0)], max_steps: 10)";

@@ -123,7 +123,7 @@ pub static VOCABULARY: Vocabulary = Vocabulary {
         "hostile: distance/50, direction cos and sin mapped to [0,1]",
         "target: distance/50, direction cos and sin mapped to [0,1]",
         "health/20",
-        "hostile health/20",
+        "hostile health / its health at the start (0 when none)",
         "hostile chasing (0/1)",
         "target visible (0/1)",
         "hunger/20",
