@@ -4,10 +4,13 @@
 //!
 //! A lock file says who holds it: the process (pid and the kernel's start time of it), the host,
 //! the host's boot id and, under Slurm, the job and how often Slurm has restarted it. It is written
-//! whole before it appears (a hard link of a finished file), so it is never seen empty. While it is
+//! whole before it appears (a hard link of a finished file), so it is never seen empty; where the
+//! filesystem has no hard links it is created in place and then filled, and a lock that is empty or
+//! cut short is taken for one being written until [`WRITING`] has passed since it changed. While it is
 //! held its modification time is renewed every [`LEASE_RENEWAL`]: that is its lease. A lock found
 //! in place is **stale**, and taken over, when
-//! - it cannot be read as a lock (empty, cut short, another format; a btc before 2026-12-17 wrote
+//! - it cannot be read as a lock (empty, cut short, another format) and has not changed for
+//!   [`WRITING`] (a btc before 2026-12-17 wrote
 //!   its pid alone, which is judged as that btc judged it, by the pid on this host);
 //! - it is this Slurm job's, written before Slurm requeued the job (Slurm runs a job once at a time);
 //! - it is this host's and this boot's, and its process no longer runs (no such pid, or the pid now
@@ -26,6 +29,9 @@ use std::time::{Duration, SystemTime};
 pub const LEASE: Duration = Duration::from_secs(600);
 /// How often a held lock's lease is renewed.
 pub const LEASE_RENEWAL: Duration = Duration::from_secs(60);
+/// How long an unreadable lock may be one that its writer is still filling (a filesystem without
+/// hard links creates the file before its text is in it).
+pub const WRITING: Duration = Duration::from_secs(10);
 
 const MAGIC: &str = "btc-lock 1";
 
@@ -127,6 +133,8 @@ impl Holder {
 #[derive(Debug, PartialEq)]
 enum Verdict {
     Held(String),
+    /// Unreadable, but young enough to be one still being written: look again.
+    BeingWritten,
     Stale(String),
 }
 
@@ -149,7 +157,13 @@ fn judge(
         })
     };
     let Some(holder) = found.and_then(|t| Holder::parse(t).or_else(|| legacy(t))) else {
-        return Verdict::Stale("it is empty or not a lock file".into());
+        if age < WRITING {
+            return Verdict::BeingWritten;
+        }
+        return Verdict::Stale(format!(
+            "it is empty or not a lock file, unchanged for {} s",
+            age.as_secs()
+        ));
     };
     if let (Some((job, then)), Some((my_job, now))) = (&holder.slurm, &me.slurm) {
         if job == my_job && then < now {
@@ -238,12 +252,27 @@ impl OutLock {
         let path = dir.join(name);
         let me = Holder::me();
         let text = me.text();
-        for _ in 0..3 {
-            match place(dir, &path, text.as_bytes()) {
+        let mut takeovers = 0;
+        let started = std::time::Instant::now();
+        while takeovers < 3 {
+            match place(dir, &path, text.as_bytes(), |from, to| {
+                std::fs::hard_link(from, to)
+            }) {
                 Ok(()) => return Ok(OutLock::held(path)),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let (found, age) = read_lock(&path);
                     match judge(found.as_deref(), age, &me, process_runs) {
+                        // Its writer fills it within moments; past twice the wait, judged as stale.
+                        Verdict::BeingWritten if started.elapsed() < 2 * WRITING => {
+                            std::thread::sleep(Duration::from_millis(50));
+                        }
+                        Verdict::BeingWritten => {
+                            return Err(format!(
+                                "the lock `{}` stays unreadable yet keeps changing; remove it if no `btc train` runs on `{}`",
+                                path.display(),
+                                dir.display()
+                            ));
+                        }
                         Verdict::Held(who) => {
                             return Err(format!(
                                 "`{}` is in use by another `btc train` ({who}; lock `{}`); wait for it to finish, or train into another `--out`",
@@ -252,6 +281,7 @@ impl OutLock {
                             ));
                         }
                         Verdict::Stale(why) => {
+                            takeovers += 1;
                             eprintln!(
                                 "note: taking over the stale lock `{}`: {why}",
                                 path.display()
@@ -313,8 +343,14 @@ impl Drop for OutLock {
 
 /// Puts a lock with `bytes` at `path` unless one is there (`AlreadyExists`): written whole into a
 /// file of this process's own, then linked into place, which fails where `path` exists, on NFS too.
-/// Where the filesystem has no hard links, created in place instead.
-fn place(dir: &Path, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// Where the filesystem has no hard links (`link` fails otherwise), created in place and then
+/// filled, which [`judge`] allows for.
+fn place(
+    dir: &Path,
+    path: &Path,
+    bytes: &[u8],
+    link: impl Fn(&Path, &Path) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     use std::io::Write;
     let name = path
         .file_name()
@@ -329,7 +365,7 @@ fn place(dir: &Path, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         let _ = std::fs::remove_file(&tmp);
         return Err(e);
     }
-    let linked = std::fs::hard_link(&tmp, path);
+    let linked = link(&tmp, path);
     let _ = std::fs::remove_file(&tmp);
     match linked {
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Err(e),
@@ -460,11 +496,17 @@ mod tests {
         let at = |t| move |_| Some(Some(t));
         let other = Holder { pid: 20, ..me() };
         let stale = |v: Verdict| matches!(v, Verdict::Stale(_));
-        // Unreadable locks.
+        // Unreadable locks: perhaps being written while young, stale once they have not changed.
+        let settled = WRITING + Duration::from_secs(1);
         for text in ["", "btc-lock 1\npid", "12x\n", "btc-lock 1\npid x\n"] {
-            assert!(stale(judge(Some(text), fresh, &me(), at(500))), "{text:?}");
+            assert!(
+                stale(judge(Some(text), settled, &me(), at(500))),
+                "{text:?}"
+            );
+            let young = judge(Some(text), fresh, &me(), at(500));
+            assert_eq!(young, Verdict::BeingWritten, "{text:?}");
         }
-        assert!(stale(judge(None, fresh, &me(), at(500))));
+        assert!(stale(judge(None, settled, &me(), at(500))));
         // An older btc's lock, its pid alone: judged on this host.
         assert!(!stale(judge(Some("20\n"), fresh, &me(), at(500))));
         assert!(stale(judge(Some("20\n"), fresh, &me(), gone)));
@@ -519,6 +561,39 @@ mod tests {
             &same_run,
             at(500)
         )));
+    }
+
+    #[test]
+    fn without_hard_links_the_lock_is_written_in_place_and_a_second_taker_waits_for_its_text() {
+        let dir = std::env::temp_dir().join(format!("btc-lock-nolink-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("x.lock");
+        let _ = std::fs::remove_file(&path);
+        let no_links = |_: &Path, _: &Path| -> std::io::Result<()> {
+            Err(std::io::Error::from(std::io::ErrorKind::Unsupported))
+        };
+        let text = Holder::me().text();
+        place(&dir, &path, text.as_bytes(), no_links).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
+        let e = place(&dir, &path, text.as_bytes(), no_links).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::AlreadyExists);
+        // Found empty, as a writer without hard links leaves it for a moment: not taken over,
+        // and held once its text is in.
+        std::fs::write(&path, "").unwrap();
+        let filler = {
+            let (path, text) = (path.clone(), text.clone());
+            std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_millis(300));
+                std::fs::write(&path, text).unwrap();
+            })
+        };
+        let e = OutLock::take(&dir, "x.lock")
+            .err()
+            .expect("held by this process");
+        assert!(e.contains("in use by another"), "{e}");
+        filler.join().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
