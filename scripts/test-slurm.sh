@@ -52,7 +52,9 @@ daemon() {
     daemons+=("$(cat "$pidfile")")
 }
 fail() {
-    echo "FAIL: $*"
+    echo "FAIL: $* ($((SECONDS - start)) s in; load: $(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null))"
+    echo "--- squeue"; squeue -o '%i %j %T %M %R' 2>&1 | head -20 || true
+    echo "--- sinfo"; sinfo -N -o '%N %t %C %E' 2>&1 | head -5 || true
     for f in "$work"/slurmctld.log "$work"/slurmd.log "$work"/submit/*.out; do
         [ -f "$f" ] && { echo "--- $f"; tail -20 "$f"; }
     done
@@ -126,10 +128,20 @@ merge=$(sed -n 's/.*, merge \([0-9]*\) queued.*/\1/p' <<<"$told")
 [ -n "$array" ] && [ -n "$merge" ] || fail "submit.sh said: $told"
 squeue -h -j "$merge" -o %E | grep -q "afterok:$array" || fail "the merge does not wait for the array"
 
+# A loaded machine trains slowly: the waits below are bounded in seconds ($SLURM_WAIT, 900 by
+# default), and say every 30 s what each job is doing.
+wait_s=${SLURM_WAIT:-900}
+progress() {
+    echo "waiting for $1 ($((SECONDS - start)) s in): $(squeue -h -o '%i %T %M' 2>/dev/null | tr '\n' ' ')" >&2
+}
+
 # The first job seen past a checkpoint, before its end: requeue the task that trains it.
 rollouts=$((steps / 2048))
 victim=
-for _ in $(seq 1200); do
+deadline=$((SECONDS + wait_s))
+said=$SECONDS
+while [ $SECONDS -lt $deadline ]; do
+    [ $((SECONDS - said)) -lt 30 ] || { progress "a job between its checkpoints"; said=$SECONDS; }
     for ckpt in "$work"/sweep/*.checkpoint.btp; do
         [ -f "$ckpt" ] || continue
         stem=$(basename "$ckpt" .checkpoint.btp)
@@ -141,18 +153,20 @@ for _ in $(seq 1200); do
     done
     sleep 0.05
 done
-[ -n "$victim" ] || fail "no job was seen between its checkpoints"
+[ -n "$victim" ] || fail "no job was seen between its checkpoints within $wait_s s"
 index=$(grep -n -F "/$victim.checkpoint.btp\"" "$work/plan.jsonl" | cut -d: -f1)
 [ -n "$index" ] || fail "job $victim is not in the plan"
 task=$((((index - 1) % tasks) * step))
 scontrol requeue "${array}_${task}"
 echo "requeued task ${array}_$task while it trained $victim ($rows of $rollouts rollouts checkpointed)"
 
-for _ in $(seq 1800); do
-    [ -z "$(squeue -h -o %i 2>/dev/null)" ] && break
-    sleep 0.1
+deadline=$((SECONDS + wait_s))
+said=$SECONDS
+while [ -n "$(squeue -h -o %i 2>/dev/null)" ] && [ $SECONDS -lt $deadline ]; do
+    [ $((SECONDS - said)) -lt 30 ] || { progress "the queue to empty"; said=$SECONDS; }
+    sleep 0.2
 done
-[ -z "$(squeue -h -o %i)" ] || fail "jobs are left in the queue: $(squeue -h)"
+[ -z "$(squeue -h -o %i)" ] || fail "jobs are left in the queue after $wait_s s"
 wait "$one" || fail "one-machine btc train failed"
 
 # Every task ran to its end; the requeued one twice, resuming the victim from its checkpoint.
