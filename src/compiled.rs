@@ -11,17 +11,3 @@ pub struct Compiled {
     pub program: Program,
     pub bt: Bt,
 }
-
-impl Compiled {
-    /// `Err` naming `what` (a command or an output) for a tree written by hand: a bundle's
-    /// BT.CPP actions do not check their postconditions, which actions placed by hand need.
-    pub fn chained_only(&self, what: &str) -> Result<(), String> {
-        match self.program.main {
-            Some(m) => Err(format!(
-                "{what} is not yet available for trees written by hand (`tree {}` is this file's root); it needs a goal-chained tree (docs/semantics.md, \"What is not there yet\")",
-                self.program.trees[m].name
-            )),
-            None => Ok(()),
-        }
-    }
-}

@@ -276,7 +276,7 @@ def _check_lists(manifest: Mapping[str, Any], listed: Mapping[str, bytes]) -> No
     (a scripted bundle's XML marks the tree's learned actions, bound to nothing)."""
     import xml.etree.ElementTree as ET
 
-    named = [manifest["conditions"], manifest["xml"]["metadata"]]
+    named = [manifest["conditions"], manifest["condition_vectors"], manifest["xml"]["metadata"]]
     if manifest.get("observation"):
         named.append(manifest["observation"]["spec"])
     if manifest["xml"].get("ports"):
@@ -288,9 +288,17 @@ def _check_lists(manifest: Mapping[str, Any], listed: Mapping[str, bytes]) -> No
             raise BundleError(f"{n}: named by the manifest but not one of its `files` (no checksum)")
     xml = manifest["xml"]["metadata"]
     learned = {}
+    known = {c["name"] for c in json.loads(listed[manifest["conditions"]].decode())["conditions"]}
+    post = manifest["postconditions"]
     for node in ET.fromstring(listed[xml].decode()).find("TreeNodesModel"):
         if node.tag != "Action":
             continue
+        if node.get("ID") not in post:
+            raise BundleError(f"{xml}: action `{node.get('ID')}` has no entry in the manifest's `postconditions`")
+        unknown = [c for c in post[node.get("ID")] if c not in known]
+        if unknown:
+            raise BundleError(f"manifest.json: the postconditions of `{node.get('ID')}` name conditions "
+                              f"{unknown} that conditions.json does not have")
         meta = {}
         for m in node.iter("Metadata"):
             meta.update(m.attrib)
@@ -326,7 +334,14 @@ def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str
     conditions = json.loads(listed[manifest["conditions"]].decode())["conditions"]
     if encoder is None and manifest.get("observation"):
         encoder = Encoder(json.loads(listed[manifest["observation"]["spec"]].decode()))
-    counts = {"files": len(manifest["files"]), "models": 0, "vectors": 0}
+    counts = {"files": len(manifest["files"]), "models": 0, "vectors": 0, "condition_vectors": 0}
+    # The conditions on their own vectors (a scripted bundle's only ones), then on every action's.
+    cvs = json.loads(listed[manifest["condition_vectors"]].decode())["vectors"]
+    if not cvs:
+        raise BundleError(f"{manifest['condition_vectors']}: no condition vectors")
+    for i, vec in enumerate(cvs):
+        _check_conditions(conditions, vec, f"{manifest['condition_vectors']} vector {i}")
+        counts["condition_vectors"] += 1
     for entry in manifest["learned"]:
         model_path = root / entry["model"]
         try:
@@ -349,10 +364,7 @@ def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str
             raise BundleError(f"{entry['vectors']}: no test vectors for `{entry['action']}`")
         for i, vec in enumerate(vectors):
             where = f"{entry['vectors']} vector {i}"
-            for c in conditions:
-                got = evaluate(c["expr"], vec["sensors"]) != 0.0
-                if got != vec["conditions"][c["name"]]:
-                    raise BundleError(f"{where}: condition `{c['name']}` ({c['text']}) is {got}, btc had {not got}")
+            _check_conditions(conditions, vec, where)
             want_obs = np.asarray(vec["observation"], dtype=np.float32)
             obs = encoder.encode(vec["state"])
             bad = np.flatnonzero(np.abs(obs - want_obs) > tolerance)
@@ -379,6 +391,16 @@ def _check(root: Path, encoder: Optional[Encoder], tolerance: float) -> Dict[str
     return counts
 
 
+def _check_conditions(conditions, vec: Mapping[str, Any], where: str) -> None:
+    """Every condition's expression on the vector's sensors gives the truth value btc recorded."""
+    if set(vec["conditions"]) != {c["name"] for c in conditions}:
+        raise BundleError(f"{where}: its conditions are not conditions.json's")
+    for c in conditions:
+        got = evaluate(c["expr"], vec["sensors"]) != 0.0
+        if got != vec["conditions"][c["name"]]:
+            raise BundleError(f"{where}: condition `{c['name']}` ({c['text']}) is {got}, btc had {not got}")
+
+
 class Deployed:
     """A bundle's tree in BehaviorTree.CPP (behaviortreepy): see `load`."""
 
@@ -390,6 +412,7 @@ class Deployed:
         self.manifest = json.loads((root / "manifest.json").read_text())
         conditions = json.loads((root / self.manifest["conditions"]).read_text())
         self._exprs = {c["name"]: c["expr"] for c in conditions["conditions"]}
+        self._post = self.manifest["postconditions"]
         self._sensors, self._skills, self._observe, self._state = sensors, skills, observe, state
         if pick not in ("greedy", "sample"):
             raise ValueError("`pick` is `greedy` or `sample`")
@@ -437,10 +460,17 @@ class Deployed:
             return self._bt.NodeStatus.SUCCESS if ok else self._bt.NodeStatus.FAILURE
         return tick
 
+    def _done(self, name) -> bool:
+        """Whether the action's postconditions all hold (then it succeeds without acting, as in
+        btc's tick; in a chained tree the fallback above it has asked already)."""
+        return all(evaluate(self._exprs[c], self._frame) != 0.0 for c in self._post[name])
+
     def _learned_node(self, name):
         session = self._learned[name]
 
         def tick(node):
+            if self._done(name):
+                return self._bt.NodeStatus.SUCCESS
             obs = self._observe(name) if self._observe is not None else self.encoder.encode(self._state(name))
             logits = session.run(None, {"obs": np.asarray(obs, dtype=np.float32)[None, :]})[0][0]
             if self._pick == "greedy":
@@ -455,6 +485,8 @@ class Deployed:
         skill = self._skills[name]
 
         def tick(node):
+            if self._done(name):
+                return self._bt.NodeStatus.SUCCESS
             if skill():
                 self.ran = (name, ("skill", 0))
                 return self._bt.NodeStatus.RUNNING
@@ -477,7 +509,9 @@ class Deployed:
 def load(bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=0, groot2=None) -> Deployed:
     """The bundle's tree (`tree.xml`) in BehaviorTree.CPP, through behaviortreepy, loaded
     unchanged. Every condition node evaluates its `conditions.json` expression over
-    `sensors()` (a mapping keyed `dist(fire)`, `attacked`, ..., read once per tick); every learned
+    `sensors()` (a mapping keyed `dist(fire)`, `attacked`, ..., read once per tick); every action
+    node whose manifest `postconditions` all hold returns SUCCESS and does nothing, as in btc's
+    tick (a tree written by hand may place an action without the fallback that asks); otherwise every learned
     node runs its ONNX model in onnxruntime on `observe(action)` (the observation vector), or on
     the bundle's encoder of `state(action)` (what the world's observation_state holds), picks
     the most probable action (`pick="greedy"`) or samples it (`"sample"`, from `seed`), and returns
@@ -574,7 +608,8 @@ def _main(argv: Sequence[str]) -> int:
         print(f"{root}: {e}")
         return 1
     print(f"{root}: {counts['files']} files, {counts['models']} models (onnx.checker full_check, "
-          f"metadata), {counts['vectors']} test vectors: observation, conditions and logits agree")
+          f"metadata), {counts['vectors']} test vectors: observation, conditions and logits agree; "
+          f"{counts['condition_vectors']} condition vectors agree")
     return 0
 
 

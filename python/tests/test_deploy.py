@@ -35,6 +35,23 @@ def test_a_bundle_checks(bundles, world, config):
     learned = 0 if config == "scripted" else {"minecraft": 2, "warehouse": 1}[world]
     assert counts["models"] == learned
     assert counts["vectors"] == 64 * learned
+    assert counts["condition_vectors"] == 64
+
+
+@pytest.mark.parametrize("world, varying", [
+    ("minecraft", {"can_see_cow", "not_hungry", "safe_from_fire", "safe_from_hostiles"}),
+    ("warehouse", {"clear_of_people", "in_zone"}),
+])
+def test_every_bundle_s_conditions_have_vectors_that_find_each_true_and_false(bundles, world, varying):
+    """A scripted bundle's too: its conditions had no vectors. The conditions the scripted trees'
+    episodes find both true and false (measured: the warehouse's others never change in them,
+    in 1,000 vectors either) are both among the 64 chosen, from many episodes."""
+    d = bundles[world, "scripted"]
+    vs = json.loads((d / "vectors/conditions.json").read_text())["vectors"]
+    assert len(vs) == 64 and len({v["episode"] for v in vs}) >= 16
+    names = [c["name"] for c in json.loads((d / "conditions.json").read_text())["conditions"]]
+    both = {n for n in names if {v["conditions"][n] for v in vs} == {True, False}}
+    assert varying <= both, both
 
 
 @pytest.mark.parametrize("world", WORLDS)
@@ -113,6 +130,36 @@ def test_a_deployed_tree_samples_as_btc_run_does(repo, cli, bundles, tmp_path, w
         lines = [json.loads(l) for l in trace.read_text().splitlines()]
         got = deploy.parity(repo / tree, bundles[world, "nr_ee"], scenario, 30, 3, lines, pick="sample")
         assert got["success_pct"] == pytest.approx(json.loads(out)["rows"][0]["success_pct"], abs=1e-9)
+
+
+def test_a_tree_written_by_hand_deploys_and_its_bare_actions_succeed_as_btc_s_do(repo, cli, tmp_path):
+    """Trees written by hand were refused. Its actions stand without the fallback that checks their
+    postconditions, so the deployed nodes check them as btc's tick does: without that, BT.CPP ran
+    `search_for_cow` on the first tick of scenario 1, with a cow in sight, where btc's succeeded."""
+    tree = repo / "tests/data/deploy/hand_written.bts"
+    b = tmp_path / "hand"
+    cli("export", tree, "--bundle", b, "--config", "scripted", "--scenario", 2, "--vectors", 64)
+    assert deploy.check(b)["condition_vectors"] == 64
+    manifest = json.loads((b / "manifest.json").read_text())
+    assert manifest["postconditions"]["search_for_cow"] == ["can_see_cow"]
+    for scenario in (1, 2):
+        trace = tmp_path / f"{scenario}.jsonl"
+        out = cli("run", tree, "--scenario", scenario, "--config", "scripted", "--episodes", 30, "--seed", 3,
+                  "--trace", trace, "--format", "json")
+        lines = [json.loads(l) for l in trace.read_text().splitlines()]
+        got = deploy.parity(tree, b, scenario, 30, 3, lines)
+        assert got["success_pct"] == pytest.approx(json.loads(out)["rows"][0]["success_pct"], abs=1e-9)
+    # Its learned leaf too, trained briefly: the ONNX node decides what btc's does on every tick.
+    policies = tmp_path / "policies"
+    cli("train", tree, "--action", "chase_cow", "--config", "nr_ee", "--out", policies, "--seed", 1)
+    learned = tmp_path / "learned"
+    cli("export", tree, "--bundle", learned, "--config", "nr_ee", "--policies", policies, "--vectors", 64)
+    assert deploy.check(learned)["vectors"] == 64
+    trace = tmp_path / "learned.jsonl"
+    cli("run", tree, "--scenario", 2, "--config", "nr_ee", "--policies", policies, "--episodes", 30,
+        "--seed", 3, "--greedy", "--trace", trace)
+    lines = [json.loads(l) for l in trace.read_text().splitlines()]
+    deploy.parity(tree, learned, 2, 30, 3, lines)
 
 
 def test_a_bundle_records_greedy_and_sampled_evaluations(bundles):
@@ -264,6 +311,15 @@ def _empty_vectors(d):
     _rehashed(d)
 
 
+def _flip_a_condition(d):
+    p = d / "vectors/conditions.json"
+    v = json.loads(p.read_text())
+    name = next(iter(v["vectors"][3]["conditions"]))
+    v["vectors"][3]["conditions"][name] = not v["vectors"][3]["conditions"][name]
+    p.write_text(json.dumps(v))
+    _rehashed(d)
+
+
 def _model_is_dev_zero(d):
     p = d / "models/chase_cow.nr_ee.onnx"
     p.unlink()
@@ -276,6 +332,7 @@ def _model_is_dev_zero(d):
     (_drop_learned, "bound to a model there, and not in the manifest's `learned`"),
     (_truncate_model, "not a valid ONNX model"),
     (_empty_vectors, "no test vectors"),
+    (_flip_a_condition, "vectors/conditions.json vector 3: condition"),
     (_model_is_dev_zero, "not a regular file"),
 ])
 def test_a_bundle_edited_where_checksums_do_not_reach_is_refused(bundles, tmp_path, edit, says):

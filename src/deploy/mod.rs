@@ -5,6 +5,7 @@
 //! a manifest with every file's SHA-256. docs/deploy.md says what each holds.
 
 pub mod conditions;
+mod coverage;
 pub mod session;
 
 use crate::compiled::Compiled;
@@ -22,6 +23,9 @@ use sha2::{Digest, Sha256};
 
 /// The bundle's format, in its manifest.
 pub const FORMAT: &str = "btc-bundle/1";
+
+/// The bundle's file of test vectors for its conditions.
+const CONDITION_VECTORS: &str = "vectors/conditions.json";
 
 /// The most episodes run to record test vectors.
 const MAX_VECTOR_EPISODES: usize = 1000;
@@ -74,7 +78,6 @@ pub fn bundle<W: World>(
 where
     W::Scenario: Sync,
 {
-    c.chained_only("`btc export --bundle`")?;
     let (p, bt) = (&c.program, &c.bt);
     let config = match &o.configs {
         Configs::One(c) => c.as_str(),
@@ -136,11 +139,11 @@ where
         };
         let mut vs = Vec::new();
         if own.is_empty() {
-            vs = record_vectors(&mission, &policies, a, o, vectors);
+            vs = record_vectors(&mission, &policies, Records::Action(a), o, vectors);
         }
         for (k, (m, n)) in own.iter().enumerate() {
             let share = vectors / own.len() + if k == 0 { vectors % own.len() } else { 0 };
-            let mut from = record_vectors(m, &policies, a, o, share);
+            let mut from = record_vectors(m, &policies, Records::Action(a), o, share);
             for v in &mut from {
                 v["scenario"] = n.clone();
             }
@@ -212,6 +215,50 @@ where
         "conditions.json".into(),
         json_bytes(&conditions::conditions_json(p)),
     ));
+    // Every bundle's conditions checked on their own, a scripted one's too: from every action's
+    // decisions in the bundle's scenario and (unless `--scenario` names the one) in every scenario
+    // the tree's learn blocks train in, an equal share each, chosen to find each condition true
+    // and false.
+    let mut places: Vec<(Value, Option<Mission<W>>)> = vec![(o.scenario().report_value(), None)];
+    if vectors_in == VectorsIn::Training {
+        for n in (p.learned.iter().flat_map(|l| &l.configs)).flat_map(|c| &c.scenarios) {
+            if places.iter().any(|(v, _)| *v == json!(n)) {
+                continue;
+            }
+            let file = o
+                .places
+                .training
+                .get(n)
+                .cloned()
+                .unwrap_or_else(|| Err(format!("the training scenario {n} was not found")))?;
+            let s = load_scenario::<W>(p.world, &file)?;
+            places.push((json!(n), Some(Mission::<W>::new(p, bt, s)?)));
+        }
+    }
+    let mut condition_vectors = Vec::new();
+    for (k, (n, m)) in places.iter().enumerate() {
+        let share = vectors / places.len() + if k == 0 { vectors % places.len() } else { 0 };
+        let m = m.as_ref().unwrap_or(&mission);
+        for mut v in record_vectors(m, &policies, Records::Conditions, o, share) {
+            v["scenario"] = n.clone();
+            condition_vectors.push(v);
+        }
+    }
+    if condition_vectors.is_empty() {
+        return Err(format!(
+            "no action ran in {MAX_VECTOR_EPISODES} episodes of this scenario, so the bundle would have no condition vectors; pick a scenario in which the tree acts with `--scenario`"
+        ));
+    }
+    files.push((
+        CONDITION_VECTORS.into(),
+        json_bytes(&json!({
+            "format": "btc-condition-vectors/1",
+            "config": config,
+            "scenario": Value::Array(places.iter().map(|(n, _)| n.clone()).collect()),
+            "seed": o.seed,
+            "vectors": condition_vectors,
+        })),
+    ));
     if let Some(spec) = spec {
         files.push(("observation.json".into(), spec.as_bytes().to_vec()));
     }
@@ -223,16 +270,26 @@ where
             json!({"path": path, "bytes": bytes.len(), "sha256": hex(&Sha256::digest(bytes))})
         })
         .collect();
+    // What every action node checks before it acts, as btc's tick does: in a chained tree the
+    // fallback above an action has checked it already; a tree written by hand may not have.
+    let postconditions: serde_json::Map<String, Value> = (p.actions.iter())
+        .map(|a| {
+            let names: Vec<&str> = a.post.iter().map(|&c| p.cond(c).name.as_str()).collect();
+            (a.name.clone(), json!(names))
+        })
+        .collect();
     let manifest = json!({
         "format": FORMAT,
         "btc": env!("CARGO_PKG_VERSION"),
         "tree": c.path.display().to_string(),
         "world": {"name": p.world.name, "version": p.world.version},
         "config": config,
-        "tick": "one tick of the tree per control step, from the root; a learned node runs its model on its observation and writes one primitive action (an index into `actions`) as its command, returning RUNNING; every other action runs its skill; conditions are conditions.json's expressions over the step's sensors",
+        "tick": "one tick of the tree per control step, from the root; an action node whose `postconditions` all hold returns SUCCESS and does nothing; otherwise a learned node runs its model on its observation and writes one primitive action (an index into `actions`) as its command, returning RUNNING, and every other action runs its skill; conditions are conditions.json's expressions over the step's sensors",
+        "postconditions": postconditions,
         "actions": p.world.primitive_actions,
         "observation": spec.map(|_| json!({"spec": "observation.json", "size": p.world.observation_size, "layout": layout})),
         "conditions": "conditions.json",
+        "condition_vectors": CONDITION_VECTORS,
         "xml": {"metadata": "tree.xml", "ports": "tree.ports.xml"},
         "learned": learned_entries,
         "evaluation": evaluation,
@@ -307,21 +364,33 @@ fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Runs `Learned` greedy and keeps, each time action `of` acts, what a deployed node sees: the
-/// sensors, the conditions' values on them, the world's observation state, the observation and
-/// the model's logits.
+/// Which decisions a [`Recording`] keeps, and what of them.
+#[derive(Clone, Copy, PartialEq)]
+enum Records {
+    /// Each of this learned action's: the sensors, the conditions' values on them, the world's
+    /// observation state, the observation and the model's logits.
+    Action(ActionId),
+    /// Every action's: the sensors and the conditions' values on them.
+    Conditions,
+}
+
+/// Runs `Learned` greedy and keeps what a deployed node sees, as `of` says: of each episode's
+/// candidate decisions (one in `stride`, none taken before) a uniform sample of `per_episode`,
+/// drawn as they come (a reservoir, from the episode's own generator), so that no stretch of an
+/// episode (its first approach, one facing) makes up its share.
 struct Recording<'p> {
     inner: Learned<'p>,
-    of: ActionId,
-    kept: Vec<Value>,
-    cap: usize,
+    of: Records,
     episode: usize,
-    /// The action's decisions so far in this episode, the vectors kept from it, at most how many,
-    /// and one decision in how many is kept.
+    /// The action's decisions so far in this episode, the candidates among them, the sample kept
+    /// of those (with the decision each is), at most how many, and one decision in how many is a
+    /// candidate.
     decisions: usize,
-    in_episode: usize,
+    candidates: usize,
+    sample: Vec<(usize, Value)>,
     per_episode: usize,
     stride: usize,
+    rng: crate::rng::Rng,
     /// The (episode, decision) of every vector kept: a second pass over the episodes takes none
     /// twice.
     taken: std::collections::HashSet<(usize, usize)>,
@@ -330,39 +399,68 @@ struct Recording<'p> {
     slot_keys: Vec<String>,
 }
 
+impl Recording<'_> {
+    fn vector<W: World>(
+        &mut self,
+        m: &Mission<W>,
+        world: &mut W,
+        learned: Option<(ActionId, &Policy)>,
+    ) -> Value {
+        let sensors = world.sensors();
+        let named: serde_json::Map<String, Value> = (self.slot_keys.iter())
+            .zip(sensors)
+            .map(|(k, v)| (k.clone(), json!(v)))
+            .collect();
+        let values: serde_json::Map<String, Value> = m
+            .condition_names
+            .iter()
+            .zip(&m.conditions)
+            .map(|(n, e)| (n.clone(), json!(e.holds(sensors))))
+            .collect();
+        let mut kept = json!({
+            "episode": self.episode,
+            "sensors": named,
+            "conditions": values,
+        });
+        if let Some((action, pol)) = learned {
+            let skill = m.skills[action.0 as usize];
+            self.obs.resize(m.world.observation_size, 0.0);
+            world.observe(skill, &mut self.obs);
+            kept["state"] = world.observation_state(skill);
+            kept["observation"] = json!(self.obs);
+            kept["logits"] = json!(pol.actor.forward(&self.obs));
+        }
+        kept
+    }
+}
+
 impl<W: World> Controller<W> for Recording<'_> {
     fn control(&mut self, m: &Mission<W>, action: ActionId, world: &mut W) -> Choice<W::Control> {
-        if let Some(pol) = self.inner.policies[action.0 as usize].filter(|_| action == self.of) {
-            let at = (self.episode, self.decisions);
-            let take = self.decisions.is_multiple_of(self.stride)
-                && self.in_episode < self.per_episode
-                && !self.taken.contains(&at);
+        let recorded = match self.of {
+            Records::Action(of) if of == action => self.inner.policies[action.0 as usize].map(Some),
+            Records::Action(_) => None,
+            Records::Conditions => Some(None),
+        };
+        if let Some(pol) = recorded {
+            let at = self.decisions;
             self.decisions += 1;
-            if self.kept.len() < self.cap && take {
-                self.in_episode += 1;
-                self.taken.insert(at);
-                let skill = m.skills[action.0 as usize];
-                self.obs.resize(m.world.observation_size, 0.0);
-                world.observe(skill, &mut self.obs);
-                let sensors = world.sensors();
-                let named: serde_json::Map<String, Value> = (self.slot_keys.iter())
-                    .zip(sensors)
-                    .map(|(k, v)| (k.clone(), json!(v)))
-                    .collect();
-                let values: serde_json::Map<String, Value> = m
-                    .condition_names
-                    .iter()
-                    .zip(&m.conditions)
-                    .map(|(n, e)| (n.clone(), json!(e.holds(sensors))))
-                    .collect();
-                self.kept.push(json!({
-                    "episode": self.episode,
-                    "sensors": named,
-                    "conditions": values,
-                    "state": world.observation_state(skill),
-                    "observation": self.obs,
-                    "logits": pol.actor.forward(&self.obs),
-                }));
+            if at.is_multiple_of(self.stride) && !self.taken.contains(&(self.episode, at)) {
+                let c = self.candidates;
+                self.candidates += 1;
+                let slot = if c < self.per_episode {
+                    Some(c)
+                } else {
+                    let r = self.rng.next_u64() % (c as u64 + 1);
+                    (r < self.per_episode as u64).then_some(r as usize)
+                };
+                if let Some(slot) = slot {
+                    let v = self.vector(m, world, pol.map(|p| (action, p)));
+                    if slot == self.sample.len() {
+                        self.sample.push((at, v));
+                    } else {
+                        self.sample[slot] = (at, v);
+                    }
+                }
             }
         }
         self.inner.control(m, action, world)
@@ -372,11 +470,13 @@ impl<W: World> Controller<W> for Recording<'_> {
 fn record_vectors<W: World>(
     m: &Mission<W>,
     policies: &[Option<Policy>],
-    of: ActionId,
+    of: Records,
     o: &EvalOptions,
     cap: usize,
 ) -> Vec<Value> {
     let max_steps = o.max_steps.unwrap_or(m.scenario.max_steps());
+    // Recorded spread as below, then the vectors chosen from them for what they cover.
+    let pool = cap + (3 * cap).min(VECTOR_POOL_EXTRA);
     let mut rec = Recording {
         inner: Learned::new(
             policies.iter().map(Option::as_ref).collect(),
@@ -384,48 +484,68 @@ fn record_vectors<W: World>(
             0,
         ),
         of,
-        kept: Vec::new(),
-        cap,
         episode: 0,
         decisions: 0,
-        in_episode: 0,
+        candidates: 0,
+        sample: Vec::new(),
         per_episode: cap,
         stride: 1,
+        rng: crate::rng::Rng::new(0),
         taken: Default::default(),
         obs: Vec::new(),
         slot_keys: (conditions::slot_names(m.world).iter())
             .map(conditions::slot_key)
             .collect(),
     };
+    let mut kept: Vec<Value> = Vec::new();
     // Spread over episodes and over each one: at most `cap / 32` vectors (at least one) an
-    // episode, a decision in every `VECTOR_STRIDE`, so that no one episode or stretch of one
-    // (one facing, one approach) makes up the vectors; then, if episodes ran out first, the rest
-    // from every decision.
+    // episode, drawn from its decisions one in every `VECTOR_STRIDE`; then, if episodes ran out
+    // first, the rest from every decision left.
     for (per_episode, stride) in [(cap.div_ceil(32), VECTOR_STRIDE), (cap, 1)] {
         rec.per_episode = per_episode;
         rec.stride = stride;
         for i in 0..MAX_VECTOR_EPISODES {
-            if rec.kept.len() >= cap || crate::interrupt::requested() {
+            if kept.len() >= pool || crate::interrupt::requested() {
                 break;
             }
+            let seed = episode_seed(o.seed, i);
             rec.episode = i;
             rec.decisions = 0;
-            rec.in_episode = 0;
-            run_episode(
-                m,
-                m.world(episode_seed(o.seed, i)),
-                &mut rec,
-                max_steps,
-                &mut (),
-            );
+            rec.candidates = 0;
+            rec.rng = crate::rng::Rng::new(seed ^ VECTOR_DRAWS);
+            run_episode(m, m.world(seed), &mut rec, max_steps, &mut ());
+            let mut sample = std::mem::take(&mut rec.sample);
+            sample.sort_by_key(|(at, _)| *at);
+            for (at, v) in sample {
+                rec.taken.insert((i, at));
+                kept.push(v);
+            }
         }
-        if rec.kept.len() >= cap || rec.kept.is_empty() {
+        if kept.len() >= pool || kept.is_empty() {
             break;
         }
     }
-    rec.kept.truncate(cap);
-    rec.kept
+    if kept.is_empty() && of == Records::Conditions {
+        // No action ran (the goals held from the start): the conditions as each episode starts.
+        for i in 0..pool.min(MAX_VECTOR_EPISODES) {
+            rec.episode = i;
+            let mut world = m.world(episode_seed(o.seed, i));
+            kept.push(rec.vector(m, &mut world, None));
+        }
+    }
+    kept.truncate(pool);
+    let values = match of {
+        Records::Action(_) => coverage::observation,
+        Records::Conditions => coverage::conditions_and_sensors,
+    };
+    coverage::select(kept, cap, values)
 }
+
+/// Mixed into an episode's seed for the draws of its test vectors, apart from the world's.
+const VECTOR_DRAWS: u64 = 0x7e57_7ec7_0a5d_5eed;
+
+/// How many decisions beyond the vectors asked for are recorded to choose them from (at most).
+const VECTOR_POOL_EXTRA: usize = 1024;
 
 /// A test vector is taken at one decision in this many of a learned action's.
 const VECTOR_STRIDE: usize = 7;

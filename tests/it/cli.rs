@@ -755,6 +755,7 @@ fn export_bundle_writes_what_its_manifest_lists() {
             "tree.ports.xml",
             "tree.xml",
             "vectors/chase_cow.nr_ee.json",
+            "vectors/conditions.json",
             "vectors/defeat_hostile.nr_ee.json",
         ]
     );

@@ -407,7 +407,8 @@ fn the_patrol_tree_compiles_runs_exports_and_replays() {
         o.status.success() && report.contains("chase_cow"),
         "{report}"
     );
-    // A bundle's BT.CPP actions would not check their postconditions: refused, and says so.
+    // A bundle: its action nodes check their postconditions as btc's tick does (the manifest
+    // lists them; python/tests/test_deploy.py runs such a bundle in BT.CPP).
     let o = btc(&[
         "export",
         "trees/patrol.bts",
@@ -415,13 +416,17 @@ fn the_patrol_tree_compiles_runs_exports_and_replays() {
         bundle.to_str().unwrap(),
         "--config",
         "scripted",
+        "--scenario",
+        "2",
     ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("trees written by hand"),
-        "{err}"
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(bundle.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        manifest["postconditions"]["search_for_cow"],
+        serde_json::json!(["can_see_cow"])
     );
-    assert!(!bundle.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -783,5 +783,18 @@ fn test_vectors_spread_over_episodes_and_training_scenarios() {
         let from: std::collections::BTreeSet<String> =
             vs.iter().map(|x| x["scenario"].to_string()).collect();
         assert_eq!(from.len(), scenarios, "{from:?}");
+        // Chosen for what they cover: `defeat_hostile`'s, drawn from the first decisions of each
+        // episode, had never a wall in the grid; now walls and every facing are among them.
+        if action == "defeat_hostile" {
+            let walls = vs
+                .iter()
+                .filter(|x| x["state"]["cells"].to_string().contains("\"wall\""));
+            assert!(walls.count() >= 8);
+            let facings: std::collections::BTreeSet<String> = vs
+                .iter()
+                .map(|x| x["state"]["agent"]["facing"].to_string())
+                .collect();
+            assert_eq!(facings.len(), 4, "{facings:?}");
+        }
     }
 }
