@@ -130,7 +130,7 @@ def main():
     if late:
         time.sleep(1.0)
     client = Groot2Client(port=port, timeout_ms=5000)
-    deadline = time.monotonic() + 20
+    deadline = time.monotonic() + 60
     while True:
         try:
             ours_xml = client.fetch_tree_xml()

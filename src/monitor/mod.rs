@@ -6,7 +6,9 @@
 //! 16-byte identity, the status buffer (3 bytes a node: uid, little-endian, then its status) and
 //! the blackboards by name. Requests are answered from the connection's own thread, so a client
 //! never waits for a tick and a tick never waits for a client: publishing only swaps bytes under a
-//! lock no reply holds while it writes to a socket.
+//! lock no reply holds while it writes to a socket. A request that comes before the first tree is
+//! published waits for it: BT.CPP's publisher is made with its tree, so no client of it ever sees
+//! a server without one (a run loading its policies takes seconds before its first tick).
 
 pub mod msgpack;
 pub mod zmtp;
@@ -14,7 +16,7 @@ pub mod zmtp;
 use serde_json::Value;
 use std::net::{TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 use zmtp::{Connection, SocketType};
 
@@ -42,6 +44,8 @@ pub struct State {
 
 struct Shared {
     state: Mutex<State>,
+    /// Notified when a tree is published and when the server closes.
+    published: Condvar,
     /// Requests answered so far (with an error or not).
     answered: AtomicU64,
     /// REP connections open now.
@@ -99,6 +103,7 @@ impl Groot2 {
         let (rep, publ) = (bind(port)?, bind(pub_port)?);
         let shared = Arc::new(Shared {
             state: Mutex::new(State::default()),
+            published: Condvar::new(),
             answered: AtomicU64::new(0),
             clients: AtomicUsize::new(0),
             closing: AtomicBool::new(false),
@@ -133,6 +138,7 @@ impl Groot2 {
     pub fn publish(&self, update: impl FnOnce(&mut State)) {
         let mut s = self.shared.state.lock().unwrap_or_else(|e| e.into_inner());
         update(&mut s);
+        self.shared.published.notify_all();
     }
 
     /// Whether a client is connected to the request-reply port now.
@@ -160,6 +166,10 @@ impl Groot2 {
 impl Drop for Groot2 {
     fn drop(&mut self) {
         self.shared.closing.store(true, Ordering::SeqCst);
+        {
+            let _held = self.shared.state.lock().unwrap_or_else(|e| e.into_inner());
+            self.shared.published.notify_all();
+        }
         // The accept loops wake on a connection of our own, see `closing`, and return.
         for a in &self.wake {
             let _ = TcpStream::connect_timeout(a, Duration::from_secs(1));
@@ -219,10 +229,18 @@ fn serve_requests(mut conn: Connection, shared: &Shared) {
             return;
         }
         let (mut reply, body) = zmtp::split_envelope(parts);
-        let answered = answer(
-            &body,
-            &shared.state.lock().unwrap_or_else(|e| e.into_inner()),
-        );
+        let mut state = shared.state.lock().unwrap_or_else(|e| e.into_inner());
+        while state.xml.is_empty() && !shared.closing.load(Ordering::SeqCst) {
+            state = shared
+                .published
+                .wait(state)
+                .unwrap_or_else(|e| e.into_inner());
+        }
+        if shared.closing.load(Ordering::SeqCst) {
+            return;
+        }
+        let answered = answer(&body, &state);
+        drop(state);
         reply.extend(answered);
         shared.answered.fetch_add(1, Ordering::SeqCst);
         if conn.send(&reply).is_err() {

@@ -128,6 +128,38 @@ fn test_garbage_and_dropped_peers_leave_the_server_answering() {
     drop(again);
 }
 
+/// A request that comes before the tree is known is answered with the tree once it is, never
+/// with an empty one (CI once asked while a run still loaded its policies); a server closed
+/// while a request waits drops the connection.
+#[test]
+fn test_a_request_before_the_tree_waits_for_it() {
+    let port = 26677;
+    let server = Groot2::serve(port).unwrap();
+    let mut s = req(port);
+    let asked = std::thread::spawn(move || ask(&mut s, &[2, b'T', 1, 2, 3, 4]));
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        !asked.is_finished(),
+        "answered before any tree was published"
+    );
+    assert_eq!(server.answered(), 0);
+    server.publish(|s| *s = state());
+    let r = asked.join().unwrap();
+    assert_eq!(r[2], b"<root/>");
+    assert_eq!(r[1][6..], [7; 16]);
+    drop(server);
+
+    let server = Groot2::serve(port).unwrap();
+    let mut s = req(port);
+    let mut out = vec![0x01, 0x00, 0x00, 6];
+    out.extend_from_slice(&[2, b'T', 1, 2, 3, 4]);
+    s.write_all(&out).unwrap();
+    std::thread::sleep(Duration::from_millis(100));
+    drop(server);
+    let mut probe = [0u8; 1];
+    assert_eq!(s.read(&mut probe).unwrap_or(0), 0);
+}
+
 /// Ctrl-C ends a paced `--groot2` run at once (before, a run at 1 tick a second would have gone
 /// on until its episode's 4,096th tick), and a `--pause`d one that no client ever asked.
 #[cfg(unix)]
