@@ -265,6 +265,7 @@ pub fn demo(dir: &Path) -> Result<Demo, String> {
             restarts: None,
             start: btc::rl::train::Start::Fresh,
             select: btc::rl::sweep::Select::All,
+            tensorboard: None,
         };
         let report = btc::rl::sweep::train::<Line>(&tree, &options, &btc::rl::sweep::Quiet)?;
         report.text().lines().map(str::to_string).collect()

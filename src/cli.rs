@@ -235,6 +235,10 @@ pub(crate) struct TrainArgs {
     /// draw the curves, as one `btc train` of the whole sweep would.
     #[arg(long, value_name = "DIR", num_args = 1..)]
     pub(crate) merge: Vec<PathBuf>,
+    /// Also write each run's log as TensorBoard event files, one folder per run under DIR
+    /// (`tensorboard --logdir DIR`); steps are environment steps.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) tensorboard: Option<PathBuf>,
 }
 
 /// `btc analyze --help`: how each figure is counted.

@@ -595,6 +595,7 @@ mod torch {
                 std::slice::from_ref(&job),
                 &[steps],
                 &dir,
+                None,
                 train::Start::Resume,
                 &mut |_, _, _| {},
             )
@@ -656,6 +657,7 @@ mod torch {
                 std::slice::from_ref(&job),
                 &[steps],
                 dir,
+                Some(&dir.join("tb")),
                 start,
                 &mut |_, _, _| {},
             )
@@ -665,6 +667,13 @@ mod torch {
         let (whole, parts) = (base.join("whole"), base.join("parts"));
         let w = train_to(&whole, 5120, train::Start::Fresh);
         train_to(&parts, 2560, train::Start::Fresh);
+        // An event file no run of these rows wrote (another run's, say) is not kept.
+        let events = |d: &Path| d.join("tb").join("chase_cow.nr_ee");
+        std::fs::write(
+            events(&parts).join("events.out.tfevents.0000000031.btc"),
+            b"stale",
+        )
+        .unwrap();
         let p = train_to(&parts, 5120, train::Start::Resume);
         assert_eq!(p.resumed_from, 2560);
         assert_eq!(
@@ -678,6 +687,27 @@ mod torch {
         ] {
             let read = |d: &Path| std::fs::read(d.join(file)).unwrap();
             assert!(read(&whole) == read(&parts), "{file} differs");
+        }
+        // TensorBoard's event files too: a chunk of 10 rollouts each.
+        let listing = |d: &Path| {
+            let mut names: Vec<String> = std::fs::read_dir(events(d))
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            names
+        };
+        assert_eq!(
+            listing(&whole),
+            [
+                "events.out.tfevents.0000000001.btc",
+                "events.out.tfevents.0000000011.btc"
+            ]
+        );
+        assert_eq!(listing(&parts), listing(&whole));
+        for name in listing(&whole) {
+            let read = |d: &Path| std::fs::read(events(d).join(&name)).unwrap();
+            assert!(read(&whole) == read(&parts), "{name} differs");
         }
         // A run resumed with the window of recent rewards lost would keep another best policy:
         // the kept one is the uninterrupted run's, at its own step count.
@@ -698,6 +728,7 @@ mod torch {
             std::slice::from_ref(&job),
             &[7680],
             &parts,
+            None,
             train::Start::Resume,
             &mut |_, _, _| {},
         )
@@ -722,6 +753,7 @@ mod torch {
             std::slice::from_ref(&job),
             &[7680],
             &parts,
+            None,
             train::Start::Resume,
             &mut |_, _, _| {},
         )
@@ -745,6 +777,7 @@ mod torch {
             std::slice::from_ref(&job),
             &[25_600],
             &dir,
+            None,
             train::Start::Fresh,
             &mut |_, _, _| {},
         )
@@ -775,6 +808,7 @@ mod torch {
             std::slice::from_ref(&job),
             &[2560],
             &dir,
+            None,
             train::Start::Fresh,
             &mut |_, _, _| {},
         )
@@ -824,6 +858,7 @@ mod torch {
             &jobs,
             &[2560; 3],
             &dir,
+            None,
             train::Start::Resume,
             &mut |_, _, _| {},
         )

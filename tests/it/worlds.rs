@@ -88,6 +88,7 @@ fn a_shaped_corridor_learns_faster_and_to_the_best_greedy_policy() {
         restarts: None,
         start: btc::rl::train::Start::Fresh,
         select: Select::All,
+        tensorboard: None,
     };
     train::<line_world::Line>(&tree, &options, &Quiet).unwrap();
     // The first steps at which the mean return without shaping shows episodes reaching home.

@@ -210,6 +210,7 @@ pub(crate) fn train(args: TrainArgs, color: btc::diag::Paint) -> Result<ExitCode
             btc::rl::train::Start::Resume
         },
         select: Select::All,
+        tensorboard: args.tensorboard.clone(),
     };
     let trainers = Trainers::embedded();
     let sweep = trainers.of(&tree.program)?;

@@ -43,6 +43,8 @@ pub struct TrainOptions {
     pub start: train::Start,
     /// Which of the sweep's jobs to train.
     pub select: Select,
+    /// Where each run's log is also written as TensorBoard event files, a folder per run.
+    pub tensorboard: Option<PathBuf>,
 }
 
 /// Which jobs of a sweep one `btc train` trains. With anything but `All` it trains only those and
@@ -83,6 +85,9 @@ pub struct PlannedJob {
     pub policy: PathBuf,
     pub log: PathBuf,
     pub checkpoint: PathBuf,
+    /// With `--tensorboard DIR`, the folder of its event files.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tensorboard: Option<PathBuf>,
 }
 
 /// One (action, configuration) to train: its scenarios, action, settings and spec.
@@ -127,6 +132,10 @@ pub fn plan<W: World>(c: &Compiled, o: &TrainOptions) -> Result<Vec<PlannedJob>,
                 policy: train::best_policy_path(&o.out, &stem),
                 log: train::log_path(&o.out, &stem),
                 checkpoint: train::checkpoint_path(&o.out, &stem),
+                tensorboard: o
+                    .tensorboard
+                    .as_ref()
+                    .map(|d| train::tensorboard::run_dir(d, &stem)),
             }
         })
         .collect())
@@ -308,6 +317,16 @@ pub fn merge<W: World>(
         }
         summaries.push(sum);
     }
+    if let Some(dir) = &o.tensorboard {
+        for r in &all {
+            let s = &pairs[r.pair].spec;
+            let stem = train::stem(&s.action, &s.config, r.restart);
+            train::tensorboard::write_from_log(
+                &train::tensorboard::run_dir(dir, &stem),
+                &train::log_path(out, &stem),
+            )?;
+        }
+    }
     let done = keep_best(&pairs, &all, summaries, out)?;
     plot(p, &done, out)?;
     Ok(TrainReport {
@@ -479,9 +498,14 @@ where
                     .map(|&j| job_of(pairs, missions, runs[j]))
                     .collect();
                 let steps: Vec<u64> = lane.iter().map(|&j| runs[j].timesteps).collect();
-                let r = train::train(&jobs, &steps, &o.out, o.start, &mut |i, done, row| {
-                    progress.rollout(lane[i], done, row)
-                });
+                let r = train::train(
+                    &jobs,
+                    &steps,
+                    &o.out,
+                    o.tensorboard.as_deref(),
+                    o.start,
+                    &mut |i, done, row| progress.rollout(lane[i], done, row),
+                );
                 lane.iter().for_each(|&j| progress.finished(j));
                 r.map(|sums| lane.iter().copied().zip(sums).collect())
             })

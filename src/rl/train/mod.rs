@@ -14,6 +14,7 @@ mod checkpoint;
 mod denormal;
 mod learner;
 mod log;
+pub mod tensorboard;
 
 use checkpoint::{checkpoint_from_bytes, save_checkpoint};
 pub use checkpoint::{checkpoint_path, read_checkpoint, Checkpoint};
@@ -147,6 +148,8 @@ struct Books {
     rows: Vec<LogRow>,
     best: Option<f64>,
     resumed_from: u64,
+    /// The run's folder of TensorBoard event files, when asked for.
+    events: Option<PathBuf>,
 }
 
 impl Books {
@@ -205,15 +208,19 @@ impl Books {
                 .save(&self.best_path)?;
         }
         self.rows.push(row.clone());
-        if done >= self.timesteps || self.rows.len().is_multiple_of(10) {
+        if done >= self.timesteps || self.rows.len().is_multiple_of(tensorboard::CHUNK) {
+            let lines: Vec<String> = self.rows.iter().map(LogRow::csv).collect();
             let mut text = String::from(row.columns().header());
             text.push('\n');
-            for r in &self.rows {
-                text.push_str(&r.csv());
+            for l in &lines {
+                text.push_str(l);
                 text.push('\n');
             }
             crate::files::atomic_write(&self.log, text.as_bytes())
                 .map_err(|e| format!("cannot write `{}`: {e}", self.log.display()))?;
+            if let Some(dir) = &self.events {
+                tensorboard::write_last(dir, row.columns(), &lines)?;
+            }
             save_checkpoint(
                 &self.ckpt,
                 self.meta(done, self.best.unwrap_or(0.0)),
@@ -224,8 +231,11 @@ impl Books {
         Ok(())
     }
 
-    /// Removes what an earlier run of this job left: checkpoint, policy, log.
+    /// Removes what an earlier run of this job left: checkpoint, policy, log (and event files).
     fn clear(&self) -> Result<(), String> {
+        if let Some(dir) = &self.events {
+            tensorboard::clear(dir)?;
+        }
         for p in [&self.ckpt, &self.best_path, &self.log] {
             match std::fs::remove_file(p) {
                 Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
@@ -264,11 +274,13 @@ impl Books {
 /// Trains `jobs` side by side in one lane, each for `timesteps[i]` environment steps from its seed,
 /// writing under `dir`. With [`Start::Resume`] a checkpoint there is gone on from, so that the run
 /// ends as an uninterrupted one would, byte for byte. `progress` is told a job's index, its steps
-/// done and its log row after each of its rollouts.
+/// done and its log row after each of its rollouts. With `events_dir`, each job's log is also
+/// written as TensorBoard event files under it ([`tensorboard`]).
 pub fn train<W: World>(
     jobs: &[Job<W>],
     timesteps: &[u64],
     dir: &Path,
+    events_dir: Option<&Path>,
     start: Start,
     progress: &mut dyn FnMut(usize, u64, &LogRow),
 ) -> Result<Vec<Summary>, String> {
@@ -283,6 +295,7 @@ pub fn train<W: World>(
         let obs_len = job.spec.observation.size;
         let version = job.missions[0].world.version;
         let fp = fingerprint(&job.spec, version, Some(&job.training_contents()));
+        let events = events_dir.map(|d| tensorboard::run_dir(d, &stem));
         let mut b = Books {
             fp,
             world_version: version,
@@ -299,6 +312,7 @@ pub fn train<W: World>(
             rows: Vec::new(),
             best: None,
             resumed_from: 0,
+            events,
         };
         let mut ppo = Ppo::new(obs_len, n_actions, &job.cfg.ppo, seed);
         let resumed = match start {
@@ -357,6 +371,12 @@ pub fn train<W: World>(
             }
         };
         // Everything random in the learner (sampling, shuffles) flows from its own stream.
+        if let Some(dir) = &b.events {
+            // The run's event files as its log holds it, whatever an earlier run left there.
+            let lines: Vec<String> = b.rows.iter().map(LogRow::csv).collect();
+            let columns = b.rows.first().map_or(log::Columns::Plain, LogRow::columns);
+            tensorboard::write_all(dir, columns, &lines)?;
+        }
         starts.push((ppo, state, Rng::new(episode_seed(seed, 0))));
         books.push(b);
     }
