@@ -49,6 +49,11 @@ static VOCABULARY: Vocabulary = Vocabulary {
     primitive_actions: &["back", "stay", "walk"],
     observation: &["pos/20", "sprinkler on (0/1)", "under the sprinkler (0/1)"],
     observation_size: 3,
+    observation_bounds: &[btc::world::Bounds {
+        entries: 3,
+        low: 0.0,
+        high: 1.0,
+    }],
     outcomes: &[],
     outcome_heading: "failed",
     rewards: &[],

@@ -24,6 +24,7 @@ import sys as _sys
 import gymnasium as _gym
 
 from . import _native
+from . import envs as _envs
 
 # A tree whose world is read from a file (`world NAME in "FILE.py"`) steps it in processes of this
 # Python, which has this package.
@@ -31,7 +32,7 @@ _native.run_workers_in(_sys.executable)
 
 # `gymnasium.make("btc/LearnedAction-v0", tree=..., action=..., config=...)` and `gymnasium.make_vec`
 # (with `vectorization_mode="vector_entry_point"`) build the same environments.
-_gym.register(id="btc/LearnedAction-v0", entry_point="btc.envs:Env", vector_entry_point="btc.envs:VecEnv")
+_gym.register(id=_envs.ENV_ID, entry_point="btc.envs:Env", vector_entry_point="btc.envs:VecEnv")
 
 __all__ = [
     "CompileError",

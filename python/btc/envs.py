@@ -9,6 +9,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from gymnasium.vector.utils import batch_space
 
 from . import _native
@@ -46,6 +47,29 @@ def integer_actions(value: Any, count: int, n: Optional[int]) -> np.ndarray:
     return flat.astype(np.int64)
 
 
+# The id `import btc` registers `Env` under (`gymnasium.make(ENV_ID, tree=..., ...)`).
+ENV_ID = "btc/LearnedAction-v0"
+
+# The frames a second a video of an episode plays at: `btc run --groot2`'s default tick rate.
+RENDER_FPS = 10
+
+
+def _observation_space(native) -> spaces.Box:
+    """The observation's `Box`: the bounds the world declares (`observation_bounds`), or
+    unbounded where it declares none."""
+    bounds = native.obs_bounds
+    if bounds is None:
+        return spaces.Box(-np.inf, np.inf, (native.obs_len,), np.float32)
+    low, high = bounds
+    return spaces.Box(np.array(low, dtype=np.float32), np.array(high, dtype=np.float32), dtype=np.float32)
+
+
+def _spec(entry_point: str, **kwargs: Any) -> EnvSpec:
+    """The spec `gymnasium.make` would give an environment made with these arguments (a
+    `Program` stays one: the spec makes the same environment again, without a file)."""
+    return EnvSpec(id=ENV_ID, entry_point=entry_point, vector_entry_point="btc.envs:VecEnv", kwargs=kwargs)
+
+
 class _Buffers:
     """What the Rust side writes a step into."""
 
@@ -75,10 +99,14 @@ class Env(gym.Env):
 
     `reset(seed=s)` starts the first world of seed `s`'s stream (the same observation every
     time); `reset()` goes on to the next episode (the next world of the stream if an episode was
-    under way). The observation is the world's (float32, unbounded). `render_mode="ansi"` renders
-    the world as text, as `btc run --render` shows it."""
+    under way). The observation is the world's (float32), within the bounds the world declares
+    (`Box(low, high)`; unbounded for a world that declares none). `render_mode="ansi"` renders
+    the world as text, as `btc run --render` shows it; `"rgb_array"` as pixels (height x width x
+    3, uint8) drawn from the shapes of btc's HTML replay, each frame of an episode the same size,
+    so that `gymnasium.wrappers.RecordVideo` records it. `env.spec` is set however the
+    environment is made (`gymnasium.make`, `btc.make_env`, `Env(...)`)."""
 
-    metadata = {"render_modes": ["ansi"]}
+    metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": RENDER_FPS}
 
     def __init__(
         self,
@@ -89,15 +117,20 @@ class Env(gym.Env):
         seed: int = 0,
         render_mode: Optional[str] = None,
     ):
-        if render_mode not in (None, "ansi"):
-            raise ValueError(f"render_mode {render_mode!r}: btc's worlds render as text (\"ansi\")")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(
+                f"render_mode {render_mode!r}: btc's worlds render as text (\"ansi\") or pixels (\"rgb_array\")"
+            )
         self.render_mode = render_mode
+        self.spec = _spec("btc.envs:Env", tree=tree, action=action, config=config, scenario=scenario,
+                          seed=seed, render_mode=render_mode)
+        self._extent = None
         self.program = _program(tree)
         self.action = action
         self.config = config
         self._native = _native.Envs(self.program._native, action, config, _scenario(scenario), [_seed(seed)])
         k, n = self._native.obs_len, self._native.n_actions
-        self.observation_space = spaces.Box(-np.inf, np.inf, (k,), np.float32)
+        self.observation_space = _observation_space(self._native)
         self.action_space = spaces.Discrete(n)
         self._b = _Buffers(1, k)
         # Gymnasium's order: `reset()` first, and again after an episode ends.
@@ -108,6 +141,7 @@ class Env(gym.Env):
         super().reset(seed=seed)
         self._native.reset_one(0, seed, self._b.obs[0])
         self._needs_reset = False
+        self._extent = None
         return self._b.obs[0].copy(), {}
 
     def step(self, action):
@@ -124,10 +158,14 @@ class Env(gym.Env):
         info = {"acc_violated": acc, "post": post, "shaping": float(b.shaping[0])}
         return obs.copy(), float(b.rewards[0]), terminated, truncated, info
 
-    def render(self) -> Optional[str]:
-        """With `render_mode="ansi"`: the world as text (after an end, the next episode's)."""
+    def render(self) -> Union[None, str, np.ndarray]:
+        """With `render_mode="ansi"`: the world as text (after an end, the next episode's); with
+        `"rgb_array"`: its picture, over the extent of the episode's first picture."""
         if self.render_mode == "ansi":
             return self._native.render(0)
+        if self.render_mode == "rgb_array":
+            h, w, pixels, self._extent = self._native.render_rgb(0, self._extent)
+            return np.frombuffer(pixels, dtype=np.uint8).reshape(h, w, 3).copy()
         return None
 
 
@@ -158,7 +196,8 @@ class VecEnv(gym.vector.VectorEnv):
         seeds = [_seed(seed + i) for i in range(num_envs)]
         self._native = _native.Envs(self.program._native, action, config, _scenario(scenario), seeds)
         k, n = self._native.obs_len, self._native.n_actions
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (k,), np.float32)
+        self.single_observation_space = _observation_space(self._native)
+        self.spec = _spec("btc.envs:Env", tree=tree, action=action, config=config, scenario=scenario, seed=seed)
         self.single_action_space = spaces.Discrete(n)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)

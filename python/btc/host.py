@@ -58,6 +58,7 @@ def describe(cls: type) -> Dict[str, Any]:
     d["nouns"] = [[k, list(ns)] for k, ns in v.nouns.items()]
     for key in ("sensors", "skills", "primitive_actions", "observation", "outcomes", "rewards", "figures"):
         d[key] = list(d[key])
+    d["observation_bounds"] = [[float(low), float(high)] for low, high in v.observation_bounds]
     return d
 
 

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Dict, List, Optional, Sequence
+from typing import Any, ClassVar, Dict, List, Optional, Sequence, Tuple
 
 from . import _native
 
@@ -63,6 +63,8 @@ class Figure:
 class Vocabulary:
     """What a world offers `.bts` files and learners. `observation` names the entries of a
     learned action's observation vector (its length is the observation's size);
+    `observation_bounds`, one `(low, high)` per entry or none, bounds them (Gymnasium's `Box`
+    takes them; an observation outside them is an error naming the entry);
     `primitive_actions` are a policy's Discrete actions; `version` changes whenever the rules,
     the observation or the actions change (policies trained in another version are refused)."""
 
@@ -77,6 +79,7 @@ class Vocabulary:
     outcome_heading: str = "failed"
     rewards: Sequence[Reward] = ()
     figures: Sequence[Figure] = ()
+    observation_bounds: Sequence[Tuple[float, float]] = ()
 
     def slots(self) -> List[str]:
         """The sensor slots in the order `World.sensors()` returns them (`at(door)` for each noun

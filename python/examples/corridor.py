@@ -42,6 +42,7 @@ class Corridor(btc.World):
             "door open (0/1)",
             "clear (0/1)",
         ],
+        observation_bounds=[(0, 1), (0, 1), (-1, 1), (0, 1), (0, 1), (0, 1)],
         outcomes=[btc.Outcome("bumped", "the robot touched the cleaner")],
         outcome_heading="bumps",
         figures=[

@@ -571,6 +571,7 @@ struct Envs {
     num_envs: usize,
     obs_len: usize,
     n_actions: usize,
+    bounds: &'static [btc::world::Bounds],
 }
 
 /// Copies `data` into a writable, C-contiguous buffer of exactly its length.
@@ -647,6 +648,9 @@ impl Envs {
     }
 }
 
+/// A picture's extent as Python holds it: x0, y0, x1, y1, pixels per unit.
+type PyExtent = (f64, f64, f64, f64, u32);
+
 #[pymethods]
 impl Envs {
     #[new]
@@ -678,6 +682,7 @@ impl Envs {
             holder: std::sync::Mutex::new(None),
             obs_len,
             n_actions,
+            bounds: tree.tree.program.world.observation_bounds,
         })
     }
 
@@ -688,6 +693,11 @@ impl Envs {
     #[getter]
     fn n_actions(&self) -> usize {
         self.n_actions
+    }
+    /// Each observation entry's (low, high) bounds as the world declares them, or None.
+    #[getter]
+    fn obs_bounds(&self) -> Option<(Vec<f32>, Vec<f32>)> {
+        btc::world::Bounds::per_entry(self.bounds)
     }
     #[getter]
     fn num_envs(&self) -> usize {
@@ -719,6 +729,42 @@ impl Envs {
             .get(index)
             .ok_or_else(|| PyValueError::new_err(format!("no environment {index}")))?;
         guarded(|| Ok(env.render()))
+    }
+
+    /// Env `index`'s world drawn as RGB pixels (`render_mode="rgb_array"`): `(height, width,
+    /// bytes, extent)`, row-major, 3 bytes a pixel, over `extent` (x0, y0, x1, y1, pixels per
+    /// unit) or, without one, the box round its shapes now (the extent to keep for the
+    /// episode's later frames, so that they have the same size).
+    #[pyo3(signature = (index, extent=None))]
+    fn render_rgb(
+        &self,
+        py: Python<'_>,
+        index: usize,
+        extent: Option<PyExtent>,
+    ) -> PyResult<(usize, usize, Py<pyo3::types::PyBytes>, PyExtent)> {
+        use btc::world::raster::{draw, Extent};
+        let envs = self.lock(py)?;
+        let env = envs
+            .get(index)
+            .ok_or_else(|| PyValueError::new_err(format!("no environment {index}")))?;
+        let shapes = guarded(|| Ok(env.shapes()))?;
+        let e = match extent {
+            Some((x0, y0, x1, y1, scale)) => Extent {
+                x0,
+                y0,
+                x1,
+                y1,
+                scale,
+            },
+            None => Extent::of(&shapes),
+        };
+        let (h, w, px) = draw(&e, &shapes).map_err(PyValueError::new_err)?;
+        Ok((
+            h,
+            w,
+            pyo3::types::PyBytes::new(py, &px).unbind(),
+            (e.x0, e.y0, e.x1, e.y1, e.scale),
+        ))
     }
 
     /// One step of every env: `actions` (int64, one per env) in; out: observations (float32,

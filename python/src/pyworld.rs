@@ -112,6 +112,18 @@ fn vocabulary_of(v: &Bound<'_, PyAny>) -> PyResult<Vocabulary> {
         skills,
         primitive_actions: v.getattr("primitive_actions")?.extract()?,
         observation: v.getattr("observation")?.extract()?,
+        observation_bounds: {
+            let pairs: Vec<Vec<f32>> = v.getattr("observation_bounds")?.extract()?;
+            pairs
+                .into_iter()
+                .map(|p| match p[..] {
+                    [low, high] => Ok((low, high)),
+                    _ => Err(PyValueError::new_err(format!(
+                        "`observation_bounds` holds {p:?}: each entry's bounds are a (low, high) pair"
+                    ))),
+                })
+                .collect::<PyResult<_>>()?
+        },
         nouns,
         outcomes,
         outcome_heading: text(v, "outcome_heading")?,
@@ -400,6 +412,12 @@ impl World for PyWorld {
                 self.reg.vocab.name,
                 obs[i],
                 self.tick
+            )));
+        }
+        if let Some(e) = btc::world::described::outside_bounds(self.reg.vocab, &obs) {
+            raise(PyValueError::new_err(format!(
+                "world `{}`: {e}, at tick {}",
+                self.reg.vocab.name, self.tick
             )));
         }
         out.copy_from_slice(&obs);

@@ -124,3 +124,38 @@ def test_lava_is_seen_near_the_map_s_edges_too(repo):
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "seen"
+
+
+def test_crafters_env_passes_gymnasiums_checker_and_draws_frames(repo):
+    # Bounded observations, a spec and both render modes, without a warning; frames of one size.
+    script = textwrap.dedent(
+        f"""
+        import sys, warnings
+        sys.path.insert(0, {str(repo / "worlds" / "crafter")!r})
+        import crafter_world, btc, numpy as np
+        from gymnasium.utils.env_checker import check_env
+        p = btc.compile({str(repo / "trees" / "crafter.bts")!r})
+        action = next(s["action"] for s in p.specs["specs"])
+        env = btc.make_env(p, action, "nr_ee", seed=0, render_mode="rgb_array")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check_env(env)
+        assert [str(w.message) for w in caught] == [], caught
+        assert (env.observation_space.low == 0).all() and (env.observation_space.high == 1).all()
+        env.reset(seed=2)
+        shapes = set()
+        for t in range(40):
+            obs, _, te, tr, _ = env.step(t % env.action_space.n)
+            assert env.observation_space.contains(obs)
+            frame = env.render()
+            shapes.add(frame.shape)
+            if te or tr:
+                break
+        assert len(shapes) == 1 and frame.dtype == np.uint8, shapes
+        assert (frame == [0xDD, 0x22, 0x22]).all(axis=2).any(), "the player is drawn"
+        print("clean")
+        """
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=repo)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "clean"

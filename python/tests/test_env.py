@@ -1,6 +1,7 @@
 """Gymnasium environments: the checker, determinism, the vector env, rewards and ends as Definition 6 says."""
 
 import importlib.util
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -29,11 +30,74 @@ def spec_of(p, action, config):
 @pytest.mark.parametrize("tree,action,config", CASES)
 def test_gymnasium_check_env(programs, tree, action, config):
     env = btc.make_env(programs[tree], action, config, seed=0, render_mode="ansi")
-    check_env(env)
+    # Without a warning: bounded observations, a render fps, a spec (through which the checker
+    # makes the env again in every render mode).
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    assert [str(w.message) for w in caught] == []
     assert env.render().strip()
     spec = spec_of(programs[tree], action, config)
     assert env.observation_space.shape == (spec["observation"]["size"],)
     assert env.action_space.n == spec["action_space"]["discrete"]
+
+
+@pytest.mark.parametrize("tree,action,config", CASES)
+def test_observations_lie_within_the_worlds_bounds(programs, tree, action, config):
+    env = btc.make_env(programs[tree], action, config, seed=3)
+    space = env.observation_space
+    assert np.isfinite(space.low).all() and np.isfinite(space.high).all()
+    obs, _ = env.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(1500):
+        assert space.contains(obs), (obs.min(), obs.max())
+        obs, _, te, tr, _ = env.step(int(rng.integers(env.action_space.n)))
+        if te or tr:
+            obs, _ = env.reset()
+    vec = btc.make_vec_env(programs[tree], action, config, 2)
+    assert vec.single_observation_space == space
+
+
+def test_every_env_has_a_spec_that_makes_it_again(programs):
+    p = programs["trees/minecraft.bts"]
+    env = btc.make_env(p, "chase_cow", "nr_ee", seed=2)
+    assert env.spec.id == "btc/LearnedAction-v0"
+    again = env.spec.make()
+    np.testing.assert_array_equal(again.reset(seed=4)[0], env.reset(seed=4)[0])
+    made = gym.make("btc/LearnedAction-v0", tree=p, action="chase_cow", config="nr_ee")
+    assert made.spec.id == env.spec.id and made.spec.kwargs["action"] == "chase_cow"
+    assert btc.make_vec_env(p, "chase_cow", "nr_ee", 2).spec.id == env.spec.id
+
+
+@pytest.mark.parametrize("tree,action,config", [CASES[0], CASES[3]])
+def test_rgb_array_frames_record_a_video(programs, tree, action, config, tmp_path):
+    import imageio.v2 as imageio
+
+    env = btc.make_env(programs[tree], action, config, seed=1, render_mode="rgb_array")
+    env.reset(seed=1)
+    first = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    assert first.shape[0] % 2 == 0 and first.shape[1] % 2 == 0
+    # The agent is drawn, in the HTML replay's colours (#14f; the warehouse's robot carrying, #028).
+    assert any((first == c).all(axis=2).any() for c in ([0x11, 0x44, 0xFF], [0x00, 0x22, 0x88]))
+    video = gym.wrappers.RecordVideo(
+        gym.wrappers.TimeLimit(env, 30), str(tmp_path / "video"), episode_trigger=lambda e: True, disable_logger=True
+    )
+    video.reset(seed=1)
+    steps = 0
+    while True:
+        _, _, te, tr, _ = video.step(0)
+        steps += 1
+        if te or tr:
+            break
+    video.close()
+    files = sorted((tmp_path / "video").glob("*.mp4"))
+    assert len(files) == 1, files
+    reader = imageio.get_reader(files[0])
+    read = [f for f in reader]
+    reader.close()
+    assert len(read) == steps + 1
+    assert read[0].shape == first.shape
 
 
 def test_gymnasium_make_builds_the_same_envs(programs):

@@ -2,6 +2,7 @@
 
 import importlib.util
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -166,6 +167,64 @@ class Faulty(btc.World):
         self.t += 1
         if self.mode == "raise" and self.t > 3:
             raise ArithmeticError("the world broke")
+
+
+class OutOfBounds(btc.World):
+    """Declares its observation in [0, 1] and leaves it at tick 3."""
+
+    vocabulary = btc.Vocabulary(
+        name="out_of_bounds",
+        version="1",
+        sensors=[btc.Sensor("done", "bool")],
+        skills=[btc.Skill("work")],
+        primitive_actions=["work"],
+        observation=["t/2", "zero"],
+        observation_bounds=[(0.0, 1.0), (0.0, 0.0)],
+    )
+
+    def __init__(self, scenario, seed):
+        self.t = 0
+
+    def sensors(self):
+        return [0.0]
+
+    def act(self, skill, arg):
+        return 0
+
+    def observe(self, skill, arg):
+        return [self.t / 2, 0.0]
+
+    def step(self, control):
+        self.t += 1
+
+
+def test_a_world_declares_its_observations_bounds(tmp_path):
+    btc.register_world(OutOfBounds)
+    (tmp_path / "t.bts").write_text(
+        "world out_of_bounds\ncondition done = done\ngoal done\n"
+        "action work { post: done run: work() }\nlearn { action work { max_steps = 50 } }\n"
+    )
+    (tmp_path / "1.ron").write_text('(name: "one", max_steps: 100)')
+    p = btc.compile(tmp_path / "t.bts")
+    env = btc.make_env(p, "work", "default", scenario=str(tmp_path / "1.ron"))
+    assert env.observation_space == gym.spaces.Box(np.array([0, 0], np.float32), np.array([1, 0], np.float32))
+    env.reset()
+    with pytest.raises(ValueError, match=r"returned 1.5 at index 0 \(`t/2`\), outside the bounds \[0, 1\]"):
+        for _ in range(5):
+            env.step(0)
+    bad = btc.Vocabulary(
+        name="few_bounds", version="1", sensors=[btc.Sensor("x")], skills=[btc.Skill("s")],
+        primitive_actions=["a"], observation=["x", "y"], observation_bounds=[(0, 1)],
+    )
+    with pytest.raises(ValueError, match="one pair per entry"):
+        btc.register_world(type("W", (btc.World,), {"vocabulary": bad}))
+    for wrong in ([(1, 0), (0, 1)], [(float("nan"), 1), (0, 1)]):
+        v = btc.Vocabulary(
+            name="wrong_bounds", version="1", sensors=[btc.Sensor("x")], skills=[btc.Skill("s")],
+            primitive_actions=["a"], observation=["x", "y"], observation_bounds=wrong,
+        )
+        with pytest.raises(ValueError, match="low must be at most high"):
+            btc.register_world(type("W", (btc.World,), {"vocabulary": v}))
 
 
 def test_a_world_that_raises_raises_from_btc(tmp_path):

@@ -442,6 +442,8 @@ pub trait EpisodeEnv: Send {
     fn step(&mut self, action: usize) -> Result<Step, String>;
     /// The world as text, with its status line (`btc run --render`'s frame).
     fn render(&self) -> String;
+    /// The world's shapes as the HTML replay draws them: its backdrop, then what moves.
+    fn shapes(&self) -> Vec<crate::world::Shape>;
 }
 
 /// A [`TrainEnv`] that owns its missions, so that it can outlive the caller's borrow (a Python
@@ -529,6 +531,13 @@ where
     fn render(&self) -> String {
         let w = self.env.world();
         format!("{}t={} {}\n", w.render(), self.env.ticks(), w.status())
+    }
+    fn shapes(&self) -> Vec<crate::world::Shape> {
+        let w = self.env.world();
+        let mut out = Vec::new();
+        w.backdrop(&mut out);
+        w.shapes(&mut out);
+        out
     }
 }
 

@@ -5,8 +5,8 @@
 //! command line ([`super::hosted`]).
 
 use super::{
-    FigureKind, FigureSpec, Key, Nouns, OutcomeSpec, Param, RewardSpec, Scenario, ScenarioError,
-    SensorSpec, Shape, ShapeKind, Sign, SkillSpec, Ty, Vocabulary, Where,
+    Bounds, FigureKind, FigureSpec, Key, Nouns, OutcomeSpec, Param, RewardSpec, Scenario,
+    ScenarioError, SensorSpec, Shape, ShapeKind, Sign, SkillSpec, Ty, Vocabulary, Where,
 };
 use serde::Deserialize;
 
@@ -21,6 +21,9 @@ pub struct Description {
     pub skills: Vec<SkillDescription>,
     pub primitive_actions: Vec<String>,
     pub observation: Vec<String>,
+    /// Each entry's (low, high), or none: not declared.
+    #[serde(default)]
+    pub observation_bounds: Vec<(f32, f32)>,
     /// Each noun list's kind and nouns, in the world's order.
     #[serde(default)]
     pub nouns: Vec<(String, Vec<String>)>,
@@ -111,6 +114,15 @@ impl Description {
                     .ok_or_else(|| bad(format!("no noun list `{kind}` in `nouns`"))),
             }
         };
+        if !self.observation_bounds.is_empty()
+            && self.observation_bounds.len() != self.observation.len()
+        {
+            return Err(bad(format!(
+                "`observation_bounds` has {} (low, high) pairs and `observation` {} entries: give one pair per entry, or none",
+                self.observation_bounds.len(),
+                self.observation.len()
+            )));
+        }
         let mut sensors = Vec::with_capacity(self.sensors.len());
         for s in self.sensors {
             let ty = match s.ty.as_str() {
@@ -198,6 +210,7 @@ impl Description {
             nouns: leak_all(nouns),
             primitive_actions: leak_all(self.primitive_actions.into_iter().map(leak).collect()),
             observation_size: self.observation.len(),
+            observation_bounds: leak_all(Bounds::runs(&self.observation_bounds)),
             observation: leak_all(self.observation.into_iter().map(leak).collect()),
             outcomes: leak_all(outcomes),
             outcome_heading: leak(self.outcome_heading),
@@ -207,6 +220,29 @@ impl Description {
             scenarios: &[],
         })
     }
+}
+
+/// The first entry of an observation outside the bounds its world declares, said as an error
+/// says it (`observe()` returned 1.5 at index 3, ...), or `None` when all are within them.
+pub fn outside_bounds(v: &Vocabulary, obs: &[f32]) -> Option<String> {
+    let mut at = 0;
+    for b in v.observation_bounds {
+        for (i, &x) in obs.iter().enumerate().skip(at).take(b.entries) {
+            if !(b.low..=b.high).contains(&x) {
+                let name = v
+                    .observation
+                    .get(i)
+                    .filter(|_| v.observation.len() == v.observation_size)
+                    .map_or(String::new(), |n| format!(" (`{n}`)"));
+                return Some(format!(
+                    "`observe()` returned {x} at index {i}{name}, outside the bounds [{}, {}] the world declares for it in `observation_bounds`",
+                    b.low, b.high
+                ));
+            }
+        }
+        at += b.entries;
+    }
+    None
 }
 
 /// The sensor slots' names in order (`at(door)` for each noun of a parameterised sensor).

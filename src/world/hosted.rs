@@ -473,6 +473,9 @@ impl World for HostedWorld {
         for (o, x) in out.iter_mut().zip(obs) {
             *o = x as f32;
         }
+        if let Some(e) = super::described::outside_bounds(self.host.vocab, out) {
+            fail(self.host, e)
+        }
     }
     fn step(&mut self, control: HostedControl) {
         let c = control.0.map_or("null".to_string(), |c| c.to_string());

@@ -8,14 +8,15 @@ pub mod described;
 pub mod grid;
 pub mod hosted;
 pub mod minecraft;
+pub mod raster;
 mod training_scenario;
 pub mod vocab;
 pub mod warehouse;
 
 pub use training_scenario::TrainingScenario;
 pub use vocab::{
-    FigureKind, FigureSpec, Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillRef,
-    SkillSpec, Slot, Ty, Vocabulary, MAX_PRIMITIVE_ACTIONS,
+    Bounds, FigureKind, FigureSpec, Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign,
+    SkillRef, SkillSpec, Slot, Ty, Vocabulary, MAX_PRIMITIVE_ACTIONS,
 };
 
 use std::borrow::Cow;

@@ -63,6 +63,49 @@ pub struct RewardSpec {
     pub why: &'static str,
 }
 
+/// A run of consecutive observation entries, each in `[low, high]`: what a world declares its
+/// observation's bounds with (Gymnasium's `Box` takes them), run after run in the observation's
+/// order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub entries: usize,
+    pub low: f32,
+    pub high: f32,
+}
+
+impl Bounds {
+    /// Each entry's low and high bound, or `None` where the world declares none (then every
+    /// entry is unbounded).
+    pub fn per_entry(runs: &[Bounds]) -> Option<(Vec<f32>, Vec<f32>)> {
+        if runs.is_empty() {
+            return None;
+        }
+        let mut low = Vec::new();
+        let mut high = Vec::new();
+        for b in runs {
+            low.extend(std::iter::repeat_n(b.low, b.entries));
+            high.extend(std::iter::repeat_n(b.high, b.entries));
+        }
+        Some((low, high))
+    }
+
+    /// Consecutive equal bounds as runs.
+    pub fn runs(per_entry: &[(f32, f32)]) -> Vec<Bounds> {
+        let mut out: Vec<Bounds> = Vec::new();
+        for &(low, high) in per_entry {
+            match out.last_mut() {
+                Some(b) if b.low == low && b.high == high => b.entries += 1,
+                _ => out.push(Bounds {
+                    entries: 1,
+                    low,
+                    high,
+                }),
+            }
+        }
+        out
+    }
+}
+
 /// How a world's figure is summarised over episodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -109,6 +152,9 @@ pub struct Vocabulary {
     /// Names of the observation vector's entries, in order (`grid` entries are summarised).
     pub observation: &'static [&'static str],
     pub observation_size: usize,
+    /// The bounds of the observation's entries, in runs covering all of them in order; empty:
+    /// not declared (unbounded). Every observation the world writes lies within them.
+    pub observation_bounds: &'static [Bounds],
     pub outcomes: &'static [OutcomeSpec],
     /// What the evaluation table calls episodes that ended in an outcome (`deaths`).
     pub outcome_heading: &'static str,
@@ -226,6 +272,25 @@ impl Vocabulary {
         }
         if self.observation_size == 0 {
             out.push("the observation has no entries".into());
+        }
+        if !self.observation_bounds.is_empty() {
+            let covered: usize = self.observation_bounds.iter().map(|b| b.entries).sum();
+            if covered != self.observation_size {
+                out.push(format!(
+                    "the observation's bounds cover {covered} entries, and it has {}",
+                    self.observation_size
+                ));
+            }
+            if let Some(b) = self
+                .observation_bounds
+                .iter()
+                .find(|b| b.low.is_nan() || b.high.is_nan() || b.low > b.high)
+            {
+                out.push(format!(
+                    "an observation bound [{}, {}]: low must be at most high, and neither NaN",
+                    b.low, b.high
+                ));
+            }
         }
         if self.skills.len() > u16::MAX as usize {
             out.push(format!("{} skills: at most 65,535", self.skills.len()));

@@ -208,6 +208,7 @@ static BAD: btc::world::Vocabulary = {
         primitive_actions: &[],
         observation: &[],
         observation_size: 0,
+        observation_bounds: &[],
         outcomes: &[OutcomeSpec {
             name: "2dead",
             doc: "",
@@ -304,6 +305,7 @@ fn a_world_whose_primitives_disagree_with_its_vocabulary_is_refused() {
         primitive_actions: &["east", "north", "south", "west", "stay"],
         observation: W.observation,
         observation_size: W.observation_size,
+        observation_bounds: W.observation_bounds,
         outcomes: W.outcomes,
         outcome_heading: W.outcome_heading,
         rewards: W.rewards,

@@ -92,6 +92,8 @@ class Crafter(btc.World):
         ],
         primitive_actions=ACTIONS,
         observation=OBSERVATION,
+        # One-hot cells and facing, counts over their maximum of 9, daylight: all in [0, 1].
+        observation_bounds=[(0.0, 1.0)] * len(OBSERVATION),
         outcomes=[btc.Outcome("died", "the player's health reached 0")],
         outcome_heading="deaths",
         figures=[btc.Figure(a, "share", f"`{a}` unlocked in the episode") for a in ACHIEVEMENTS]

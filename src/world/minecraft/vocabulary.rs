@@ -1,7 +1,7 @@
 //! The minecraft world's vocabulary: what its `.bts` files and policies may use.
 
 use crate::world::vocab::{
-    Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillSpec, Ty, Vocabulary,
+    Bounds, Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillSpec, Ty, Vocabulary,
 };
 
 /// Entity kinds, in the order their sensor slots are laid out.
@@ -132,6 +132,13 @@ pub static VOCABULARY: Vocabulary = Vocabulary {
         "11x11 grid round the agent, rotated to its heading: 0 floor, 0.5 wall, 1 fire",
     ],
     observation_size: 9 + 7 + 121,
+    // Distances are cut at 1, directions mapped to [0, 1], health and hunger over their maxima
+    // (scenarios are checked to lie within them), flags 0 or 1, grid cells 0, 0.5 or 1.
+    observation_bounds: &[Bounds {
+        entries: 9 + 7 + 121,
+        low: 0.0,
+        high: 1.0,
+    }],
     outcomes: &[OutcomeSpec {
         name: "died",
         doc: "the agent's health reached 0",

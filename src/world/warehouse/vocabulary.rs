@@ -1,7 +1,7 @@
 //! The warehouse's vocabulary: what its `.bts` files and policies may use.
 
 use crate::world::vocab::{
-    Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillSpec, Ty, Vocabulary,
+    Bounds, Nouns, OutcomeSpec, Param, RewardSpec, SensorSpec, Sign, SkillSpec, Ty, Vocabulary,
 };
 
 /// Places, in the order their sensor slots are laid out.
@@ -97,6 +97,20 @@ pub static VOCABULARY: Vocabulary = Vocabulary {
         "7x7 grid round the robot, north up: 0 floor, 0.5 wall or shelf, 1 person",
     ],
     observation_size: 10 + 6 + 4 + 49,
+    // Offsets over their scale cut to [-1, 1], a person's next step -1, 0 or 1, distances cut
+    // at 1; the battery over its full charge, flags and grid cells in [0, 1].
+    observation_bounds: &[
+        Bounds {
+            entries: 10 + 6,
+            low: -1.0,
+            high: 1.0,
+        },
+        Bounds {
+            entries: 4 + 49,
+            low: 0.0,
+            high: 1.0,
+        },
+    ],
     outcomes: &[OutcomeSpec {
         name: "stranded",
         doc: "the battery ran flat",
