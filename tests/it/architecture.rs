@@ -2,7 +2,7 @@
 //! layers (no `crate::` path from a module to one above it, so no cycle), no world named past the
 //! checker, no `bool` parameter choosing behaviour.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The library's modules, bottom layer first: a module may use only modules of lower layers.
@@ -224,4 +224,49 @@ fn no_function_takes_a_bool_that_chooses_what_it_does() {
         "bool parameters (an enum says which):\n{}",
         found.join("\n")
     );
+}
+
+/// The diagnostic codes (`E0012`, `W0031`) written in a string literal in the library.
+fn codes_in(text: &str) -> BTreeSet<String> {
+    let b = text.as_bytes();
+    (0..b.len().saturating_sub(6))
+        .filter(|&i| {
+            b[i] == b'"'
+                && (b[i + 1] == b'E' || b[i + 1] == b'W')
+                && b[i + 2..i + 6].iter().all(u8::is_ascii_digit)
+                && b.get(i + 6) == Some(&b'"')
+        })
+        .map(|i| text[i + 1..i + 6].to_string())
+        .collect()
+}
+
+/// Every diagnostic code the compiler can give is given by some test (a snapshot of an invalid
+/// file, or a test that names it), so that none is reworded or lost unseen.
+#[test]
+fn every_diagnostic_code_has_a_test() {
+    let mut src = Vec::new();
+    rust_files(Path::new("src"), &mut src);
+    let codes: BTreeSet<String> = src
+        .iter()
+        .flat_map(|f| codes_in(&std::fs::read_to_string(f).unwrap()))
+        .collect();
+    assert!(codes.len() > 30, "{codes:?}");
+    let mut tested = String::new();
+    let mut tests = Vec::new();
+    rust_files(Path::new("tests"), &mut tests);
+    for dir in ["tests/it/snapshots", "python/tests"] {
+        for e in std::fs::read_dir(dir).unwrap() {
+            tests.push(e.unwrap().path());
+        }
+    }
+    for f in tests {
+        if let Ok(t) = std::fs::read_to_string(&f) {
+            tested.push_str(&t);
+        }
+    }
+    let untested: Vec<&String> = codes
+        .iter()
+        .filter(|c| !tested.contains(&format!("[{c}]")) && !tested.contains(&format!("\"{c}\"")))
+        .collect();
+    assert!(untested.is_empty(), "codes no test gives: {untested:?}");
 }

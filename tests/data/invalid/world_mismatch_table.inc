@@ -1,0 +1,2 @@
+world warehouse
+condition charged = battery > 50
