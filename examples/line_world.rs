@@ -6,7 +6,8 @@
 use btc::eval::{EvalOptions, Evaluation};
 use btc::options::ScenarioRef;
 use btc::world::{
-    Act, Param, ScenarioError, SensorSpec, SkillEntry, SkillSpec, Ty, Vocabulary, World,
+    Act, Param, ScenarioError, ScenarioErrors, SensorSpec, SkillEntry, SkillSpec, Ty, Vocabulary,
+    World,
 };
 use btc::Worlds;
 use std::path::{Path, PathBuf};
@@ -76,14 +77,15 @@ pub struct Scenario {
 }
 
 impl btc::world::Scenario for Scenario {
-    fn from_ron(text: &str) -> Result<Scenario, ScenarioError> {
+    fn from_ron(text: &str) -> Result<Scenario, ScenarioErrors> {
         let s: Scenario = btc::world::parse_ron(text)?;
         if s.period == 0 || s.on > s.period || s.sprinkler.0 > s.sprinkler.1 {
             return Err(ScenarioError::range(
                 &[],
                 "need 0 < on <= period and an ordered sprinkler",
                 "the sprinkler is on for `on` ticks of every `period`",
-            ));
+            )
+            .into());
         }
         Ok(s)
     }

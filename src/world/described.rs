@@ -6,7 +6,8 @@
 
 use super::{
     Bounds, FigureKind, FigureSpec, Key, Nouns, OutcomeSpec, Param, RewardSpec, Scenario,
-    ScenarioError, SensorSpec, Shape, ShapeKind, Sign, SkillSpec, Ty, Vocabulary, Where,
+    ScenarioError, ScenarioErrors, SensorSpec, Shape, ShapeKind, Sign, SkillSpec, Ty, Vocabulary,
+    Where,
 };
 use serde::Deserialize;
 
@@ -279,8 +280,8 @@ impl DictScenario {
     }
 }
 
-impl Scenario for DictScenario {
-    fn from_ron(text: &str) -> Result<DictScenario, ScenarioError> {
+impl DictScenario {
+    fn parse(text: &str) -> Result<DictScenario, ScenarioError> {
         let value: ron::Value = super::parse_ron(text)?;
         const SHAPE: &str =
             "a Python world's scenario is a RON struct, `(name: \"...\", max_steps: N, ...)`";
@@ -337,6 +338,14 @@ impl Scenario for DictScenario {
             contents: serde_json::Value::Object(map).to_string(),
         })
     }
+}
+
+impl Scenario for DictScenario {
+    fn from_ron(text: &str) -> Result<DictScenario, ScenarioErrors> {
+        // The shape is checked here; the world's own check (`check_scenario`) comes after.
+        DictScenario::parse(text).map_err(Into::into)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }

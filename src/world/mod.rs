@@ -80,7 +80,7 @@ pub enum Act<C> {
 /// What a world's scenario files parse into.
 pub trait Scenario: Clone + Send + Sync + Sized + 'static {
     /// Parses and validates a scenario file's text (see [`parse_ron`]).
-    fn from_ron(text: &str) -> Result<Self, ScenarioError>;
+    fn from_ron(text: &str) -> Result<Self, ScenarioErrors>;
     fn name(&self) -> &str;
     /// The step limit of an evaluation episode.
     fn max_steps(&self) -> u32;
@@ -96,7 +96,7 @@ pub trait Scenario: Clone + Send + Sync + Sized + 'static {
     }
 
     /// [`Scenario::from_ron`], then the library's own checks.
-    fn from_text(text: &str) -> Result<Self, ScenarioError> {
+    fn from_text(text: &str) -> Result<Self, ScenarioErrors> {
         let s = Self::from_ron(text)?;
         check_max_steps(s.max_steps())?;
         Ok(s)
@@ -197,7 +197,11 @@ pub fn load_scenario<W: World>(
 ) -> Result<W::Scenario, String> {
     let text = source.text()?;
     W::Scenario::from_text(&text)
-        .and_then(|s| W::check_scenario(world, &s, &text).map(|()| s))
+        .and_then(|s| {
+            W::check_scenario(world, &s, &text)
+                .map(|()| s)
+                .map_err(Into::into)
+        })
         .map_err(|e| e.render(Path::new(&source.to_string()), &text))
 }
 
@@ -260,10 +264,9 @@ impl ScenarioError {
         }
     }
 
-    /// The error as shown: `FILE:LINE:COLUMN: [CODE] message`, the line with a caret under the
-    /// place, and the hint.
-    pub fn render(&self, path: &Path, text: &str) -> String {
-        let mut offset = match &self.at {
+    /// Where in `text` the error is, as a byte offset.
+    fn offset(&self, text: &str) -> usize {
+        match &self.at {
             Where::LineCol(line, col) => {
                 text.split_inclusive('\n')
                     .take(line.saturating_sub(1))
@@ -273,7 +276,13 @@ impl ScenarioError {
             }
             Where::Path(keys) => locate(text, keys),
         }
-        .min(text.len());
+        .min(text.len())
+    }
+
+    /// The error as shown: `FILE:LINE:COLUMN: [CODE] message`, the line with a caret under the
+    /// place, and the hint.
+    pub fn render(&self, path: &Path, text: &str) -> String {
+        let mut offset = self.offset(text);
         // An error at the file's first word: the file is no scenario at all (another file named
         // by mistake, perhaps one with secrets), so none of it is shown.
         if self.code == "S0001" && offset <= first_word_end(text) {
@@ -307,6 +316,47 @@ impl ScenarioError {
             self.message,
             self.hint
         )
+    }
+}
+
+/// Every problem a scenario file's validator found, each with its place: a validator reports
+/// all it can (a check whose premise another refused is not made), as the compiler does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioErrors(pub Vec<ScenarioError>);
+
+impl From<ScenarioError> for ScenarioErrors {
+    fn from(e: ScenarioError) -> ScenarioErrors {
+        ScenarioErrors(vec![e])
+    }
+}
+
+impl std::fmt::Display for ScenarioErrors {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        let all: Vec<String> = self.0.iter().map(ToString::to_string).collect();
+        write!(f, "{}", all.join("; "))
+    }
+}
+
+impl ScenarioErrors {
+    /// `Ok` when nothing was found.
+    pub fn into_result(self) -> Result<(), ScenarioErrors> {
+        if self.0.is_empty() {
+            Ok(())
+        } else {
+            Err(self)
+        }
+    }
+
+    pub fn push(&mut self, e: ScenarioError) {
+        self.0.push(e);
+    }
+
+    /// Each error as [`ScenarioError::render`] shows it, in the order of their places in the file.
+    pub fn render(&self, path: &Path, text: &str) -> String {
+        let mut all: Vec<&ScenarioError> = self.0.iter().collect();
+        all.sort_by_key(|e| e.offset(text));
+        let shown: Vec<String> = all.iter().map(|e| e.render(path, text)).collect();
+        shown.join("\n")
     }
 }
 

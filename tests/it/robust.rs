@@ -192,7 +192,9 @@ fn entities_are_never_placed_on_one_another() {
         let r = scenario(agent, hostiles, cows, trees);
         match refused {
             Some(at) => {
-                let e = r.expect_err(at);
+                let all = r.expect_err(at);
+                assert_eq!(all.0.len(), 1, "{all}");
+                let e = &all.0[0];
                 assert_eq!(e.code, "S0010", "{e}");
                 assert!(e.message.contains("stand on one another"), "{e}");
                 let (field, index) = at.split_once('.').unwrap();

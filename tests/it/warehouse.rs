@@ -125,6 +125,29 @@ fn warehouse_scenarios_are_validated() {
     for n in [1, 2] {
         Scenario::load(Path::new(&format!("scenarios/warehouse/{n}.ron"))).unwrap();
     }
+    // Every problem at once, shown in the order of their places in the file.
+    let text = OPEN
+        .replace("Range(50, 50)", "Range(50, 500)")
+        .replace("w: 2, h: 3", "w: 0, h: 3")
+        .replace("(x: 6, z: 0), (x: 6, z: 6)", "(x: 6, z: 0), (x: 7, z: 6)");
+    let all = Scenario::from_ron(&text).unwrap_err();
+    assert_eq!(all.0.len(), 3, "{all}");
+    let shown = all.render(Path::new("s.ron"), &text);
+    let places: Vec<usize> = ["zone", "battery", "one axis"]
+        .iter()
+        .map(|w| shown.find(w).unwrap_or_else(|| panic!("{w}: {shown}")))
+        .collect();
+    let lines: Vec<usize> = shown
+        .lines()
+        .filter(|l| l.starts_with("s.ron:"))
+        .map(|l| l.split(':').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3, "{shown}");
+    assert!(lines.windows(2).all(|w| w[0] <= w[1]), "{shown}");
+    assert!(places.iter().all(|&p| p > 0));
+    // A floor of the wrong size is the one problem said: every other check reads places on it.
+    let e = Scenario::from_ron(&text.replace("width: 12", "width: 100000")).unwrap_err();
+    assert_eq!(e.0.len(), 1, "{e}");
 }
 
 fn mission(n: u32) -> Mission<Warehouse> {

@@ -2,7 +2,7 @@
 //! `scenarios/`, so users can add their own without touching code.
 
 use super::rules::{MAX_HEALTH, MAX_HUNGER};
-use crate::world::{Key, ScenarioError};
+use crate::world::{Key, ScenarioError, ScenarioErrors};
 use serde::{Deserialize, Serialize};
 
 /// An inclusive integer range a start coordinate is drawn from (uniformly).
@@ -109,7 +109,7 @@ pub struct Scenario {
 }
 
 impl crate::world::Scenario for Scenario {
-    fn from_ron(text: &str) -> Result<Scenario, ScenarioError> {
+    fn from_ron(text: &str) -> Result<Scenario, ScenarioErrors> {
         let s: Scenario = crate::world::parse_ron(text)?;
         s.validate()?;
         Ok(s)
@@ -133,15 +133,18 @@ impl crate::world::Scenario for Scenario {
 
 impl Scenario {
     /// Every number in range, every count within its limit.
-    fn validate(&self) -> Result<(), ScenarioError> {
+    fn validate(&self) -> Result<(), ScenarioErrors> {
         use Key::{Field as F, Index as I};
+        // Every other check reads positions against the arena's size.
         if !(3..=MAX_HALF).contains(&self.half) {
             return Err(ScenarioError::limit(
                 &[F("half")],
                 format!("`half` must be between 3 and {MAX_HALF}, got {}", self.half),
                 "the arena's side is 2 * half + 3 cells, walls included",
-            ));
+            )
+            .into());
         }
+        let mut errors = ScenarioErrors(Vec::new());
         let h = self.half;
         let inside = |v: i32| (-h..=h).contains(&v);
         let range = |path: &[Key], what: &str, r: Range| {
@@ -168,7 +171,7 @@ impl Scenario {
                 FireShape::Tile { x, z } => inside(x) && inside(z),
             };
             if !ok {
-                return Err(ScenarioError::range(
+                errors.push(ScenarioError::range(
                     &at,
                     format!("fire shape {f:?} does not fit the arena (half {h})"),
                     format!(
@@ -180,10 +183,14 @@ impl Scenario {
             }
         }
         let a = &self.agent;
-        range(&[F("agent"), F("x")], "agent x", a.x)?;
-        range(&[F("agent"), F("z")], "agent z", a.z)?;
+        errors
+            .0
+            .extend(range(&[F("agent"), F("x")], "agent x", a.x).err());
+        errors
+            .0
+            .extend(range(&[F("agent"), F("z")], "agent z", a.z).err());
         if !(a.health > 0.0 && a.health <= MAX_HEALTH) {
-            return Err(ScenarioError::range(
+            errors.push(ScenarioError::range(
                 &[F("agent"), F("health")],
                 format!(
                     "agent `health` must be in (0, {MAX_HEALTH}], got {}",
@@ -193,7 +200,7 @@ impl Scenario {
             ));
         }
         if !(0.0..=MAX_HUNGER).contains(&a.hunger) {
-            return Err(ScenarioError::range(
+            errors.push(ScenarioError::range(
                 &[F("agent"), F("hunger")],
                 format!(
                     "agent `hunger` must be in [0, {MAX_HUNGER}], got {}",
@@ -204,7 +211,7 @@ impl Scenario {
         }
         for (field, v) in [("food", a.food), ("materials", a.materials)] {
             if v > MAX_ITEMS {
-                return Err(ScenarioError::limit(
+                errors.push(ScenarioError::limit(
                     &[F("agent"), F(field)],
                     format!("agent `{field}` must be at most {MAX_ITEMS}, got {v}"),
                     "an inventory holds a few of each item",
@@ -217,7 +224,7 @@ impl Scenario {
             ("trees", self.trees.len()),
         ] {
             if n > MAX_ENTITIES {
-                return Err(ScenarioError::limit(
+                errors.push(ScenarioError::limit(
                     &[F(field)],
                     format!("at most {MAX_ENTITIES} {field}, got {n}"),
                     "every entity is simulated each tick",
@@ -225,10 +232,14 @@ impl Scenario {
             }
         }
         for (i, m) in self.hostiles.iter().enumerate() {
-            range(&[F("hostiles"), I(i), F("x")], "hostile x", m.x)?;
-            range(&[F("hostiles"), I(i), F("z")], "hostile z", m.z)?;
+            errors
+                .0
+                .extend(range(&[F("hostiles"), I(i), F("x")], "hostile x", m.x).err());
+            errors
+                .0
+                .extend(range(&[F("hostiles"), I(i), F("z")], "hostile z", m.z).err());
             if !(m.health > 0.0 && m.health <= 10_000.0) {
-                return Err(ScenarioError::range(
+                errors.push(ScenarioError::range(
                     &[F("hostiles"), I(i), F("health")],
                     format!("hostile `health` must be in (0, 10000], got {}", m.health),
                     "sword hits take 5, fists 1",
@@ -236,14 +247,26 @@ impl Scenario {
             }
         }
         for (i, m) in self.cows.iter().enumerate() {
-            range(&[F("cows"), I(i), F("x")], "cow x", m.x)?;
-            range(&[F("cows"), I(i), F("z")], "cow z", m.z)?;
+            errors
+                .0
+                .extend(range(&[F("cows"), I(i), F("x")], "cow x", m.x).err());
+            errors
+                .0
+                .extend(range(&[F("cows"), I(i), F("z")], "cow z", m.z).err());
         }
         for (i, t) in self.trees.iter().enumerate() {
-            range(&[F("trees"), I(i), F("x")], "tree x", t.x)?;
-            range(&[F("trees"), I(i), F("z")], "tree z", t.z)?;
+            errors
+                .0
+                .extend(range(&[F("trees"), I(i), F("x")], "tree x", t.x).err());
+            errors
+                .0
+                .extend(range(&[F("trees"), I(i), F("z")], "tree z", t.z).err());
         }
-        self.check_room()
+        // Room for every entity is counted over valid start ranges only.
+        if errors.0.is_empty() {
+            errors.0.extend(self.check_room().err());
+        }
+        errors.into_result()
     }
 
     /// Every entity's start range (agent, hostiles, cows, trees, in that order, as the episode

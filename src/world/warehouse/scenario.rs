@@ -1,7 +1,7 @@
 //! Warehouse scenarios as data: the floor plan (shelves, the delivery zone, the dock), where the
 //! robot and the packages start, and the people's routes, read from RON files.
 
-use crate::world::{Key, ScenarioError};
+use crate::world::{Key, ScenarioError, ScenarioErrors};
 use serde::{Deserialize, Serialize};
 
 /// An inclusive integer range a start coordinate is drawn from (uniformly).
@@ -87,7 +87,7 @@ pub const MAX_SIDE: i32 = 200;
 pub const MAX_PEOPLE: usize = 100;
 
 impl crate::world::Scenario for Scenario {
-    fn from_ron(text: &str) -> Result<Scenario, ScenarioError> {
+    fn from_ron(text: &str) -> Result<Scenario, ScenarioErrors> {
         let s: Scenario = crate::world::parse_ron(text)?;
         s.validate()?;
         Ok(s)
@@ -123,19 +123,25 @@ impl Scenario {
         (z.0..=z.1).flat_map(move |zz| (x.0..=x.1).map(move |xx| (xx, zz)))
     }
 
-    /// Every number in range, every count within its limit.
-    fn validate(&self) -> Result<(), ScenarioError> {
+    /// Every number in range, every count within its limit: every problem found, a check left
+    /// out only where one it rests on failed (the floor's size, a rectangle or range itself).
+    fn validate(&self) -> Result<(), ScenarioErrors> {
         use Key::{Field as F, Index as I};
-        let err =
-            |path: &[Key], msg: String, hint: &str| Err(ScenarioError::range(path, msg, hint));
+        let mut errors = ScenarioErrors(Vec::new());
+        let range_err =
+            |path: &[Key], msg: String, hint: &str| ScenarioError::range(path, msg, hint);
         for (what, v) in [("width", self.width), ("height", self.height)] {
             if !(5..=MAX_SIDE).contains(&v) {
-                return Err(ScenarioError::limit(
+                errors.push(ScenarioError::limit(
                     &[F(what)],
                     format!("`{what}` must be between 5 and {MAX_SIDE}, got {v}"),
                     "the floor's size in cells, walls not counted",
                 ));
             }
+        }
+        // Every other check reads places against the floor's size.
+        if !errors.0.is_empty() {
+            return errors.into_result();
         }
         let rect_inside = |path: &[Key], what: &str, r: &Rect| {
             if r.w < 1
@@ -143,78 +149,89 @@ impl Scenario {
                 || !self.inside(r.x, r.z)
                 || !self.inside(r.x + r.w - 1, r.z + r.h - 1)
             {
-                err(path, format!("{what} ({}, {}, {}x{}) must be at least 1x1 and lie on the floor (0..{}, 0..{})", r.x, r.z, r.w, r.h, self.width, self.height), "x, z is the rectangle's corner, w and h its size")
+                Some(range_err(path, format!("{what} ({}, {}, {}x{}) must be at least 1x1 and lie on the floor (0..{}, 0..{})", r.x, r.z, r.w, r.h, self.width, self.height), "x, z is the rectangle's corner, w and h its size"))
             } else {
-                Ok(())
+                None
             }
         };
         if self.shelves.len() > MAX_SHELVES {
-            return Err(ScenarioError::limit(
+            errors.push(ScenarioError::limit(
                 &[F("shelves")],
                 format!("at most {MAX_SHELVES} shelves, got {}", self.shelves.len()),
                 "one rectangle may cover a whole rack",
             ));
+            return errors.into_result();
         }
         for (i, r) in self.shelves.iter().enumerate() {
-            rect_inside(&[F("shelves"), I(i)], "shelf", r)?;
+            errors
+                .0
+                .extend(rect_inside(&[F("shelves"), I(i)], "shelf", r));
         }
-        rect_inside(&[F("zone")], "zone", &self.zone)?;
-        let zone = self.zone;
-        if Self::cells(
-            Range(zone.x, zone.x + zone.w - 1),
-            Range(zone.z, zone.z + zone.h - 1),
-        )
-        .any(|(x, z)| self.shelf_at(x, z))
-        {
-            return err(
-                &[F("zone")],
-                "the delivery zone overlaps a shelf".into(),
-                "the zone is floor the robot drives onto",
-            );
+        match rect_inside(&[F("zone")], "zone", &self.zone) {
+            Some(e) => errors.push(e),
+            None => {
+                let zone = self.zone;
+                if Self::cells(
+                    Range(zone.x, zone.x + zone.w - 1),
+                    Range(zone.z, zone.z + zone.h - 1),
+                )
+                .any(|(x, z)| self.shelf_at(x, z))
+                {
+                    errors.push(range_err(
+                        &[F("zone")],
+                        "the delivery zone overlaps a shelf".into(),
+                        "the zone is floor the robot drives onto",
+                    ));
+                }
+            }
         }
         let d = self.dock;
         if !self.inside(d.x, d.z) || self.shelf_at(d.x, d.z) {
-            return err(
+            errors.push(range_err(
                 &[F("dock")],
                 format!("the dock ({}, {}) must be a floor cell", d.x, d.z),
                 "the robot charges standing on it",
-            );
+            ));
         }
         let range = |path: &[Key], what: &str, x: Range, z: Range| {
             if x.0 > x.1 || z.0 > z.1 || !self.inside(x.0, z.0) || !self.inside(x.1, z.1) {
-                err(
+                Some(range_err(
                     path,
                     format!(
                         "{what} ranges ({}, {}) x ({}, {}) must be ordered and lie on the floor",
                         x.0, x.1, z.0, z.1
                     ),
                     "start ranges are inclusive",
-                )
+                ))
             } else {
-                Ok(())
+                None
             }
         };
         let r = &self.robot;
-        range(&[F("robot")], "robot", r.x, r.z)?;
-        if Self::cells(r.x, r.z).any(|(x, z)| self.shelf_at(x, z)) {
-            return err(
-                &[F("robot")],
-                "the robot's start ranges cover a shelf".into(),
-                "the robot starts on the floor",
-            );
+        match range(&[F("robot")], "robot", r.x, r.z) {
+            Some(e) => errors.push(e),
+            None => {
+                if Self::cells(r.x, r.z).any(|(x, z)| self.shelf_at(x, z)) {
+                    errors.push(range_err(
+                        &[F("robot")],
+                        "the robot's start ranges cover a shelf".into(),
+                        "the robot starts on the floor",
+                    ));
+                }
+            }
         }
         if r.battery.0 > r.battery.1 || r.battery.0 < 1 || r.battery.1 > 100 {
-            return err(
+            errors.push(range_err(
                 &[F("robot"), F("battery")],
                 format!(
                     "robot battery range ({}, {}) must be ordered and lie in 1..=100",
                     r.battery.0, r.battery.1
                 ),
                 "the battery's charge in percent",
-            );
+            ));
         }
         if self.packages.len() > MAX_PACKAGES {
-            return Err(ScenarioError::limit(
+            errors.push(ScenarioError::limit(
                 &[F("packages")],
                 format!(
                     "at most {MAX_PACKAGES} packages, got {}",
@@ -222,66 +239,78 @@ impl Scenario {
                 ),
                 "each package is a shelf cell",
             ));
-        }
-        for (i, p) in self.packages.iter().enumerate() {
-            range(&[F("packages"), I(i)], "package", p.x, p.z)?;
-            if !Self::cells(p.x, p.z).all(|(x, z)| self.shelf_at(x, z)) {
-                return err(
-                    &[F("packages"), I(i)],
-                    "a package's ranges must cover shelf cells only".into(),
-                    "packages wait on shelves",
-                );
+        } else {
+            for (i, p) in self.packages.iter().enumerate() {
+                match range(&[F("packages"), I(i)], "package", p.x, p.z) {
+                    Some(e) => errors.push(e),
+                    None => {
+                        if !Self::cells(p.x, p.z).all(|(x, z)| self.shelf_at(x, z)) {
+                            errors.push(range_err(
+                                &[F("packages"), I(i)],
+                                "a package's ranges must cover shelf cells only".into(),
+                                "packages wait on shelves",
+                            ));
+                        }
+                    }
+                }
             }
         }
         if self.people.len() > MAX_PEOPLE {
-            return Err(ScenarioError::limit(
+            errors.push(ScenarioError::limit(
                 &[F("people")],
                 format!("at most {MAX_PEOPLE} people, got {}", self.people.len()),
                 "every person walks each tick",
             ));
+            return errors.into_result();
         }
         for (i, route) in self.people.iter().enumerate() {
             let pts = &route.points;
             let at = [F("people"), I(i), F("points")];
             if !(2..=MAX_ROUTE_POINTS).contains(&pts.len()) {
-                return err(
+                errors.push(range_err(
                     &at,
                     format!(
                         "a route needs 2 to {MAX_ROUTE_POINTS} points, got {}",
                         pts.len()
                     ),
                     "a person walks back and forth between the first and the last",
-                );
+                ));
+                continue;
             }
             for (k, leg) in pts.windows(2).enumerate() {
                 let (a, b) = (leg[0], leg[1]);
                 let at = [F("people"), I(i), F("points"), I(k + 1)];
                 if (a.x != b.x && a.z != b.z) || (a.x == b.x && a.z == b.z) {
-                    return err(
+                    errors.push(range_err(
                         &at,
                         format!(
                             "route leg ({}, {}) -> ({}, {}) must run along one axis",
                             a.x, a.z, b.x, b.z
                         ),
                         "consecutive points share x or z",
-                    );
+                    ));
+                    continue;
                 }
                 let xs = Range(a.x.min(b.x), a.x.max(b.x));
                 let zs = Range(a.z.min(b.z), a.z.max(b.z));
-                range(&at, "route", xs, zs)?;
-                if Self::cells(xs, zs).any(|(x, z)| self.shelf_at(x, z)) {
-                    return err(
-                        &at,
-                        format!(
-                            "route leg ({}, {}) -> ({}, {}) crosses a shelf",
-                            a.x, a.z, b.x, b.z
-                        ),
-                        "people walk the aisles",
-                    );
+                match range(&at, "route", xs, zs) {
+                    Some(e) => errors.push(e),
+                    None => {
+                        if Self::cells(xs, zs).any(|(x, z)| self.shelf_at(x, z)) {
+                            errors.push(range_err(
+                                &at,
+                                format!(
+                                    "route leg ({}, {}) -> ({}, {}) crosses a shelf",
+                                    a.x, a.z, b.x, b.z
+                                ),
+                                "people walk the aisles",
+                            ));
+                        }
+                    }
                 }
             }
         }
-        Ok(())
+        errors.into_result()
     }
 }
 
