@@ -143,7 +143,8 @@ def main():
             if drawn != want_nodes:
                 raise SystemExit(f"FAIL: {drawn} tree nodes drawn, the tree unfolds into {want_nodes}")
             line = ticks[t]
-            agent = line.get("agent") or line.get("robot")
+            # The embedded worlds trace their agent as {x, z}; Crafter (a Python world) its player's `pos`.
+            agent = line.get("agent") or line.get("robot") or dict(zip("xz", line["pos"]))
             want = {"tick": str(line["t"]), "action": line["action"] or "-",
                     "agent-pos": f"({agent['x']}, {agent['z']})"}
             got = {key: text_of(dom, key) for key in want}
