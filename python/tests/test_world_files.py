@@ -122,6 +122,27 @@ def test_btc_train_trains_a_world_file_with_btcs_ppo_the_same_bytes_from_the_sam
     assert not filecmp.cmp(other.policies[0], one.policies[0], shallow=False)
 
 
+def test_a_world_files_sweep_trained_job_by_job_and_merged_is_the_whole_sweeps_bytes(repo, tmp_path, btc_bin, corridor):
+    # The sweep machinery (plan, job, merge) on a world read from its file, as on embedded ones.
+    tree = repo / "python/examples/corridor.bts"
+    args = ["train", tree, "--config", "nr_ee", "--timesteps", 4096, "--seed", 5, "--restarts", 2]
+    whole = command(btc_bin, *args, "--jobs", 2, "--out", tmp_path / "whole")
+    assert whole.returncode == 0, whole.stderr
+    plan = command(btc_bin, *args, "--plan", "--out", tmp_path / "jobs")
+    jobs = [json.loads(line) for line in plan.stdout.splitlines()]
+    assert [j["restart"] for j in jobs] == [0, 1]
+    for j in jobs:
+        done = command(btc_bin, *args, "--job", j["job"], "--out", tmp_path / f"job{j['job']}")
+        assert done.returncode == 0, done.stderr
+    merged = command(btc_bin, *args, "--merge", tmp_path / "job0", tmp_path / "job1", "--out", tmp_path / "merged")
+    assert merged.returncode == 0, merged.stderr
+    files = sorted(p.name for p in (tmp_path / "whole").iterdir() if not p.name.startswith("."))
+    assert "cross.nr_ee.btp" in files and "cross.svg" in files
+    assert files == sorted(p.name for p in (tmp_path / "merged").iterdir() if not p.name.startswith("."))
+    for name in files:
+        assert filecmp.cmp(tmp_path / "whole" / name, tmp_path / "merged" / name, shallow=False), name
+
+
 def test_a_policy_trained_on_the_world_file_runs_the_same_in_this_process(repo, tmp_path, btc_bin, corridor):
     tree = repo / "python/examples/corridor.bts"
     t = btc.train(tree, config="nr_ee", timesteps=4096, out=tmp_path / "p")
