@@ -58,6 +58,24 @@ pub fn observation_layout(world: &crate::world::Vocabulary) -> String {
     )
 }
 
+/// The mission of training scenario `n`, as the run's options found it (`whose`: which learn
+/// block names it, for the error, or nothing).
+fn training_mission<W: World>(
+    c: &Compiled,
+    o: &EvalOptions,
+    n: &crate::ir::TrainingScenario,
+    whose: &str,
+) -> Result<Mission<W>, String> {
+    let file = o
+        .places
+        .training
+        .get(n)
+        .cloned()
+        .unwrap_or_else(|| Err(format!("the training scenario {n} {whose}was not found")))?;
+    let s = load_scenario::<W>(c.program.world, &file)?;
+    Mission::<W>::new(&c.program, &c.bt, s)
+}
+
 /// Where a bundle's test vectors are recorded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VectorsIn {
@@ -123,13 +141,8 @@ where
         let mut own = Vec::new();
         if vectors_in == VectorsIn::Training {
             for n in training {
-                let file = o.places.training.get(n).cloned().unwrap_or_else(|| {
-                    Err(format!(
-                        "the scenario {n} of `{name}`'s learn block was not found"
-                    ))
-                })?;
-                let s = load_scenario::<W>(p.world, &file)?;
-                own.push((Mission::<W>::new(p, bt, s)?, json!(n)));
+                let m = training_mission::<W>(c, o, n, &format!("of `{name}`'s learn block "))?;
+                own.push((m, json!(n)));
             }
         }
         let scenario = match own.as_slice() {
@@ -225,14 +238,7 @@ where
             if places.iter().any(|(v, _)| *v == json!(n)) {
                 continue;
             }
-            let file = o
-                .places
-                .training
-                .get(n)
-                .cloned()
-                .unwrap_or_else(|| Err(format!("the training scenario {n} was not found")))?;
-            let s = load_scenario::<W>(p.world, &file)?;
-            places.push((json!(n), Some(Mission::<W>::new(p, bt, s)?)));
+            places.push((json!(n), Some(training_mission::<W>(c, o, n, "")?)));
         }
     }
     let mut condition_vectors = Vec::new();

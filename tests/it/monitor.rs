@@ -185,21 +185,7 @@ fn test_a_signal_ends_a_paced_or_waiting_run() {
             .spawn()
             .unwrap();
         std::thread::sleep(Duration::from_millis(1500));
-        let status = std::process::Command::new("kill")
-            .arg("-INT")
-            .arg(child.id().to_string())
-            .status()
-            .unwrap();
-        assert!(status.success());
-        let sent = std::time::Instant::now();
-        let out = child.wait_with_output().unwrap();
-        assert!(
-            sent.elapsed().as_secs() < 5,
-            "{pace}: took {:?}",
-            sent.elapsed()
-        );
-        assert_eq!(out.status.code(), Some(130), "{pace}: {out:?}");
-        assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+        crate::interrupt_and_wait(child, "-INT", 5);
     }
 }
 

@@ -767,21 +767,7 @@ fn a_signal_ends_a_run_and_leaves_no_temporary_file() {
             );
             std::thread::sleep(std::time::Duration::from_millis(20));
         }
-        let status = Command::new("kill")
-            .arg(signal)
-            .arg(child.id().to_string())
-            .status()
-            .unwrap();
-        assert!(status.success());
-        let sent = std::time::Instant::now();
-        let out = child.wait_with_output().unwrap();
-        assert!(
-            sent.elapsed().as_secs() < 10,
-            "{signal}: took {:?}",
-            sent.elapsed()
-        );
-        assert_eq!(out.status.code(), Some(130), "{signal}: {out:?}");
-        assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+        crate::interrupt_and_wait(child, signal, 10);
         let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
         assert!(left.is_empty(), "{signal}: {left:?}");
         std::fs::remove_dir_all(&dir).unwrap();
