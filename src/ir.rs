@@ -307,6 +307,10 @@ pub struct RlConfig {
     /// Training runs from different seeds; the one with the best mean training reward is kept.
     pub restarts: u32,
     pub ppo: PpoParams,
+    /// Evaluation during training (`eval_every`, `eval_episodes`, `eval_decisions`, `keep`); left
+    /// out as written where it is the default, so that what is emitted is as it was.
+    #[serde(skip_serializing_if = "EvalSettings::is_default")]
+    pub eval: EvalSettings,
     /// `shaping = EXPR`: a potential over the sensors added to the reward as `gamma * phi(s') -
     /// phi(s)` (Ng, Harada and Russell 1999); `None` unless set.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -335,7 +339,59 @@ impl RlConfig {
             timesteps: 2_000_000,
             restarts: 1,
             ppo: PpoParams::default(),
+            eval: EvalSettings::default(),
             shaping: None,
+        }
+    }
+}
+
+/// Which of a run's policies is kept under the name `btc run` reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Keep {
+    /// The one at the rollout with the best mean training reward of the last 100 episodes.
+    #[default]
+    Reward,
+    /// The one that did best when evaluated: success, then fewer ACC violations, then fewer ticks.
+    Eval,
+}
+
+/// Evaluation during training, as Stable-Baselines3's `EvalCallback` does it: after the rollout
+/// that reaches each multiple of `every` environment steps, the policy runs `episodes` whole-tree
+/// episodes of the action's training scenarios, from a seed apart from training's.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EvalSettings {
+    /// `eval_every`, as written.
+    pub every: Option<u64>,
+    pub episodes: u32,
+    pub pick: crate::options::Pick,
+    pub keep: Keep,
+}
+
+/// `EvalCallback`'s defaults: every 10,000 steps, 5 episodes, the most probable primitive.
+impl Default for EvalSettings {
+    fn default() -> Self {
+        EvalSettings {
+            every: None,
+            episodes: 5,
+            pick: crate::options::Pick::Greedy,
+            keep: Keep::Reward,
+        }
+    }
+}
+
+impl EvalSettings {
+    fn is_default(&self) -> bool {
+        *self == EvalSettings::default()
+    }
+
+    /// `eval_every` when the run is evaluated: as written, or 10,000 steps where only `keep =
+    /// "eval"` asks for it; `None`: no evaluation.
+    pub fn every(&self) -> Option<u64> {
+        match (self.every, self.keep) {
+            (Some(n), _) => Some(n),
+            (None, Keep::Eval) => Some(10_000),
+            (None, Keep::Reward) => None,
         }
     }
 }

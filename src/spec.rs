@@ -3,7 +3,8 @@
 
 use crate::acc::AccTables;
 use crate::chain::Bt;
-use crate::ir::{CondId, PpoParams, Program, TrainingScenario};
+use crate::ir::{CondId, EvalSettings, Keep, PpoParams, Program, TrainingScenario};
+use crate::options::Pick;
 use serde::Serialize;
 
 #[derive(Debug, Serialize)]
@@ -118,11 +119,36 @@ pub struct RlSpec {
     /// Training runs from different seeds, the best kept; left out when 1.
     #[serde(skip_serializing_if = "is_one")]
     pub restarts: u32,
+    /// Evaluation during training; left out when the run is not evaluated, so that specs (and
+    /// fingerprints) without it are as they were.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evaluation: Option<EvalSpec>,
     pub ppo: PpoParams,
     /// The skill that runs the action until a policy is trained.
     pub scripted_skill: String,
     pub observation: ObservationSpace,
     pub action_space: ActionSpace,
+}
+
+/// How a run is evaluated while it trains, and whether its evaluations choose the policy kept.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct EvalSpec {
+    /// Environment steps between evaluations: one follows the rollout that reaches each multiple.
+    pub every: u64,
+    pub episodes: u32,
+    pub decisions: Pick,
+    pub keep: Keep,
+}
+
+impl EvalSpec {
+    fn of(e: &EvalSettings) -> Option<EvalSpec> {
+        Some(EvalSpec {
+            every: e.every()?,
+            episodes: e.episodes,
+            decisions: e.pick,
+            keep: e.keep,
+        })
+    }
 }
 
 fn is_one(n: &u32) -> bool {
@@ -169,6 +195,7 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
                 scenario: Scenarios::of(&c.scenarios),
                 timesteps: c.timesteps,
                 restarts: c.restarts,
+                evaluation: EvalSpec::of(&c.eval),
                 ppo: c.ppo.clone(),
                 scripted_skill: w.skill_name(a.skill),
                 observation: ObservationSpace {

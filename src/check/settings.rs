@@ -3,7 +3,8 @@
 //! number of configurations without failing.
 
 use crate::diag::{did_you_mean, Diag, Diags};
-use crate::ir::{RlConfig, TrainingScenario};
+use crate::ir::{Keep, RlConfig, TrainingScenario};
+use crate::options::Pick;
 use crate::source::Span;
 use crate::syntax::ast::{ListItem, Setting, Settings, Value};
 use crate::world::{Sign, Vocabulary};
@@ -33,6 +34,8 @@ enum Set {
     ),
     /// `scenario`: one scenario's number or file, or a list of them.
     Scenarios,
+    /// One of these words, quoted; the second function is given its index.
+    Word(&'static [&'static str], fn(&mut RlConfig, usize)),
 }
 
 /// Every setting but the world's own reward weights, in the order messages list them.
@@ -76,6 +79,30 @@ const KEYS: &[Key] = &[
         name: "restarts",
         section: Section::Rl,
         set: Set::Number(restarts, |c, v| c.restarts = v as u32),
+    },
+    Key {
+        name: "eval_every",
+        section: Section::Rl,
+        set: Set::Number(whole::<1>, |c, v| c.eval.every = Some(v as u64)),
+    },
+    Key {
+        name: "eval_episodes",
+        section: Section::Rl,
+        set: Set::Number(eval_episodes, |c, v| c.eval.episodes = v as u32),
+    },
+    Key {
+        name: "eval_decisions",
+        section: Section::Rl,
+        set: Set::Word(&["greedy", "sampled"], |c, i| {
+            c.eval.pick = [Pick::Greedy, Pick::Sample][i]
+        }),
+    },
+    Key {
+        name: "keep",
+        section: Section::Rl,
+        set: Set::Word(&["reward", "eval"], |c, i| {
+            c.eval.keep = [Keep::Reward, Keep::Eval][i]
+        }),
     },
     Key {
         name: "learning_rate",
@@ -147,6 +174,8 @@ pub(super) enum Assign {
     Scenarios(Vec<TrainingScenario>),
     /// The weight of the world's reward term of this index.
     WorldReward(usize, f64),
+    /// A word setting: what it sets, and the index of the word given.
+    Word(fn(&mut RlConfig, usize), usize),
 }
 
 /// The settings of one scope, checked: every valid one as an assignment, and whether all were
@@ -195,6 +224,7 @@ pub(super) fn apply(cfg: &mut RlConfig, assigns: &[Assign]) {
             Assign::Field(write, v) => write(cfg, *v),
             Assign::Scenarios(ns) => cfg.scenarios = ns.clone(),
             Assign::WorldReward(i, v) => cfg.world_rewards[*i] = *v,
+            Assign::Word(write, i) => write(cfg, *i),
         }
     }
 }
@@ -210,6 +240,7 @@ fn assign(
         return match k.set {
             Set::Number(read, write) => Ok(Assign::Field(write, read(s)?)),
             Set::Scenarios => scenarios(folder, s).map(Assign::Scenarios),
+            Set::Word(words, write) => word(s, words).map(|i| Assign::Word(write, i)),
         };
     }
     if let Some((i, term)) = world.reward(name).filter(|_| section == Section::Rl) {
@@ -425,6 +456,40 @@ fn m_acc(s: &Setting) -> Result<f64, Box<Diag>> {
             s,
             format!("M_ACC = {v} is > 0"),
             "Definition 6 needs M_ACC <= 0: violating an ACC must not pay",
+        ));
+    }
+    Ok(v)
+}
+
+/// One of `words`, quoted (or bare), as its index.
+fn word(s: &Setting, words: &[&str]) -> Result<usize, Box<Diag>> {
+    let quoted: Vec<String> = words.iter().map(|w| format!("\"{w}\"")).collect();
+    let given = match &s.value {
+        Value::Str(w) | Value::Ident(w) => Some(w.as_str()),
+        _ => None,
+    };
+    if let Some(i) = given.and_then(|g| words.iter().position(|w| *w == g)) {
+        return Ok(i);
+    }
+    let label = match given {
+        Some(g) => format!("`{g}` is not one of {}", quoted.join(", ")),
+        None => format!("expected one of {}", quoted.join(", ")),
+    };
+    let hint = match given.and_then(|g| did_you_mean(g, words.iter().copied())) {
+        Some(m) => format!("did you mean `\"{m}\"`?"),
+        None => format!("write `{} = {}`", s.key.name, quoted[0]),
+    };
+    Err(bad(s, label, &hint))
+}
+
+/// At most 10,000 episodes: each evaluation runs them all.
+fn eval_episodes(s: &Setting) -> Result<f64, Box<Diag>> {
+    let v = whole::<1>(s)?;
+    if v > 10_000.0 {
+        return Err(bad(
+            s,
+            format!("{v} episodes"),
+            "at most 10000 episodes per evaluation: each evaluation runs them all",
         ));
     }
     Ok(v)

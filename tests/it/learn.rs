@@ -341,6 +341,7 @@ mod torch {
     use btc::ir::PpoParams;
     use btc::rl::env::Step;
     use btc::rl::ppo::Ppo;
+    use btc::rl::train::evaluate::Merit;
     use btc::rl::train::{self, learn, Job, Learner};
     use btc::rng::Rng;
 
@@ -876,7 +877,8 @@ mod torch {
         let tried: Vec<(u32, f64)> = (0..3)
             .map(|r| (r, sums[r as usize].best_mean_reward.unwrap()))
             .collect();
-        let kept = train::keep_best(&dir, "chase_cow", "nr_ee", &tried).unwrap();
+        let merits: Vec<(u32, Merit)> = tried.iter().map(|&(r, b)| (r, Merit::Reward(b))).collect();
+        let kept = train::keep_best(&dir, "chase_cow", "nr_ee", &merits).unwrap();
         let best = tried.iter().map(|t| t.1).fold(f64::NEG_INFINITY, f64::max);
         assert_eq!(tried[kept as usize].1, best);
         assert_eq!(
@@ -887,6 +889,213 @@ mod torch {
         assert_eq!(
             log("chase_cow.nr_ee"),
             log(&train::stem("chase_cow", "nr_ee", Some(kept)))
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// `short_nr_ee_chase` evaluated every 768 steps on 6 greedy episodes, the policy kept by them.
+    fn evaluated_chase() -> (Mission<Minecraft>, ActionId, RlConfig, btc::spec::RlSpec) {
+        let (m, chase, mut c, mut spec) = short_nr_ee_chase();
+        c.eval = btc::ir::EvalSettings {
+            every: Some(768),
+            episodes: 6,
+            pick: btc::options::Pick::Greedy,
+            keep: btc::ir::Keep::Eval,
+        };
+        spec.evaluation = Some(btc::spec::EvalSpec {
+            every: 768,
+            episodes: 6,
+            decisions: btc::options::Pick::Greedy,
+            keep: btc::ir::Keep::Eval,
+        });
+        (m, chase, c, spec)
+    }
+
+    #[test]
+    fn evaluations_are_logged_and_choose_the_kept_policy_and_a_resumed_run_chooses_the_same() {
+        let (m, chase, c, spec) = evaluated_chase();
+        let job = job(&m, chase, &c, &spec, 5);
+        let base = std::env::temp_dir().join(format!("btc-eval-{}", std::process::id()));
+        let train_to = |dir: &Path, steps: u64| {
+            train::train(
+                std::slice::from_ref(&job),
+                &[steps],
+                dir,
+                Some(&dir.join("tb")),
+                train::Start::Resume,
+                &mut |_, _, _| {},
+            )
+            .unwrap()
+            .remove(0)
+        };
+        let (whole, parts) = (base.join("whole"), base.join("parts"));
+        let w = train_to(&whole, 3072);
+        let text = std::fs::read_to_string(whole.join("chase_cow.nr_ee.csv")).unwrap();
+        let header = text.lines().next().unwrap();
+        assert!(
+            header.ends_with(",eval_success_rate,eval_acc_violation_rate,eval_ep_len_mean"),
+            "{header}"
+        );
+        let rows = train::read_log(&whole.join("chase_cow.nr_ee.csv"));
+        assert_eq!(rows.len(), 12);
+        // After the rollouts that reach 768, 1536, 2304 and 3072 steps.
+        let evaluated: Vec<u64> = rows
+            .iter()
+            .filter(|r| r.eval.is_some())
+            .map(|r| r.timesteps)
+            .collect();
+        assert_eq!(evaluated, [768, 1536, 2304, 3072]);
+        for line in text.lines().skip(1) {
+            let evaluated_here = !line.ends_with(",,,");
+            let t: u64 = line.split(',').nth(1).unwrap().parse().unwrap();
+            assert_eq!(evaluated_here, evaluated.contains(&t), "{line}");
+        }
+        // The kept policy is the one evaluated best (the earliest of equals), with its row's reward.
+        let best = rows
+            .iter()
+            .filter(|r| r.eval.is_some())
+            .reduce(|b, r| {
+                if r.eval.unwrap().better_than(&b.eval.unwrap()) {
+                    r
+                } else {
+                    b
+                }
+            })
+            .unwrap();
+        let kept = Policy::load(&whole.join("chase_cow.nr_ee.btp")).unwrap();
+        assert_eq!(kept.meta.timesteps, best.timesteps);
+        // (The log prints rewards to 4 decimals.)
+        let shown = |x: f64| format!("{x:.4}");
+        assert_eq!(shown(kept.meta.mean_reward), shown(best.ep_rew_mean));
+        assert_eq!(w.best_eval, best.eval);
+        assert_eq!(w.best_mean_reward.map(shown), Some(shown(best.ep_rew_mean)));
+        assert_eq!(w.merit(btc::ir::Keep::Eval), best.eval.map(Merit::Eval));
+        // The evaluation's figures are shares of 6 episodes and ticks no longer than the scenario's.
+        for r in &rows {
+            if let Some(e) = r.eval {
+                for share in [e.success_rate, e.acc_violation_rate] {
+                    assert!(((share * 6.0).round() - share * 6.0).abs() < 1e-3, "{e:?}");
+                }
+                assert!(e.ep_len_mean > 0.0, "{e:?}");
+            }
+        }
+        // TensorBoard gets the evaluations under SB3's `eval/` tags.
+        let events = std::fs::read(
+            whole
+                .join("tb/chase_cow.nr_ee")
+                .join("events.out.tfevents.0000000001.btc"),
+        )
+        .unwrap();
+        let has = |tag: &str| events.windows(tag.len()).any(|w| w == tag.as_bytes());
+        assert!(has("eval/success_rate") && has("eval/mean_ep_length"));
+        // Trained to 2,560 steps, between evaluations, and then on: the same files, byte for byte
+        // (the best evaluation so far travels in the checkpoint).
+        train_to(&parts, 2560);
+        let p = train_to(&parts, 3072);
+        assert_eq!(p.resumed_from, 2560);
+        for file in [
+            "chase_cow.nr_ee.btp",
+            "chase_cow.nr_ee.csv",
+            "chase_cow.nr_ee.checkpoint.btp",
+        ] {
+            let read = |d: &Path| std::fs::read(d.join(file)).unwrap();
+            assert!(read(&whole) == read(&parts), "{file} differs");
+        }
+        // A finished folder is taken as it is by a sweep's merge: its log agrees with its kept policy.
+        assert!(matches!(
+            train::held(&whole, &job, 3072).unwrap(),
+            train::Held::Finished(..)
+        ));
+        // Trained in one lane beside a run of the same seed without evaluations: the evaluated
+        // run's files are those it has alone, and the evaluations changed no update (the two end
+        // with the same weights).
+        let mut plain_cfg = c.clone();
+        plain_cfg.eval = btc::ir::EvalSettings::default();
+        let mut plain_spec = spec.clone();
+        plain_spec.evaluation = None;
+        plain_spec.config = "plain".into();
+        let lane_job = |cfg: &RlConfig, spec: &btc::spec::RlSpec| Job {
+            missions: vec![&m],
+            action: chase,
+            cfg: cfg.clone(),
+            spec: spec.clone(),
+            seed: 5,
+            restart: None,
+        };
+        let lane = base.join("lane");
+        train::train(
+            &[lane_job(&c, &spec), lane_job(&plain_cfg, &plain_spec)],
+            &[3072, 3072],
+            &lane,
+            None,
+            train::Start::Resume,
+            &mut |_, _, _| {},
+        )
+        .unwrap();
+        for file in ["chase_cow.nr_ee.btp", "chase_cow.nr_ee.csv"] {
+            let read = |d: &Path| std::fs::read(d.join(file)).unwrap();
+            assert!(read(&whole) == read(&lane), "{file} differs in a lane");
+        }
+        let weights = |stem: &str| {
+            train::read_checkpoint(&train::checkpoint_path(&lane, stem))
+                .unwrap()
+                .model
+                .theta
+        };
+        assert_eq!(weights("chase_cow.nr_ee"), weights("chase_cow.plain"));
+        // A run that would never be evaluated cannot keep a policy by evaluation.
+        let err = train::train(
+            std::slice::from_ref(&job),
+            &[512],
+            &base.join("short"),
+            None,
+            train::Start::Resume,
+            &mut |_, _, _| {},
+        )
+        .unwrap_err();
+        assert!(err.contains("never evaluated"), "{err}");
+        std::fs::remove_dir_all(&base).unwrap();
+    }
+
+    #[test]
+    fn with_keep_eval_the_restart_evaluated_best_is_kept() {
+        let (m, chase, c, spec) = evaluated_chase();
+        let dir = std::env::temp_dir().join(format!("btc-eval-restarts-{}", std::process::id()));
+        let jobs: Vec<Job<Minecraft>> = (0..3)
+            .map(|r| Job {
+                restart: Some(r),
+                ..job(&m, chase, &c, &spec, train::restart_seed(21, r))
+            })
+            .collect();
+        let sums = train::train(
+            &jobs,
+            &[1536; 3],
+            &dir,
+            None,
+            train::Start::Resume,
+            &mut |_, _, _| {},
+        )
+        .unwrap();
+        let tried: Vec<(u32, Merit)> = (0..3)
+            .map(|r| (r, sums[r as usize].merit(btc::ir::Keep::Eval).unwrap()))
+            .collect();
+        let kept = train::keep_best(&dir, "chase_cow", "nr_ee", &tried).unwrap();
+        for (r, m) in &tried {
+            assert!(
+                !m.better_than(&tried[kept as usize].1),
+                "restart {r} did better"
+            );
+            if *r < kept {
+                assert!(
+                    tried[kept as usize].1.better_than(m),
+                    "an earlier equal restart"
+                );
+            }
+        }
+        let read = |stem: &str| std::fs::read(dir.join(format!("{stem}.btp"))).unwrap();
+        assert_eq!(
+            read("chase_cow.nr_ee"),
+            read(&train::stem("chase_cow", "nr_ee", Some(kept)))
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }

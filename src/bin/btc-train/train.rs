@@ -72,7 +72,7 @@ impl btc::rl::sweep::Progress for Bars {
                 bar.set_message(format!(
                     "r {:.1}{} {:.0}/s",
                     row.ep_rew_mean,
-                    unshaped(row),
+                    extras(row),
                     row.steps_per_s
                 ));
             }
@@ -87,7 +87,7 @@ impl btc::rl::sweep::Progress for Bars {
                     "{name} {done}/{of} steps, {} episodes, reward {:.1}{}, {:.0} steps/s\n",
                     row.episodes,
                     row.ep_rew_mean,
-                    unshaped(row),
+                    extras(row),
                     row.steps_per_s
                 ));
             }
@@ -256,10 +256,22 @@ pub(crate) fn train(args: TrainArgs, color: btc::diag::Paint) -> Result<ExitCode
     Ok(ExitCode::SUCCESS)
 }
 
-/// A shaped run's unshaped mean return beside the shaped one (which picks the kept policy), so
-/// that runs of different shapings compare on Definition 6's reward; nothing for an unshaped run.
-fn unshaped(row: &btc::rl::train::LogRow) -> String {
-    row.ep_rew_unshaped_mean
+/// A shaped run's unshaped mean return beside the shaped one, so that runs of different shapings
+/// compare on Definition 6's reward; and the evaluation that followed the rollout, if one did.
+fn extras(row: &btc::rl::train::LogRow) -> String {
+    let unshaped = row
+        .ep_rew_unshaped_mean
         .map(|u| format!(" unshaped {u:.1}"))
-        .unwrap_or_default()
+        .unwrap_or_default();
+    let eval = row
+        .eval
+        .map(|e| {
+            format!(
+                " eval {:.0}% success {:.0}% violations",
+                100.0 * e.success_rate,
+                100.0 * e.acc_violation_rate
+            )
+        })
+        .unwrap_or_default();
+    format!("{unshaped}{eval}")
 }

@@ -519,8 +519,8 @@ where
     Ok(by_run.into_iter().map(|(_, s)| s).collect())
 }
 
-/// Of several restarts of a pair, the one with the best mean training reward takes the policy's
-/// own name. Returns (action, configuration as run, summary) per run, marking the kept ones.
+/// Of several restarts of a pair, the best (by mean training reward, or with `keep = "eval"` by
+/// evaluation) takes the policy's own name. Returns (action, configuration as run, summary) per run, marking the kept ones.
 fn keep_best(
     pairs: &[Pair],
     runs: &[Run],
@@ -529,11 +529,12 @@ fn keep_best(
 ) -> Result<Vec<(String, String, Summary)>, String> {
     let mut kept: HashMap<usize, u32> = HashMap::new();
     for (i, pair) in pairs.iter().enumerate() {
-        let tried: Vec<(u32, f64)> = runs
+        let keep = pair.cfg.eval.keep;
+        let tried: Vec<(u32, train::evaluate::Merit)> = runs
             .iter()
             .zip(&summaries)
             .filter(|(r, _)| r.pair == i)
-            .filter_map(|(r, sum)| Some((r.restart?, sum.best_mean_reward?)))
+            .filter_map(|(r, sum)| Some((r.restart?, sum.merit(keep)?)))
             .collect();
         if !tried.is_empty() {
             let s = &pair.spec;

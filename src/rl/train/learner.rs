@@ -30,8 +30,12 @@ pub struct LearnerState {
     /// With shaping: the episode's reward so far without it.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub ep_unshaped: f64,
-    /// The best mean reward so far, if an episode finished.
+    /// The mean reward of the kept policy's rollout (with `keep = "reward"`, the best so far), if
+    /// a policy was kept.
     pub best: Option<f64>,
+    /// With evaluations: the best so far (absent from the files of runs without them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub best_eval: Option<super::EvalFigures>,
     pub env: Option<ResumePoint>,
 }
 
@@ -129,6 +133,7 @@ impl<'e> Learner<'e> {
             ep_len: self.ep_len,
             ep_unshaped: self.ep_unshaped,
             best,
+            best_eval: None,
             env: self.env.resume_point(),
         }
     }
@@ -289,6 +294,7 @@ pub fn learn(
                     approx_kl: stats.approx_kl,
                     clip_fraction: stats.clip_fraction,
                     steps_per_s: 0.0,
+                    eval: None,
                 };
             }
         }

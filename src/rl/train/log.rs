@@ -1,8 +1,10 @@
 //! A run's training log: one CSV row per rollout, and the check that a finished run's log is
 //! the one its checkpoint was written with.
 
+use super::evaluate::{EvalFigures, Merit};
 use super::LearnerState;
 use crate::files::{self, Kind};
+use crate::ir::Keep;
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -20,6 +22,8 @@ pub struct LogRow {
     pub steps_per_s: f64,
     /// With shaping: the mean episode reward without it (`ep_rew_mean` is the shaped one).
     pub ep_rew_unshaped_mean: Option<f64>,
+    /// The evaluation that followed the rollout, if one did.
+    pub eval: Option<EvalFigures>,
 }
 
 /// The log's columns: everything in a row but its wall-clock speed, so that a run's log is the same
@@ -31,44 +35,72 @@ pub const CSV_HEADER: &str =
 pub const CSV_HEADER_SHAPED: &str =
     "rollout,timesteps,episodes,ep_rew_mean,ep_len_mean,policy_loss,value_loss,entropy,approx_kl,clip_fraction,ep_rew_unshaped_mean";
 
-/// Which columns a log has: a shaped run's have one more.
+/// An evaluated run's last columns, empty in the rows of rollouts not evaluated.
+const EVAL_COLUMNS: &str = "eval_success_rate,eval_acc_violation_rate,eval_ep_len_mean";
+
+/// Which columns a log has: a shaped run's have the unshaped return, an evaluated run's the
+/// evaluations' figures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Columns {
-    Plain,
-    Shaped,
+pub struct Columns {
+    pub shaped: bool,
+    pub evaluated: bool,
 }
 
 impl Columns {
+    pub const PLAIN: Columns = Columns {
+        shaped: false,
+        evaluated: false,
+    };
+
     pub fn of_header(line: &str) -> Option<Columns> {
-        match line {
-            CSV_HEADER => Some(Columns::Plain),
-            CSV_HEADER_SHAPED => Some(Columns::Shaped),
-            _ => None,
-        }
+        let (rest, evaluated) = match line.strip_suffix(EVAL_COLUMNS) {
+            Some(r) => (r.strip_suffix(',')?, true),
+            None => (line, false),
+        };
+        let shaped = match rest {
+            CSV_HEADER => false,
+            CSV_HEADER_SHAPED => true,
+            _ => return None,
+        };
+        Some(Columns { shaped, evaluated })
     }
 
-    pub fn header(self) -> &'static str {
-        match self {
-            Columns::Plain => CSV_HEADER,
-            Columns::Shaped => CSV_HEADER_SHAPED,
+    pub fn header(self) -> String {
+        let mut h = String::from(if self.shaped {
+            CSV_HEADER_SHAPED
+        } else {
+            CSV_HEADER
+        });
+        if self.evaluated {
+            h.push(',');
+            h.push_str(EVAL_COLUMNS);
         }
+        h
+    }
+
+    /// The number of figures a row has.
+    fn len(self) -> usize {
+        10 + self.shaped as usize + 3 * self.evaluated as usize
     }
 }
 
 impl LogRow {
-    pub fn columns(&self) -> Columns {
-        match self.ep_rew_unshaped_mean {
-            Some(_) => Columns::Shaped,
-            None => Columns::Plain,
-        }
-    }
-
-    pub(super) fn csv(&self) -> String {
+    /// The row as the log of `columns` writes it.
+    pub(super) fn csv(&self, columns: Columns) -> String {
         let unshaped = self
             .ep_rew_unshaped_mean
+            .filter(|_| columns.shaped)
             .map_or(String::new(), |u| format!(",{u:.4}"));
+        let eval = match (columns.evaluated, &self.eval) {
+            (false, _) => String::new(),
+            (true, None) => ",,,".to_string(),
+            (true, Some(e)) => format!(
+                ",{:.4},{:.4},{:.2}",
+                e.success_rate, e.acc_violation_rate, e.ep_len_mean
+            ),
+        };
         format!(
-            "{},{},{},{:.4},{:.2},{:.6},{:.4},{:.5},{:.6},{:.5}{unshaped}",
+            "{},{},{},{:.4},{:.2},{:.6},{:.4},{:.5},{:.6},{:.5}{unshaped}{eval}",
             self.rollout,
             self.timesteps,
             self.episodes,
@@ -85,15 +117,30 @@ impl LogRow {
     /// A row of a log with `columns`; plain logs of earlier versions had an 11th column, the
     /// steps per second.
     pub(super) fn parse(line: &str, columns: Columns) -> Option<LogRow> {
-        let f: Vec<f64> = line
-            .split(',')
+        let cells: Vec<&str> = line.split(',').collect();
+        let legacy_speed = columns == Columns::PLAIN && cells.len() == 11;
+        if cells.len() != columns.len() && !legacy_speed {
+            return None;
+        }
+        let (figures, eval) = cells.split_at(if columns.evaluated {
+            cells.len() - 3
+        } else {
+            cells.len()
+        });
+        let f: Vec<f64> = figures
+            .iter()
             .map(|x| x.parse().ok())
             .collect::<Option<_>>()?;
-        let fits = match columns {
-            Columns::Plain => f.len() == 10 || f.len() == 11,
-            Columns::Shaped => f.len() == 11,
+        let eval = match eval {
+            [] | ["", "", ""] => None,
+            [s, v, l] => Some(EvalFigures {
+                success_rate: s.parse().ok()?,
+                acc_violation_rate: v.parse().ok()?,
+                ep_len_mean: l.parse().ok()?,
+            }),
+            _ => return None,
         };
-        fits.then(|| LogRow {
+        Some(LogRow {
             rollout: f[0] as u64,
             timesteps: f[1] as u64,
             episodes: f[2] as u64,
@@ -104,11 +151,9 @@ impl LogRow {
             entropy: f[7],
             approx_kl: f[8],
             clip_fraction: f[9],
-            steps_per_s: match columns {
-                Columns::Plain => f.get(10).copied().unwrap_or(0.0),
-                Columns::Shaped => 0.0,
-            },
-            ep_rew_unshaped_mean: (columns == Columns::Shaped).then(|| f[10]),
+            steps_per_s: if legacy_speed { f[10] } else { 0.0 },
+            ep_rew_unshaped_mean: columns.shaped.then(|| f[10]),
+            eval,
         })
     }
 
@@ -148,9 +193,14 @@ pub fn log_path(dir: &Path, stem: &str) -> PathBuf {
 }
 
 /// A finished run's log against its checkpoint: the header, one row per rollout in order, each
-/// line as the run writes it, the last at the checkpoint's steps and episodes, and the best mean
-/// reward among its rows.
-pub(super) fn check_log(path: &Path, text: &[u8], st: &LearnerState) -> Result<(), String> {
+/// line as the run writes it, the last at the checkpoint's steps and episodes, and the mean
+/// reward of the row whose policy `keep` kept.
+pub(super) fn check_log(
+    path: &Path,
+    text: &[u8],
+    st: &LearnerState,
+    keep: Keep,
+) -> Result<(), String> {
     let bad = |what: String| {
         Err(format!(
             "`{}` is not the log its run's checkpoint was written with: {what}",
@@ -166,11 +216,11 @@ pub(super) fn check_log(path: &Path, text: &[u8], st: &LearnerState) -> Result<(
     };
     let mut rows = 0u64;
     let mut last: Option<LogRow> = None;
-    let mut best: Option<f64> = None;
+    let mut best: Option<(Merit, f64)> = None;
     for (i, line) in lines.enumerate() {
         // Logs from before 2026-12-15 end their rows with the steps per second.
         let row = LogRow::parse(line, columns).filter(|r| {
-            let csv = r.csv();
+            let csv = r.csv(columns);
             line == csv
                 || line
                     .strip_prefix(&csv)
@@ -187,8 +237,14 @@ pub(super) fn check_log(path: &Path, text: &[u8], st: &LearnerState) -> Result<(
                 i + 1
             ));
         }
-        if row.episodes > 0 && best.is_none_or(|b| row.ep_rew_mean > b) {
-            best = Some(row.ep_rew_mean);
+        let merit = match keep {
+            Keep::Reward => (row.episodes > 0).then_some(Merit::Reward(row.ep_rew_mean)),
+            Keep::Eval => row.eval.map(Merit::Eval),
+        };
+        if let Some(m) = merit {
+            if best.is_none_or(|(b, _)| m.better_than(&b)) {
+                best = Some((m, row.ep_rew_mean));
+            }
         }
         rows += 1;
         last = Some(row);
@@ -208,9 +264,10 @@ pub(super) fn check_log(path: &Path, text: &[u8], st: &LearnerState) -> Result<(
         }
     }
     let shown = |b: Option<f64>| b.map(|b| format!("{b:.4}"));
+    let best = best.map(|(_, reward)| reward);
     if shown(best) != shown(st.best) {
         return bad(format!(
-            "its best mean reward is {}, the checkpoint's {}",
+            "the mean reward of its kept policy's row is {}, the checkpoint's {}",
             shown(best).unwrap_or_else(|| "none".into()),
             shown(st.best).unwrap_or_else(|| "none".into())
         ));

@@ -12,6 +12,7 @@
 
 mod checkpoint;
 mod denormal;
+pub mod evaluate;
 mod learner;
 mod log;
 pub mod tensorboard;
@@ -19,6 +20,7 @@ pub mod tensorboard;
 use checkpoint::{checkpoint_from_bytes, save_checkpoint};
 pub use checkpoint::{checkpoint_path, read_checkpoint, Checkpoint};
 use denormal::FlushDenormals;
+use evaluate::{EvalFigures, Evaluator, Merit};
 pub use learner::{learn, Learner, LearnerState};
 use log::check_log;
 pub use log::{log_path, read_log, LogRow, CSV_HEADER};
@@ -29,7 +31,7 @@ const REWARD_WINDOW: usize = 100;
 use super::env::TrainEnv;
 use super::ppo::Ppo;
 use crate::files::{self, Kind};
-use crate::ir::{ActionId, RlConfig};
+use crate::ir::{ActionId, Keep, RlConfig};
 use crate::rng::{episode_seed, Rng};
 use crate::runtime::policy::{fingerprint, PolicyMeta};
 use crate::runtime::Mission;
@@ -79,18 +81,18 @@ pub fn best_policy_path(dir: &Path, stem: &str) -> PathBuf {
     crate::runtime::policy::stem_path(dir, stem)
 }
 
-/// Of the restarts of one (action, configuration), given as (restart, best mean training reward),
-/// keeps the one with the highest reward (the earliest on a tie): its policy and log are copied,
-/// atomically, to the names `btc run` reads. Returns the kept restart.
+/// Of the restarts of one (action, configuration), given as (restart, what its kept policy did),
+/// keeps the best (the earliest on a tie): its policy and log are copied, atomically, to the
+/// names `btc run` reads. Returns the kept restart.
 pub fn keep_best(
     dir: &Path,
     action: &str,
     config: &str,
-    restarts: &[(u32, f64)],
+    restarts: &[(u32, Merit)],
 ) -> Result<u32, String> {
     let &(best, _) = restarts
         .iter()
-        .reduce(|b, r| if r.1 > b.1 { r } else { b })
+        .reduce(|b, r| if r.1.better_than(&b.1) { r } else { b })
         .ok_or("no restarts to choose from")?;
     let from = stem(action, config, Some(best));
     let to = stem(action, config, None);
@@ -114,12 +116,25 @@ pub struct Summary {
     pub timesteps: u64,
     pub episodes: u64,
     /// The best mean reward of the last 100 episodes at a rollout's end; `None` when no episode
-    /// finished (then no policy was written).
+    /// finished (then no policy was written). With `keep = "eval"`: the mean reward at the
+    /// rollout whose policy was kept.
     pub best_mean_reward: Option<f64>,
+    /// With evaluations: the best of them (with `keep = "eval"`, the kept policy's).
+    pub best_eval: Option<EvalFigures>,
     /// This job's environment steps per second of the lane's wall time (NaN where not measured:
     /// a job gathered by a merge).
     pub steps_per_s: f64,
     pub resumed_from: u64,
+}
+
+impl Summary {
+    /// What the run is judged by among restarts, as `keep` says; `None` when it kept no policy.
+    pub fn merit(&self, keep: Keep) -> Option<Merit> {
+        match keep {
+            Keep::Reward => self.best_mean_reward.map(Merit::Reward),
+            Keep::Eval => self.best_eval.map(Merit::Eval),
+        }
+    }
 }
 
 /// How `train` treats a checkpoint it finds.
@@ -146,7 +161,12 @@ struct Books {
     log: PathBuf,
     best_path: PathBuf,
     rows: Vec<LogRow>,
+    columns: log::Columns,
+    /// The mean reward of the kept policy's rollout.
     best: Option<f64>,
+    keep: Keep,
+    /// The best evaluation so far.
+    best_eval: Option<EvalFigures>,
     resumed_from: u64,
     /// The run's folder of TensorBoard event files, when asked for.
     events: Option<PathBuf>,
@@ -167,11 +187,13 @@ impl Books {
         }
     }
 
-    /// Keeps the rollout's row; saves a better policy at once, and the log and a checkpoint every
-    /// 10 rollouts and at the end. A non-finite loss or weight stops the run, keeping the last good
-    /// policy and checkpoint.
-    fn record(&mut self, l: &Learner) -> Result<(), String> {
-        let (ppo, row) = (&l.ppo, &l.row);
+    /// Keeps the rollout's row, with its evaluation if one followed; saves a better policy (by
+    /// `keep`) at once, and the log and a checkpoint every 10 rollouts and at the end. A
+    /// non-finite loss or weight stops the run, keeping the last good policy and checkpoint.
+    fn record(&mut self, l: &Learner, eval: Option<EvalFigures>) -> Result<(), String> {
+        let ppo = &l.ppo;
+        let mut row = l.row.clone();
+        row.eval = eval;
         if !row.finite() || ppo.model().theta.iter().any(|w| !w.is_finite()) {
             // Only what this run (or the one it resumed) has written is there to keep.
             let kept = match (self.best.is_some(), self.ckpt.exists()) {
@@ -202,15 +224,25 @@ impl Books {
             ));
         }
         let done = row.timesteps;
-        if row.episodes > 0 && self.best.is_none_or(|b| row.ep_rew_mean > b) {
+        // The earliest of equal evaluations stays the best.
+        let evaluated_better = eval.filter(|e| self.best_eval.is_none_or(|b| e.better_than(&b)));
+        if evaluated_better.is_some() {
+            self.best_eval = evaluated_better;
+        }
+        let better = match self.keep {
+            Keep::Reward => row.episodes > 0 && self.best.is_none_or(|b| row.ep_rew_mean > b),
+            Keep::Eval => evaluated_better.is_some(),
+        };
+        if better {
             self.best = Some(row.ep_rew_mean);
             ppo.policy(self.meta(done, row.ep_rew_mean))
                 .save(&self.best_path)?;
         }
-        self.rows.push(row.clone());
+        self.rows.push(row);
         if done >= self.timesteps || self.rows.len().is_multiple_of(tensorboard::CHUNK) {
-            let lines: Vec<String> = self.rows.iter().map(LogRow::csv).collect();
-            let mut text = String::from(row.columns().header());
+            let columns = self.columns;
+            let lines: Vec<String> = self.rows.iter().map(|r| r.csv(columns)).collect();
+            let mut text = columns.header();
             text.push('\n');
             for l in &lines {
                 text.push_str(l);
@@ -219,13 +251,15 @@ impl Books {
             crate::files::atomic_write(&self.log, text.as_bytes())
                 .map_err(|e| format!("cannot write `{}`: {e}", self.log.display()))?;
             if let Some(dir) = &self.events {
-                tensorboard::write_last(dir, row.columns(), &lines)?;
+                tensorboard::write_last(dir, columns, &lines)?;
             }
+            let mut state = l.state(self.best);
+            state.best_eval = self.best_eval;
             save_checkpoint(
                 &self.ckpt,
                 self.meta(done, self.best.unwrap_or(0.0)),
                 ppo.model(),
-                l.state(self.best),
+                state,
             )?;
         }
         Ok(())
@@ -288,7 +322,14 @@ pub fn train<W: World>(
     let mut books = Vec::new();
     let mut envs = Vec::new();
     let mut starts = Vec::new();
-    for (job, &timesteps) in jobs.iter().zip(timesteps) {
+    let evaluators: Vec<Option<Evaluator<W>>> = jobs
+        .iter()
+        .map(|j| Evaluator::of(&j.missions, j.action, &j.cfg, j.seed))
+        .collect();
+    for ((job, &timesteps), evaluator) in jobs.iter().zip(timesteps).zip(&evaluators) {
+        if let Some(e) = evaluator {
+            e.check(timesteps)?;
+        }
         let (action, config) = (job.spec.action.as_str(), job.spec.config.as_str());
         let (seed, stem) = (job.seed, stem(action, config, job.restart));
         let n_actions = job.spec.action_space.discrete;
@@ -310,7 +351,13 @@ pub fn train<W: World>(
             best_path: best_policy_path(dir, &stem),
             stem,
             rows: Vec::new(),
+            columns: log::Columns {
+                shaped: job.cfg.shaping.is_some(),
+                evaluated: evaluator.is_some(),
+            },
             best: None,
+            keep: evaluator.as_ref().map_or(Keep::Reward, |e| e.keep),
+            best_eval: None,
             resumed_from: 0,
             events,
         };
@@ -341,6 +388,7 @@ pub fn train<W: World>(
                 let st = c.learner;
                 b.resumed_from = st.done;
                 b.best = st.best;
+                b.best_eval = st.best_eval;
                 b.rows = read_log(&b.log)
                     .into_iter()
                     .filter(|r| r.timesteps <= st.done)
@@ -373,9 +421,8 @@ pub fn train<W: World>(
         // Everything random in the learner (sampling, shuffles) flows from its own stream.
         if let Some(dir) = &b.events {
             // The run's event files as its log holds it, whatever an earlier run left there.
-            let lines: Vec<String> = b.rows.iter().map(LogRow::csv).collect();
-            let columns = b.rows.first().map_or(log::Columns::Plain, LogRow::columns);
-            tensorboard::write_all(dir, columns, &lines)?;
+            let lines: Vec<String> = b.rows.iter().map(|r| r.csv(b.columns)).collect();
+            tensorboard::write_all(dir, b.columns, &lines)?;
         }
         starts.push((ppo, state, Rng::new(episode_seed(seed, 0))));
         books.push(b);
@@ -391,8 +438,14 @@ pub fn train<W: World>(
         .collect();
     let start = Instant::now();
     learn(&mut learners, &mut |i, l| {
-        books[i].record(l)?;
-        progress(i, l.row.timesteps, &l.row);
+        let before = l.done - l.roll.len() as u64;
+        let eval = match &evaluators[i] {
+            Some(e) if e.due(before, l.done) => Some(e.run(&l.ppo)?),
+            _ => None,
+        };
+        books[i].record(l, eval)?;
+        let row = books[i].rows.last().expect("a row was just recorded");
+        progress(i, row.timesteps, row);
         Ok(())
     })?;
     let secs = start.elapsed().as_secs_f64().max(1e-9);
@@ -403,6 +456,7 @@ pub fn train<W: World>(
             timesteps: l.done,
             episodes: l.episodes,
             best_mean_reward: b.best,
+            best_eval: b.best_eval,
             steps_per_s: (l.done - b.resumed_from) as f64 / secs,
             resumed_from: b.resumed_from,
         })
@@ -452,7 +506,7 @@ pub fn held<W: World>(dir: &Path, job: &Job<W>, timesteps: u64) -> Result<Held, 
     }
     let log = log_path(dir, &stem);
     let text = files::read(&log, Kind::Log)?;
-    check_log(&log, &text, st)?;
+    check_log(&log, &text, st, job.cfg.eval.keep)?;
     let mut files = vec![(path, bytes), (log, text)];
     let policy = best_policy_path(dir, &stem);
     match (st.best, files::read(&policy, Kind::Policy)) {
@@ -489,6 +543,7 @@ pub fn held<W: World>(dir: &Path, job: &Job<W>, timesteps: u64) -> Result<Held, 
             timesteps: st.done,
             episodes: st.episodes,
             best_mean_reward: st.best,
+            best_eval: st.best_eval,
             steps_per_s: f64::NAN,
             resumed_from: 0,
         },

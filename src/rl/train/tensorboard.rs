@@ -33,6 +33,9 @@ const TAGS: &[(&str, &str)] = &[
     ("approx_kl", "train/approx_kl"),
     ("clip_fraction", "train/clip_fraction"),
     ("ep_rew_unshaped_mean", "rollout/ep_rew_unshaped_mean"),
+    ("eval_success_rate", "eval/success_rate"),
+    ("eval_acc_violation_rate", "eval/acc_violation_rate"),
+    ("eval_ep_len_mean", "eval/mean_ep_length"),
 ];
 
 /// The folder of a run's event files under `--tensorboard DIR`.
@@ -113,7 +116,8 @@ pub fn clear(run_dir: &Path) -> Result<(), String> {
 
 /// One event file: the file version, then an event per row.
 pub fn chunk(columns: Columns, csv_lines: &[String]) -> Result<Vec<u8>, String> {
-    let names: Vec<&str> = columns.header().split(',').collect();
+    let header = columns.header();
+    let names: Vec<&str> = header.split(',').collect();
     let mut out = Vec::new();
     let mut first = true;
     for line in csv_lines {
@@ -135,7 +139,9 @@ pub fn chunk(columns: Columns, csv_lines: &[String]) -> Result<Vec<u8>, String> 
         }
         let mut scalars = Vec::new();
         for name in &names {
-            if *name == "timesteps" {
+            // A rollout not evaluated leaves the evaluation's cells empty: no scalar.
+            let empty = values[names.iter().position(|n| n == name).expect("a column")].is_empty();
+            if *name == "timesteps" || empty {
                 continue;
             }
             let tag = TAGS
@@ -241,7 +247,8 @@ mod tests {
 
     #[test]
     fn every_column_has_a_tag() {
-        for columns in [Columns::Plain, Columns::Shaped] {
+        for (shaped, evaluated) in [(false, false), (true, false), (true, true)] {
+            let columns = Columns { shaped, evaluated };
             for name in columns.header().split(',') {
                 assert!(
                     name == "timesteps" || TAGS.iter().any(|(c, _)| *c == name),
@@ -257,7 +264,7 @@ mod tests {
             "1,2048,10,1.5000,20.00,0.010000,0.5000,1.00000,0.001000,0.10000".to_string(),
             "2,4096,21,2.5000,19.00,0.020000,0.4000,0.90000,0.002000,0.20000".to_string(),
         ];
-        let bytes = chunk(Columns::Plain, &rows).unwrap();
+        let bytes = chunk(Columns::PLAIN, &rows).unwrap();
         let mut at = 0;
         let mut n = 0;
         while at < bytes.len() {
@@ -271,6 +278,6 @@ mod tests {
             n += 1;
         }
         assert_eq!(n, 3);
-        assert!(chunk(Columns::Plain, &["1,2".to_string()]).is_err());
+        assert!(chunk(Columns::PLAIN, &["1,2".to_string()]).is_err());
     }
 }
