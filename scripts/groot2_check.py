@@ -70,42 +70,50 @@ def harass(port, stop, rounds, errors, running):
 
 
 def harass_once(port):
+    garbage(port)
+    requests(port)
+
+
+def garbage(port):
+    """Connections that never make a request (so a run held by --pause stays held)."""
+    # Garbage instead of a ZMTP greeting.
+    with socket.create_connection(("127.0.0.1", port)) as s:
+        s.sendall(os.urandom(100))
+    # A greeting cut short.
+    with socket.create_connection(("127.0.0.1", port)) as s:
+        s.sendall(b"\xff\x00\x00\x00\x00\x00\x00\x00\x01\x7f\x03")
+    # A frame announcing more than the server takes.
+    with socket.create_connection(("127.0.0.1", port)) as s:
+        s.settimeout(2)
+        s.sendall(b"\xff" + b"\0" * 8 + b"\x7f\x03\x00NULL" + b"\0" * 48)
+        s.sendall(b"\x04\x19\x05READY\x0bSocket-Type\x00\x00\x00\x03REQ")
+        s.sendall(b"\x02" + (1 << 40).to_bytes(8, "big"))
+        # The server drops it (its greeting and READY first) rather than wait for a terabyte.
+        while s.recv(4096):
+            pass
+
+
+def requests(port):
     ctx = zmq.Context()
-    if True:
-        # Garbage instead of a ZMTP greeting.
-        with socket.create_connection(("127.0.0.1", port)) as s:
-            s.sendall(os.urandom(100))
-        # A greeting cut short.
-        with socket.create_connection(("127.0.0.1", port)) as s:
-            s.sendall(b"\xff\x00\x00\x00\x00\x00\x00\x00\x01\x7f\x03")
-        # A frame announcing more than the server takes.
-        with socket.create_connection(("127.0.0.1", port)) as s:
-            s.settimeout(2)
-            s.sendall(b"\xff" + b"\0" * 8 + b"\x7f\x03\x00NULL" + b"\0" * 48)
-            s.sendall(b"\x04\x19\x05READY\x0bSocket-Type\x00\x00\x00\x03REQ")
-            s.sendall(b"\x02" + (1 << 40).to_bytes(8, "big"))
-            # The server drops it (its greeting and READY first) rather than wait for a terabyte.
-            while s.recv(4096):
-                pass
-        # Requests with a wrong header, one btc does not serve, and a client that never reads.
-        req = ctx.socket(zmq.REQ)
-        req.setsockopt(zmq.LINGER, 0)
-        req.setsockopt(zmq.RCVTIMEO, 2000)
-        req.connect(f"tcp://127.0.0.1:{port}")
-        req.send(b"xyz")
-        reply = req.recv_multipart()
-        assert reply[0] == b"error" and reply[1] == b"wrong request header", reply
-        req.send_multipart([bytes([2, ord("I"), 1, 2, 3, 4]), b"{}"])
-        reply = req.recv_multipart()
-        assert reply[0] == b"error" and b"not served" in reply[1], reply
-        req.send_multipart([bytes([2, ord("T"), 1, 2, 3, 4])])
-        req.close()
-        sub = ctx.socket(zmq.SUB)
-        sub.setsockopt(zmq.LINGER, 0)
-        sub.setsockopt(zmq.SUBSCRIBE, b"")
-        sub.connect(f"tcp://127.0.0.1:{port + 1}")
-        time.sleep(0.05)
-        sub.close()
+    # Requests with a wrong header, one btc does not serve, and a client that never reads.
+    req = ctx.socket(zmq.REQ)
+    req.setsockopt(zmq.LINGER, 0)
+    req.setsockopt(zmq.RCVTIMEO, 2000)
+    req.connect(f"tcp://127.0.0.1:{port}")
+    req.send(b"xyz")
+    reply = req.recv_multipart()
+    assert reply[0] == b"error" and reply[1] == b"wrong request header", reply
+    req.send_multipart([bytes([2, ord("I"), 1, 2, 3, 4]), b"{}"])
+    reply = req.recv_multipart()
+    assert reply[0] == b"error" and b"not served" in reply[1], reply
+    req.send_multipart([bytes([2, ord("T"), 1, 2, 3, 4])])
+    req.close()
+    sub = ctx.socket(zmq.SUB)
+    sub.setsockopt(zmq.LINGER, 0)
+    sub.setsockopt(zmq.SUBSCRIBE, b"")
+    sub.connect(f"tcp://127.0.0.1:{port + 1}")
+    time.sleep(0.05)
+    sub.close()
     ctx.destroy(linger=0)
 
 
@@ -129,6 +137,18 @@ def main():
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if late:
         time.sleep(1.0)
+    else:
+        # Garbage while the run is held for its first request: a run that ends within moments of
+        # it (a random table whose goal fails at once) is still harassed once before it goes.
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                garbage(port)
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.1)
     client = Groot2Client(port=port, timeout_ms=5000)
     deadline = time.monotonic() + 60
     while True:
@@ -148,6 +168,7 @@ def main():
                                 args=(port, stop, rounds, errors, lambda: proc.poll() is None))
     harasser.start()
     samples = {}
+    started = time.monotonic()
     while proc.poll() is None:
         try:
             before = client.fetch_blackboard([""]).get("", {})
@@ -161,7 +182,10 @@ def main():
     stop.set()
     harasser.join()
     assert not errors, f"a harassing client failed while the run went on: {errors}"
-    assert rounds, "no harassing client finished a round while the run went on"
+    ran = time.monotonic() - started
+    # A run shorter than a round (a second or so on a loaded machine) had its garbage before it.
+    assert rounds or (not late and ran < 2.0), \
+        f"no harassing client finished a round while the run went on ({ran:.1f} s)"
     out, err = proc.communicate()
     assert proc.returncode == 0, err
     assert out == plain, "the table with --groot2 is not the table without"

@@ -26,6 +26,9 @@ TAGS = {
     "approx_kl": "train/approx_kl",
     "clip_fraction": "train/clip_fraction",
     "ep_rew_unshaped_mean": "rollout/ep_rew_unshaped_mean",
+    "eval_success_rate": "eval/success_rate",
+    "eval_acc_violation_rate": "eval/acc_violation_rate",
+    "eval_ep_len_mean": "eval/mean_ep_length",
 }
 
 
@@ -47,14 +50,18 @@ def main():
         assert sorted(acc.Tags()["scalars"]) == sorted(TAGS[c] for c in columns), acc.Tags()
         for c in columns:
             got = acc.Scalars(TAGS[c])
-            assert [e.step for e in got] == [int(r["timesteps"]) for r in rows], (run, c)
-            want = [np.float32(float(r[c])) for r in rows]
+            # An evaluation's cells are empty in the rows of rollouts not evaluated: no event there.
+            held = [r for r in rows if r[c] != ""]
+            assert held, (run, c)
+            assert [e.step for e in got] == [int(r["timesteps"]) for r in held], (run, c)
+            want = [np.float32(float(r[c])) for r in held]
             assert [np.float32(e.value) for e in got] == want, (run, c)
-            assert [e.wall_time for e in got] == [float(r["rollout"]) for r in rows], (run, c)
+            assert [e.wall_time for e in got] == [float(r["rollout"]) for r in held], (run, c)
             events += len(got)
         shaped = "ep_rew_unshaped_mean" in columns
-        print(f"{run}: {len(rows)} rows, {len(columns)} scalars each{' (shaped)' if shaped else ''}: "
-              f"TensorBoard read what the CSV holds")
+        evaluated = sum(r["eval_success_rate"] != "" for r in rows) if "eval_success_rate" in columns else 0
+        print(f"{run}: {len(rows)} rows, {len(columns)} scalars each{' (shaped)' if shaped else ''}"
+              f"{f', {evaluated} evaluated' if evaluated else ''}: TensorBoard read what the CSV holds")
     print(f"tensorboard: {len(runs)} runs, {events} scalar events equal to their CSV logs")
 
 

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # `btc train --tensorboard DIR` read back by the tensorboard package's own reader
 # (scripts/tensorboard_check.py): the warehouse's drive (shaped: the unshaped reward too), three
-# restarts, and the minecraft chase (plain), 12 rollouts a run so that
-# each run has two event files; then the same sweep as --plan, one --job at a time and --merge
+# restarts, the minecraft chase (plain), and a chase evaluated every 4096 steps (the `eval/` tags
+# on the evaluated rows alone), 12 rollouts a run so that each run has two event files; then the same sweep as --plan, one --job at a time and --merge
 # must give the same event files, byte for byte. About a minute.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,6 +21,20 @@ ware=(trees/warehouse.bts --action drive_to_zone --config nr_ee --restarts 3
 "$btc" train trees/minecraft.bts --action chase_cow --config nr_ee --timesteps 24576 --seed 5 \
     --out "$work/mine" --tensorboard "$work/tb-mine" >/dev/null
 "$py" scripts/tensorboard_check.py "$work/tb-mine" "$work/mine"
+cat > "$work/evaluated.bts" <<'EOF'
+world minecraft
+condition close = dist(cow) <= 2
+condition fed = hunger < 10
+action chase { post: close  run: approach(cow) }
+action eat   { pre: close  post: fed  run: eat() }
+goal fed
+learn {
+    action chase { scenario = 2  keep = "eval"  eval_every = 4096  eval_episodes = 3 }
+}
+EOF
+"$btc" train "$work/evaluated.bts" --timesteps 24576 --seed 5 \
+    --out "$work/eval" --tensorboard "$work/tb-eval" >/dev/null
+"$py" scripts/tensorboard_check.py "$work/tb-eval" "$work/eval"
 
 # A sweep taken apart: each job writes its own runs' event files, the merge all of them.
 jobs=$("$btc" train "${ware[@]}" --plan --out "$work/jobs" --tensorboard "$work/tb-jobs" | wc -l)

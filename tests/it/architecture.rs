@@ -11,7 +11,9 @@ const LAYERS: &[&[&str]] = &[
     &["files", "rng", "source", "interrupt", "names", "monitor"],
     &["diag", "gen"],
     &["world", "syntax"],
-    &["options", "ir", "load"],
+    // A learn block's settings say how an evaluation picks (`options::Pick`).
+    &["options"],
+    &["ir", "load"],
     &["chain", "project", "check", "factory"],
     &["acc", "compiled"],
     &["spec", "tick", "emit"],
