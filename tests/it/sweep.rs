@@ -210,6 +210,62 @@ fn over_runs_agree_with_each_run_alone(tree: &Path, policies: &Path, alone: &Pat
 /// A shaped run's progress lines give the unshaped mean return beside the shaped one, as its log's
 /// `ep_rew_unshaped_mean` column does; an unshaped run's give the one return.
 #[test]
+fn an_evaluated_runs_progress_and_summary_give_its_evaluations_and_restarts_keep_the_best() {
+    let dir = temp("evaluated-progress");
+    let text = std::fs::read_to_string(tree(&dir)).unwrap();
+    let evaluated = dir.join("trees/evaluated.bts");
+    std::fs::write(
+        &evaluated,
+        text.replace(
+            "scenario = 2  restarts = 2",
+            "scenario = 2  restarts = 2  keep = \"eval\"  eval_every = 256  eval_episodes = 2",
+        ),
+    )
+    .unwrap();
+    let out = ok(train(
+        &evaluated,
+        &[
+            "--config",
+            "nr_ee",
+            "--out",
+            dir.join("e").to_str().unwrap(),
+        ],
+    ));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // Rollouts of 64 steps: evaluations after steps 256 and 512 of each restart.
+    for r in 0..2 {
+        let evaluated_lines = stdout
+            .lines()
+            .filter(|l| l.starts_with(&format!("chase_cow/nr_ee.r{r} ")) && l.contains(" eval "))
+            .count();
+        assert_eq!(evaluated_lines, 2, "{stdout}");
+    }
+    let log = |stem: &str| std::fs::read_to_string(dir.join(format!("e/{stem}.csv"))).unwrap();
+    let best = |stem: &str| {
+        btc::rl::train::read_log(&dir.join(format!("e/{stem}.csv")))
+            .into_iter()
+            .filter_map(|r| r.eval)
+            .reduce(|b, e| if e.better_than(&b) { e } else { b })
+            .unwrap()
+    };
+    let (b0, b1) = (best("chase_cow.nr_ee.r0"), best("chase_cow.nr_ee.r1"));
+    let kept = if b1.better_than(&b0) { 1 } else { 0 };
+    assert_eq!(
+        log("chase_cow.nr_ee"),
+        log(&format!("chase_cow.nr_ee.r{kept}"))
+    );
+    for (r, b) in [(0, b0), (1, b1)] {
+        let line = format!(
+            "chase_cow/nr_ee.r{r}{}: best evaluation {:.1}% success",
+            if r == kept { " (kept)" } else { "" },
+            100.0 * b.success_rate
+        );
+        assert!(stdout.contains(&line), "{line} not in {stdout}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn a_shaped_runs_progress_gives_both_returns() {
     let dir = temp("shaped-progress");
     let plain = tree(&dir);

@@ -93,6 +93,17 @@ impl TrainReport {
             speed(self.runs.iter().map(|(_, _, r)| r.steps_per_s).sum::<f64>())
         );
         for (a, c, r) in &self.runs {
+            if let Some(e) = r.best_eval {
+                let _ = writeln!(
+                    s,
+                    "{a}/{c}: best evaluation {:.1}% success, {:.1}% with an ACC violation, {:.1} ticks",
+                    100.0 * e.success_rate,
+                    100.0 * e.acc_violation_rate,
+                    e.ep_len_mean
+                );
+            }
+        }
+        for (a, c, r) in &self.runs {
             if r.resumed_from == r.timesteps {
                 let _ = writeln!(s, "{a}/{c}: done already; --fresh starts over");
             } else if r.resumed_from > 0 {
