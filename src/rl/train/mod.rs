@@ -1,13 +1,13 @@
 //! Training learned actions: rollouts with the tree in the loop, PPO updates, per-rollout CSV logs,
-//! the best policy (by the mean reward of the last 100 episodes) and a checkpoint to resume from, all
-//! written atomically.
+//! the best policy (by the mean reward of the last 100 episodes, or with `keep = "eval"` by the
+//! evaluations `evaluate` runs) and a checkpoint to resume from, all written atomically.
 //!
 //! Several (action, configuration) jobs can train in one lane, on one thread: each collects its own
 //! rollout in its own world, then the jobs whose networks and hyperparameters agree are updated
 //! together (`ppo::update_group`), which pays libtorch's per-op overhead once for all of them.
 //!
 //! By concern: `log` (the CSV rows), `checkpoint` (what a resumed run goes on from), `learner` (the
-//! PPO loop), `denormal` (subnormals flushed on a lane's thread); here, a lane's jobs trained with
+//! PPO loop), `evaluate` (whole-tree episodes of the policy as it stands), `denormal` (subnormals flushed on a lane's thread); here, a lane's jobs trained with
 //! their files kept (`train`), what a folder already holds of a job (`held`), and `keep_best`.
 
 mod checkpoint;
