@@ -227,6 +227,8 @@ pub struct Condition {
     /// The source text of the expression, for specs and documentation.
     pub source: String,
     pub span: Span,
+    /// What it was made from, if it is a grounding of a parameterised condition.
+    pub grounding: Option<Grounding>,
 }
 
 #[derive(Debug)]
@@ -237,6 +239,18 @@ pub struct Action {
     pub post: Vec<CondId>,
     pub skill: SkillRef,
     pub span: Span,
+    /// What it was made from, if it is a grounding of a parameterised action.
+    pub grounding: Option<Grounding>,
+}
+
+/// A grounding of a parameterised condition or action: `close_to(cow)` is `close_to` with
+/// `x = cow`. Its name is [`crate::syntax::ast::grounded_name`] of these.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Grounding {
+    /// The parameterised item's name.
+    pub head: String,
+    /// Each parameter and its noun, in the parameters' order.
+    pub args: Vec<(String, String)>,
 }
 
 /// PPO hyperparameters; defaults are Stable-Baselines3's.

@@ -38,3 +38,23 @@ pub fn check_name(what: &str, name: &str) -> Result<(), String> {
         Ok(())
     }
 }
+
+/// A condition's or action's name as part of a file name: a grounding `chase(cow)` becomes
+/// `chase-cow` (`between(door, shelf)`: `between-door-shelf`), so that no file btc writes has
+/// parentheses or spaces in its name; a name without arguments, which holds no `-`, is unchanged.
+pub fn file_stem(name: &str) -> std::borrow::Cow<'_, str> {
+    if !name.contains('(') {
+        return std::borrow::Cow::Borrowed(name);
+    }
+    let mut s = String::with_capacity(name.len());
+    for part in name.split(['(', ',', ')']) {
+        let part = part.trim();
+        if !part.is_empty() {
+            if !s.is_empty() {
+                s.push('-');
+            }
+            s.push_str(part);
+        }
+    }
+    std::borrow::Cow::Owned(s)
+}

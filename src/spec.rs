@@ -102,6 +102,10 @@ pub struct ActionSpace {
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct RlSpec {
     pub action: String,
+    /// For a grounding of a parameterised action, which one: each grounding trains a policy of
+    /// its own. Left out for a ground action, so that its spec (and fingerprint) is as it was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grounding: Option<GroundingSpec>,
     pub config: String,
     pub preconditions: Vec<CondSpec>,
     pub postcondition: Vec<CondSpec>,
@@ -151,6 +155,18 @@ impl EvalSpec {
     }
 }
 
+/// The parameterised action a learned grounding was made from, and its nouns. A policy per
+/// grounding, not one policy with the noun in its observation: the worlds' observations already
+/// describe the target of the skill's noun (minecraft's `target` fields), a grounding's episodes
+/// are its own (its own pre- and postconditions and ACCs), and a ground table's learned action
+/// trains exactly as it did.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct GroundingSpec {
+    pub of: String,
+    /// Each parameter and its noun.
+    pub args: Vec<(String, String)>,
+}
+
 fn is_one(n: &u32) -> bool {
     *n == 1
 }
@@ -169,6 +185,10 @@ pub fn specs(p: &Program, bt: &Bt) -> Specs {
         for c in &l.configs {
             out.push(RlSpec {
                 action: a.name.clone(),
+                grounding: a.grounding.as_ref().map(|g| GroundingSpec {
+                    of: g.head.clone(),
+                    args: g.args.clone(),
+                }),
                 config: c.name.clone(),
                 preconditions: a.pre.iter().map(|(c, _)| cond(*c)).collect(),
                 postcondition: a.post.iter().map(|c| cond(*c)).collect(),

@@ -286,9 +286,14 @@ impl<'a> Cx<'a> {
         }
     }
 
-    pub(super) fn cond_ref(&mut self, name: &ast::Ident) -> Option<CondId> {
+    pub(super) fn cond_ref(&mut self, name: &ast::Atom) -> Option<CondId> {
         if let Some(&(id, _)) = self.conds.get(name.name.as_str()) {
             return Some(id);
+        }
+        if !name.args.is_empty() {
+            // A name with arguments was checked with the parameterised items: an error has been
+            // shown, at it or at the item it names.
+            return None;
         }
         if self.imports_failed {
             // Most likely declared in the file that could not be imported: that error says so.

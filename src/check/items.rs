@@ -1,7 +1,7 @@
 //! Actions (their conditions, skill calls and arguments) and goals, and the items that belong only
 //! in the tree file.
 
-use super::{items, Cx, Defined};
+use super::{ground, Cx, Defined};
 use crate::diag::{did_you_mean, Diag, Severity};
 use crate::ir::{self, ActionId, CondId};
 use crate::source::Span;
@@ -13,8 +13,28 @@ impl<'a> Cx<'a> {
     pub(super) fn actions(&mut self) -> Option<Vec<ir::Action>> {
         let mut out = Vec::new();
         let mut ok = true;
-        for item in items(self.loaded) {
-            let Item::Action(a) = item else { continue };
+        let grounded = self.grounded;
+        for d in &grounded.actions {
+            let a: &'a ast::ActionDecl = &d.decl;
+            let grounding = match &d.role {
+                ground::Role::Written => None,
+                ground::Role::Representative => {
+                    // Checked for what does not depend on its nouns; its conditions' names were
+                    // checked with the parameters.
+                    self.listed_twice(a);
+                    if self.written_parts(a).is_none() {
+                        self.failed_heads.insert(&a.name.name);
+                        ok = false;
+                    }
+                    continue;
+                }
+                ground::Role::Grounding(g) => {
+                    if self.failed_heads.contains(g.head.as_str()) {
+                        continue;
+                    }
+                    Some(g.clone())
+                }
+            };
             if let Some(&(_, first)) = self.actions.get(a.name.name.as_str()) {
                 self.duplicate(Defined::Action, &a.name, first);
                 ok = false;
@@ -30,56 +50,10 @@ impl<'a> Cx<'a> {
                 .map(|p| self.cond_ref(p).map(|c| (c, p.span)))
                 .collect();
             let post: Vec<Option<CondId>> = a.post.iter().map(|p| self.cond_ref(p)).collect();
-            // First listing of each name: a map, so that long lists cost linear time.
-            let mut listed: HashMap<&str, &ast::Ident> = HashMap::new();
-            for p in &a.pre {
-                let first = *listed.entry(p.name.as_str()).or_insert(p);
-                if !std::ptr::eq(first, p) {
-                    let q = first;
-                    self.diags.push(
-                        Diag::warning(
-                            "W0031",
-                            p.span,
-                            format!("precondition `{}` is listed twice", p.name),
-                        )
-                        .label("listed again here")
-                        .secondary(q.span, "first listed here")
-                        .hint("remove the repetition"),
-                    );
-                }
+            if grounding.is_none() {
+                self.listed_twice(a);
             }
-            if a.post.is_empty() {
-                ok = false;
-                self.diags.push(
-                    Diag::error("E0060", a.name.span, format!("action `{}` has no postcondition", a.name.name))
-                        .label("this action achieves nothing")
-                        .hint("add `post: CONDITION`: backward chaining only uses an action for what it achieves"),
-                );
-            }
-            let skill = match a.run.as_slice() {
-                [] => {
-                    self.diags.push(
-                        Diag::error("E0061", a.name.span, format!("action `{}` has no `run:` skill", a.name.name))
-                            .label("nothing controls this action")
-                            .hint("add e.g. `run: approach(cow)`; a learned action's skill is its fallback"),
-                    );
-                    None
-                }
-                [call, rest @ ..] => {
-                    for extra in rest {
-                        self.diags.push(
-                            Diag::error("E0030", extra.span, "an action has one `run:` skill")
-                                .label("second skill here")
-                                .secondary(call.span, "first skill here")
-                                .hint("remove one of them"),
-                        );
-                    }
-                    if !rest.is_empty() {
-                        ok = false;
-                    }
-                    self.skill(call)
-                }
-            };
+            let skill = self.written_parts(a);
             let (Some(pre), Some(post), Some(skill)) = (
                 pre.into_iter().collect::<Option<Vec<_>>>(),
                 post.into_iter().collect::<Option<Vec<_>>>(),
@@ -94,9 +68,77 @@ impl<'a> Cx<'a> {
                 post,
                 skill,
                 span: a.name.span,
+                grounding,
             });
         }
         ok.then_some(out)
+    }
+
+    /// W0031 for each precondition listed again.
+    fn listed_twice(&mut self, a: &ast::ActionDecl) {
+        // First listing of each name: a map, so that long lists cost linear time.
+        let mut listed: HashMap<&str, &ast::Atom> = HashMap::new();
+        for p in &a.pre {
+            let first = *listed.entry(p.name.as_str()).or_insert(p);
+            if !std::ptr::eq(first, p) {
+                let q = first;
+                self.diags.push(
+                    Diag::warning(
+                        "W0031",
+                        p.span,
+                        format!("precondition `{}` is listed twice", p.name),
+                    )
+                    .label("listed again here")
+                    .secondary(q.span, "first listed here")
+                    .hint("remove the repetition"),
+                );
+            }
+        }
+    }
+
+    /// An action's postconditions present and its one skill, checked: the skill, or `None`
+    /// (reported).
+    fn written_parts(&mut self, a: &ast::ActionDecl) -> Option<SkillRef> {
+        let mut ok = true;
+        if a.post.is_empty() {
+            ok = false;
+            self.diags.push(
+                Diag::error("E0060", a.name.span, format!("action `{}` has no postcondition", a.name.name))
+                    .label("this action achieves nothing")
+                    .hint("add `post: CONDITION`: backward chaining only uses an action for what it achieves"),
+            );
+        }
+        let skill = match a.run.as_slice() {
+            [] => {
+                self.diags.push(
+                    Diag::error(
+                        "E0061",
+                        a.name.span,
+                        format!("action `{}` has no `run:` skill", a.name.name),
+                    )
+                    .label("nothing controls this action")
+                    .hint(
+                        "add e.g. `run: approach(cow)`; a learned action's skill is its fallback",
+                    ),
+                );
+                None
+            }
+            [call, rest @ ..] => {
+                for extra in rest {
+                    self.diags.push(
+                        Diag::error("E0030", extra.span, "an action has one `run:` skill")
+                            .label("second skill here")
+                            .secondary(call.span, "first skill here")
+                            .hint("remove one of them"),
+                    );
+                }
+                if !rest.is_empty() {
+                    ok = false;
+                }
+                self.skill(call)
+            }
+        };
+        skill.filter(|_| ok)
     }
 
     pub(super) fn skill(&mut self, call: &ast::Call) -> Option<SkillRef> {

@@ -79,14 +79,19 @@ impl<'a> Cx<'a> {
             }
             for la in &block.actions {
                 if let Some(&first) = seen.get(la.name.name.as_str()) {
-                    self.duplicate(Defined::LearnedAction, &la.name, first);
+                    self.diags.push(super::duplicate_at(
+                        Defined::LearnedAction,
+                        &la.name.name,
+                        la.name.span,
+                        first,
+                    ));
                     ok = false;
                     continue;
                 }
                 seen.insert(&la.name.name, la.name.span);
                 let Some(&(id, _)) = self.actions.get(la.name.name.as_str()) else {
                     ok = false;
-                    if self.imports_failed {
+                    if self.imports_failed || !la.name.args.is_empty() {
                         continue;
                     }
                     let names: Vec<&str> = self.actions.keys().copied().collect();

@@ -10,6 +10,7 @@ use crate::world::{Ty, Vocabulary};
 use std::collections::HashMap;
 
 mod expr;
+mod ground;
 mod items;
 mod learn;
 mod settings;
@@ -26,10 +27,13 @@ pub fn check(
     let root_ast = &loaded.files.iter().find(|(id, _)| *id == loaded.root)?.1;
     let vocab = world_of(loaded, worlds, diags)?;
     let imports_failed = loaded.imports_failed;
+    let grounded = ground::ground(loaded, vocab, diags);
     let mut cx = Cx {
         vocab,
         imports_failed,
         loaded,
+        grounded: &grounded,
+        failed_heads: std::collections::HashSet::new(),
         diags,
         conds: HashMap::new(),
         actions: HashMap::new(),
@@ -159,6 +163,11 @@ struct Cx<'a> {
     /// An import could not be read (E0020, E0021): names it would have declared are not reported.
     imports_failed: bool,
     loaded: &'a Loaded,
+    /// The condition and action declarations, parameterised ones made ground.
+    grounded: &'a ground::Grounded<'a>,
+    /// Parameterised items whose representative failed its check: their groundings are left
+    /// out, and uses of them say nothing more.
+    failed_heads: std::collections::HashSet<&'a str>,
     diags: &'a mut Diags,
     conds: HashMap<&'a str, (CondId, Span)>,
     actions: HashMap<&'a str, (ActionId, Span)>,
@@ -190,6 +199,10 @@ impl Defined {
 
 /// E0030: `name` defined again, `first` where it was first.
 fn duplicate(what: Defined, name: &ast::Ident, first: Span) -> Diag {
+    duplicate_at(what, &name.name, name.span, first)
+}
+
+fn duplicate_at(what: Defined, name: &str, at: Span, first: Span) -> Diag {
     let noun = what.noun();
     let hint = match what {
         Defined::Condition | Defined::Action | Defined::Tree => {
@@ -200,14 +213,21 @@ fn duplicate(what: Defined, name: &ast::Ident, first: Span) -> Diag {
             format!("rename or remove one of them: {noun} names are unique within a `learn` block")
         }
     };
+    Diag::error("E0030", at, format!("duplicate {noun} `{name}`"))
+        .label("defined again here")
+        .secondary(first, "first defined here")
+        .hint(hint)
+}
+
+fn not_a_truth_value(c: &ast::ConditionDecl) -> Diag {
     Diag::error(
-        "E0030",
-        name.span,
-        format!("duplicate {noun} `{}`", name.name),
+        "E0050",
+        c.expr.span(),
+        format!("condition `{}` is a number, not a truth value", c.name.name),
     )
-    .label("defined again here")
-    .secondary(first, "first defined here")
-    .hint(hint)
+    .label("this expression is a number")
+    .secondary(c.name.span, "a condition must be true or false")
+    .hint("compare it, e.g. `dist(fire) > 2`")
 }
 
 fn items(loaded: &Loaded) -> impl Iterator<Item = &Item> {
@@ -222,8 +242,30 @@ impl<'a> Cx<'a> {
     fn conditions(&mut self) -> Option<Vec<ir::Condition>> {
         let mut out = Vec::new();
         let mut ok = true;
-        for item in items(self.loaded) {
-            let Item::Condition(c) = item else { continue };
+        let grounded = self.grounded;
+        for d in &grounded.conditions {
+            let c: &'a ast::ConditionDecl = &d.decl;
+            let grounding = match &d.role {
+                ground::Role::Written => None,
+                ground::Role::Representative => {
+                    let checked = self.expr(&c.expr);
+                    if let Some((_, Ty::Num)) = checked {
+                        self.diags.push(not_a_truth_value(c));
+                    }
+                    if !matches!(checked, Some((_, Ty::Bool))) {
+                        // Its error stands for all of its groundings'.
+                        self.failed_heads.insert(&c.name.name);
+                        ok = false;
+                    }
+                    continue;
+                }
+                ground::Role::Grounding(g) => {
+                    if self.failed_heads.contains(g.head.as_str()) {
+                        continue;
+                    }
+                    Some(g.clone())
+                }
+            };
             if let Some(&(_, first)) = self.conds.get(c.name.name.as_str()) {
                 self.duplicate(Defined::Condition, &c.name, first);
                 ok = false;
@@ -231,29 +273,23 @@ impl<'a> Cx<'a> {
             }
             let id = CondId(self.conds.len() as u32);
             self.conds.insert(&c.name.name, (id, c.name.span));
-            let span = c.expr.span();
-            let source = self.loaded.sources.get(c.written.file).text[c.written.range()]
-                .trim_end()
-                .to_string();
+            let written =
+                self.loaded.sources.get(c.written.file).text[c.written.range()].trim_end();
+            let source = match &grounding {
+                Some(g) => ground::substitute_text(written, &g.args),
+                None => written.to_string(),
+            };
             match self.expr(&c.expr) {
                 Some((expr, Ty::Bool)) => out.push(ir::Condition {
                     name: c.name.name.clone(),
                     expr,
                     source,
                     span: c.name.span,
+                    grounding,
                 }),
                 Some((_, Ty::Num)) => {
                     ok = false;
-                    self.diags.push(
-                        Diag::error(
-                            "E0050",
-                            span,
-                            format!("condition `{}` is a number, not a truth value", c.name.name),
-                        )
-                        .label("this expression is a number")
-                        .secondary(c.name.span, "a condition must be true or false")
-                        .hint("compare it, e.g. `dist(fire) > 2`"),
-                    );
+                    self.diags.push(not_a_truth_value(c));
                 }
                 None => ok = false,
             }

@@ -160,7 +160,7 @@ impl<'a> Cx<'a> {
         }
     }
 
-    fn leaf(&mut self, name: &ast::Ident, trees: &HashMap<&str, usize>) -> Option<Written> {
+    fn leaf(&mut self, name: &ast::Atom, trees: &HashMap<&str, usize>) -> Option<Written> {
         let n = name.name.as_str();
         if let Some(&(c, _)) = self.conds.get(n) {
             return Some(Written::Node(Node::Condition(c), Vec::new(), name.span));
@@ -171,7 +171,7 @@ impl<'a> Cx<'a> {
         if let Some(&t) = trees.get(n) {
             return Some(Written::Call(t, name.span));
         }
-        if self.imports_failed {
+        if self.imports_failed || !name.args.is_empty() {
             return None;
         }
         let mut d = Diag::error("E0093", name.span, format!("unknown name `{n}` in a tree"))

@@ -163,8 +163,9 @@ where
             vs.extend(from);
         }
         let (observation, command) = entries(name);
-        let model = format!("models/{name}.{config}.onnx");
-        let vector_file = format!("vectors/{name}.{config}.json");
+        let file = crate::names::file_stem(name);
+        let model = format!("models/{file}.{config}.onnx");
+        let vector_file = format!("vectors/{file}.{config}.json");
         let mut meta = onnx::policy_metadata(&pol.meta);
         meta.extend([
             ("btc.world".to_string(), p.world.name.to_string()),

@@ -9,7 +9,7 @@
 //! used, so the XML grows with the graph, not with its unfolding.
 
 use crate::chain::{Bt, Node, NodeId};
-use crate::ir::{ActionId, Program};
+use crate::ir::{ActionId, Grounding, Program};
 use std::collections::HashMap;
 use std::fmt::Write;
 
@@ -251,8 +251,8 @@ fn write_subtree(
         }
         let pad = "  ".repeat(depth);
         let (tag, leaf) = match bt.node(n) {
-            Node::Condition(c) => (p.cond(c).name.as_str(), true),
-            Node::Action(a) => (p.action(a).name.as_str(), true),
+            Node::Condition(c) => (node_id(&p.cond(c).name, &p.cond(c).grounding), true),
+            Node::Action(a) => (node_id(&p.action(a).name, &p.action(a).grounding), true),
             inner => (inner.spelling().expect("an inner node").btcpp, false),
         };
         if close {
@@ -278,18 +278,27 @@ fn write_subtree(
             }
         };
         if leaf {
-            let ports = match bt.node(n) {
-                Node::Action(a) => on_nodes.iter().find(|b| b.action == a).map(|b| {
-                    format!(
+            let grounding = match bt.node(n) {
+                Node::Condition(c) => &p.cond(c).grounding,
+                Node::Action(a) => &p.action(a).grounding,
+                _ => &None,
+            };
+            let mut ports = String::new();
+            for (param, noun) in grounding.iter().flat_map(|g| &g.args) {
+                let _ = write!(ports, " {param}=\"{noun}\"");
+            }
+            if let Node::Action(a) = bt.node(n) {
+                if let Some(b) = on_nodes.iter().find(|b| b.action == a) {
+                    let _ = write!(
+                        ports,
                         " model=\"{}\" observation=\"{{{}}}\" command=\"{{{}}}\"",
                         xml_escape(&b.model),
                         b.observation,
                         b.command
-                    )
-                }),
-                _ => None,
-            };
-            let _ = writeln!(s, "{pad}<{tag}{uid}{}/>", ports.unwrap_or_default());
+                    );
+                }
+            }
+            let _ = writeln!(s, "{pad}<{tag}{uid}{ports}/>");
             continue;
         }
         let ports = ports_of(bt.node(n), bt.children(n).len());
@@ -315,32 +324,65 @@ fn write_model(s: &mut String, bt: &Bt, p: &Program, bindings: &[Binding], ports
         }
     }
     s.push_str("  <TreeNodesModel>\n");
-    for c in conds {
-        let c = p.cond(c);
+    // A parameterised condition is one node type, its groundings told apart by their ports.
+    let mut written: Vec<&str> = Vec::new();
+    for &c in &conds {
+        let cond = p.cond(c);
+        let Some(g) = &cond.grounding else {
+            let _ = writeln!(
+                s,
+                "    <Condition ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n      </MetadataFields>\n    </Condition>",
+                cond.name,
+                xml_escape(&cond.source)
+            );
+            continue;
+        };
+        if written.contains(&g.head.as_str()) {
+            continue;
+        }
+        written.push(&g.head);
+        let groundings: Vec<String> = conds
+            .iter()
+            .map(|&k| p.cond(k))
+            .filter(|k| k.grounding.as_ref().is_some_and(|h| h.head == g.head))
+            .map(|k| format!("{}: {}", k.name, k.source))
+            .collect();
         let _ = writeln!(
             s,
-            "    <Condition ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n      </MetadataFields>\n    </Condition>",
-            c.name,
-            xml_escape(&c.source)
+            "    <Condition ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n      </MetadataFields>\n{}    </Condition>",
+            g.head,
+            xml_escape(&groundings.join("; ")),
+            input_ports(g)
         );
     }
-    for a in acts {
-        let learned = p.learned(a).is_some();
+    for &a in &acts {
         let act = p.action(a);
-        let names = |cs: &mut dyn Iterator<Item = crate::ir::CondId>| {
-            cs.map(|c| p.cond(c).name.clone())
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let pre = names(&mut act.pre.iter().map(|(c, _)| *c));
-        let post = names(&mut act.post.iter().copied());
-        let description = format!(
-            "pre: {}; post: {}; skill: {}{}",
-            if pre.is_empty() { "-" } else { &pre },
-            post,
-            p.world.skill_name(act.skill),
-            if learned { "; learned" } else { "" }
-        );
+        if let Some(g) = &act.grounding {
+            if written.contains(&g.head.as_str()) {
+                continue;
+            }
+            written.push(&g.head);
+            let groundings: Vec<String> = acts
+                .iter()
+                .filter(|&&k| {
+                    p.action(k)
+                        .grounding
+                        .as_ref()
+                        .is_some_and(|h| h.head == g.head)
+                })
+                .map(|&k| format!("{}: {}", p.action(k).name, action_description(p, k)))
+                .collect();
+            let _ = writeln!(
+                s,
+                "    <Action ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n      </MetadataFields>\n{}    </Action>",
+                g.head,
+                xml_escape(&groundings.join("; ")),
+                input_ports(g)
+            );
+            continue;
+        }
+        let learned = p.learned(a).is_some();
+        let description = action_description(p, a);
         let _ = write!(
             s,
             "    <Action ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n        <Metadata learned=\"{learned}\"/>\n",
@@ -366,16 +408,79 @@ fn write_model(s: &mut String, bt: &Bt, p: &Program, bindings: &[Binding], ports
     s.push_str("  </TreeNodesModel>\n");
 }
 
+/// What the model says of an action: its conditions, skill and whether it learns.
+fn action_description(p: &Program, a: ActionId) -> String {
+    let act = p.action(a);
+    let names = |cs: &mut dyn Iterator<Item = crate::ir::CondId>| {
+        cs.map(|c| p.cond(c).name.clone())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let pre = names(&mut act.pre.iter().map(|(c, _)| *c));
+    let post = names(&mut act.post.iter().copied());
+    format!(
+        "pre: {}; post: {}; skill: {}{}",
+        if pre.is_empty() { "-" } else { &pre },
+        post,
+        p.world.skill_name(act.skill),
+        if p.learned(a).is_some() {
+            "; learned"
+        } else {
+            ""
+        }
+    )
+}
+
+/// A node's ID in the XML: a grounding of a parameterised condition or action is its item's
+/// node type, the nouns its ports.
+fn node_id<'p>(name: &'p str, grounding: &'p Option<Grounding>) -> &'p str {
+    match grounding {
+        Some(g) => &g.head,
+        None => name,
+    }
+}
+
+/// A parameterised node type's ports: one input port per parameter, a noun.
+fn input_ports(g: &Grounding) -> String {
+    let mut s = String::new();
+    for (param, _) in &g.args {
+        let _ = writeln!(
+            s,
+            "      <input_port name=\"{param}\" type=\"std::string\">the noun `{param}` stands for</input_port>"
+        );
+    }
+    s
+}
+
+/// Attribute names BT.CPP keeps for itself on every node (`name`, `ID`, and `_` for its own:
+/// `_uid`, `_skipIf`, …), and the ports a bound learned node carries.
+fn reserved_port(name: &str) -> bool {
+    matches!(name, "ID" | "name" | "model" | "observation" | "command") || name.starts_with('_')
+}
+
 /// Every condition and action of the tree has a name BT.CPP accepts, and no name stands for two
 /// things (a condition and an action, a built-in node, or one of the tree IDs written here).
 fn check_names(bt: &Bt, p: &Program) -> Result<(), String> {
     let mut seen: HashMap<String, &'static str> = HashMap::new();
     for n in bt.preorder() {
-        let (name, kind) = match bt.node(n) {
-            Node::Condition(c) => (p.cond(c).name.as_str(), "condition"),
-            Node::Action(a) => (p.action(a).name.as_str(), "action"),
+        let (name, kind, grounding) = match bt.node(n) {
+            Node::Condition(c) => {
+                let c = p.cond(c);
+                (node_id(&c.name, &c.grounding), "condition", &c.grounding)
+            }
+            Node::Action(a) => {
+                let a = p.action(a);
+                (node_id(&a.name, &a.grounding), "action", &a.grounding)
+            }
             _ => continue,
         };
+        for (param, _) in grounding.iter().flat_map(|g| &g.args) {
+            if reserved_port(param) {
+                return Err(format!(
+                    "{kind} `{name}` has a parameter `{param}`, an attribute BehaviorTree.CPP (or a bound learned node) keeps for itself; rename the parameter to export"
+                ));
+            }
+        }
         if let Some(why) = invalid_name(name) {
             return Err(format!(
                 "{kind} `{name}` cannot be a BehaviorTree.CPP node: {why}"

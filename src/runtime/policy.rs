@@ -243,6 +243,7 @@ impl Policy {
 /// The file stem of a training run's policy, log and checkpoint: `ACTION.CONFIG`, or
 /// `ACTION.CONFIG.rN` for restart N.
 pub fn stem(action: &str, config: &str, restart: Option<u32>) -> String {
+    let action = crate::names::file_stem(action);
     match restart {
         None => format!("{action}.{config}"),
         Some(r) => format!("{action}.{config}.r{r}"),

@@ -8,6 +8,58 @@ pub struct Ident {
     pub span: Span,
 }
 
+/// A condition or an action named where one is used (a goal, a pre- or postcondition, a tree's
+/// leaf): `close_to_cow`, or `close_to(cow)` for a grounding of a parameterised one, its arguments
+/// nouns or (inside a parameterised action) parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Atom {
+    /// As written for a name alone; `head(arg, …)` with its arguments, the name of the grounding
+    /// it stands for (see [`grounded_name`]).
+    pub name: String,
+    /// From the name to the closing parenthesis.
+    pub span: Span,
+    /// Empty for a name alone.
+    pub args: Box<[Ident]>,
+    /// The port each argument was given in, for a leaf read from BehaviorTree.CPP XML
+    /// (`<close_to x="cow"/>`): checked against the parameters' names. Empty in `.bts` text.
+    pub ports: Box<[Ident]>,
+}
+
+impl Atom {
+    pub fn ground(name: Ident) -> Atom {
+        Atom {
+            name: name.name,
+            span: name.span,
+            args: Box::new([]),
+            ports: Box::new([]),
+        }
+    }
+
+    /// The name before the arguments.
+    pub fn head(&self) -> &str {
+        self.name.split('(').next().unwrap_or_default()
+    }
+
+    pub fn head_span(&self) -> Span {
+        let start = self.span.start as usize;
+        Span::new(self.span.file, start, start + self.head().len())
+    }
+}
+
+/// The name of the grounding of `head` at `args`: `close_to(cow)`, `between(door, shelf)`.
+pub fn grounded_name<'a>(head: &str, args: impl IntoIterator<Item = &'a str>) -> String {
+    let args: Vec<&str> = args.into_iter().collect();
+    format!("{head}({})", args.join(", "))
+}
+
+/// `x: entity` in a parameterised item's parentheses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    pub name: Ident,
+    /// The noun list it ranges over, as written.
+    pub kind: Ident,
+}
+
 #[derive(Debug, Default)]
 pub struct Ast {
     pub items: Vec<Item>,
@@ -30,7 +82,7 @@ pub enum Item {
     Use { path: String, span: Span },
     Condition(Box<ConditionDecl>),
     Action(Box<ActionDecl>),
-    Goal(Vec<Ident>),
+    Goal(Vec<Atom>),
     Learn(Box<LearnDecl>),
     Tree(Box<TreeDecl>),
 }
@@ -65,9 +117,9 @@ pub enum TreeNode {
         span: Span,
     },
     /// `achieve(COND)`.
-    Achieve { cond: Ident, span: Span },
+    Achieve { cond: Atom, span: Span },
     /// An action, a condition or a tree, by name.
-    Name(Ident),
+    Name(Atom),
 }
 
 impl TreeNode {
@@ -87,26 +139,30 @@ pub struct NodeArg {
     pub span: Span,
 }
 
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct ConditionDecl {
     pub name: Ident,
+    /// Empty for a ground condition.
+    pub params: Vec<Param>,
     pub expr: Expr,
     /// The expression's text: `expr`'s span leaves out parentheses round its first or last operand.
     pub written: Span,
 }
 
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct ActionDecl {
     pub name: Ident,
+    /// Empty for a ground action.
+    pub params: Vec<Param>,
     /// `pre:` lines, in order; several lines concatenate.
-    pub pre: Vec<Ident>,
-    pub post: Vec<Ident>,
+    pub pre: Vec<Atom>,
+    pub post: Vec<Atom>,
     /// Every `run:` field; more than one is an error reported by the checker.
     pub run: Vec<Call>,
     pub span: Span,
 }
 
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Call {
     pub name: Ident,
     pub args: Vec<Ident>,
@@ -135,7 +191,7 @@ pub enum SumOp {
     Sub,
 }
 
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub enum Expr {
     Number(f64, Span),
     Bool(bool, Span),
@@ -228,7 +284,8 @@ pub struct Settings {
 
 #[derive(Debug)]
 pub struct LearnAction {
-    pub name: Ident,
+    /// An action, or a grounding of a parameterised one.
+    pub name: Atom,
     pub settings: Settings,
 }
 

@@ -3,7 +3,9 @@
 //! kind of the same semantics (docs/semantics.md), every leaf a name that the checker resolves
 //! against the table, so that an unknown ID is reported at its line and column in the XML.
 
-use super::ast::{Ast, Ident, Item, NodeArg, SourceFormat, TreeDecl, TreeNode};
+use super::ast::{
+    grounded_name, Ast, Atom, Ident, Item, NodeArg, SourceFormat, TreeDecl, TreeNode,
+};
 use super::TICK_MS;
 use crate::diag::{Diag, Diags};
 use crate::source::{FileId, Span};
@@ -242,6 +244,71 @@ impl Cx<'_> {
         ok
     }
 
+    /// A leaf by its tag, its ports (other than the cosmetic attributes) the nouns of a grounding
+    /// of a parameterised condition or action (`<close_to x="cow"/>` is `close_to(cow)`), in the
+    /// order written: the checker matches them with the parameters.
+    fn leaf_with_ports(&mut self, n: roxmltree::Node) -> Option<TreeNode> {
+        let tag = n.tag_name().name().to_string();
+        let mut args = Vec::new();
+        let mut ports = Vec::new();
+        let mut ok = true;
+        for a in n.attributes() {
+            if COSMETIC.contains(&a.name()) {
+                continue;
+            }
+            let r = a.range();
+            let key = Ident {
+                name: a.name().to_string(),
+                span: Span::new(self.file, r.start, r.start + a.name().len()),
+            };
+            if ["model", "observation", "command"].contains(&a.name()) {
+                ok = false;
+                self.error_at(key.span, &format!("`<{tag}>` with `{}`", a.name()), "a learned node's `model`, `observation` and `command` belong to the deployed bundle's binding (`btc export --bundle`), not to the tree btc reads");
+                continue;
+            }
+            let value = a.value();
+            let vspan = a.range_value();
+            let vspan = Span::new(self.file, vspan.start, vspan.end);
+            let is_name = value
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+                && value.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+            if value.starts_with('{') {
+                ok = false;
+                self.error_at(vspan, &format!("`<{tag}>` with `{}` read from the blackboard (`{value}`)", key.name), "btc grounds a parameterised node when it compiles, so a port's noun is written in the XML (`x=\"cow\"`), not read from a blackboard entry while the tree runs");
+                continue;
+            }
+            if !is_name {
+                ok = false;
+                self.error_at(vspan, &format!("`<{tag}>` with `{}=\"{value}\"`", key.name), "a port of a leaf gives a parameterised node its noun: a name of the world's noun lists");
+                continue;
+            }
+            args.push(Ident {
+                name: value.to_string(),
+                span: vspan,
+            });
+            ports.push(key);
+        }
+        if !ok {
+            return None;
+        }
+        let head = Ident {
+            name: tag,
+            span: self.tag_span(n),
+        };
+        if args.is_empty() {
+            return Some(TreeNode::Name(Atom::ground(head)));
+        }
+        let span = self.span(n);
+        Some(TreeNode::Name(Atom {
+            name: grounded_name(&head.name, args.iter().map(|a| a.name.as_str())),
+            span: Span::new(self.file, head.span.start as usize, span.end as usize),
+            args: args.into(),
+            ports: ports.into(),
+        }))
+    }
+
     /// A whole number attribute, or `None` with an error.
     fn number(&mut self, n: roxmltree::Node, key: &str) -> Option<i64> {
         let span = self.attr_span(n, key);
@@ -281,7 +348,7 @@ impl Cx<'_> {
                 Some(k) => (n.attribute(k)?.to_string(), cx.attr_span(n, k)),
                 None => (n.tag_name().name().to_string(), cx.tag_span(n)),
             };
-            Some(TreeNode::Name(Ident { name, span: at }))
+            Some(TreeNode::Name(Atom::ground(Ident { name, span: at })))
         };
         match tag {
             "Action" | "Condition" => {
@@ -305,7 +372,7 @@ impl Cx<'_> {
                 }
                 self.no_children(n, &kids)?;
                 let name = self.tree_name(n, "ID")?;
-                Some(TreeNode::Name(name))
+                Some(TreeNode::Name(Atom::ground(name)))
             }
             _ => {
                 let Some(&(_, keyword)) = TAGS.iter().find(|(t, _)| *t == tag) else {
@@ -319,10 +386,7 @@ impl Cx<'_> {
                         );
                         return None;
                     }
-                    if !self.only(n, &[]) {
-                        return None;
-                    }
-                    return leaf_name(self, n, None);
+                    return self.leaf_with_ports(n);
                 };
                 // Its own attributes first, then every child, so that all errors show.
                 let args = self.args(n, tag, kids.len());

@@ -204,7 +204,10 @@ fn unclosed_brace(text: &str, from: usize, to: usize) -> Option<usize> {
 
 fn rule_name(rule: Rule) -> &'static str {
     match rule {
-        Rule::ident => "a name",
+        Rule::ident | Rule::atom => "a name",
+        Rule::atom_args => "arguments `(noun, …)`",
+        Rule::params => "parameters `(x: NOUNS, …)`",
+        Rule::param => "a parameter `x: NOUNS`",
         Rule::string => "a quoted path",
         Rule::number | Rule::signed_number => "a number",
         Rule::list => "a list `[1, 2]`",
@@ -367,11 +370,47 @@ impl Cx {
         }
     }
 
-    fn idents(&self, pair: Pair<Rule>) -> Vec<Ident> {
-        let mut idents: Vec<Ident> = pair.into_inner().map(|p| self.ident(p)).collect();
+    fn atom(&self, pair: Pair<Rule>) -> Atom {
+        debug_assert_eq!(pair.as_rule(), Rule::atom);
+        let span = self.span(&pair);
+        let mut it = pair.into_inner();
+        let name = self.ident(it.next().unwrap());
+        match it.next() {
+            None => Atom::ground(name),
+            Some(args) => {
+                let args: Box<[Ident]> = args.into_inner().map(|a| self.ident(a)).collect();
+                Atom {
+                    name: grounded_name(&name.name, args.iter().map(|a| a.name.as_str())),
+                    span,
+                    args,
+                    ports: Box::new([]),
+                }
+            }
+        }
+    }
+
+    fn atoms(&self, pair: Pair<Rule>) -> Vec<Atom> {
+        let mut atoms: Vec<Atom> = pair.into_inner().map(|p| self.atom(p)).collect();
         // A list collected from pest's pairs starts at room for four; a file may hold millions.
-        idents.shrink_to_fit();
-        idents
+        atoms.shrink_to_fit();
+        atoms
+    }
+
+    /// An item's parameters, if the next pair holds them.
+    fn params(&self, it: &mut std::iter::Peekable<pest::iterators::Pairs<Rule>>) -> Vec<Param> {
+        it.next_if(|p| p.as_rule() == Rule::params)
+            .map(|ps| {
+                ps.into_inner()
+                    .map(|p| {
+                        let mut parts = p.into_inner();
+                        Param {
+                            name: self.ident(parts.next().unwrap()),
+                            kind: self.ident(parts.next().unwrap()),
+                        }
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
     }
 
     fn item(&self, pair: Pair<Rule>) -> Item {
@@ -395,21 +434,25 @@ impl Cx {
                 }
             }
             Rule::condition_decl => {
-                let mut it = pair.into_inner();
+                let mut it = pair.into_inner().peekable();
                 let name = self.ident(it.next().unwrap());
+                let params = self.params(&mut it);
                 let (expr, written) = self.written_expr(it.next().unwrap());
                 Item::Condition(Box::new(ConditionDecl {
                     name,
+                    params,
                     expr,
                     written,
                 }))
             }
-            Rule::goal_decl => Item::Goal(self.idents(pair)),
+            Rule::goal_decl => Item::Goal(self.atoms(pair)),
             Rule::action_decl => {
-                let mut it = pair.into_inner();
+                let mut it = pair.into_inner().peekable();
                 let name = self.ident(it.next().unwrap());
+                let params = self.params(&mut it);
                 let mut action = ActionDecl {
                     name,
+                    params,
                     pre: Vec::new(),
                     post: Vec::new(),
                     run: Vec::new(),
@@ -419,10 +462,10 @@ impl Cx {
                     match field.as_rule() {
                         Rule::pre_field => action
                             .pre
-                            .extend(self.idents(field.into_inner().next().unwrap())),
+                            .extend(self.atoms(field.into_inner().next().unwrap())),
                         Rule::post_field => action
                             .post
-                            .extend(self.idents(field.into_inner().next().unwrap())),
+                            .extend(self.atoms(field.into_inner().next().unwrap())),
                         Rule::run_field => {
                             let call = field.into_inner().next().unwrap();
                             let call_span = self.span(&call);
@@ -450,7 +493,7 @@ impl Cx {
                     match entry.as_rule() {
                         Rule::learn_action => {
                             let mut it = entry.into_inner();
-                            let name = self.ident(it.next().unwrap());
+                            let name = self.atom(it.next().unwrap());
                             let mut settings = Settings::default();
                             self.settings_into(it, &mut settings);
                             learn.actions.push(LearnAction { name, settings });
@@ -484,10 +527,10 @@ impl Cx {
         let span = self.span(&pair);
         match pair.as_rule() {
             Rule::achieve => TreeNode::Achieve {
-                cond: self.ident(pair.into_inner().nth(1).unwrap()),
+                cond: self.atom(pair.into_inner().nth(1).unwrap()),
                 span,
             },
-            Rule::leaf_ref => TreeNode::Name(self.ident(pair.into_inner().next().unwrap())),
+            Rule::leaf_ref => TreeNode::Name(self.atom(pair.into_inner().next().unwrap())),
             Rule::inner_node => {
                 let mut it = pair.into_inner().peekable();
                 let kind = self.ident(it.next().unwrap());

@@ -877,14 +877,20 @@ fn every_expression_is_exported_as_written_and_reparses_to_itself() {
         if p.goals.is_empty() {
             continue;
         }
-        let by_name = |n: &str| p.conditions.iter().find(|c| c.name == n).unwrap();
+        let by_name = |n: &str| p.conditions.iter().find(|c| c.name == n);
         for (name, text) in xml_descriptions(&emit::btcpp(bt, p).unwrap()) {
-            assert_eq!(
-                text,
-                by_name(&name).source,
-                "{name} in {}'s XML",
-                file.display()
-            );
+            match by_name(&name) {
+                Some(c) => assert_eq!(text, c.source, "{name} in {}'s XML", file.display()),
+                // A parameterised condition's node type: each grounding's name and expression.
+                None => {
+                    for part in text.split("; ") {
+                        let (grounding, source) = part.split_once(": ").unwrap();
+                        let c = by_name(grounding).unwrap();
+                        assert_eq!(c.grounding.as_ref().unwrap().head, name);
+                        assert_eq!(source, c.source, "{name} in {}'s XML", file.display());
+                    }
+                }
+            }
         }
         let specs = serde_json::to_value(spec::specs(p, bt)).unwrap();
         let text = specs.to_string();

@@ -7,6 +7,7 @@ mod compiler;
 mod intervals;
 mod learn;
 mod monitor;
+mod parameters;
 mod robust;
 mod sweep;
 mod tick;

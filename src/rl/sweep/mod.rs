@@ -588,7 +588,7 @@ fn plot(p: &Program, done: &[(String, String, Summary)], out: &Path) -> Result<(
             .filter(|(_, rows)| !rows.is_empty())
             .collect();
         let svg = super::plot::svg(&format!("Training results for {a}"), &series);
-        let path = out.join(format!("{a}.svg"));
+        let path = out.join(format!("{}.svg", crate::names::file_stem(a)));
         crate::files::atomic_write(&path, svg.as_bytes())
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     }
