@@ -21,6 +21,32 @@ STATUS = {"running": bt.NodeStatus.RUNNING, "success": bt.NodeStatus.SUCCESS,
           "failure": bt.NodeStatus.FAILURE}
 
 
+def ground_ports(xml):
+    """The XML with each leaf of a parameterised node type (one whose `<TreeNodesModel>` entry
+    declares input ports: `<close_to x="cow"/>`) turned into a node type of its own, and for each
+    such type its kind and the name btc gives the grounding (`close_to(cow)`): behaviortreepy
+    0.1.4 registers nodes without ports, and BT.CPP refuses a port a node does not declare."""
+    import xml.etree.ElementTree as ET
+    root = ET.fromstring(xml)
+    model = root.find("TreeNodesModel")
+    ports = {n.get("ID"): (n.tag, [p.get("name") for p in n.findall("input_port")])
+             for n in model if n.find("input_port") is not None}
+    if not ports:
+        return xml, {}
+    groundings = {}
+    for tree in root.findall("BehaviorTree"):
+        for el in tree.iter():
+            if el.tag not in ports:
+                continue
+            kind, params = ports[el.tag]
+            nouns = [el.attrib.pop(p) for p in params]
+            name = f"{el.tag}({', '.join(nouns)})"
+            node_id = "__".join([el.tag, *nouns])
+            groundings[node_id] = (kind, name)
+            el.tag = node_id
+    return ET.tostring(root, encoding="unicode"), groundings
+
+
 def main():
     xml_path, traces = sys.argv[1], sys.argv[2:]
     xml = open(xml_path).read()
@@ -49,13 +75,24 @@ def main():
         return tick
 
     import xml.etree.ElementTree as ET
+    xml, groundings = ground_ports(xml)
     model = ET.fromstring(xml).find("TreeNodesModel")
     for node in model:
         name = node.get("ID")
+        if node.find("input_port") is not None:
+            continue  # a parameterised node type: its groundings are registered below
         if node.tag == "Condition":
             factory.register_simple_condition(name, condition(name))
         else:
             factory.register_simple_stateful_action(name, action(name), action(name))
+    for node_id, (kind, name) in groundings.items():
+        if kind == "Condition":
+            factory.register_simple_condition(node_id, condition(name))
+        else:
+            factory.register_simple_stateful_action(node_id, action(name), action(name))
+    if groundings:
+        print(f"{xml_path}: {len(groundings)} groundings of parameterised nodes, each given a node "
+              "type of its own (behaviortreepy's nodes cannot declare the ports they are written with)")
 
     ticks = episodes = 0
     errors = []

@@ -49,6 +49,15 @@ for f in "$work"/random/*.bts; do
     "$btc" run "$f" --scenario 2 --config scripted --episodes 1 --btlog "${f%.bts}.btlog" --trace "$work/one.jsonl" >/dev/null 2>&1
     "$py" scripts/btlog_check.py "${f%.bts}.btlog" "$work/one.jsonl" "$x"
 done
+# A table with parameters (actions/minecraft-params.bts): its groundings exported with ports.
+printf 'world minecraft\nuse "%s/actions/minecraft-params.bts"\ngoal far_from(fire), safe_from_hostiles, not_hungry\n' "$PWD" >"$work/params.bts"
+"$btc" compile "$work/params.bts" --emit btcpp -o "$work/params.xml"
+grep -q '<chase x="cow"/>' "$work/params.xml"
+for n in 1 2; do
+    "$btc" run "$work/params.bts" --scenario "$n" --config scripted --episodes 100 --seed 1 \
+        --trace "$work/params-$n.jsonl" >/dev/null
+done
+"$py" scripts/btcpp_conformance.py "$work/params.xml" "$work/params-1.jsonl" "$work/params-2.jsonl"
 # A hand-written tree with chained parts (memory_sequence, retry, timeout, achieve, subtrees), traced
 # in the world: 100 episodes of each scenario, BT.CPP's nodes keeping their memory along each.
 "$btc" compile trees/patrol.bts --emit btcpp -o "$work/patrol.xml"

@@ -565,12 +565,12 @@ impl<'l> Grounder<'l, '_> {
                 match item {
                     Item::Goal(gs) if *id == loaded.root => {
                         for g in gs {
-                            self.ground_use(g, Place::Condition, true);
+                            self.ground_use(g, Place::Condition, Need::Achieved);
                         }
                     }
                     Item::Action(a) if a.params.is_empty() => {
                         for atom in a.pre.iter().chain(&a.post) {
-                            self.ground_use(atom, Place::Condition, false);
+                            self.ground_use(atom, Place::Condition, Need::Named);
                         }
                     }
                     Item::Tree(t) => {
@@ -578,16 +578,18 @@ impl<'l> Grounder<'l, '_> {
                         while let Some(n) = stack.pop() {
                             match n {
                                 TreeNode::Achieve { cond, .. } => {
-                                    self.ground_use(cond, Place::Condition, true)
+                                    self.ground_use(cond, Place::Condition, Need::Achieved)
                                 }
-                                TreeNode::Name(atom) => self.ground_use(atom, Place::Leaf, false),
+                                TreeNode::Name(atom) => {
+                                    self.ground_use(atom, Place::Leaf, Need::Named)
+                                }
                                 TreeNode::Inner { children, .. } => stack.extend(children),
                             }
                         }
                     }
                     Item::Learn(l) => {
                         for la in &l.actions {
-                            self.ground_use(&la.name, Place::Learned, false);
+                            self.ground_use(&la.name, Place::Learned, Need::Named);
                         }
                     }
                     _ => {}
@@ -598,7 +600,7 @@ impl<'l> Grounder<'l, '_> {
 
     /// A name used outside any parameterised item: its grounding made; `needed`, also queued for
     /// what achieves it.
-    fn ground_use(&mut self, atom: &Atom, place: Place, needed: bool) {
+    fn ground_use(&mut self, atom: &Atom, place: Place, need: Need) {
         match self.atom(atom, &[], place) {
             Some(Some((sort, args))) => {
                 let nouns: Nouns = args
@@ -618,7 +620,7 @@ impl<'l> Grounder<'l, '_> {
             Some(None) => {}
             None => return,
         }
-        if needed {
+        if need == Need::Achieved {
             self.need(atom.name.clone());
         }
     }
@@ -835,7 +837,11 @@ impl<'l> Grounder<'l, '_> {
                         continue;
                     }
                     conditions.push(Decl {
-                        decl: Cow::Owned(self.condition_at(t, &first_nouns(&t.kinds), true)),
+                        decl: Cow::Owned(self.condition_at(
+                            t,
+                            &first_nouns(&t.kinds),
+                            Naming::Head,
+                        )),
                         role: Role::Representative,
                     });
                     for nouns in self
@@ -845,7 +851,7 @@ impl<'l> Grounder<'l, '_> {
                         .flatten()
                     {
                         conditions.push(Decl {
-                            decl: Cow::Owned(self.condition_at(t, nouns, false)),
+                            decl: Cow::Owned(self.condition_at(t, nouns, Naming::Grounded)),
                             role: Role::Grounding(self.grounding(
                                 &c.name.name,
                                 &c.params,
@@ -870,7 +876,7 @@ impl<'l> Grounder<'l, '_> {
                         continue;
                     }
                     actions.push(Decl {
-                        decl: Cow::Owned(self.action_at(t, &first_nouns(&t.kinds), true)),
+                        decl: Cow::Owned(self.action_at(t, &first_nouns(&t.kinds), Naming::Head)),
                         role: Role::Representative,
                     });
                     for nouns in self
@@ -880,7 +886,7 @@ impl<'l> Grounder<'l, '_> {
                         .flatten()
                     {
                         actions.push(Decl {
-                            decl: Cow::Owned(self.action_at(t, nouns, false)),
+                            decl: Cow::Owned(self.action_at(t, nouns, Naming::Grounded)),
                             role: Role::Grounding(self.grounding(
                                 &a.name.name,
                                 &a.params,
@@ -941,7 +947,7 @@ impl<'l> Grounder<'l, '_> {
         &self,
         t: &Template<'l, ConditionDecl>,
         nouns: &[u16],
-        representative: bool,
+        naming: Naming,
     ) -> ConditionDecl {
         let d = t.decl;
         let map = self.binding(&d.params, &t.kinds, nouns);
@@ -949,7 +955,7 @@ impl<'l> Grounder<'l, '_> {
         substitute_expr(&mut expr, &map);
         ConditionDecl {
             name: Ident {
-                name: if representative {
+                name: if naming == Naming::Head {
                     d.name.name.clone()
                 } else {
                     self.name_of(&d.name.name, nouns, Sort::Condition)
@@ -962,12 +968,7 @@ impl<'l> Grounder<'l, '_> {
         }
     }
 
-    fn action_at(
-        &self,
-        t: &Template<'l, ActionDecl>,
-        nouns: &[u16],
-        representative: bool,
-    ) -> ActionDecl {
+    fn action_at(&self, t: &Template<'l, ActionDecl>, nouns: &[u16], naming: Naming) -> ActionDecl {
         let d = t.decl;
         let map = self.binding(&d.params, &t.kinds, nouns);
         let atoms = |list: &[Atom]| -> Vec<Atom> {
@@ -983,7 +984,7 @@ impl<'l> Grounder<'l, '_> {
         }
         ActionDecl {
             name: Ident {
-                name: if representative {
+                name: if naming == Naming::Head {
                     d.name.name.clone()
                 } else {
                     self.name_of(&d.name.name, nouns, Sort::Action)
@@ -1003,6 +1004,22 @@ impl<'l> Grounder<'l, '_> {
 enum Sort {
     Condition,
     Action,
+}
+
+/// Whether a name used outside the parameterised items is to be achieved (a goal, an
+/// `achieve`) or only named (a condition of a ground action, a leaf, a learned action).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Need {
+    Achieved,
+    Named,
+}
+
+/// What a parameterised item at some nouns is called: its representative by its head, a
+/// grounding by its grounded name.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Naming {
+    Head,
+    Grounded,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]

@@ -97,6 +97,19 @@ where
     W::Scenario: Sync,
 {
     let (p, bt) = (&c.program, &c.bt);
+    if let Some(g) = p
+        .conditions
+        .iter()
+        .map(|c| (&c.name, &c.grounding))
+        .chain(p.actions.iter().map(|a| (&a.name, &a.grounding)))
+        .find_map(|(name, g)| g.as_ref().map(|_| name))
+    {
+        // Its XML would carry ports (`<close_to x="cow"/>`), which the bundle's loader, on
+        // behaviortreepy's port-less nodes, cannot register.
+        return Err(format!(
+            "`{g}` is a grounding of a parameterised item, and bundles of trees with parameters are not built yet: their nodes' ports cannot be registered by `btc.deploy.load` (behaviortreepy's nodes declare none); export the tree with `btc compile --emit btcpp` for C++ nodes that declare them"
+        ));
+    }
     let config = match &o.configs {
         Configs::One(c) => c.as_str(),
         Configs::Scripted => "scripted",

@@ -362,3 +362,49 @@ fn a_learned_groundings_files_are_named_without_parentheses() {
         "chase_cow.standard"
     );
 }
+
+#[test]
+fn the_parameterised_table_runs_episode_for_episode_as_the_ground_one() {
+    let dir = std::env::temp_dir().join(format!("btc-params-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let goals = "safe_from_hostiles, not_hungry";
+    let root = std::env::current_dir().unwrap();
+    let write = |name: &str, table: &str, first: &str| {
+        let path = dir.join(name);
+        std::fs::write(
+            &path,
+            format!(
+                "world minecraft\nuse \"{}\"\ngoal {first}, {goals}\n",
+                root.join(table).display()
+            ),
+        )
+        .unwrap();
+        path.display().to_string()
+    };
+    let param = write(
+        "param.bts",
+        "actions/minecraft-params.bts",
+        "far_from(fire)",
+    );
+    let ground = write("ground.bts", "actions/minecraft.bts", "safe_from_fire");
+    let run = |file: &str| {
+        let (code, out, err) = crate::cli::btc(&[
+            "run",
+            file,
+            "--scenario",
+            "2",
+            "--config",
+            "scripted",
+            "--episodes",
+            "60",
+            "--seed",
+            "3",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        out
+    };
+    let out = run(&param);
+    assert!(out.contains("60 episodes"), "{out}");
+    assert_eq!(out, run(&ground));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
