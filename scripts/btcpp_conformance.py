@@ -21,30 +21,17 @@ STATUS = {"running": bt.NodeStatus.RUNNING, "success": bt.NodeStatus.SUCCESS,
           "failure": bt.NodeStatus.FAILURE}
 
 
-def ground_ports(xml):
-    """The XML with each leaf of a parameterised node type (one whose `<TreeNodesModel>` entry
-    declares input ports: `<close_to x="cow"/>`) turned into a node type of its own, and for each
-    such type its kind and the name btc gives the grounding (`close_to(cow)`): behaviortreepy
-    0.1.4 registers nodes without ports, and BT.CPP refuses a port a node does not declare."""
-    import xml.etree.ElementTree as ET
-    root = ET.fromstring(xml)
-    model = root.find("TreeNodesModel")
-    ports = {n.get("ID"): (n.tag, [p.get("name") for p in n.findall("input_port")])
-             for n in model if n.find("input_port") is not None}
-    if not ports:
-        return xml, {}
-    groundings = {}
-    for tree in root.findall("BehaviorTree"):
-        for el in tree.iter():
-            if el.tag not in ports:
-                continue
-            kind, params = ports[el.tag]
-            nouns = [el.attrib.pop(p) for p in params]
-            name = f"{el.tag}({', '.join(nouns)})"
-            node_id = "__".join([el.tag, *nouns])
-            groundings[node_id] = (kind, name)
-            el.tag = node_id
-    return ET.tostring(root, encoding="unicode"), groundings
+def node_types(xml):
+    """btc.btcpp's `node_types` (each grounding of a parameterised node a node type of its own),
+    read from the source tree: the package need not be built for this check."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "python/btc/btcpp.py"
+    spec = importlib.util.spec_from_file_location("btc_btcpp", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.node_types(xml)
 
 
 def main():
@@ -74,24 +61,15 @@ def main():
             return bt.NodeStatus.FAILURE
         return tick
 
-    import xml.etree.ElementTree as ET
-    xml, groundings = ground_ports(xml)
-    model = ET.fromstring(xml).find("TreeNodesModel")
-    for node in model:
-        name = node.get("ID")
-        if node.find("input_port") is not None:
-            continue  # a parameterised node type: its groundings are registered below
-        if node.tag == "Condition":
-            factory.register_simple_condition(name, condition(name))
-        else:
-            factory.register_simple_stateful_action(name, action(name), action(name))
-    for node_id, (kind, name) in groundings.items():
+    xml, types = node_types(xml)
+    for node_id, (kind, name) in types.items():
         if kind == "Condition":
             factory.register_simple_condition(node_id, condition(name))
         else:
             factory.register_simple_stateful_action(node_id, action(name), action(name))
+    groundings = sum(node_id != name for node_id, (_, name) in types.items())
     if groundings:
-        print(f"{xml_path}: {len(groundings)} groundings of parameterised nodes, each given a node "
+        print(f"{xml_path}: {groundings} groundings of parameterised nodes, each given a node "
               "type of its own (behaviortreepy's nodes cannot declare the ports they are written with)")
 
     ticks = episodes = 0

@@ -22,7 +22,9 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["BundleError", "Deployed", "Encoder", "evaluate", "check", "load", "controller_seed"]
+from .btcpp import BINDING_PORTS, node_types
+
+__all__ = ["BundleError", "Deployed", "Encoder", "evaluate", "check", "load", "controller_seed", "node_types"]
 
 _MASK = (1 << 64) - 1
 
@@ -290,20 +292,29 @@ def _check_lists(manifest: Mapping[str, Any], listed: Mapping[str, bytes]) -> No
     learned = {}
     known = {c["name"] for c in json.loads(listed[manifest["conditions"]].decode())["conditions"]}
     post = manifest["postconditions"]
-    for node in ET.fromstring(listed[xml].decode()).find("TreeNodesModel"):
+    text = listed[xml].decode()
+    _, types = node_types(text)
+    for kind, action in types.values():
+        if kind != "Action":
+            continue
+        if action not in post:
+            raise BundleError(f"{xml}: action `{action}` has no entry in the manifest's `postconditions`")
+        unknown = [c for c in post[action] if c not in known]
+        if unknown:
+            raise BundleError(f"manifest.json: the postconditions of `{action}` name conditions "
+                              f"{unknown} that conditions.json does not have")
+    for node in ET.fromstring(text).find("TreeNodesModel"):
         if node.tag != "Action":
             continue
-        if node.get("ID") not in post:
-            raise BundleError(f"{xml}: action `{node.get('ID')}` has no entry in the manifest's `postconditions`")
-        unknown = [c for c in post[node.get("ID")] if c not in known]
-        if unknown:
-            raise BundleError(f"manifest.json: the postconditions of `{node.get('ID')}` name conditions "
-                              f"{unknown} that conditions.json does not have")
         meta = {}
         for m in node.iter("Metadata"):
-            meta.update(m.attrib)
+            if "grounding" in m.attrib:
+                # A grounding of a parameterised action, bound on its node type's entry by name.
+                learned[m.get("grounding")] = {k: m.get(k) for k in BINDING_PORTS}
+            else:
+                meta.update(m.attrib)
         if meta.get("learned") == "true" and "model" in meta:
-            learned[node.get("ID")] = {k: meta.get(k) for k in ("model", "observation", "command")}
+            learned[node.get("ID")] = {k: meta.get(k) for k in BINDING_PORTS}
     entries = {e["action"]: e for e in manifest["learned"]}
     for action in sorted(set(learned) | set(entries)):
         if action not in entries:
@@ -430,19 +441,16 @@ class Deployed:
         self.ran = None
         self._bt = bt
         factory = bt.BehaviorTreeFactory()
-        import xml.etree.ElementTree as ET
-
-        xml = (root / self.manifest["xml"]["metadata"]).read_text()
-        for node in ET.fromstring(xml).find("TreeNodesModel"):
-            name = node.get("ID")
-            if node.tag == "Condition":
-                factory.register_simple_condition(name, self._condition(name))
+        xml, types = node_types((root / self.manifest["xml"]["metadata"]).read_text())
+        for node_id, (kind, name) in types.items():
+            if kind == "Condition":
+                factory.register_simple_condition(node_id, self._condition(name))
             elif name in self._learned:
-                factory.register_simple_stateful_action(name, self._learned_node(name), self._learned_node(name))
+                factory.register_simple_stateful_action(node_id, self._learned_node(name), self._learned_node(name))
             else:
                 if name not in skills:
                     raise ValueError(f"no skill given for action `{name}`")
-                factory.register_simple_stateful_action(name, self._skill_node(name), self._skill_node(name))
+                factory.register_simple_stateful_action(node_id, self._skill_node(name), self._skill_node(name))
         self.tree = factory.create_tree_from_text(xml)
         # BT.CPP's own publisher, so that a monitor sees the deployed tree as it sees `btc run
         # --groot2`; kept as long as the tree.
@@ -508,14 +516,16 @@ class Deployed:
 
 def load(bundle, sensors, skills, observe=None, state=None, pick="greedy", seed=0, groot2=None) -> Deployed:
     """The bundle's tree (`tree.xml`) in BehaviorTree.CPP, through behaviortreepy, loaded
-    unchanged. Every condition node evaluates its `conditions.json` expression over
+    unchanged (but for a tree with parameters, whose every grounding becomes a node type of its
+    own: `node_types`). Every condition node evaluates its `conditions.json` expression over
     `sensors()` (a mapping keyed `dist(fire)`, `attacked`, ..., read once per tick); every action
     node whose manifest `postconditions` all hold returns SUCCESS and does nothing, as in btc's
     tick (a tree written by hand may place an action without the fallback that asks); otherwise every learned
     node runs its ONNX model in onnxruntime on `observe(action)` (the observation vector), or on
     the bundle's encoder of `state(action)` (what the world's observation_state holds), picks
     the most probable action (`pick="greedy"`) or samples it (`"sample"`, from `seed`), and returns
-    RUNNING; every other action calls `skills[action]()`, which returns whether it acts (RUNNING)
+    RUNNING; every other action calls `skills[action]()` (a grounding by btc's name for it,
+    `skills["chase(zombie)"]`), which returns whether it acts (RUNNING)
     or cannot (FAILURE). One `tick()` per control step. The bundle is checked first, as `check`
     checks it (its files, models and test vectors), and refused with `BundleError` where that
     fails: a swapped or edited model never ticks. With `groot2=PORT`, BT.CPP's own

@@ -162,6 +162,54 @@ def test_a_tree_written_by_hand_deploys_and_its_bare_actions_succeed_as_btc_s_do
     deploy.parity(tree, learned, 2, 30, 3, lines)
 
 
+def test_a_tree_with_parameters_deploys_each_grounding_as_a_node_type_of_its_own(repo, cli, tmp_path):
+    """Its XML writes groundings as ports (`<chase x="cow"/>`), which behaviortreepy's nodes
+    cannot declare: `load` gives each grounding a node type of its own, and the deployed tree
+    (its learned grounding in onnxruntime) decides what btc's does on every tick."""
+    import xml.etree.ElementTree as ET
+
+    tree = repo / "tests/data/deploy/parameters.bts"
+    policies = tmp_path / "policies"
+    cli("train", tree, "--action", "chase(cow)", "--config", "nr_ee", "--out", policies, "--seed", 1)
+    assert (policies / "chase-cow.nr_ee.btp").is_file()
+    b = tmp_path / "bundle"
+    cli("export", tree, "--bundle", b, "--config", "nr_ee", "--policies", policies, "--vectors", 64)
+    assert deploy.check(b) == {"files": 9, "models": 1, "vectors": 64, "condition_vectors": 64}
+    manifest = json.loads((b / "manifest.json").read_text())
+    [entry] = manifest["learned"]
+    assert (entry["action"], entry["model"], entry["observation"]) == (
+        "chase(cow)", "models/chase-cow.nr_ee.onnx", "chase-cow_observation")
+    plain = (b / "tree.xml").read_text()
+    assert '<chase x="cow"/>' in plain and '<close_to x="cow"/>' in plain
+    assert '<Metadata grounding="chase(cow)" model="models/chase-cow.nr_ee.onnx"' in plain
+    ported = (b / "tree.ports.xml").read_text()
+    assert '<chase x="cow" model="models/chase-cow.nr_ee.onnx" observation="{chase-cow_observation}"' in ported
+    model = {n.get("ID"): [p.get("name") for p in n] for n in ET.fromstring(ported).find("TreeNodesModel")
+             if n.find("input_port") is not None}
+    assert model["chase"] == ["x", "model", "observation", "command"] and model["close_to"] == ["x"]
+    xml, types = deploy.node_types(plain)
+    assert types["chase__cow"] == ("Action", "chase(cow)") and "chase" not in types
+    assert "<chase " not in xml
+    for scenario in (1, 2):
+        trace = tmp_path / f"{scenario}.jsonl"
+        out = cli("run", tree, "--scenario", scenario, "--config", "nr_ee", "--policies", policies,
+                  "--episodes", 30, "--seed", 3, "--greedy", "--trace", trace, "--format", "json")
+        lines = [json.loads(l) for l in trace.read_text().splitlines()]
+        got = deploy.parity(tree, b, scenario, 30, 3, lines)
+        assert got["success_pct"] == pytest.approx(json.loads(out)["rows"][0]["success_pct"], abs=1e-9)
+    # A binding edited in the XML's metadata is refused, as a ground action's is.
+    edited = tmp_path / "edited"
+    import shutil
+
+    shutil.copytree(b, edited)
+    text = (edited / "tree.xml").read_text().replace('grounding="chase(cow)" model="models/chase-cow',
+                                                     'grounding="chase(cow)" model="models/other')
+    (edited / "tree.xml").write_text(text)
+    _rehashed(edited)
+    with pytest.raises(deploy.BundleError, match=re.escape("`chase(cow)`'s model is 'models/other")):
+        deploy.check(edited)
+
+
 def test_a_bundle_records_greedy_and_sampled_evaluations(bundles):
     """The manifest holds both evaluations of the bundle's configuration; scripted bundles one."""
     for (world, config), d in bundles.items():

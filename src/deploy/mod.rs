@@ -44,9 +44,11 @@ pub struct Bundle {
     pub warnings: Vec<String>,
 }
 
-/// What the learned nodes read and write on the blackboard.
+/// What the learned nodes read and write on the blackboard: keyed by the action's file stem, so
+/// that a grounding's (`chase(cow)`: `chase-cow_observation`) is a plain key too.
 fn entries(action: &str) -> (String, String) {
-    (format!("{action}_observation"), format!("{action}_command"))
+    let stem = crate::names::file_stem(action);
+    (format!("{stem}_observation"), format!("{stem}_command"))
 }
 
 /// The observation layout's id, in the models' metadata and the manifest: the world's
@@ -97,19 +99,6 @@ where
     W::Scenario: Sync,
 {
     let (p, bt) = (&c.program, &c.bt);
-    if let Some(g) = p
-        .conditions
-        .iter()
-        .map(|c| (&c.name, &c.grounding))
-        .chain(p.actions.iter().map(|a| (&a.name, &a.grounding)))
-        .find_map(|(name, g)| g.as_ref().map(|_| name))
-    {
-        // Its XML would carry ports (`<close_to x="cow"/>`), which the bundle's loader, on
-        // behaviortreepy's port-less nodes, cannot register.
-        return Err(format!(
-            "`{g}` is a grounding of a parameterised item, and bundles of trees with parameters are not built yet: their nodes' ports cannot be registered by `btc.deploy.load` (behaviortreepy's nodes declare none); export the tree with `btc compile --emit btcpp` for C++ nodes that declare them"
-        ));
-    }
     let config = match &o.configs {
         Configs::One(c) => c.as_str(),
         Configs::Scripted => "scripted",

@@ -372,13 +372,35 @@ fn write_model(s: &mut String, bt: &Bt, p: &Program, bindings: &[Binding], ports
                 })
                 .map(|&k| format!("{}: {}", p.action(k).name, action_description(p, k)))
                 .collect();
-            let _ = writeln!(
+            // Each bound grounding's binding, named by the grounding: one node type serves them all.
+            let bound: Vec<&Binding> = bindings
+                .iter()
+                .filter(|b| {
+                    (p.action(b.action).grounding.as_ref()).is_some_and(|h| h.head == g.head)
+                })
+                .collect();
+            let _ = write!(
                 s,
-                "    <Action ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n      </MetadataFields>\n{}    </Action>",
+                "    <Action ID=\"{}\">\n      <MetadataFields>\n        <Metadata description=\"{}\"/>\n",
                 g.head,
                 xml_escape(&groundings.join("; ")),
-                input_ports(g)
             );
+            for b in &bound {
+                let _ = writeln!(
+                    s,
+                    "        <Metadata grounding=\"{}\" model=\"{}\" observation=\"{}\" command=\"{}\"/>",
+                    xml_escape(&p.action(b.action).name),
+                    xml_escape(&b.model),
+                    b.observation,
+                    b.command
+                );
+            }
+            s.push_str("      </MetadataFields>\n");
+            s.push_str(&input_ports(g));
+            if !bound.is_empty() && ports == Ports::OnNodes {
+                s.push_str(BINDING_PORTS);
+            }
+            s.push_str("    </Action>\n");
             continue;
         }
         let learned = p.learned(a).is_some();
@@ -401,12 +423,15 @@ fn write_model(s: &mut String, bt: &Bt, p: &Program, bindings: &[Binding], ports
         }
         s.push_str("      </MetadataFields>\n");
         if bound.is_some() && ports == Ports::OnNodes {
-            s.push_str("      <input_port name=\"model\">the ONNX actor, relative to this file</input_port>\n      <input_port name=\"observation\">the observation vector (float32)</input_port>\n      <output_port name=\"command\">the primitive action chosen (an index into the manifest's action names)</output_port>\n");
+            s.push_str(BINDING_PORTS);
         }
         s.push_str("    </Action>\n");
     }
     s.push_str("  </TreeNodesModel>\n");
 }
+
+/// The ports of a learned node bound to its model, as its `TreeNodesModel` entry declares them.
+const BINDING_PORTS: &str = "      <input_port name=\"model\">the ONNX actor, relative to this file</input_port>\n      <input_port name=\"observation\">the observation vector (float32)</input_port>\n      <output_port name=\"command\">the primitive action chosen (an index into the manifest's action names)</output_port>\n";
 
 /// What the model says of an action: its conditions, skill and whether it learns.
 fn action_description(p: &Program, a: ActionId) -> String {

@@ -45,17 +45,23 @@ impl Mlp {
 /// sum would have to be added in order).
 fn dot(a: &[f32], b: &[f32]) -> f32 {
     let mut lanes = [0.0f32; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f32 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for i in 0..8 {
-            lanes[i] += x[i] * y[i];
-        }
+    let ((ca, ra), (cb, rb)) = (a.as_chunks::<8>(), b.as_chunks::<8>());
+    let tail: f32 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    // The eight lanes written out on arrays, the same sums in the same order as a loop over them:
+    // at the tests' opt-level 1 a loop (or an iterator's `next`) stays a call, checked at every
+    // index, and was most of a debug `btc export --bundle`'s time (85% in `forward`).
+    let mut k = 0;
+    while k < ca.len().min(cb.len()) {
+        let (x, y) = (&ca[k], &cb[k]);
+        lanes[0] += x[0] * y[0];
+        lanes[1] += x[1] * y[1];
+        lanes[2] += x[2] * y[2];
+        lanes[3] += x[3] * y[3];
+        lanes[4] += x[4] * y[4];
+        lanes[5] += x[5] * y[5];
+        lanes[6] += x[6] * y[6];
+        lanes[7] += x[7] * y[7];
+        k += 1;
     }
     lanes.iter().sum::<f32>() + tail
 }

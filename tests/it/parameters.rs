@@ -408,3 +408,34 @@ fn the_parameterised_table_runs_episode_for_episode_as_the_ground_one() {
     assert_eq!(out, run(&ground));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_tree_with_parameters_bundles_its_groundings_under_their_names() {
+    let dir = std::env::temp_dir().join(format!("btc-params-bundle-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (code, _, err) = crate::cli::btc(&[
+        "export",
+        "tests/data/deploy/parameters.bts",
+        "--bundle",
+        dir.to_str().unwrap(),
+        "--config",
+        "scripted",
+        "--vectors",
+        "16",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(
+        manifest["postconditions"]["chase(cow)"],
+        serde_json::json!(["close_to(cow)"])
+    );
+    let xml = std::fs::read_to_string(dir.join("tree.xml")).unwrap();
+    assert!(xml.contains("<chase x=\"cow\"/>"), "{xml}");
+    assert!(xml.contains("<Action ID=\"chase\">"), "{xml}");
+    // Scripted: nothing is bound, so neither file binds a grounding.
+    assert!(!xml.contains("grounding="), "{xml}");
+    let conditions = std::fs::read_to_string(dir.join("conditions.json")).unwrap();
+    assert!(conditions.contains("\"close_to(cow)\""), "{conditions}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

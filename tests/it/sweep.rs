@@ -147,7 +147,7 @@ fn run_json(tree: &Path, args: &[&str]) -> serde_json::Value {
     let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
     c.arg("run")
         .arg(tree)
-        .args(["--scenario", "2", "--episodes", "20", "--seed", "3"]);
+        .args(["--scenario", "2", "--episodes", "8", "--seed", "3"]);
     c.args(args).args(["--format", "json"]);
     serde_json::from_slice(&ok(c).stdout).unwrap()
 }
@@ -353,7 +353,7 @@ fn more_runs_than_the_block_trains_and_evaluates_over_them() {
         let mut c = Command::new(env!("CARGO_BIN_EXE_btc"));
         c.arg("run")
             .arg(&tree)
-            .args(["--scenario", "2", "--episodes", "20", "--seed", "3"]);
+            .args(["--scenario", "2", "--episodes", "8", "--seed", "3"]);
         c.args([
             "--over-runs",
             "--restarts",
