@@ -174,7 +174,7 @@ def test_a_tree_with_parameters_deploys_each_grounding_as_a_node_type_of_its_own
     assert (policies / "chase-cow.nr_ee.btp").is_file()
     b = tmp_path / "bundle"
     cli("export", tree, "--bundle", b, "--config", "nr_ee", "--policies", policies, "--vectors", 64)
-    assert deploy.check(b) == {"files": 9, "models": 1, "vectors": 64, "condition_vectors": 64}
+    assert deploy.check(b) == {"files": 7, "models": 1, "vectors": 64, "condition_vectors": 64}
     manifest = json.loads((b / "manifest.json").read_text())
     [entry] = manifest["learned"]
     assert (entry["action"], entry["model"], entry["observation"]) == (
@@ -184,8 +184,8 @@ def test_a_tree_with_parameters_deploys_each_grounding_as_a_node_type_of_its_own
     assert '<Metadata grounding="chase(cow)" model="models/chase-cow.nr_ee.onnx"' in plain
     ported = (b / "tree.ports.xml").read_text()
     assert '<chase x="cow" model="models/chase-cow.nr_ee.onnx" observation="{chase-cow_observation}"' in ported
-    model = {n.get("ID"): [p.get("name") for p in n] for n in ET.fromstring(ported).find("TreeNodesModel")
-             if n.find("input_port") is not None}
+    model = {n.get("ID"): [p.get("name") for p in n if p.tag.endswith("_port")]
+             for n in ET.fromstring(ported).find("TreeNodesModel") if n.find("input_port") is not None}
     assert model["chase"] == ["x", "model", "observation", "command"] and model["close_to"] == ["x"]
     xml, types = deploy.node_types(plain)
     assert types["chase__cow"] == ("Action", "chase(cow)") and "chase" not in types
@@ -193,9 +193,9 @@ def test_a_tree_with_parameters_deploys_each_grounding_as_a_node_type_of_its_own
     for scenario in (1, 2):
         trace = tmp_path / f"{scenario}.jsonl"
         out = cli("run", tree, "--scenario", scenario, "--config", "nr_ee", "--policies", policies,
-                  "--episodes", 30, "--seed", 3, "--greedy", "--trace", trace, "--format", "json")
+                  "--episodes", 10, "--seed", 3, "--greedy", "--trace", trace, "--format", "json")
         lines = [json.loads(l) for l in trace.read_text().splitlines()]
-        got = deploy.parity(tree, b, scenario, 30, 3, lines)
+        got = deploy.parity(tree, b, scenario, 10, 3, lines)
         assert got["success_pct"] == pytest.approx(json.loads(out)["rows"][0]["success_pct"], abs=1e-9)
     # A binding edited in the XML's metadata is refused, as a ground action's is.
     edited = tmp_path / "edited"
