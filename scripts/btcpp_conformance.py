@@ -22,13 +22,14 @@ STATUS = {"running": bt.NodeStatus.RUNNING, "success": bt.NodeStatus.SUCCESS,
 
 
 def node_types(xml):
-    """btc.btcpp's `node_types` (each grounding of a parameterised node a node type of its own),
-    read from the source tree: the package need not be built for this check."""
+    """btc.deploy's `node_types` (each grounding of a parameterised node a node type of its own),
+    read from the source tree (deploy.py stands alone): the package need not be built for this
+    check."""
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parent.parent / "python/btc/btcpp.py"
-    spec = importlib.util.spec_from_file_location("btc_btcpp", path)
+    path = Path(__file__).resolve().parent.parent / "python/btc/deploy.py"
+    spec = importlib.util.spec_from_file_location("btc_deploy", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module.node_types(xml)

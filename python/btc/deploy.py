@@ -22,8 +22,6 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from .btcpp import BINDING_PORTS, node_types
-
 __all__ = ["BundleError", "Deployed", "Encoder", "evaluate", "check", "load", "controller_seed", "node_types"]
 
 _MASK = (1 << 64) - 1
@@ -201,6 +199,42 @@ class Encoder:
         return out
 
 
+# The ports a learned node bound to its model carries besides its parameters (tree.ports.xml).
+_BINDING_PORTS = ("model", "observation", "command")
+
+
+def node_types(xml: str):
+    """The XML as behaviortreepy can load it, and the node types to register there: a map from
+    each node ID to its kind (`Condition` or `Action`) and the name btc gives it. A node type whose
+    `TreeNodesModel` entry declares parameters as input ports (`<close_to x="cow"/>`, one type for
+    every grounding of a parameterised item) gives each of its groundings a node type of its own
+    (`close_to__cow`, btc's `close_to(cow)`), the parameters' attributes taken off: behaviortreepy
+    0.1.4 registers nodes without ports, and BT.CPP refuses a port its node type does not declare.
+    A tree without parameters comes back unchanged."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(xml)
+    params, types = {}, {}
+    for node in root.find("TreeNodesModel"):
+        names = [p.get("name") for p in node.findall("input_port") if p.get("name") not in _BINDING_PORTS]
+        if names:
+            params[node.get("ID")] = (node.tag, names)
+        else:
+            types[node.get("ID")] = (node.tag, node.get("ID"))
+    if not params:
+        return xml, types
+    for tree in root.findall("BehaviorTree"):
+        for el in tree.iter():
+            if el.tag not in params:
+                continue
+            kind, names = params[el.tag]
+            nouns = [el.attrib.pop(p) for p in names]
+            node_id = "__".join([el.tag, *nouns])
+            types[node_id] = (kind, f"{el.tag}({', '.join(nouns)})")
+            el.tag = node_id
+    return ET.tostring(root, encoding="unicode"), types
+
+
 def evaluate(expr: Mapping[str, Any], sensors: Mapping[str, float]) -> float:
     """A condition's AST (conditions.json) over sensor values keyed `dist(fire)`, `attacked`, ...;
     truth values are 1.0 and 0.0."""
@@ -310,11 +344,11 @@ def _check_lists(manifest: Mapping[str, Any], listed: Mapping[str, bytes]) -> No
         for m in node.iter("Metadata"):
             if "grounding" in m.attrib:
                 # A grounding of a parameterised action, bound on its node type's entry by name.
-                learned[m.get("grounding")] = {k: m.get(k) for k in BINDING_PORTS}
+                learned[m.get("grounding")] = {k: m.get(k) for k in _BINDING_PORTS}
             else:
                 meta.update(m.attrib)
         if meta.get("learned") == "true" and "model" in meta:
-            learned[node.get("ID")] = {k: meta.get(k) for k in BINDING_PORTS}
+            learned[node.get("ID")] = {k: meta.get(k) for k in _BINDING_PORTS}
     entries = {e["action"]: e for e in manifest["learned"]}
     for action in sorted(set(learned) | set(entries)):
         if action not in entries:
