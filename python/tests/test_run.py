@@ -102,13 +102,20 @@ def test_ctrl_c_ends_a_run_promptly(repo, corridor, threads):
         tree, scenario = repo / "trees/minecraft.bts", 2
     else:
         tree, scenario = repo / "python/examples/corridor.bts", 1
+    # Python leaves SIGINT ignored when it starts with it ignored (a job started in the background
+    # by a shell without job control, as `nohup CMD &` is): the signal would never arrive and the run
+    # would go on for its ten million episodes. A user's Ctrl-C reaches Python's own handler.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     start = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        btc.run(tree, scenario, episodes=10_000_000, config="scripted")
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            btc.run(tree, scenario, episodes=10_000_000, config="scripted")
+    finally:
+        timer.join()
+        signal.signal(signal.SIGINT, previous)
     took = time.monotonic() - start
-    timer.join()
     assert took < 6.0, f"{took:.1f} s"
     # The request is forgotten: the next run gives its result.
     assert btc.run(repo / "trees/minecraft.bts", 1, episodes=3, config="scripted")
