@@ -40,11 +40,13 @@ for b in "${blocks[@]}"; do
     n=$((n + 1))
     echo "README block $n:"
     sed 's/^/    /' "$b"
+    t=$SECONDS
     if ! bash -euo pipefail -x "$b" >"$out/$n.out" 2>"$out/$n.err"; then
         echo "FAIL: README block $n" >&2
         tail -20 "$out/$n.err" >&2
         exit 1
     fi
+    echo "README block $n took $((SECONDS - t)) s"
 done
 for f in tour.svg tree.svg tree.xml tour.html tour-bundle/manifest.json policies/tour/chase_cow.nr_ee.btp; do
     [ -s "$f" ] || { echo "FAIL: the README's commands made no $f" >&2; exit 1; }

@@ -1,5 +1,6 @@
 //! Generated action tables, for benchmarks, scale tests and conformance tests.
 
+use crate::kinds::{Arity, Kind, KINDS};
 use std::fmt::Write;
 
 /// A `.bts` table of `actions` actions in layers of about √actions. Each action achieves its own
@@ -180,34 +181,22 @@ fn mixed_node(
         };
         return;
     }
-    const KINDS: [&str; 11] = [
-        "sequence",
-        "fallback",
-        "memory_sequence",
-        "memory_fallback",
-        "parallel",
-        "retry",
-        "repeat",
-        "timeout",
-        "inverter",
-        "force_success",
-        "force_failure",
-    ];
     let kind = KINDS[pick(KINDS.len() as u32) as usize];
-    let children = match kind {
-        "sequence" | "fallback" | "memory_sequence" | "memory_fallback" => 1 + pick(3),
-        "parallel" => 2 + pick(2),
-        _ => 1,
+    let children = match (kind.kind, kind.arity) {
+        (Kind::Parallel, _) => 2 + pick(2),
+        (_, Arity::Some) => 1 + pick(3),
+        (_, Arity::One) => 1,
     };
-    let _ = match kind {
-        "parallel" => write!(out, "parallel(success = {}) {{ ", 1 + pick(children)),
-        "retry" | "repeat" => write!(out, "{kind}({}) {{ ", 1 + pick(3)),
-        "timeout" => write!(out, "timeout({}) {{ ", 1 + pick(4)),
-        _ => write!(out, "{kind} {{ "),
+    let keyword = kind.keyword;
+    let _ = match kind.kind {
+        Kind::Parallel => write!(out, "parallel(success = {}) {{ ", 1 + pick(children)),
+        Kind::Timeout => write!(out, "timeout({}) {{ ", 1 + pick(4)),
+        _ if kind.number.is_some() => write!(out, "{keyword}({}) {{ ", 1 + pick(3)),
+        _ => write!(out, "{keyword} {{ "),
     };
     let acting = pick(children);
     for k in 0..children {
-        let below = if kind == "parallel" && k != acting {
+        let below = if kind.kind == Kind::Parallel && k != acting {
             Leaves::Conditions
         } else {
             leaves

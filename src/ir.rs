@@ -1,6 +1,7 @@
 //! The checked program: names resolved to ids, expressions typed and compiled to sensor slots.
 //! Everything after the checker (chaining, ACCs, specs, ticking) works on this, never on the AST.
 
+use crate::kinds::{Kind, Memory};
 use crate::source::Span;
 pub use crate::world::TrainingScenario;
 use crate::world::{SkillRef, Slot, Vocabulary};
@@ -51,21 +52,50 @@ impl Node {
     /// Whether the node keeps something from one tick to the next (which child was running, how
     /// many attempts or ticks have passed): a tree without such nodes ticks every tick afresh.
     pub fn remembers(self) -> bool {
-        matches!(
-            self,
-            Node::MemorySequence
-                | Node::MemoryFallback
-                | Node::Parallel { .. }
-                | Node::Decorator(
-                    Decorator::Retry(_) | Decorator::Repeat(_) | Decorator::Timeout(_)
-                )
-        )
+        self.kind()
+            .is_some_and(|(k, _)| k.info().memory == Memory::Remembers)
+    }
+
+    /// An inner node's kind and its number (0 for a kind without one); `None` for a leaf.
+    pub fn kind(self) -> Option<(Kind, u32)> {
+        Some(match self {
+            Node::Sequence => (Kind::Sequence, 0),
+            Node::Fallback => (Kind::Fallback, 0),
+            Node::MemorySequence => (Kind::MemorySequence, 0),
+            Node::MemoryFallback => (Kind::MemoryFallback, 0),
+            Node::Parallel { success } => (Kind::Parallel, success),
+            Node::Decorator(d) => match d {
+                Decorator::Retry(n) => (Kind::Retry, n),
+                Decorator::Repeat(n) => (Kind::Repeat, n),
+                Decorator::Timeout(n) => (Kind::Timeout, n),
+                Decorator::Inverter => (Kind::Inverter, 0),
+                Decorator::ForceSuccess => (Kind::ForceSuccess, 0),
+                Decorator::ForceFailure => (Kind::ForceFailure, 0),
+            },
+            Node::Condition(_) | Node::Action(_) => return None,
+        })
+    }
+
+    /// The inner node of this kind and number (ignored by a kind without one).
+    pub fn inner(kind: Kind, number: u32) -> Node {
+        match kind {
+            Kind::Sequence => Node::Sequence,
+            Kind::Fallback => Node::Fallback,
+            Kind::MemorySequence => Node::MemorySequence,
+            Kind::MemoryFallback => Node::MemoryFallback,
+            Kind::Parallel => Node::Parallel { success: number },
+            Kind::Retry => Node::Decorator(Decorator::Retry(number)),
+            Kind::Repeat => Node::Decorator(Decorator::Repeat(number)),
+            Kind::Timeout => Node::Decorator(Decorator::Timeout(number)),
+            Kind::Inverter => Node::Decorator(Decorator::Inverter),
+            Kind::ForceSuccess => Node::Decorator(Decorator::ForceSuccess),
+            Kind::ForceFailure => Node::Decorator(Decorator::ForceFailure),
+        }
     }
 }
 
-/// How a node kind is written in each of btc's formats: the language's keyword and the
-/// tree JSON's `kind` (the same, but for leaves), BehaviorTree.CPP's tag, DOT's and the text tree's
-/// labels, and its one number, if any, with that number's name (a port in BT.CPP).
+/// How a node kind is written in each of btc's formats ([`crate::kinds::KINDS`]' row), and its one
+/// number, if any, with that number's name (a port in BT.CPP).
 pub struct Spelling {
     pub keyword: &'static str,
     pub btcpp: &'static str,
@@ -80,75 +110,15 @@ impl Node {
     /// The spelling of an inner node (`None` for conditions and actions, which are written by
     /// their names).
     pub fn spelling(self) -> Option<Spelling> {
-        let s = |keyword, btcpp, dot, text, number| {
-            Some(Spelling {
-                keyword,
-                btcpp,
-                dot,
-                text,
-                number,
-            })
-        };
-        match self {
-            Node::Sequence => s("sequence", "ReactiveSequence", "->", "-> Sequence", None),
-            Node::Fallback => s("fallback", "ReactiveFallback", "?", "?  Fallback", None),
-            Node::MemorySequence => s(
-                "memory_sequence",
-                "Sequence",
-                "->*",
-                "->* MemorySequence",
-                None,
-            ),
-            Node::MemoryFallback => s(
-                "memory_fallback",
-                "Fallback",
-                "?*",
-                "?* MemoryFallback",
-                None,
-            ),
-            Node::Parallel { success } => s(
-                "parallel",
-                "Parallel",
-                "=>",
-                "=> Parallel",
-                Some(("success", success)),
-            ),
-            Node::Decorator(d) => match d {
-                Decorator::Retry(n) => s(
-                    "retry",
-                    "RetryUntilSuccessful",
-                    "retry",
-                    "Retry",
-                    Some(("attempts", n)),
-                ),
-                Decorator::Repeat(n) => {
-                    s("repeat", "Repeat", "repeat", "Repeat", Some(("cycles", n)))
-                }
-                Decorator::Timeout(n) => s(
-                    "timeout",
-                    "Timeout",
-                    "timeout",
-                    "Timeout",
-                    Some(("ticks", n)),
-                ),
-                Decorator::Inverter => s("inverter", "Inverter", "!", "Inverter", None),
-                Decorator::ForceSuccess => s(
-                    "force_success",
-                    "ForceSuccess",
-                    "force success",
-                    "ForceSuccess",
-                    None,
-                ),
-                Decorator::ForceFailure => s(
-                    "force_failure",
-                    "ForceFailure",
-                    "force failure",
-                    "ForceFailure",
-                    None,
-                ),
-            },
-            Node::Condition(_) | Node::Action(_) => None,
-        }
+        let (kind, number) = self.kind()?;
+        let k = kind.info();
+        Some(Spelling {
+            keyword: k.keyword,
+            btcpp: k.btcpp,
+            dot: k.dot,
+            text: k.text,
+            number: k.number.map(|n| (n.name, number)),
+        })
     }
 }
 

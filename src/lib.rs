@@ -21,6 +21,7 @@ pub mod files;
 pub mod gen;
 pub mod interrupt;
 pub mod ir;
+pub mod kinds;
 pub mod load;
 pub mod monitor;
 pub mod names;

@@ -4,7 +4,8 @@
 
 use super::{duplicate, items, Cx, Defined};
 use crate::diag::{did_you_mean, Diag};
-use crate::ir::{self, Decorator, Node, Written};
+use crate::ir::{self, Node, Written};
+use crate::kinds::{self, Arity, Kind};
 use crate::source::Span;
 use crate::syntax::ast::{self, Item, NodeArg, TreeNode};
 use std::collections::HashMap;
@@ -15,24 +16,9 @@ use crate::names::MAIN_TREE;
 /// reads them as `int`, and a Timeout's milliseconds must fit too.
 pub const MAX_NODE_NUMBER: u32 = 1_000_000;
 
-/// The node kinds by keyword; each one's number, if any, is filled in by [`Cx::node_kind`].
-const KINDS: &[(&str, Node)] = &[
-    ("sequence", Node::Sequence),
-    ("fallback", Node::Fallback),
-    ("memory_sequence", Node::MemorySequence),
-    ("memory_fallback", Node::MemoryFallback),
-    ("parallel", Node::Parallel { success: 0 }),
-    ("retry", Node::Decorator(Decorator::Retry(0))),
-    ("repeat", Node::Decorator(Decorator::Repeat(0))),
-    ("timeout", Node::Decorator(Decorator::Timeout(0))),
-    ("inverter", Node::Decorator(Decorator::Inverter)),
-    ("force_success", Node::Decorator(Decorator::ForceSuccess)),
-    ("force_failure", Node::Decorator(Decorator::ForceFailure)),
-];
-
 /// The keywords of the node kinds, for the language reference and hints.
 pub fn node_keywords() -> impl Iterator<Item = &'static str> {
-    KINDS.iter().map(|(k, _)| *k)
+    kinds::keywords()
 }
 
 impl<'a> Cx<'a> {
@@ -182,15 +168,14 @@ impl<'a> Cx<'a> {
             .chain(self.actions.keys())
             .chain(trees.keys())
             .copied();
-        d = if let Some(k) = KINDS.iter().find(|(k, _)| *k == n) {
-            let args = match k.1.spelling().and_then(|s| s.number) {
-                Some(("success", _)) => "(success = K)",
-                Some(_) => "(N)",
-                None => "",
+        d = if let Some(k) = Kind::by_keyword(n) {
+            let args = match k.info().number {
+                Some(num) if num.named => format!("({} = K)", num.name),
+                Some(_) => "(N)".to_string(),
+                None => String::new(),
             };
             d.hint(format!(
-                "`{}` is a node kind: give it its children, `{}{args} {{ … }}`",
-                k.0, k.0
+                "`{n}` is a node kind: give it its children, `{n}{args} {{ … }}`"
             ))
         } else if let Some(m) = did_you_mean(n, names) {
             d.hint(format!("did you mean `{m}`?"))
@@ -209,7 +194,7 @@ impl<'a> Cx<'a> {
         children: usize,
         trees: &HashMap<&str, usize>,
     ) -> Option<Node> {
-        let Some(&(_, node)) = KINDS.iter().find(|(k, _)| *k == kind.name) else {
+        let Some(node_kind) = Kind::by_keyword(&kind.name) else {
             let n = kind.name.as_str();
             let mut d = Diag::error("E0091", kind.span, format!("unknown node kind `{n}`"))
                 .label("not a composite or a decorator");
@@ -228,7 +213,8 @@ impl<'a> Cx<'a> {
             self.diags.push(d);
             return None;
         };
-        let decorator = matches!(node, Node::Decorator(_));
+        let info = node_kind.info();
+        let decorator = info.arity == Arity::One;
         let count_ok = if decorator {
             children == 1
         } else {
@@ -258,7 +244,6 @@ impl<'a> Cx<'a> {
             );
             return None;
         }
-        let want = node.spelling().and_then(|s| s.number).map(|(k, _)| k);
         let args = args.unwrap_or(&[]);
         let bad = |cx: &mut Cx, at: Span, label: String, hint: String| {
             cx.diags.push(
@@ -268,14 +253,7 @@ impl<'a> Cx<'a> {
             );
             None
         };
-        let usage = match node {
-            Node::Parallel { .. } => "`parallel(success = K) { … }`, K of its children to succeed",
-            Node::Decorator(Decorator::Retry(_)) => "`retry(N) { … }`, N attempts",
-            Node::Decorator(Decorator::Repeat(_)) => "`repeat(N) { … }`, N successes",
-            Node::Decorator(Decorator::Timeout(_)) => "`timeout(T) { … }`, T ticks",
-            _ => "",
-        };
-        let Some(number_name) = want else {
+        let Some(number) = info.number else {
             return match args.first() {
                 Some(a) => bad(
                     self,
@@ -283,9 +261,10 @@ impl<'a> Cx<'a> {
                     format!("`{}` takes no arguments", kind.name),
                     format!("write `{} {{ … }}`", kind.name),
                 ),
-                None => Some(node),
+                None => Some(Node::inner(node_kind, 0)),
             };
         };
+        let usage = number.usage;
         let [arg] = args else {
             let at = args.get(1).map_or(kind.span, |a| a.span);
             return bad(
@@ -296,9 +275,9 @@ impl<'a> Cx<'a> {
             );
         };
         // A Parallel's number is named, the decorators' is not: `parallel(2)` reads as "two at once".
-        let named = matches!(node, Node::Parallel { .. });
+        let named = number.named;
         match (&arg.key, named) {
-            (Some(k), true) if k.name != number_name => {
+            (Some(k), true) if k.name != number.name => {
                 return bad(
                     self,
                     k.span,
@@ -343,14 +322,7 @@ impl<'a> Cx<'a> {
                 format!("write {usage}"),
             );
         }
-        let v = v as u32;
-        Some(match node {
-            Node::Parallel { .. } => Node::Parallel { success: v },
-            Node::Decorator(Decorator::Retry(_)) => Node::Decorator(Decorator::Retry(v)),
-            Node::Decorator(Decorator::Repeat(_)) => Node::Decorator(Decorator::Repeat(v)),
-            Node::Decorator(Decorator::Timeout(_)) => Node::Decorator(Decorator::Timeout(v)),
-            other => other,
-        })
+        Some(Node::inner(node_kind, v as u32))
     }
 
     /// E0094 for every tree that calls itself, through others or directly; without loops, the

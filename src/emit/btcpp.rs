@@ -551,11 +551,12 @@ fn ports_of(node: Node, children: usize) -> String {
             " success_count=\"{success}\" failure_count=\"{}\"",
             children as u32 - success + 1
         ),
-        Node::Decorator(Decorator::Retry(n)) => format!(" num_attempts=\"{n}\""),
-        Node::Decorator(Decorator::Repeat(n)) => format!(" num_cycles=\"{n}\""),
         Node::Decorator(Decorator::Timeout(t)) => {
             format!(" msec=\"{}\"", u64::from(t) * u64::from(TICK_MS))
         }
-        _ => String::new(),
+        _ => match node.kind().and_then(|(k, n)| Some((k.info().number?, n))) {
+            Some((number, n)) => format!(" {}=\"{n}\"", number.btcpp_port),
+            None => String::new(),
+        },
     }
 }

@@ -10,6 +10,7 @@ pub use bts::tree_items;
 use crate::acc::{acc_of, occurrences};
 use crate::chain::{Bt, Node, NodeId};
 use crate::ir::{ActionId, Program};
+use crate::kinds::Arity;
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -104,13 +105,17 @@ pub fn dot(bt: &Bt, p: &Program, acc_for: Option<ActionId>) -> String {
     let mut s = String::from("digraph bt {\n  ordering=out;\n  node [fontname=\"Helvetica\"];\n");
     for &n in &order {
         let attrs = match bt.node(n) {
-            Node::Sequence => "label=\"->\", shape=square".to_string(),
-            Node::Fallback => "label=\"?\", shape=square".to_string(),
-            inner @ (Node::MemorySequence | Node::MemoryFallback | Node::Parallel { .. }) => {
-                format!("label=\"{}\", shape=square", inner_label(inner))
-            }
-            inner @ Node::Decorator(_) => {
-                format!("label=\"{}\", shape=diamond", inner_label(inner))
+            inner @ (Node::Sequence
+            | Node::Fallback
+            | Node::MemorySequence
+            | Node::MemoryFallback
+            | Node::Parallel { .. }
+            | Node::Decorator(_)) => {
+                let shape = match inner.kind().expect("an inner node").0.info().arity {
+                    Arity::Some => "square",
+                    Arity::One => "diamond",
+                };
+                format!("label=\"{}\", shape={shape}", inner_label(inner))
             }
             Node::Condition(c) => {
                 let mut a = format!("label=\"{}\", shape=ellipse", dot_escape(&p.cond(c).name));
@@ -174,9 +179,9 @@ pub fn text_tree(bt: &Bt, p: &Program) -> String {
             format!("{}[{depth}] ", "  ".repeat(MAX_INDENT))
         };
         let label = match bt.node(n) {
-            Node::Sequence => "-> Sequence".to_string(),
-            Node::Fallback => "?  Fallback".to_string(),
-            inner @ (Node::MemorySequence
+            inner @ (Node::Sequence
+            | Node::Fallback
+            | Node::MemorySequence
             | Node::MemoryFallback
             | Node::Parallel { .. }
             | Node::Decorator(_)) => {

@@ -8,22 +8,8 @@ use super::ast::{
 };
 use super::TICK_MS;
 use crate::diag::{Diag, Diags};
+use crate::kinds::{Kind, KINDS};
 use crate::source::{FileId, Span};
-
-/// BT.CPP's tag of each node kind and the language's keyword for it.
-const TAGS: &[(&str, &str)] = &[
-    ("ReactiveSequence", "sequence"),
-    ("ReactiveFallback", "fallback"),
-    ("Sequence", "memory_sequence"),
-    ("Fallback", "memory_fallback"),
-    ("Parallel", "parallel"),
-    ("RetryUntilSuccessful", "retry"),
-    ("Repeat", "repeat"),
-    ("Timeout", "timeout"),
-    ("Inverter", "inverter"),
-    ("ForceSuccess", "force_success"),
-    ("ForceFailure", "force_failure"),
-];
 
 /// Attributes BT.CPP's editors write that say nothing of how a node ticks: dropped.
 const COSMETIC: &[&str] = &["name", "_uid", "_fullpath", "_description"];
@@ -375,10 +361,10 @@ impl Cx<'_> {
                 Some(TreeNode::Name(Atom::ground(name)))
             }
             _ => {
-                let Some(&(_, keyword)) = TAGS.iter().find(|(t, _)| *t == tag) else {
+                let Some(node_kind) = Kind::by_btcpp(tag) else {
                     // A leaf: an action or a condition of the table, by its tag.
                     if !kids.is_empty() {
-                        let known: Vec<&str> = TAGS.iter().map(|(t, _)| *t).collect();
+                        let known: Vec<&str> = KINDS.iter().map(|k| k.btcpp).collect();
                         self.error(
                             n,
                             &format!("BT.CPP node `{tag}` has no btc counterpart"),
@@ -389,7 +375,7 @@ impl Cx<'_> {
                     return self.leaf_with_ports(n);
                 };
                 // Its own attributes first, then every child, so that all errors show.
-                let args = self.args(n, tag, kids.len());
+                let args = self.args(n, node_kind, kids.len());
                 let children: Vec<TreeNode> = kids
                     .iter()
                     .filter_map(|k| self.node(*k, depth + 1))
@@ -400,7 +386,7 @@ impl Cx<'_> {
                 let args = args?;
                 Some(TreeNode::Inner {
                     kind: Ident {
-                        name: keyword.to_string(),
+                        name: node_kind.info().keyword.to_string(),
                         span: self.tag_span(n),
                     },
                     args,
@@ -428,7 +414,7 @@ impl Cx<'_> {
     fn args(
         &mut self,
         n: roxmltree::Node,
-        tag: &str,
+        kind: Kind,
         children: usize,
     ) -> Option<Option<Vec<NodeArg>>> {
         let arg = |key: Option<&str>, value: i64, at: Span| {
@@ -441,8 +427,8 @@ impl Cx<'_> {
                 span: at,
             }]))
         };
-        match tag {
-            "Parallel" => {
+        match kind {
+            Kind::Parallel => {
                 if !self.only(n, &["success_count", "failure_count"]) {
                     return None;
                 }
@@ -464,19 +450,15 @@ impl Cx<'_> {
                 }
                 arg(Some("success"), success, self.attr_span(n, "success_count"))
             }
-            "RetryUntilSuccessful" | "Repeat" => {
-                let key = if tag == "Repeat" {
-                    "num_cycles"
-                } else {
-                    "num_attempts"
-                };
+            Kind::Retry | Kind::Repeat => {
+                let key = kind.info().number.expect("a number").btcpp_port;
                 if !self.only(n, &[key]) {
                     return None;
                 }
                 let v = self.number(n, key)?;
                 arg(None, v, self.attr_span(n, key))
             }
-            "Timeout" => {
+            Kind::Timeout => {
                 if !self.only(n, &["msec"]) {
                     return None;
                 }

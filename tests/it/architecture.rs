@@ -8,7 +8,15 @@ use std::path::{Path, PathBuf};
 /// The library's modules, bottom layer first: a module may use only modules of lower layers.
 /// ARCHITECTURE.md draws the same picture.
 const LAYERS: &[&[&str]] = &[
-    &["files", "rng", "source", "interrupt", "names", "monitor"],
+    &[
+        "files",
+        "rng",
+        "source",
+        "interrupt",
+        "names",
+        "monitor",
+        "kinds",
+    ],
     &["diag", "gen"],
     &["world", "syntax"],
     // A learn block's settings say how an evaluation picks (`options::Pick`).
