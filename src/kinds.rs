@@ -66,28 +66,6 @@ pub struct KindInfo {
     pub memory: Memory,
 }
 
-const fn row(
-    kind: Kind,
-    keyword: &'static str,
-    btcpp: &'static str,
-    dot: &'static str,
-    text: &'static str,
-    arity: Arity,
-    number: Option<Number>,
-    memory: Memory,
-) -> KindInfo {
-    KindInfo {
-        kind,
-        keyword,
-        btcpp,
-        dot,
-        text,
-        arity,
-        number,
-        memory,
-    }
-}
-
 const fn bare(name: &'static str, btcpp_port: &'static str, usage: &'static str) -> Option<Number> {
     Some(Number {
         name,
@@ -99,33 +77,122 @@ const fn bare(name: &'static str, btcpp_port: &'static str, usage: &'static str)
 
 /// Every inner node kind, in the order of [`Kind`]. Reactive composites (the paper's, and BT.CPP's
 /// `ReactiveSequence`) tick every child from the first each tick; the memory ones resume.
-#[rustfmt::skip]
 pub const KINDS: &[KindInfo] = &[
-    row(Kind::Sequence, "sequence", "ReactiveSequence", "->", "-> Sequence", Arity::Some, None, Memory::Forgets),
-    row(Kind::Fallback, "fallback", "ReactiveFallback", "?", "?  Fallback", Arity::Some, None, Memory::Forgets),
-    row(Kind::MemorySequence, "memory_sequence", "Sequence", "->*", "->* MemorySequence", Arity::Some, None, Memory::Remembers),
-    row(Kind::MemoryFallback, "memory_fallback", "Fallback", "?*", "?* MemoryFallback", Arity::Some, None, Memory::Remembers),
-    row(
-        Kind::Parallel,
-        "parallel",
-        "Parallel",
-        "=>",
-        "=> Parallel",
-        Arity::Some,
-        Some(Number {
+    KindInfo {
+        kind: Kind::Sequence,
+        keyword: "sequence",
+        btcpp: "ReactiveSequence",
+        dot: "->",
+        text: "-> Sequence",
+        arity: Arity::Some,
+        number: None,
+        memory: Memory::Forgets,
+    },
+    KindInfo {
+        kind: Kind::Fallback,
+        keyword: "fallback",
+        btcpp: "ReactiveFallback",
+        dot: "?",
+        text: "?  Fallback",
+        arity: Arity::Some,
+        number: None,
+        memory: Memory::Forgets,
+    },
+    KindInfo {
+        kind: Kind::MemorySequence,
+        keyword: "memory_sequence",
+        btcpp: "Sequence",
+        dot: "->*",
+        text: "->* MemorySequence",
+        arity: Arity::Some,
+        number: None,
+        memory: Memory::Remembers,
+    },
+    KindInfo {
+        kind: Kind::MemoryFallback,
+        keyword: "memory_fallback",
+        btcpp: "Fallback",
+        dot: "?*",
+        text: "?* MemoryFallback",
+        arity: Arity::Some,
+        number: None,
+        memory: Memory::Remembers,
+    },
+    KindInfo {
+        kind: Kind::Parallel,
+        keyword: "parallel",
+        btcpp: "Parallel",
+        dot: "=>",
+        text: "=> Parallel",
+        arity: Arity::Some,
+        number: Some(Number {
             name: "success",
             named: true,
             btcpp_port: "success_count",
             usage: "`parallel(success = K) { … }`, K of its children to succeed",
         }),
-        Memory::Remembers,
-    ),
-    row(Kind::Retry, "retry", "RetryUntilSuccessful", "retry", "Retry", Arity::One, bare("attempts", "num_attempts", "`retry(N) { … }`, N attempts"), Memory::Remembers),
-    row(Kind::Repeat, "repeat", "Repeat", "repeat", "Repeat", Arity::One, bare("cycles", "num_cycles", "`repeat(N) { … }`, N successes"), Memory::Remembers),
-    row(Kind::Timeout, "timeout", "Timeout", "timeout", "Timeout", Arity::One, bare("ticks", "msec", "`timeout(T) { … }`, T ticks"), Memory::Remembers),
-    row(Kind::Inverter, "inverter", "Inverter", "!", "Inverter", Arity::One, None, Memory::Forgets),
-    row(Kind::ForceSuccess, "force_success", "ForceSuccess", "force success", "ForceSuccess", Arity::One, None, Memory::Forgets),
-    row(Kind::ForceFailure, "force_failure", "ForceFailure", "force failure", "ForceFailure", Arity::One, None, Memory::Forgets),
+        memory: Memory::Remembers,
+    },
+    KindInfo {
+        kind: Kind::Retry,
+        keyword: "retry",
+        btcpp: "RetryUntilSuccessful",
+        dot: "retry",
+        text: "Retry",
+        arity: Arity::One,
+        number: bare("attempts", "num_attempts", "`retry(N) { … }`, N attempts"),
+        memory: Memory::Remembers,
+    },
+    KindInfo {
+        kind: Kind::Repeat,
+        keyword: "repeat",
+        btcpp: "Repeat",
+        dot: "repeat",
+        text: "Repeat",
+        arity: Arity::One,
+        number: bare("cycles", "num_cycles", "`repeat(N) { … }`, N successes"),
+        memory: Memory::Remembers,
+    },
+    KindInfo {
+        kind: Kind::Timeout,
+        keyword: "timeout",
+        btcpp: "Timeout",
+        dot: "timeout",
+        text: "Timeout",
+        arity: Arity::One,
+        number: bare("ticks", "msec", "`timeout(T) { … }`, T ticks"),
+        memory: Memory::Remembers,
+    },
+    KindInfo {
+        kind: Kind::Inverter,
+        keyword: "inverter",
+        btcpp: "Inverter",
+        dot: "!",
+        text: "Inverter",
+        arity: Arity::One,
+        number: None,
+        memory: Memory::Forgets,
+    },
+    KindInfo {
+        kind: Kind::ForceSuccess,
+        keyword: "force_success",
+        btcpp: "ForceSuccess",
+        dot: "force success",
+        text: "ForceSuccess",
+        arity: Arity::One,
+        number: None,
+        memory: Memory::Forgets,
+    },
+    KindInfo {
+        kind: Kind::ForceFailure,
+        keyword: "force_failure",
+        btcpp: "ForceFailure",
+        dot: "force failure",
+        text: "ForceFailure",
+        arity: Arity::One,
+        number: None,
+        memory: Memory::Forgets,
+    },
 ];
 
 impl Kind {
