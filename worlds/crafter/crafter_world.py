@@ -41,6 +41,12 @@ VIEW_W, VIEW_H = 9, 7
 CHANNELS: List[str] = MATERIALS + ["cow", "zombie", "skeleton", "arrow", "plant"]
 PLACEABLE = {name: info["where"] for name, info in constants.place.items()}
 WALKABLE = set(constants.walkable)
+# What a zombie walks on or an arrow flies over (Crafter's `walkable`, and an arrow's water and
+# lava): a cell of anything else is a wall to both.
+OPEN = WALKABLE | {"water", "lava"}
+# The largest walled-in region the player counts as a shelter: Crafter spawns a zombie at least 6
+# cells from the player, so none spawns inside one of 6 cells.
+ROOM = 6
 
 
 def _view_names() -> List[str]:
@@ -62,7 +68,7 @@ OBSERVATION: List[str] = (
 class Crafter(btc.World):
     vocabulary = btc.Vocabulary(
         name="crafter",
-        version="crafter-1.8.3-btc-1",
+        version="crafter-1.8.3-btc-2",
         nouns={
             "item": ITEMS,
             "thing": THINGS,
@@ -80,14 +86,17 @@ class Crafter(btc.World):
             btc.Sensor("done", "bool", param="achievement", doc="the achievement was unlocked in this episode"),
             btc.Sensor("daylight", "num", doc="Crafter's daylight, 0 (night) to 1"),
             btc.Sensor("sleeping", "bool", doc="the player sleeps"),
+            btc.Sensor("enclosure", "num", doc=f"cells of the region the player stands in that a zombie or an arrow could enter, walls all round; 99 when more than {ROOM} (not walled in)"),
         ],
         skills=[
             btc.Skill("collect", param="thing", doc="walk to the nearest one, face it and `do` (a creature: strike it; water: drink; a ripe plant: eat)"),
             btc.Skill("place", param="placed", doc="face a cell Crafter lets the thing be placed on, and place it"),
             btc.Skill("make", param="tool", doc="make the tool (fails unless Crafter's requirements hold)"),
             btc.Skill("sleep", doc="sleep (Crafter wakes the player when energy is full or it is hurt)"),
+            btc.Skill("shelter", doc="wall the player into two cells: dig two cells into stone (or find a corridor as narrow), step back and place a stone in the way in; with no such place in reach, explore"),
             btc.Skill("flee", doc="a step away from the nearest zombie, skeleton or arrow"),
             btc.Skill("explore", doc="walk towards a far cell drawn at random, to find what is not in sight"),
+            btc.Skill("revisit", param="thing", doc="walk back to where the nearest one was last in sight (a plant: wait there for it to ripen); explore when none was"),
             btc.Skill("random", doc="a uniformly random one of Crafter's 17 actions (the benchmark's random agent)"),
         ],
         primitive_actions=ACTIONS,
@@ -124,6 +133,10 @@ class Crafter(btc.World):
         self.reward = 0.0
         self.steps = 0
         self.waypoint: Optional[Tuple[int, int]] = None
+        # The shelter being built: the cell outside its way in, and the way in.
+        self.shelter: Optional[Tuple[Tuple[int, int], Tuple[int, int]]] = None
+        # Where each thing was last in sight.
+        self.seen: Dict[str, Tuple[int, int]] = {}
         self._look()
 
     # -- what the player sees ------------------------------------------------------------------
@@ -192,6 +205,11 @@ class Crafter(btc.World):
                 steps[nxt] = d + 1
                 first[nxt] = first[cell] if first[cell] is not None else (dx, dy)
                 queue.append(nxt)
+        for thing, (_, target, _) in self.found.items():
+            self.seen[thing] = target
+        # The cells walked to, in the order found, with the first move to each.
+        self._first = first
+        self.enclosure = self._enclosure(start)
         # A ripe plant is a plant too.
         if "ripe_plant" in self.found and "plant" not in self.found:
             self.found["plant"] = self.found["ripe_plant"]
@@ -210,6 +228,22 @@ class Crafter(btc.World):
         if len(lava):
             self.threats["lava"] = float(np.abs(lava + np.array([x0, y0]) - np.array(start)).sum(axis=1).min())
 
+    def _enclosure(self, start: Tuple[int, int]) -> float:
+        """The cells of the region round `start` that a zombie or an arrow could enter; FAR when it
+        has more than ROOM (creatures move, so a cell with one counts as open)."""
+        seen = {start}
+        todo = [start]
+        while todo:
+            c = todo.pop()
+            for dx, dy in MOVES:
+                n = (c[0] + dx, c[1] + dy)
+                if n not in seen and self._kind(n)[0] in OPEN:
+                    seen.add(n)
+                    if len(seen) > ROOM:
+                        return FAR
+                    todo.append(n)
+        return float(len(seen))
+
     def sensors(self):
         p = self.player
         inv = [float(p.inventory[i]) for i in ITEMS]
@@ -218,7 +252,7 @@ class Crafter(btc.World):
         nearby, _ = self.world.nearby(p.pos, 1)
         near = [float("table" in nearby), float("furnace" in nearby)]
         done = [float(p.achievements[a] > 0) for a in ACHIEVEMENTS]
-        return inv + dist + threat + near + done + [float(self.world.daylight), float(p.sleeping)]
+        return inv + dist + threat + near + done + [float(self.world.daylight), float(p.sleeping), self.enclosure]
 
     # -- skills --------------------------------------------------------------------------------
 
@@ -259,13 +293,83 @@ class Crafter(btc.World):
             return A[f"make_{arg}"]
         if skill == "sleep":
             return A["sleep"]
+        if skill == "shelter":
+            return self._shelter()
         if skill == "flee":
             return self._flee()
         if skill == "explore":
             return self._explore()
+        if skill == "revisit":
+            return self._revisit(arg)
         if skill == "random":
             return self.rng.randrange(len(ACTIONS))
         raise ValueError(f"no skill `{skill}`")
+
+    # -- the shelter: a corridor two cells long, walls on each side and at its end --------------
+
+    def _wall(self, cell) -> bool:
+        material, creature = self._kind(cell)
+        return material is not None and material not in OPEN and creature is None
+
+    def _opens(self, cell) -> bool:
+        """The cell can be one of the shelter's two: free to walk, or stone to dig."""
+        material, creature = self._kind(cell)
+        if creature is not None:
+            return False
+        return material in WALKABLE or (material == "stone" and self.player.inventory["wood_pickaxe"] > 0)
+
+    def _shelter_fits(self, outside, d) -> bool:
+        """Whether the two cells beyond `outside` in direction `d` make a shelter: each can be
+        walked or dug, the walls beside them and beyond them stand, and a stone is at hand for
+        the way in (dug stone is one)."""
+        ox, oy = outside
+        side = (d[1], d[0])
+        cells = [(ox + d[0], oy + d[1]), (ox + 2 * d[0], oy + 2 * d[1])]
+        if not all(self._opens(c) for c in cells):
+            return False
+        walls = [(ox + 3 * d[0], oy + 3 * d[1])]
+        walls += [(c[0] + k * side[0], c[1] + k * side[1]) for c in cells for k in (-1, 1)]
+        if not all(self._wall(w) for w in walls):
+            return False
+        dug = any(self._kind(c)[0] == "stone" for c in cells)
+        return dug or self.player.inventory["stone"] > 0
+
+    def _shelter(self) -> Optional[int]:
+        """The next action of building a shelter, or of looking for a place for one."""
+        if self.enclosure <= ROOM:
+            return A["noop"]
+        p = self.player
+        here = (int(p.pos[0]), int(p.pos[1]))
+        facing = (here[0] + p.facing[0], here[1] + p.facing[1])
+        if self.shelter is not None:
+            outside, d = self.shelter
+            inner = (outside[0] + d[0], outside[1] + d[1])
+            end = (inner[0] + d[0], inner[1] + d[1])
+            # Inside, the way in faced: place the stone (it is walled in then).
+            if here == inner and facing == outside:
+                material, creature = self._kind(outside)
+                if material in PLACEABLE["stone"] and creature is None and p.inventory["stone"] > 0:
+                    return A["place_stone"]
+                self.shelter = None
+            elif (outside not in self._first and here not in (inner, end)) or not self._shelter_fits(outside, d):
+                self.shelter = None
+        if self.shelter is None:
+            self.shelter = next(((o, d) for o in self._first for d in MOVES if self._shelter_fits(o, d)), None)
+            if self.shelter is None:
+                # None in reach: walk on (through stone too) to find one.
+                return self._explore()
+        outside, d = self.shelter
+        inner = (outside[0] + d[0], outside[1] + d[1])
+        end = (inner[0] + d[0], inner[1] + d[1])
+        back = (-d[0], -d[1])
+        if here == end:
+            return MOVES[back]
+        if here in (outside, inner):
+            ahead = (here[0] + d[0], here[1] + d[1])
+            if facing == ahead and self._kind(ahead)[0] == "stone":
+                return A["do"]
+            return MOVES[d]
+        return MOVES[self._first[outside]]
 
     def _flee(self) -> Optional[int]:
         """A step that keeps the player farthest from zombies, skeletons, arrows and lava within 4
@@ -287,6 +391,25 @@ class Crafter(btc.World):
                 best, best_d = action, d
         return best if best is not None else A["noop"]
 
+    def _revisit(self, thing: str) -> int:
+        p = self.player
+        here = (int(p.pos[0]), int(p.pos[1]))
+        where = self.seen.get(thing)
+        if where is None and thing == "ripe_plant":
+            where = self.seen.get("plant")
+        if where is None:
+            return self._explore()
+        if abs(where[0] - here[0]) + abs(where[1] - here[1]) <= 1:
+            # There, and what was wanted is not: a plant ripens in time, anything else is gone.
+            if thing == "ripe_plant" and self._kinds.get(where) == "plant":
+                return A["noop"]
+            self.seen.pop(thing, None)
+            if thing == "ripe_plant":
+                self.seen.pop("plant", None)
+            return self._explore()
+        self.waypoint = where
+        return self._explore()
+
     def _explore(self) -> int:
         p = self.player
         here = (int(p.pos[0]), int(p.pos[1]))
@@ -299,10 +422,15 @@ class Crafter(btc.World):
             options.append((int(np.sign(dx)), 0))
         if dy:
             options.append((0, int(np.sign(dy))))
+        facing = (here[0] + p.facing[0], here[1] + p.facing[1])
         for move in options:
-            m, c = self._kind((here[0] + move[0], here[1] + move[1]))
+            cell = (here[0] + move[0], here[1] + move[1])
+            m, c = self._kind(cell)
             if m in WALKABLE and c is None:
                 return MOVES[move]
+            # Through stone, with a pickaxe: out of a shelter, and into the mountains.
+            if m == "stone" and c is None and p.inventory["wood_pickaxe"] > 0:
+                return A["do"] if facing == cell else MOVES[move]
         # Blocked: a free step to the side, or a new waypoint.
         free = [mv for mv in MOVES if self._kind((here[0] + mv[0], here[1] + mv[1]))[0] in WALKABLE]
         self.waypoint = None
