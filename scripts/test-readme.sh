@@ -4,7 +4,10 @@
 #   - `scripts/test.sh` (the tests: .ci/run runs them itself) is left out;
 #   - `some.bts` (a placeholder) becomes trees/minecraft.bts;
 #   - a `train` line without `--timesteps` gets `--plan` (the helper is started and plans every job;
-#     training the shipped policies takes hours), and `cargo bench` gets `--no-run`.
+#     training the shipped policies takes hours);
+#   - `cargo bench` is left out: its optimised build of the crate again (the bench profile's own,
+#     about ten minutes here) would check nothing that `cargo clippy --all-targets` in .ci/run,
+#     which compiles the benches, does not.
 # What the tour writes (tour.bts, its policies, the pictures, the XML) is removed at the end.
 # A block that fails fails the script, naming the command.
 set -euo pipefail
@@ -29,7 +32,7 @@ awk -v out="$out" '
         if (line ~ /<<.EOF.$/) heredoc = 1
         else if (line == "EOF") heredoc = 0
         if (!heredoc && line ~ /scripts\/run\.sh train/ && line !~ /--timesteps/) line = line " --plan"
-        if (!heredoc && line ~ /^cargo bench/) line = line " --no-run"
+        if (!heredoc && line ~ /^cargo bench/) next
         print line >> file
     }
 ' README.md
