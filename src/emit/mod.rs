@@ -105,18 +105,6 @@ pub fn dot(bt: &Bt, p: &Program, acc_for: Option<ActionId>) -> String {
     let mut s = String::from("digraph bt {\n  ordering=out;\n  node [fontname=\"Helvetica\"];\n");
     for &n in &order {
         let attrs = match bt.node(n) {
-            inner @ (Node::Sequence
-            | Node::Fallback
-            | Node::MemorySequence
-            | Node::MemoryFallback
-            | Node::Parallel { .. }
-            | Node::Decorator(_)) => {
-                let shape = match inner.kind().expect("an inner node").0.info().arity {
-                    Arity::Some => "square",
-                    Arity::One => "diamond",
-                };
-                format!("label=\"{}\", shape={shape}", inner_label(inner))
-            }
             Node::Condition(c) => {
                 let mut a = format!("label=\"{}\", shape=ellipse", dot_escape(&p.cond(c).name));
                 if posts.contains(&c) {
@@ -140,6 +128,13 @@ pub fn dot(bt: &Bt, p: &Program, acc_for: Option<ActionId>) -> String {
                     a.push_str(", style=\"filled,bold\", fillcolor=lightblue");
                 }
                 a
+            }
+            inner => {
+                let shape = match inner.kind().expect("an inner node").0.info().arity {
+                    Arity::Some => "square",
+                    Arity::One => "diamond",
+                };
+                format!("label=\"{}\", shape={shape}", inner_label(inner))
             }
         };
         let _ = writeln!(s, "  n{} [{attrs}];", name[n.index()]);
@@ -179,18 +174,6 @@ pub fn text_tree(bt: &Bt, p: &Program) -> String {
             format!("{}[{depth}] ", "  ".repeat(MAX_INDENT))
         };
         let label = match bt.node(n) {
-            inner @ (Node::Sequence
-            | Node::Fallback
-            | Node::MemorySequence
-            | Node::MemoryFallback
-            | Node::Parallel { .. }
-            | Node::Decorator(_)) => {
-                let s = inner.spelling().expect("an inner node");
-                match s.number {
-                    Some((k, v)) => format!("{} ({k} = {v})", s.text),
-                    None => s.text.to_string(),
-                }
-            }
             Node::Condition(c) => format!("({})", p.cond(c).name),
             Node::Action(a) => {
                 let learn = if p.learned(a).is_some() {
@@ -203,6 +186,13 @@ pub fn text_tree(bt: &Bt, p: &Program) -> String {
                     p.action(a).name,
                     p.world.skill_name(p.action(a).skill)
                 )
+            }
+            inner => {
+                let s = inner.spelling().expect("an inner node");
+                match s.number {
+                    Some((k, v)) => format!("{} ({k} = {v})", s.text),
+                    None => s.text.to_string(),
+                }
             }
         };
         let kids = bt.children(n);
