@@ -15,7 +15,7 @@ mod items;
 mod learn;
 mod settings;
 mod trees;
-pub use trees::{node_keywords, MAX_NODE_NUMBER};
+pub use trees::MAX_NODE_NUMBER;
 
 /// Checks the loaded files. `None` when errors leave no program to build (diagnostics say why).
 /// `worlds` are the vocabularies of the worlds a `world` line may name.

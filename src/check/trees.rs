@@ -16,11 +16,6 @@ use crate::names::MAIN_TREE;
 /// reads them as `int`, and a Timeout's milliseconds must fit too.
 pub const MAX_NODE_NUMBER: u32 = 1_000_000;
 
-/// The keywords of the node kinds, for the language reference and hints.
-pub fn node_keywords() -> impl Iterator<Item = &'static str> {
-    kinds::keywords()
-}
-
 impl<'a> Cx<'a> {
     /// Every file's trees, checked: `(trees, main)`, `main` the index of the tree named `main`.
     /// `None` when some error leaves no trees to build.
@@ -202,12 +197,12 @@ impl<'a> Cx<'a> {
                 self.conds.contains_key(n) || self.actions.contains_key(n) || trees.contains_key(n);
             d = if is_name {
                 d.hint(format!("`{n}` is a leaf: write it without `{{ … }}`"))
-            } else if let Some(m) = did_you_mean(n, node_keywords()) {
+            } else if let Some(m) = did_you_mean(n, kinds::keywords()) {
                 d.hint(format!("did you mean `{m}`?"))
             } else {
                 d.hint(format!(
                     "the node kinds are {}",
-                    node_keywords().collect::<Vec<_>>().join(", ")
+                    kinds::keywords().collect::<Vec<_>>().join(", ")
                 ))
             };
             self.diags.push(d);
